@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.25)
+project(deimos VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(DEIMOS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DEIMOS_FUZZ_ONLY "Build only the libFuzzer targets (needs clang)" OFF)
+set(DEIMOS_FUZZER_DIR "" CACHE PATH "Folder holding the fuzz binaries built by a clang build (adds the fuzz tests)")
+set(DEIMOS_FUZZ_SECONDS 60 CACHE STRING "How long each fuzz test runs")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(DeimosHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tinyxml2 REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(console_bridge REQUIRED)
+
+if(DEIMOS_FUZZ_ONLY)
+  set(DEIMOS_BUILD_TESTS OFF)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(src/deimos/common)
+  add_subdirectory(src/deimos/model)
+  return()
+endif()
+
+find_package(orocos_kdl REQUIRED)
+find_package(assimp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+if(DEIMOS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+endif()
+
+add_subdirectory(src/deimos/common)
+add_subdirectory(src/deimos/model)
+add_subdirectory(src/deimos/kinematics)
+add_subdirectory(src/deimos/rig)
+add_subdirectory(apps/deimos)
+
+# The fuzz targets are built by a separate clang build (scripts/test does it) and run from here.
+if(DEIMOS_BUILD_TESTS AND DEIMOS_FUZZER_DIR)
+  add_test(NAME fuzz_urdf_loader
+    COMMAND ${PROJECT_SOURCE_DIR}/scripts/run-fuzz ${DEIMOS_FUZZER_DIR}/fuzz_urdf_loader
+            ${PROJECT_SOURCE_DIR}/src/deimos/model/fuzz ${DEIMOS_FUZZ_SECONDS})
+  set_tests_properties(fuzz_urdf_loader PROPERTIES TIMEOUT 600)
+endif()

@@ -1,0 +1,55 @@
+#pragma once
+/// @file
+/// Plumbing shared by the `deimos` subcommands.
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "deimos/common/diagnostics.h"
+#include "deimos/model/robot_model.h"
+
+namespace deimos::app {
+
+using Json = nlohmann::ordered_json;
+
+/// Options every command that reads a robot takes.
+struct RobotArgs {
+  std::filesystem::path urdf;
+  std::vector<std::filesystem::path> package_path;
+  bool strict = false;
+};
+
+/// Adds ROBOT.urdf, --package-path and --strict to `cmd`.
+void AddRobotArgs(CLI::App& cmd, RobotArgs& args);
+
+/// Loads the robot; diagnostics go to `diagnostics`. On failure returns nullptr.
+std::shared_ptr<const model::RobotModel> LoadRobot(const RobotArgs& args, Diagnostics& diagnostics);
+
+/// Parses `JOINT=VALUE` items into a configuration (zero configuration, clamped, elsewhere).
+/// @returns an error message naming the bad item, or nullopt.
+std::optional<std::string> ApplyPose(const model::RobotModel& robot, const std::vector<std::string>& items,
+                                     std::vector<double>& q);
+
+/// Diagnostics as a JSON array of {severity, message, file, line}.
+Json DiagnosticsJson(const Diagnostics& diagnostics);
+
+/// `../shared` beside the repository this binary was built from (or DEIMOS_SHARED_DIR, or
+/// `override_dir` when not empty). Empty when it cannot be found.
+std::filesystem::path FindSharedDir(const std::filesystem::path& override_dir);
+
+/// The exit code a command hands back through CLI11 (0 ok, 1 failed, 2 usage).
+struct ExitCode {
+  int code;
+};
+
+void AddInspectCommand(CLI::App& app);
+void AddSimplifyCommand(CLI::App& app);
+void AddBenchCommand(CLI::App& app);
+
+}  // namespace deimos::app

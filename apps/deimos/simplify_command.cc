@@ -1,0 +1,56 @@
+// deimos simplify: a robot with simple geometry and the original's exact kinematics.
+#include <fstream>
+#include <iostream>
+
+#include "cli_common.h"
+#include "deimos/model/resource_resolver.h"
+#include "deimos/rig/simplify.h"
+
+namespace deimos::app {
+
+namespace {
+
+struct SimplifyArgs {
+  std::filesystem::path input;
+  std::filesystem::path output;
+  std::vector<std::filesystem::path> package_path;
+  std::string note;
+};
+
+int Run(const SimplifyArgs& args) {
+  Diagnostics diagnostics;
+  rig::SimplifyOptions options;
+  options.package_path = model::PackageSearchPath(args.package_path);
+  options.note = args.note;
+  rig::SimplifyStats stats;
+  auto text = rig::SimplifyUrdf(args.input, options, diagnostics, &stats);
+  std::cerr << diagnostics.Format(Severity::kWarning);
+  if (!text.ok()) {
+    std::cerr << "deimos simplify: " << args.input.string() << " did not load\n";
+    return 1;
+  }
+  std::ofstream out(args.output, std::ios::binary);
+  out << *text;
+  if (!out.flush()) {
+    std::cerr << "deimos simplify: cannot write " << args.output.string() << "\n";
+    return 1;
+  }
+  std::cout << "wrote " << args.output.string() << ": " << stats.meshes_replaced << " meshes replaced ("
+            << stats.boxes << " boxes, " << stats.cylinders << " cylinders, " << stats.spheres << " spheres), "
+            << stats.meshes_missing << " missing and left out, " << stats.textures_removed << " textures removed\n";
+  return 0;
+}
+
+}  // namespace
+
+void AddSimplifyCommand(CLI::App& app) {
+  auto args = std::make_shared<SimplifyArgs>();
+  CLI::App* cmd = app.add_subcommand("simplify", "Replace every mesh of a URDF by a fitted box, cylinder or sphere");
+  cmd->add_option("robot", args->input, "URDF file")->required();
+  cmd->add_option("-o,--output", args->output, "URDF file to write")->required();
+  cmd->add_option("--package-path", args->package_path, "folder to look up package:// URIs in (repeatable)");
+  cmd->add_option("--note", args->note, "a line for the header comment (e.g. source and licence)");
+  cmd->callback([args] { throw ExitCode{Run(*args)}; });
+}
+
+}  // namespace deimos::app

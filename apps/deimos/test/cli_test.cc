@@ -1,0 +1,147 @@
+// The `deimos` command line as a user runs it: exit codes, the documented JSON, messages.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/wait.h>
+
+#include "deimos/common/test_robots.h"
+#include "deimos/common/testing.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct CliRun {
+  int exit_code;
+  std::string out, err;
+};
+
+CliRun Deimos(const std::string& args) {
+  const fs::path err_file = deimos::testing::TempDir("cli") / "stderr.txt";
+  const std::string command = std::string(DEIMOS_BINARY) + " " + args + " 2>" + err_file.string();
+  FILE* pipe = popen(command.c_str(), "r");
+  CliRun run{-1, "", ""};
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) run.out.append(buf, n);
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(err_file);
+  std::stringstream s;
+  s << e.rdbuf();
+  run.err = s.str();
+  return run;
+}
+
+std::string Pr2() { return (deimos::testing::SharedDir() / deimos::testing::kSharedRobots[0].path).string(); }
+std::string PackagePath() { return "--package-path " + (deimos::testing::SharedDir() / "robots").string(); }
+
+TEST(CliTest, InspectJsonHasTheDocumentedFields) {
+  CliRun r = Deimos("inspect " + Pr2() + " " + PackagePath() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["loaded"], true);
+  EXPECT_EQ(j["name"], "pr2");
+  EXPECT_EQ(j["links"], 99);
+  EXPECT_EQ(j["joints"], 98);
+  EXPECT_EQ(j["joint_types"]["continuous"], 19);
+  ASSERT_EQ(j["dofs"].size(), 39u);
+  bool saw_unbounded = false;
+  for (const json& d : j["dofs"]) {
+    ASSERT_TRUE(d.contains("name") && d.contains("type") && d.contains("lower") && d.contains("upper"));
+    if (d["type"] == "continuous") {
+      EXPECT_TRUE(d["lower"].is_null() && d["upper"].is_null());
+      saw_unbounded = true;
+    }
+    if (d["name"] == "torso_lift_joint") {
+      EXPECT_DOUBLE_EQ(d["lower"].get<double>(), 0.0);
+      EXPECT_DOUBLE_EQ(d["upper"].get<double>(), 0.33);
+    }
+  }
+  EXPECT_TRUE(saw_unbounded);
+  EXPECT_EQ(j["mimic"].size(), 6u);
+  EXPECT_EQ(j["chains"][0]["root"], "torso_lift_link");
+  EXPECT_EQ(j["chains"][0]["tip"], "r_wrist_roll_link");
+  EXPECT_EQ(j["chains"][0]["dofs"], 7);
+  EXPECT_EQ(j["tree"].size(), 99u);
+  ASSERT_EQ(j["diagnostics"].size(), 2u);
+  EXPECT_EQ(j["diagnostics"][0]["severity"], "warning");
+  EXPECT_FALSE(j.contains("poses"));
+}
+
+TEST(CliTest, InspectFkWithPose) {
+  CliRun r = Deimos("inspect " + Pr2() + " " + PackagePath() + " --json --fk --pose torso_lift_joint=0.1 --pose r_shoulder_pan_joint=0.5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["poses"].size(), 99u);
+  const json& torso = j["poses"]["torso_lift_link"];
+  EXPECT_NEAR(torso["xyz"][2].get<double>(), 0.890675, 1e-12);
+  const json& pan = j["poses"]["r_shoulder_pan_link"]["quat_xyzw"];
+  EXPECT_NEAR(pan[2].get<double>(), std::sin(0.25), 1e-12);
+  EXPECT_NEAR(pan[3].get<double>(), std::cos(0.25), 1e-12);
+}
+
+TEST(CliTest, InspectTextShowsTreeChainsAndDiagnostics) {
+  CliRun r = Deimos("inspect " + (deimos::testing::SharedDir() / deimos::testing::kSharedRobots[3].path).string() + " " +
+                 PackagePath());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("links 57, joints 56"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("torso -> right_wrist  (7 DOF)"), std::string::npos);
+  EXPECT_NE(r.out.find("└─ "), std::string::npos);
+  EXPECT_NE(r.out.find("PEDESTAL.DAE' not found"), std::string::npos);
+}
+
+TEST(CliTest, BrokenRobotFailsWithTheMessage) {
+  const fs::path dir = deimos::testing::TempDir("cli_bad");
+  std::ofstream(dir / "bad.urdf") << "<robot name=\"r\">\n  <link name=\"a\"/>\n  <joint name=\"j\" type=\"fixed\">\n"
+                                     "    <parent link=\"a\"/><child link=\"forearm\"/>\n  </joint>\n</robot>\n";
+  CliRun r = Deimos("inspect " + (dir / "bad.urdf").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find((dir / "bad.urdf").string() + ":3: joint 'j' references unknown child link 'forearm'"),
+            std::string::npos)
+      << r.err;
+  CliRun j = Deimos("inspect " + (dir / "bad.urdf").string() + " --json");
+  EXPECT_EQ(j.exit_code, 1);
+  const json out = json::parse(j.out);
+  EXPECT_EQ(out["loaded"], false);
+  EXPECT_EQ(out["diagnostics"][0]["severity"], "error");
+  EXPECT_EQ(out["diagnostics"][0]["line"], 3);
+}
+
+TEST(CliTest, UsageErrorsExitWith2) {
+  EXPECT_EQ(Deimos("inspect " + Pr2() + " " + PackagePath() + " --fk --pose elbow=1").exit_code, 2);
+  CliRun mimic = Deimos("inspect " + Pr2() + " " + PackagePath() + " --fk --pose r_gripper_r_finger_joint=1");
+  EXPECT_EQ(mimic.exit_code, 2);
+  EXPECT_NE(mimic.err.find("is a mimic joint; set its leader 'r_gripper_l_finger_joint'"), std::string::npos) << mimic.err;
+  EXPECT_EQ(Deimos("inspect").exit_code, 2);
+  EXPECT_EQ(Deimos("bench nosuch").exit_code, 2);
+}
+
+TEST(CliTest, ProjectPr2NeedsNoPackagePath) {
+  CliRun r = Deimos("inspect " + (deimos::testing::SourceDir() / "robots/pr2/pr2.urdf").string() + " --strict --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["links"], 99);
+}
+
+TEST(CliTest, BenchModelPrintsOneJsonObjectPerRobot) {
+  CliRun r = Deimos("bench model --json --repeat 2 --shared " + deimos::testing::SharedDir().string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  int count = 0;
+  while (std::getline(lines, line)) {
+    const json j = json::parse(line);
+    for (const char* field : {"area", "robot", "links", "dofs", "load_ms", "fk_us", "kdl_fk_us", "kdl_over_deimos"}) {
+      EXPECT_TRUE(j.contains(field)) << field << " in " << line;
+    }
+    EXPECT_GT(j["fk_us"].get<double>(), 0);
+    ++count;
+  }
+  EXPECT_EQ(count, 7);
+}
+
+}  // namespace

@@ -1,0 +1,28 @@
+# deimos_add_library(NAME SOURCES ... DEPS ...): target deimos_NAME, alias deimos::NAME.
+function(deimos_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(deimos_${name} STATIC ${ARG_SOURCES})
+  add_library(deimos::${name} ALIAS deimos_${name})
+  target_include_directories(deimos_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(deimos_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  target_compile_options(deimos_${name} PRIVATE -Wall -Wextra -Wpedantic)
+endfunction()
+
+# deimos_add_test(NAME [SOURCES ...] DEPS ...): one GoogleTest binary from test/NAME.cc,
+# registered with CTest. Tests find shared data through DEIMOS_SOURCE_DIR.
+function(deimos_add_test name)
+  if(NOT DEIMOS_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  if(NOT ARG_SOURCES)
+    set(ARG_SOURCES test/${name}.cc)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} deimos::testing GTest::gtest_main)
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  include(GoogleTest)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "DEIMOS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()

@@ -1,0 +1,20 @@
+#pragma once
+/// @file
+/// Helpers for the GoogleTest suite (not part of the library API).
+
+#include <filesystem>
+#include <string>
+
+namespace deimos::testing {
+
+/// The repository root (DEIMOS_SOURCE_DIR, set by CTest).
+std::filesystem::path SourceDir();
+
+/// `../shared` beside the repository (or DEIMOS_SHARED_DIR). Fails the calling test with a
+/// clear message when it is missing, because the real-data tests must not pass vacuously.
+std::filesystem::path SharedDir();
+
+/// A fresh empty temporary folder for one test, removed by the OS's tmp cleaning.
+std::filesystem::path TempDir(const std::string& name);
+
+}  // namespace deimos::testing

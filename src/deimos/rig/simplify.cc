@@ -1,0 +1,237 @@
+#include "deimos/rig/simplify.h"
+
+#include <tinyxml2.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "deimos/model/resource_resolver.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/rig/mesh_import.h"
+
+namespace deimos::rig {
+
+namespace fs = std::filesystem;
+using tinyxml2::XMLElement;
+
+namespace {
+
+constexpr double kMinExtent = 1e-4;  // m; flat meshes still get a thin solid
+
+// Tries every primitive in the frame with rotation R (columns = axes in G).
+void TryFrame(std::span<const Eigen::Vector3d> points, const Eigen::Matrix3d& R, FittedPrimitive& best) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = Eigen::Vector3d::Constant(-INFINITY);
+  for (const Eigen::Vector3d& p : points) {
+    const Eigen::Vector3d local = R.transpose() * p;
+    lo = lo.cwiseMin(local);
+    hi = hi.cwiseMax(local);
+  }
+  const Eigen::Vector3d extent = (hi - lo).cwiseMax(kMinExtent);
+  const Eigen::Vector3d centre = 0.5 * (hi + lo);
+  auto consider = [&](model::Geometry g, const Eigen::Matrix3d& R_GP, double volume) {
+    if (volume >= best.volume) return;
+    best.geometry = g;
+    best.X_GP.linear() = R_GP;
+    best.X_GP.translation() = R * centre;
+    best.volume = volume;
+  };
+  model::Geometry box;
+  box.type = model::GeometryType::kBox;
+  box.box_size = extent;
+  consider(box, R, extent.prod());
+
+  double sphere_r2 = 0;
+  Eigen::Vector3d cyl_r2 = Eigen::Vector3d::Zero();  // squared radius about each axis
+  for (const Eigen::Vector3d& p : points) {
+    const Eigen::Vector3d d = R.transpose() * p - centre;
+    sphere_r2 = std::max(sphere_r2, d.squaredNorm());
+    cyl_r2 = cyl_r2.cwiseMax(Eigen::Vector3d(d.y() * d.y() + d.z() * d.z(), d.x() * d.x() + d.z() * d.z(),
+                                             d.x() * d.x() + d.y() * d.y()));
+  }
+  model::Geometry sphere;
+  sphere.type = model::GeometryType::kSphere;
+  sphere.radius = std::max(std::sqrt(sphere_r2), kMinExtent / 2);
+  consider(sphere, R, 4.0 / 3.0 * std::numbers::pi * std::pow(sphere.radius, 3));
+
+  // A URDF cylinder runs along its z; turn z onto axis k of the frame.
+  const Eigen::Matrix3d z_to_axis[3] = {
+      Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitY()).toRotationMatrix(),
+      Eigen::AngleAxisd(-std::numbers::pi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix(),
+      Eigen::Matrix3d::Identity()};
+  for (int k = 0; k < 3; ++k) {
+    model::Geometry cylinder;
+    cylinder.type = model::GeometryType::kCylinder;
+    cylinder.radius = std::max(std::sqrt(cyl_r2(k)), kMinExtent / 2);
+    cylinder.length = extent(k);
+    consider(cylinder, R * z_to_axis[k], std::numbers::pi * cylinder.radius * cylinder.radius * cylinder.length);
+  }
+}
+
+std::string Format(double v) {
+  if (std::abs(v) < 5e-10) v = 0;  // no "-0" or 1e-17 noise in the output
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::string Format3(const Eigen::Vector3d& v) { return Format(v.x()) + " " + Format(v.y()) + " " + Format(v.z()); }
+
+Eigen::Vector3d ParseVector(const char* text, const Eigen::Vector3d& fallback) {
+  if (!text) return fallback;
+  std::istringstream in(text);
+  Eigen::Vector3d v;
+  if (!(in >> v.x() >> v.y() >> v.z())) return fallback;
+  return v;
+}
+
+XMLElement* EnsureFirstChild(XMLElement* parent, const char* name) {
+  if (XMLElement* e = parent->FirstChildElement(name)) return e;
+  XMLElement* e = parent->GetDocument()->NewElement(name);
+  parent->InsertFirstChild(e);
+  return e;
+}
+
+}  // namespace
+
+FittedPrimitive FitPrimitive(std::span<const Eigen::Vector3d> points) {
+  if (points.empty()) throw std::invalid_argument("FitPrimitive(): no points");
+  FittedPrimitive best;
+  best.volume = INFINITY;
+  TryFrame(points, Eigen::Matrix3d::Identity(), best);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : points) cov += (p - mean) * (p - mean).transpose();
+  Eigen::Matrix3d axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
+  if (axes.determinant() < 0) axes.col(0) = -axes.col(0);
+  if (axes.allFinite()) TryFrame(points, axes, best);
+  return best;
+}
+
+Result<std::string> SimplifyUrdf(const fs::path& input, const SimplifyOptions& options, Diagnostics& diagnostics,
+                                 SimplifyStats* stats_out) {
+  model::UrdfLoadOptions load;
+  load.package_path = options.package_path;
+  auto robot = model::LoadUrdfFile(input, load, diagnostics);
+  if (!robot.ok()) return robot.error();
+
+  tinyxml2::XMLDocument doc;
+  if (doc.LoadFile(input.c_str()) != tinyxml2::XML_SUCCESS) {
+    return InvalidInput(input.string() + ": cannot re-read the file");
+  }
+  XMLElement* root = doc.RootElement();
+  const model::ResourceResolver resolver(options.package_path);
+  std::map<std::pair<std::string, std::string>, FittedPrimitive> fitted;  // (file, scale) -> fit
+  SimplifyStats stats;
+  const std::string file = input.string();
+
+  for (XMLElement* link = root->FirstChildElement("link"); link; link = link->NextSiblingElement("link")) {
+    const std::string link_name = link->Attribute("name");
+    for (XMLElement* part = link->FirstChildElement(); part;) {
+      XMLElement* next = part->NextSiblingElement();
+      const std::string tag = part->Name();
+      XMLElement* geometry = (tag == "visual" || tag == "collision") ? part->FirstChildElement("geometry") : nullptr;
+      XMLElement* mesh = geometry ? geometry->FirstChildElement("mesh") : nullptr;
+      if (!mesh) {
+        part = next;
+        continue;
+      }
+      const std::string uri = mesh->Attribute("filename") ? mesh->Attribute("filename") : "";
+      const Eigen::Vector3d scale = ParseVector(mesh->Attribute("scale"), Eigen::Vector3d::Ones());
+      auto path = resolver.Resolve(uri, input.parent_path());
+      Result<ImportedScene> scene = path.ok() ? ImportMeshFile(*path) : Result<ImportedScene>(path.error());
+      const auto key = std::make_pair(path.ok() ? path->string() : uri, Format3(scale));
+      if (!fitted.count(key) && scene.ok()) {
+        std::vector<Eigen::Vector3d> points;
+        for (const ImportedMesh& m : scene->meshes) {
+          for (const Eigen::Vector3f& p : m.positions) points.push_back(p.cast<double>().cwiseProduct(scale));
+        }
+        fitted[key] = FitPrimitive(points);
+      }
+      if (!fitted.count(key)) {
+        diagnostics.Warning(file, mesh->GetLineNum(),
+                            "link '" + link_name + "': " + tag + " mesh '" + uri + "' left out: " +
+                                scene.error().message);
+        link->InsertAfterChild(part, doc.NewComment((" deimos simplify: " + tag + " mesh " + uri +
+                                                     " was not found and is left out ").c_str()));
+        link->DeleteChild(part);
+        ++stats.meshes_missing;
+        part = next;
+        continue;
+      }
+      const FittedPrimitive& fit = fitted[key];
+      XMLElement* origin = EnsureFirstChild(part, "origin");
+      const RigidTransform X_LG = MakeTransformRpy(ParseVector(origin->Attribute("xyz"), Eigen::Vector3d::Zero()),
+                                                   ParseVector(origin->Attribute("rpy"), Eigen::Vector3d::Zero()));
+      const RigidTransform X_LP = X_LG * fit.X_GP;
+      origin->SetAttribute("xyz", Format3(X_LP.translation()).c_str());
+      origin->SetAttribute("rpy", Format3(RpyFromRotation(X_LP.linear())).c_str());
+      XMLElement* shape = nullptr;
+      switch (fit.geometry.type) {
+        case model::GeometryType::kBox:
+          shape = doc.NewElement("box");
+          shape->SetAttribute("size", Format3(fit.geometry.box_size).c_str());
+          ++stats.boxes;
+          break;
+        case model::GeometryType::kCylinder:
+          shape = doc.NewElement("cylinder");
+          shape->SetAttribute("radius", Format(fit.geometry.radius).c_str());
+          shape->SetAttribute("length", Format(fit.geometry.length).c_str());
+          ++stats.cylinders;
+          break;
+        default:
+          shape = doc.NewElement("sphere");
+          shape->SetAttribute("radius", Format(fit.geometry.radius).c_str());
+          ++stats.spheres;
+          break;
+      }
+      geometry->InsertAfterChild(mesh, shape);
+      geometry->DeleteChild(mesh);
+      ++stats.meshes_replaced;
+      part = next;
+    }
+  }
+
+  // Textures belong to the meshes' UV maps; primitives keep only colours.
+  std::vector<XMLElement*> stack{root};
+  while (!stack.empty()) {
+    XMLElement* e = stack.back();
+    stack.pop_back();
+    if (std::string(e->Name()) == "material") {
+      while (XMLElement* t = e->FirstChildElement("texture")) {
+        e->DeleteChild(t);
+        ++stats.textures_removed;
+        if (!e->FirstChildElement("color")) {
+          e->InsertEndChild(doc.NewElement("color"))->ToElement()->SetAttribute("rgba", "0.7 0.7 0.7 1");
+        }
+      }
+    }
+    if (std::string(e->Name()) == "gazebo") continue;
+    for (XMLElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) stack.push_back(c);
+  }
+
+  std::string header = "\n  Generated by `deimos simplify` from " + input.filename().string() +
+                       ": every mesh replaced by its smallest enclosing box, cylinder or sphere;\n"
+                       "  joints, limits, mimics, inertials and everything else kept unchanged.\n";
+  if (!options.note.empty()) header += "  " + options.note + "\n";
+  tinyxml2::XMLNode* first = doc.FirstChild();
+  if (first && first->ToDeclaration()) {
+    doc.InsertAfterChild(first, doc.NewComment(header.c_str()));
+  } else {
+    doc.InsertFirstChild(doc.NewComment(header.c_str()));
+    doc.InsertFirstChild(doc.NewDeclaration());
+  }
+  tinyxml2::XMLPrinter printer;
+  doc.Print(&printer);
+  if (stats_out) *stats_out = stats;
+  return std::string(printer.CStr());
+}
+
+}  // namespace deimos::rig

@@ -1,0 +1,50 @@
+#pragma once
+/// @file
+/// `deimos simplify`: a URDF whose meshes are replaced by fitted primitives, everything else
+/// (kinematics, limits, mimic, inertials, materials, transmissions, gazebo blocks) kept as is.
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <span>
+#include <string>
+
+#include "deimos/common/diagnostics.h"
+#include "deimos/common/result.h"
+#include "deimos/common/transform.h"
+#include "deimos/model/robot_model.h"
+
+namespace deimos::rig {
+
+/// A primitive enclosing a point set: `geometry` (box, cylinder along its z, or sphere) placed
+/// at `X_GP` in the points' frame G.
+struct FittedPrimitive {
+  model::Geometry geometry;
+  RigidTransform X_GP = RigidTransform::Identity();
+  double volume = 0;  ///< m^3
+};
+
+/// The smallest-volume enclosing box, cylinder or sphere, tried in the points' own axes and in
+/// their principal axes. Never allocates beyond O(1).
+/// @throws std::invalid_argument if `points` is empty.
+FittedPrimitive FitPrimitive(std::span<const Eigen::Vector3d> points);
+
+struct SimplifyOptions {
+  std::vector<std::filesystem::path> package_path;
+  /// Written into the header comment (e.g. the licence of the source description).
+  std::string note;
+};
+
+struct SimplifyStats {
+  int meshes_replaced = 0;
+  int meshes_missing = 0;
+  int textures_removed = 0;
+  int boxes = 0, cylinders = 0, spheres = 0;
+};
+
+/// Reads `input`, validates it as a robot (the same loader as everywhere), replaces each mesh
+/// by FitPrimitive() of its (scaled) vertices and drops texture references, and returns the new
+/// URDF text. A missing mesh is a warning and its visual/collision is left out.
+Result<std::string> SimplifyUrdf(const std::filesystem::path& input, const SimplifyOptions& options,
+                                 Diagnostics& diagnostics, SimplifyStats* stats = nullptr);
+
+}  // namespace deimos::rig

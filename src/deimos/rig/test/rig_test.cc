@@ -1,0 +1,195 @@
+// Mesh import and `simplify`: fitted primitives enclose real meshes; the project's PR2 is
+// reproducible from the real one.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <numbers>
+#include <random>
+
+#include "deimos/common/test_robots.h"
+#include "deimos/common/testing.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/rig/mesh_import.h"
+#include "deimos/rig/simplify.h"
+
+namespace deimos::rig {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<Eigen::Vector3d> Transformed(std::vector<Eigen::Vector3d> pts, const RigidTransform& X) {
+  for (auto& p : pts) p = X * p;
+  return pts;
+}
+
+// True if every point lies inside the primitive (with tolerance `tol`, metres).
+bool Encloses(const FittedPrimitive& fit, const std::vector<Eigen::Vector3d>& pts, double tol) {
+  const RigidTransform X_PG = fit.X_GP.inverse();
+  for (const Eigen::Vector3d& p_G : pts) {
+    const Eigen::Vector3d p = X_PG * p_G;
+    switch (fit.geometry.type) {
+      case model::GeometryType::kBox:
+        if ((p.cwiseAbs() - fit.geometry.box_size / 2).maxCoeff() > tol) return false;
+        break;
+      case model::GeometryType::kCylinder:
+        if (p.head<2>().norm() > fit.geometry.radius + tol || std::abs(p.z()) > fit.geometry.length / 2 + tol) return false;
+        break;
+      case model::GeometryType::kSphere:
+        if (p.norm() > fit.geometry.radius + tol) return false;
+        break;
+      default:
+        return false;
+    }
+  }
+  return true;
+}
+
+TEST(FitPrimitiveTest, RecognisesBoxesCylindersAndSpheres) {
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const RigidTransform X = MakeTransformRpy({0.3, -0.2, 1.0}, {0.2, 0.5, -0.7});
+  std::vector<Eigen::Vector3d> box, cylinder, sphere;
+  for (double sx : {-1, 1}) for (double sy : {-1, 1}) for (double sz : {-1, 1}) box.emplace_back(0.4 * sx, 0.1 * sy, 0.05 * sz);
+  for (int i = 0; i < 400; ++i) {
+    const double a = 2 * std::numbers::pi * i / 400;
+    cylinder.emplace_back(0.05 * std::cos(a), 0.05 * std::sin(a), i % 2 ? 0.3 : -0.3);
+    Eigen::Vector3d s(u(rng), u(rng), u(rng));
+    sphere.push_back(0.2 * s.normalized());
+  }
+  FittedPrimitive b = FitPrimitive(Transformed(box, X));
+  EXPECT_EQ(b.geometry.type, model::GeometryType::kBox);
+  EXPECT_NEAR(b.volume, 0.8 * 0.2 * 0.1, 1e-9);
+  EXPECT_TRUE(Encloses(b, Transformed(box, X), 1e-9));
+  FittedPrimitive c = FitPrimitive(Transformed(cylinder, X));
+  EXPECT_EQ(c.geometry.type, model::GeometryType::kCylinder);
+  EXPECT_NEAR(c.geometry.radius, 0.05, 1e-3);
+  EXPECT_NEAR(c.geometry.length, 0.6, 1e-6);
+  EXPECT_TRUE(Encloses(c, Transformed(cylinder, X), 1e-9));
+  FittedPrimitive s = FitPrimitive(sphere);
+  EXPECT_EQ(s.geometry.type, model::GeometryType::kSphere);
+  EXPECT_NEAR(s.geometry.radius, 0.2, 1e-3);
+  EXPECT_THROW(FitPrimitive({}), std::invalid_argument);
+}
+
+TEST(MeshImportTest, ColladaUnitsApplyAndUpAxisIsIgnored) {
+  // A triangle 1000 mm along x, declared Y_UP: it must come out 1 m along x, not rotated.
+  const fs::path dir = deimos::testing::TempDir("collada");
+  std::ofstream(dir / "tri.dae") << R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="millimeter" meter="0.001"/><up_axis>Y_UP</up_axis></asset>
+  <library_geometries><geometry id="g"><mesh>
+    <source id="p"><float_array id="pa" count="9">0 0 0 1000 0 0 0 0 500</float_array>
+      <technique_common><accessor source="#pa" count="3" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+      </accessor></technique_common></source>
+    <vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+    <triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 2</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#g"/></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>)";
+  auto scene = ImportMeshFile(dir / "tri.dae");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_EQ(scene->vertex_count(), 3u);
+  Eigen::Vector3f hi = Eigen::Vector3f::Zero();
+  for (const auto& p : scene->meshes[0].positions) hi = hi.cwiseMax(p);
+  EXPECT_NEAR(hi.x(), 1.0f, 1e-6);
+  EXPECT_NEAR(hi.y(), 0.0f, 1e-6);
+  EXPECT_NEAR(hi.z(), 0.5f, 1e-6);
+}
+
+TEST(MeshImportTest, RealPr2ForearmDeclaresYUpButPointsAlongX) {
+  const fs::path mesh = deimos::testing::SharedDir() / "robots/pr2_description/meshes/forearm_v0/forearm.dae";
+  auto scene = ImportMeshFile(mesh);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9), hi = -lo;
+  for (const auto& m : scene->meshes) {
+    for (const auto& p : m.positions) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  }
+  const Eigen::Vector3f extent = hi - lo;
+  EXPECT_GT(extent.x(), 2 * extent.y());
+  EXPECT_GT(extent.x(), 2 * extent.z());
+  EXPECT_NEAR(extent.x(), 0.26, 0.03) << "the PR2 forearm mesh is about 26 cm long";
+}
+
+TEST(MeshImportTest, BadMeshGivesAClearError) {
+  const fs::path dir = deimos::testing::TempDir("badmesh");
+  std::ofstream(dir / "broken.stl") << "this is not an STL file";
+  auto scene = ImportMeshFile(dir / "broken.stl");
+  ASSERT_FALSE(scene.ok());
+  EXPECT_EQ(scene.error().message.rfind((dir / "broken.stl").string() + ": cannot read mesh: ", 0), 0u)
+      << scene.error().message;
+}
+
+TEST(SimplifyTest, EveryPrimitiveEnclosesItsMeshOnTheRealPr2) {
+  const fs::path shared = deimos::testing::SharedDir();
+  model::UrdfLoadOptions options;
+  options.package_path = {shared / "robots"};
+  Diagnostics d;
+  auto pr2 = model::LoadUrdfFile(shared / deimos::testing::kSharedRobots[0].path, options, d);
+  ASSERT_TRUE(pr2.ok()) << d.Format();
+  int checked = 0;
+  auto check = [&](const std::string& link, const model::Geometry& g) {
+    if (g.type != model::GeometryType::kMesh) return;
+    auto scene = ImportMeshFile(g.mesh_path);
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    std::vector<Eigen::Vector3d> pts;
+    for (const auto& m : scene->meshes) {
+      for (const auto& p : m.positions) pts.push_back(p.cast<double>().cwiseProduct(g.mesh_scale));
+    }
+    const FittedPrimitive fit = FitPrimitive(pts);
+    EXPECT_TRUE(Encloses(fit, pts, 1e-6)) << link;
+    ++checked;
+  };
+  for (const model::Link& link : (*pr2)->links()) {
+    for (const model::Visual& v : link.visuals) check(link.name, v.geometry);
+    for (const model::Collision& c : link.collisions) check(link.name, c.geometry);
+  }
+  EXPECT_EQ(checked, 83);
+}
+
+TEST(SimplifyTest, CommittedPr2IsWhatSimplifyProduces) {
+  const fs::path shared = deimos::testing::SharedDir();
+  const fs::path committed = deimos::testing::SourceDir() / "robots/pr2/pr2.urdf";
+  std::ifstream in(committed);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string want = text.str();
+  // The note line is the one extra header line scripts/make-robots passes.
+  const std::string marker = "kept unchanged.\n  ";
+  const size_t note_at = want.find(marker);
+  ASSERT_NE(note_at, std::string::npos);
+  SimplifyOptions options;
+  options.package_path = {shared / "robots"};
+  options.note = want.substr(note_at + marker.size(), want.find('\n', note_at + marker.size()) - note_at - marker.size());
+  Diagnostics d;
+  SimplifyStats stats;
+  auto got = SimplifyUrdf(shared / deimos::testing::kSharedRobots[0].path, options, d, &stats);
+  ASSERT_TRUE(got.ok()) << d.Format();
+  EXPECT_EQ(stats.meshes_missing, 0);
+  EXPECT_EQ(stats.meshes_replaced, 83);
+  EXPECT_TRUE(*got == want) << "robots/pr2/pr2.urdf is stale: run scripts/make-robots";
+  EXPECT_EQ(want.find("package://"), std::string::npos);
+}
+
+TEST(SimplifyTest, MissingMeshIsLeftOutWithAWarning) {
+  const fs::path dir = deimos::testing::TempDir("simplify");
+  std::ofstream(dir / "r.urdf") << "<robot name=\"r\">\n  <link name=\"a\">\n    <visual><geometry><mesh filename=\"gone.stl\"/>"
+                                   "</geometry></visual>\n    <visual><geometry><box size=\"1 1 1\"/></geometry></visual>\n"
+                                   "  </link>\n</robot>\n";
+  Diagnostics d;
+  SimplifyStats stats;
+  auto out = SimplifyUrdf(dir / "r.urdf", {}, d, &stats);
+  ASSERT_TRUE(out.ok());
+  EXPECT_EQ(stats.meshes_missing, 1);
+  EXPECT_NE(out->find("<box size=\"1 1 1\"/>"), std::string::npos);
+  EXPECT_EQ(out->find("<mesh"), std::string::npos);
+  Diagnostics reload;
+  EXPECT_TRUE(model::LoadUrdfString(*out, dir / "out.urdf", {}, reload).ok()) << reload.Format();
+}
+
+}  // namespace
+}  // namespace deimos::rig
