@@ -3,4 +3,4 @@ deimos_add_library(kinematics
   DEPS deimos::model ${orocos_kdl_LIBRARIES})
 target_include_directories(deimos_kinematics SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS})
 
-deimos_add_test(kinematics_test DEPS deimos::kinematics)
+deimos_add_test(kinematics_test DEPS deimos::kinematics deimos::testing_alloc)

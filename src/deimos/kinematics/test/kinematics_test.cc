@@ -8,6 +8,7 @@
 
 #include "deimos/common/test_robots.h"
 #include "deimos/common/testing.h"
+#include "deimos/common/testing_alloc.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/kinematics/kdl_tree.h"
 #include "deimos/model/urdf_loader.h"
@@ -98,6 +99,21 @@ TEST(ForwardKinematicsTest, HandDerivedPoses) {
   EXPECT_TRUE(pd.X_WL(*panda->FindLink("panda_link8")).translation().isApprox(Eigen::Vector3d(0.088, 0, 0.926), 1e-12));
   EXPECT_TRUE(pd.X_WL(*panda->FindLink("panda_link7")).translation().isApprox(Eigen::Vector3d(0.088, 0, 1.033), 1e-12));
   EXPECT_NEAR((pd.X_WL(*panda->FindLink("panda_link8")).linear() * Eigen::Vector3d::UnitZ()).z(), -1.0, 1e-12);
+}
+
+TEST(ForwardKinematicsTest, DoesNotAllocate) {
+  auto tiago = LoadShared(deimos::testing::kSharedRobots[5].path);
+  ASSERT_NE(tiago, nullptr);
+  KinematicsData data(*tiago);
+  std::mt19937_64 rng(5);
+  const std::vector<double> q = RandomQ(*tiago, rng);
+  const RigidTransform X_WR = MakeTransformRpy({1, 0, 0}, {0, 0, 0.5});
+  const std::size_t before = deimos::testing::AllocationCount();
+  for (int i = 0; i < 100; ++i) ForwardKinematics(*tiago, data, q, X_WR);
+  EXPECT_EQ(deimos::testing::AllocationCount(), before);
+  // The counter itself works: a vector allocates.
+  std::vector<double> v(10);
+  EXPECT_GT(deimos::testing::AllocationCount(), before);
 }
 
 TEST(ForwardKinematicsTest, MimicJointsFollowTheirLeader) {
