@@ -144,4 +144,34 @@ TEST(CliTest, BenchModelPrintsOneJsonObjectPerRobot) {
   EXPECT_EQ(count, 7);
 }
 
+TEST(CliTest, BenchIkPrintsTheDocumentedFields) {
+  CliRun r = Deimos("bench ik --json --targets 30 --seconds 2 --chain ur5 --chain kinova --solver deimos --solver kdl "
+                    "--shared " + deimos::testing::SharedDir().string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  int random = 0, stream = 0;
+  while (std::getline(lines, line)) {
+    const json j = json::parse(line);
+    for (const char* field : {"area", "chain", "solver", "test", "samples", "success_pct", "mean_us", "median_us", "p99_us"}) {
+      EXPECT_TRUE(j.contains(field)) << field << " in " << line;
+    }
+    EXPECT_EQ(j["area"], "ik");
+    EXPECT_TRUE(j["solver"] == "deimos" || j["solver"] == "kdl");
+    if (j["test"] == "random") {
+      ++random;
+      EXPECT_EQ(j["samples"], 30);
+    } else {
+      ++stream;
+      EXPECT_EQ(j["samples"], 180);
+      EXPECT_TRUE(j.contains("max_jump_rad") && j.contains("jumps_over_0_2"));
+    }
+    if (j["solver"] == "deimos") {
+      EXPECT_EQ(j["success_pct"], 100.0) << line;
+    }
+  }
+  EXPECT_EQ(random, 4);
+  EXPECT_EQ(stream, 4);
+}
+
 }  // namespace

@@ -21,4 +21,23 @@ inline constexpr std::array<SharedRobot, 7> kSharedRobots{{
     {"iai_kitchen", "worlds/iai_kitchen/urdf/IAI_kitchen.urdf"},
 }};
 
+/// The arm chains the IK tests and `deimos bench ik` solve.
+struct SharedChain {
+  const char* name;
+  int robot;  ///< index into kSharedRobots
+  const char* root;
+  const char* tip;
+};
+
+inline constexpr std::array<SharedChain, 8> kSharedChains{{
+    {"pr2_right", 0, "torso_lift_link", "r_wrist_roll_link"},
+    {"pr2_left", 0, "torso_lift_link", "l_wrist_roll_link"},
+    {"panda", 1, "panda_link0", "panda_link8"},
+    {"ur5", 2, "base_link", "ee_link"},
+    {"baxter_right", 3, "torso", "right_gripper"},
+    {"kinova", 4, "j2s6s200_link_base", "j2s6s200_end_effector"},
+    {"tiago_left", 5, "torso_lift_link", "arm_left_tool_link"},
+    {"tiago_right", 5, "torso_lift_link", "arm_right_tool_link"},
+}};
+
 }  // namespace deimos::testing

@@ -1,0 +1,47 @@
+#pragma once
+/// @file
+/// What the `deimos bench` areas share.
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+
+namespace deimos::app {
+
+struct BenchArgs {
+  std::string area;
+  bool json = false;
+  std::filesystem::path shared;
+  int repeat = 0;      ///< 0: the area's default
+  int targets = 0;     ///< ik: random targets per chain (0: 10,000)
+  double seconds = 0;  ///< ik: length of the stream test (0: 60 s)
+  std::vector<std::string> only;     ///< ik: restrict to these chains
+  std::vector<std::string> solvers;  ///< ik: restrict to these solvers
+};
+
+using BenchClock = std::chrono::steady_clock;
+
+inline double Seconds(BenchClock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+/// The p-quantile (0..1) of `v` (sorted copy, nearest rank).
+inline double Quantile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
+  return v[i];
+}
+
+inline double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / static_cast<double>(v.size());
+}
+
+int BenchModel(const BenchArgs& args, const std::filesystem::path& shared);
+int BenchIk(const BenchArgs& args, const std::filesystem::path& shared);
+
+}  // namespace deimos::app

@@ -1,0 +1,218 @@
+// deimos bench ik: our solver beside KDL's NR_JL (the 2020 reference) on the same targets.
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <numbers>
+
+#include "bench_common.h"
+#include "deimos/common/random.h"
+#include "deimos/common/test_robots.h"
+#include "deimos/kinematics/ik.h"
+#include "deimos/model/urdf_loader.h"
+
+namespace deimos::app {
+
+namespace fs = std::filesystem;
+using kinematics::IkOptions;
+using kinematics::IkSolver;
+using kinematics::KinematicChain;
+
+namespace {
+
+constexpr double kTolerance = 1e-5;  // m and rad, as the issue defines success
+constexpr double kJump = 0.2;        // rad: a jump a person feels
+constexpr double kRate = 90.0;       // Hz
+// Stream motion: each joint swings over 80 % of its range (continuous joints +-2 rad) at
+// 0.03-0.12 Hz. With this path KDL NR_JL solves 87-90 % of the PR2's stream frames, close to
+// the 91.6 % measured for the reference in issue 3, so the two are comparably hard.
+constexpr double kAmplitude = 0.4;
+
+struct Stats {
+  std::string chain, solver, test;
+  int samples = 0, successes = 0;
+  std::vector<double> times_us;
+  double max_jump = 0;
+  int jumps = 0;
+};
+
+bool WithinLimits(const KinematicChain& c, std::span<const double> q) {
+  for (int i = 0; i < c.num_dofs(); ++i) {
+    const kinematics::ChainDof& d = c.dofs()[i];
+    if (d.bounded && (q[i] < d.lower || q[i] > d.upper)) return false;
+  }
+  return true;
+}
+
+// Success as the issue defines it, checked independently of the solver's own claim.
+bool Success(const KinematicChain& c, std::span<const double> q, const RigidTransform& goal) {
+  RigidTransform X;
+  c.ForwardKinematics(q, X);
+  double p, r;
+  kinematics::PoseError(goal, X, p, r);
+  return WithinLimits(c, q) && p <= kTolerance && r <= kTolerance;
+}
+
+std::vector<double> RandomQ(const KinematicChain& c, SplitMix64& rng) {
+  std::vector<double> q(c.num_dofs());
+  for (int i = 0; i < c.num_dofs(); ++i) {
+    const kinematics::ChainDof& d = c.dofs()[i];
+    q[i] = d.bounded ? rng.Uniform(d.lower, d.upper) : rng.Uniform(-std::numbers::pi, std::numbers::pi);
+  }
+  return q;
+}
+
+std::vector<double> MidLimits(const KinematicChain& c) {
+  std::vector<double> q(c.num_dofs(), 0.0);
+  for (int i = 0; i < c.num_dofs(); ++i) {
+    if (c.dofs()[i].bounded) q[i] = 0.5 * (c.dofs()[i].lower + c.dofs()[i].upper);
+  }
+  return q;
+}
+
+Stats RandomTargets(const KinematicChain& c, const IkSolver& solver, int count, const std::string& name) {
+  Stats s;
+  s.chain = name;
+  s.solver = solver.name();
+  s.test = "random";
+  auto data = solver.MakeData();
+  SplitMix64 rng(2024);
+  const std::vector<double> seed = MidLimits(c);
+  IkOptions options;  // 5 ms budget, 1e-5 tolerances
+  for (int t = 0; t < count; ++t) {
+    const std::vector<double> q_true = RandomQ(c, rng);
+    RigidTransform goal;
+    c.ForwardKinematics(q_true, goal);
+    options.random_seed = static_cast<std::uint64_t>(t) + 1;
+    const auto result = solver.Solve(*data, goal, seed, options);
+    s.times_us.push_back(result.time * 1e6);
+    ++s.samples;
+    s.successes += Success(c, data->q(), goal);
+  }
+  return s;
+}
+
+// 60 s of smooth random joint motion (sinusoids reaching close to the limits), target = FK of
+// each 90 Hz sample, seed = the previous solution.
+Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, const std::string& name) {
+  Stats s;
+  s.chain = name;
+  s.solver = solver.name();
+  s.test = "stream";
+  const int n = c.num_dofs();
+  SplitMix64 rng(77);
+  std::vector<double> mid(n), amp(n), freq(n), phase(n);
+  for (int i = 0; i < n; ++i) {
+    const kinematics::ChainDof& d = c.dofs()[i];
+    mid[i] = d.bounded ? 0.5 * (d.lower + d.upper) : 0.0;
+    amp[i] = d.bounded ? kAmplitude * (d.upper - d.lower) : 2.0;
+    freq[i] = rng.Uniform(0.03, 0.12);
+    phase[i] = rng.Uniform(0, 2 * std::numbers::pi);
+  }
+  auto sample = [&](double t, std::vector<double>& q) {
+    for (int i = 0; i < n; ++i) q[i] = mid[i] + amp[i] * std::sin(2 * std::numbers::pi * freq[i] * t + phase[i]);
+  };
+  auto data = solver.MakeData();
+  std::vector<double> q_true(n), previous(n);
+  sample(0, previous);
+  IkOptions options;
+  options.teleoperation = true;
+  const int frames = static_cast<int>(seconds * kRate);
+  for (int f = 1; f <= frames; ++f) {
+    sample(f / kRate, q_true);
+    RigidTransform goal;
+    c.ForwardKinematics(q_true, goal);
+    const auto result = solver.Solve(*data, goal, previous, options);
+    s.times_us.push_back(result.time * 1e6);
+    ++s.samples;
+    s.successes += Success(c, data->q(), goal);
+    double jump = 0;
+    for (int i = 0; i < n; ++i) jump = std::max(jump, std::abs(kinematics::DofDifference(c.dofs()[i], data->q()[i], previous[i])));
+    s.max_jump = std::max(s.max_jump, jump);
+    s.jumps += jump > kJump;
+    std::copy(data->q().begin(), data->q().end(), previous.begin());
+  }
+  return s;
+}
+
+void Print(const Stats& s, bool json) {
+  const double pct = 100.0 * s.successes / std::max(1, s.samples);
+  if (json) {
+    Json j{{"area", "ik"},
+           {"chain", s.chain},
+           {"solver", s.solver},
+           {"test", s.test},
+           {"samples", s.samples},
+           {"success_pct", pct},
+           {"mean_us", Mean(s.times_us)},
+           {"median_us", Quantile(s.times_us, 0.5)},
+           {"p99_us", Quantile(s.times_us, 0.99)}};
+    if (s.test == "stream") {
+      j["max_jump_rad"] = s.max_jump;
+      j["jumps_over_0_2"] = s.jumps;
+    }
+    std::cout << j.dump() << std::endl;
+    return;
+  }
+  std::cout << std::left << std::setw(13) << s.chain << std::setw(14) << s.solver << std::setw(8) << s.test
+            << std::right << std::fixed << std::setprecision(2) << std::setw(9) << pct << std::setprecision(1)
+            << std::setw(10) << Mean(s.times_us) << std::setw(10) << Quantile(s.times_us, 0.5) << std::setw(10)
+            << Quantile(s.times_us, 0.99);
+  if (s.test == "stream") std::cout << std::setprecision(3) << std::setw(10) << s.max_jump << std::setw(7) << s.jumps;
+  std::cout << std::defaultfloat << std::endl;
+}
+
+}  // namespace
+
+int BenchIk(const BenchArgs& args, const fs::path& shared) {
+  const int targets = args.targets > 0 ? args.targets : 10000;
+  const double seconds = args.seconds > 0 ? args.seconds : 60.0;
+  if (!args.json) {
+    std::cout << "deimos bench ik: " << targets << " random reachable targets per chain (seed at mid-limits), and a "
+              << seconds << " s stream at 90 Hz (seed = previous solution)\n"
+              << "success = within limits, position and rotation error <= 1e-5; budget 5 ms; times in us; "
+                 "jump = largest joint change between frames, rad\n\n"
+              << std::left << std::setw(13) << "chain" << std::setw(14) << "solver" << std::setw(8) << "test"
+              << std::right << std::setw(9) << "success%" << std::setw(10) << "mean" << std::setw(10) << "median"
+              << std::setw(10) << "p99" << std::setw(10) << "max jump" << std::setw(7) << ">0.2" << std::endl;
+  }
+  std::map<int, std::shared_ptr<const model::RobotModel>> robots;
+  int failures = 0;
+  for (const testing::SharedChain& sc : testing::kSharedChains) {
+    if (!args.only.empty() && std::find(args.only.begin(), args.only.end(), sc.name) == args.only.end()) continue;
+    if (!robots.count(sc.robot)) {
+      model::UrdfLoadOptions options;
+      options.package_path = {shared / "robots"};
+      options.resolve_resources = false;
+      Diagnostics d;
+      auto r = model::LoadUrdfFile(shared / testing::kSharedRobots[sc.robot].path, options, d);
+      if (!r.ok()) {
+        std::cerr << d.Format();
+        ++failures;
+        continue;
+      }
+      robots[sc.robot] = *r;
+    }
+    auto chain = KinematicChain::Create(robots[sc.robot], sc.root, sc.tip);
+    if (!chain.ok()) {
+      std::cerr << "deimos bench ik: " << chain.error().message << "\n";
+      ++failures;
+      continue;
+    }
+    for (const std::string& name : kinematics::IkSolverNames()) {
+      if (!args.solvers.empty() && std::find(args.solvers.begin(), args.solvers.end(), name) == args.solvers.end()) {
+        continue;
+      }
+      auto solver = kinematics::MakeIkSolver(name, *chain);
+      if (!solver.ok()) {
+        std::cerr << "deimos bench ik: " << solver.error().message << "\n";
+        continue;
+      }
+      Print(RandomTargets(**chain, **solver, targets, sc.name), args.json);
+      if (name != "kdl-restarts") Print(Stream(**chain, **solver, seconds, sc.name), args.json);
+    }
+  }
+  return failures ? 1 : 0;
+}
+
+}  // namespace deimos::app
