@@ -47,6 +47,8 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--targets", args->targets, "ik: random targets per chain (default 10000)");
   cmd->add_option("--seconds", args->seconds, "ik: length of the 90 Hz stream test, s (default 60)");
   cmd->add_option("--chain", args->only, "ik: only these chains (repeatable)");
+  cmd->add_option("--trace", args->trace, "ik: write every stream frame to this CSV file (chain, solver, frame, "
+                                           "converged, jump, then q and the true q)");
   cmd->add_option("--solver", args->solvers, "ik: only these solvers (repeatable: deimos, kdl, kdl-restarts)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }

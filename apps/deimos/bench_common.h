@@ -21,6 +21,7 @@ struct BenchArgs {
   double seconds = 0;  ///< ik: length of the stream test (0: 60 s)
   std::vector<std::string> only;     ///< ik: restrict to these chains
   std::vector<std::string> solvers;  ///< ik: restrict to these solvers
+  std::filesystem::path trace;       ///< ik: write every stream frame here (CSV)
 };
 
 using BenchClock = std::chrono::steady_clock;

@@ -1,5 +1,6 @@
 // deimos bench ik: our solver beside KDL's NR_JL (the 2020 reference) on the same targets.
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -94,7 +95,8 @@ Stats RandomTargets(const KinematicChain& c, const IkSolver& solver, int count, 
 
 // 60 s of smooth random joint motion (sinusoids reaching close to the limits), target = FK of
 // each 90 Hz sample, seed = the previous solution.
-Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, const std::string& name) {
+Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, const std::string& name,
+             std::ostream* trace) {
   Stats s;
   s.chain = name;
   s.solver = solver.name();
@@ -129,6 +131,13 @@ Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, co
     double jump = 0;
     for (int i = 0; i < n; ++i) jump = std::max(jump, std::abs(kinematics::DofDifference(c.dofs()[i], data->q()[i], previous[i])));
     s.max_jump = std::max(s.max_jump, jump);
+    if (trace) {
+      *trace << name << "," << solver.name() << "," << f << "," << (result.status == kinematics::IkStatus::kConverged)
+             << "," << jump;
+      for (int i = 0; i < n; ++i) *trace << "," << data->q()[i];
+      for (int i = 0; i < n; ++i) *trace << "," << q_true[i];
+      *trace << "\n";
+    }
     s.jumps += jump > kJump;
     std::copy(data->q().begin(), data->q().end(), previous.begin());
   }
@@ -178,6 +187,14 @@ int BenchIk(const BenchArgs& args, const fs::path& shared) {
   }
   std::map<int, std::shared_ptr<const model::RobotModel>> robots;
   int failures = 0;
+  std::ofstream trace;
+  if (!args.trace.empty()) {
+    trace.open(args.trace);
+    if (!trace) {
+      std::cerr << "deimos bench ik: cannot write " << args.trace.string() << "\n";
+      return 1;
+    }
+  }
   for (const testing::SharedChain& sc : testing::kSharedChains) {
     if (!args.only.empty() && std::find(args.only.begin(), args.only.end(), sc.name) == args.only.end()) continue;
     if (!robots.count(sc.robot)) {
@@ -209,7 +226,7 @@ int BenchIk(const BenchArgs& args, const fs::path& shared) {
         continue;
       }
       Print(RandomTargets(**chain, **solver, targets, sc.name), args.json);
-      if (name != "kdl-restarts") Print(Stream(**chain, **solver, seconds, sc.name), args.json);
+      if (name != "kdl-restarts") Print(Stream(**chain, **solver, seconds, sc.name, trace.is_open() ? &trace : nullptr), args.json);
     }
   }
   return failures ? 1 : 0;
