@@ -63,14 +63,6 @@ std::vector<double> RandomQ(const KinematicChain& c, SplitMix64& rng) {
   return q;
 }
 
-std::vector<double> MidLimits(const KinematicChain& c) {
-  std::vector<double> q(c.num_dofs(), 0.0);
-  for (int i = 0; i < c.num_dofs(); ++i) {
-    if (c.dofs()[i].bounded) q[i] = 0.5 * (c.dofs()[i].lower + c.dofs()[i].upper);
-  }
-  return q;
-}
-
 Stats RandomTargets(const KinematicChain& c, const IkSolver& solver, int count, const std::string& name) {
   Stats s;
   s.chain = name;
@@ -78,7 +70,7 @@ Stats RandomTargets(const KinematicChain& c, const IkSolver& solver, int count, 
   s.test = "random";
   auto data = solver.MakeData();
   SplitMix64 rng(2024);
-  const std::vector<double> seed = MidLimits(c);
+  const std::vector<double> seed = c.MidLimits();
   IkOptions options;  // 5 ms budget, 1e-5 tolerances
   for (int t = 0; t < count; ++t) {
     const std::vector<double> q_true = RandomQ(c, rng);

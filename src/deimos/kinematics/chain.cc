@@ -125,6 +125,14 @@ void KinematicChain::ForwardKinematics(std::span<const double> q, RigidTransform
   }
 }
 
+std::vector<double> KinematicChain::MidLimits() const {
+  std::vector<double> q(dofs_.size(), 0.0);
+  for (size_t i = 0; i < dofs_.size(); ++i) {
+    if (dofs_[i].bounded) q[i] = 0.5 * (dofs_[i].lower + dofs_[i].upper);
+  }
+  return q;
+}
+
 void KinematicChain::FromModel(std::span<const double> q_model, std::span<double> q_chain) const {
   for (int i = 0; i < num_dofs(); ++i) q_chain[i] = q_model[dofs_[i].model_dof];
 }

@@ -61,6 +61,9 @@ class KinematicChain {
   /// `J` non-null also the geometric Jacobian. Never allocates.
   void ForwardKinematics(std::span<const double> q, RigidTransform& X_RT, ChainJacobian* J = nullptr) const;
 
+  /// Every bounded DOF at the middle of its limits, continuous DOFs at 0 (allocates).
+  std::vector<double> MidLimits() const;
+
   /// The chain configuration read from / written into a model configuration.
   void FromModel(std::span<const double> q_model, std::span<double> q_chain) const;
   void ToModel(std::span<const double> q_chain, std::span<double> q_model) const;

@@ -45,14 +45,6 @@ std::vector<double> RandomQ(const KinematicChain& c, SplitMix64& rng, double con
   return q;
 }
 
-std::vector<double> MidLimits(const KinematicChain& c) {
-  std::vector<double> q(c.num_dofs(), 0.0);
-  for (int i = 0; i < c.num_dofs(); ++i) {
-    if (c.dofs()[i].bounded) q[i] = 0.5 * (c.dofs()[i].lower + c.dofs()[i].upper);
-  }
-  return q;
-}
-
 void ExpectWithinLimits(const KinematicChain& c, std::span<const double> q) {
   for (int i = 0; i < c.num_dofs(); ++i) {
     const ChainDof& d = c.dofs()[i];
@@ -167,7 +159,7 @@ TEST_P(IkEveryChain, SolvesRandomReachableTargetsWithinLimits) {
   auto solver = Solver("deimos", chain);
   auto data = solver->MakeData();
   SplitMix64 rng(11);
-  const std::vector<double> seed = MidLimits(*chain);
+  const std::vector<double> seed = chain->MidLimits();
   IkOptions options = Deterministic();
   int converged = 0;
   const int kTargets = 200;
@@ -200,7 +192,7 @@ TEST(IkTest, ContinuousJointsOutsidePlusMinusPi) {
     std::vector<double> q_goal = RandomQ(*chain, rng, 9.0);  // continuous joints over +-9 rad
     RigidTransform goal;
     chain->ForwardKinematics(q_goal, goal);
-    std::vector<double> seed = MidLimits(*chain);
+    std::vector<double> seed = chain->MidLimits();
     for (int i = 0; i < chain->num_dofs(); ++i) {
       if (!chain->dofs()[i].bounded) seed[i] = (t % 2 ? 7.0 : -8.0);
     }
@@ -215,8 +207,8 @@ TEST(IkTest, ContinuousJointsOutsidePlusMinusPi) {
   auto kdl = Solver("kdl", chain);
   auto kdl_data = kdl->MakeData();
   RigidTransform goal;
-  chain->ForwardKinematics(MidLimits(*chain), goal);
-  kdl->Solve(*kdl_data, goal, MidLimits(*chain));
+  chain->ForwardKinematics(chain->MidLimits(), goal);
+  kdl->Solve(*kdl_data, goal, chain->MidLimits());
   ExpectWithinLimits(*chain, kdl_data->q());
 }
 
@@ -225,7 +217,7 @@ TEST(IkTest, UnreachableGoalGivesBestEffortCloserThanTheSeed) {
     auto chain = Chain(deimos::testing::kSharedChains[c]);
     auto solver = Solver("deimos", chain);
     auto data = solver->MakeData();
-    const std::vector<double> seed = MidLimits(*chain);
+    const std::vector<double> seed = chain->MidLimits();
     RigidTransform goal = RigidTransform::Identity();
     goal.translation() = Eigen::Vector3d(2.5, -1.0, 0.5);  // metres beyond any of these arms
     IkOptions options = Deterministic();
@@ -254,12 +246,12 @@ TEST(IkTest, BadInputGivesClearErrors) {
   RigidTransform nan_goal = goal;
   nan_goal.translation().x() = std::nan("");
   try {
-    solver->Solve(*data, nan_goal, MidLimits(*chain));
+    solver->Solve(*data, nan_goal, chain->MidLimits());
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "IkSolver::Solve(): the goal pose is not finite");
   }
-  std::vector<double> nan_seed = MidLimits(*chain);
+  std::vector<double> nan_seed = chain->MidLimits();
   nan_seed[2] = INFINITY;
   try {
     solver->Solve(*data, goal, nan_seed);
@@ -268,7 +260,7 @@ TEST(IkTest, BadInputGivesClearErrors) {
     EXPECT_STREQ(e.what(), "IkSolver::Solve(): q_seed[2] (r_upper_arm_roll_joint) is not finite");
   }
   auto kdl = Solver("kdl", chain);
-  EXPECT_THROW(kdl->Solve(*data, goal, MidLimits(*chain)), std::invalid_argument);
+  EXPECT_THROW(kdl->Solve(*data, goal, chain->MidLimits()), std::invalid_argument);
 }
 
 TEST(IkTest, PositionOnlyGoals) {
@@ -282,7 +274,7 @@ TEST(IkTest, PositionOnlyGoals) {
     RigidTransform goal;
     chain->ForwardKinematics(RandomQ(*chain, rng), goal);
     goal.linear() = RotationFromRpy(1, 2, 3);  // ignored
-    const IkResult r = solver->Solve(*data, goal, MidLimits(*chain), options);
+    const IkResult r = solver->Solve(*data, goal, chain->MidLimits(), options);
     ASSERT_EQ(r.status, IkStatus::kConverged);
     EXPECT_LE(Residual(*chain, data->q(), goal).first, 1e-5);
   }
@@ -293,19 +285,19 @@ TEST(IkTest, RestPostureIsPreferredInTheNullSpace) {
   auto solver = Solver("deimos", chain);
   auto data = solver->MakeData();
   SplitMix64 rng(8);
-  std::vector<double> rest = MidLimits(*chain);
+  std::vector<double> rest = chain->MidLimits();
   rest[2] = -1.5;  // upper arm roll: elbow out
   int closer = 0;
   for (int t = 0; t < 30; ++t) {
     RigidTransform goal;
     chain->ForwardKinematics(RandomQ(*chain, rng), goal);
     IkOptions plain = Deterministic();
-    ASSERT_EQ(solver->Solve(*data, goal, MidLimits(*chain), plain).status, IkStatus::kConverged);
+    ASSERT_EQ(solver->Solve(*data, goal, chain->MidLimits(), plain).status, IkStatus::kConverged);
     double d_plain = 0, d_rest = 0;
     for (int i = 0; i < 7; ++i) d_plain += std::pow(DofDifference(chain->dofs()[i], data->q()[i], rest[i]), 2);
     IkOptions with_rest = plain;
     with_rest.rest_posture = rest;
-    ASSERT_EQ(solver->Solve(*data, goal, MidLimits(*chain), with_rest).status, IkStatus::kConverged);
+    ASSERT_EQ(solver->Solve(*data, goal, chain->MidLimits(), with_rest).status, IkStatus::kConverged);
     for (int i = 0; i < 7; ++i) d_rest += std::pow(DofDifference(chain->dofs()[i], data->q()[i], rest[i]), 2);
     closer += d_rest < d_plain - 1e-9;
   }
@@ -320,7 +312,7 @@ TEST(IkTest, MaxJointStepIsRespected) {
   IkOptions options = Deterministic();
   options.max_joint_step = 0.1;
   options.max_attempts = 5;
-  const std::vector<double> seed = MidLimits(*chain);
+  const std::vector<double> seed = chain->MidLimits();
   for (int t = 0; t < 20; ++t) {
     RigidTransform goal;
     chain->ForwardKinematics(RandomQ(*chain, rng), goal);
@@ -387,7 +379,7 @@ TEST(IkTest, SolvesDoNotAllocate) {
   SplitMix64 rng(6);
   std::vector<RigidTransform> goals(20);
   for (auto& g : goals) chain->ForwardKinematics(RandomQ(*chain, rng), g);
-  const std::vector<double> seed = MidLimits(*chain);
+  const std::vector<double> seed = chain->MidLimits();
   IkOptions options = Deterministic();
   IkOptions tracking = options;
   tracking.teleoperation = true;
@@ -413,7 +405,7 @@ TEST(IkTest, DeterministicAndThreadSafe) {
     for (size_t t = 0; t < goals.size(); ++t) {
       IkOptions o = Deterministic();
       o.random_seed = t + 1;
-      solver->Solve(*data, goals[t], MidLimits(*chain), o);
+      solver->Solve(*data, goals[t], chain->MidLimits(), o);
       out.emplace_back(data->q().begin(), data->q().end());
     }
   };
@@ -438,7 +430,7 @@ TEST(IkTest, KdlBaselineBehavesAsTheReference) {
   for (int t = 0; t < 300; ++t) {
     RigidTransform goal;
     chain->ForwardKinematics(RandomQ(*chain, rng), goal);
-    const IkResult r = kdl->Solve(*data, goal, MidLimits(*chain));
+    const IkResult r = kdl->Solve(*data, goal, chain->MidLimits());
     ExpectWithinLimits(*chain, data->q());
     for (int i = 0; i < chain->num_dofs(); ++i) {
       if (!chain->dofs()[i].bounded) {
