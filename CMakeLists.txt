@@ -42,6 +42,7 @@ endif()
 
 find_package(orocos_kdl REQUIRED)
 find_package(assimp REQUIRED)
+find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 

@@ -51,5 +51,6 @@ struct ExitCode {
 void AddInspectCommand(CLI::App& app);
 void AddSimplifyCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
+void AddExportCommand(CLI::App& app);
 
 }  // namespace deimos::app

@@ -1,6 +1,7 @@
 deimos_add_library(rig
-  SOURCES mesh_import.cc simplify.cc
+  SOURCES mesh_import.cc simplify.cc tessellate.cc gltf_export.cc
   DEPS deimos::model
-  PRIVATE_DEPS assimp::assimp tinyxml2::tinyxml2)
+  PRIVATE_DEPS deimos::kinematics assimp::assimp tinyxml2::tinyxml2 TinyGLTF::TinyGLTF)
 
 deimos_add_test(rig_test DEPS deimos::rig deimos::kinematics)
+deimos_add_test(gltf_export_test DEPS deimos::rig deimos::kinematics TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)

@@ -5,6 +5,8 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <cctype>
+
 namespace deimos::rig {
 
 size_t ImportedScene::vertex_count() const {
@@ -28,6 +30,7 @@ void Collect(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent
     for (unsigned v = 0; v < m.mNumVertices; ++v) {
       const aiVector3D p = global * m.mVertices[v];
       mesh.positions.emplace_back(p.x, p.y, p.z);
+      if (m.mTextureCoords[0]) mesh.uvs.emplace_back(m.mTextureCoords[0][v].x, m.mTextureCoords[0][v].y);
       if (m.mNormals) {
         aiVector3D n = normal_matrix * m.mNormals[v];
         n.Normalize();
@@ -60,9 +63,25 @@ Result<ImportedScene> ImportMeshFile(const std::filesystem::path& path) {
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
     ImportedMaterial material;
     aiColor4D c;
-    if (scene->mMaterials[i]->Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS) material.base_color = {c.r, c.g, c.b, c.a};
+    const aiMaterial& m = *scene->mMaterials[i];
+    if (m.Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS) material.base_color = {c.r, c.g, c.b, c.a};
+    float opacity = 1.0f;
+    if (m.Get(AI_MATKEY_OPACITY, opacity) == AI_SUCCESS) material.base_color.w() *= opacity;
+    aiString texture;
+    if (m.GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS && texture.length > 0 && texture.C_Str()[0] != '*') {
+      std::string ref = texture.C_Str();
+      if (ref.rfind("file://", 0) == 0) ref = ref.substr(7);
+      material.texture_reference = ref;
+      std::filesystem::path file(ref);
+      if (file.is_relative()) file = path.parent_path() / file;
+      std::error_code ec;
+      if (std::filesystem::is_regular_file(file, ec)) material.texture = file.lexically_normal();
+    }
     out.materials.push_back(material);
   }
+  std::string ext = path.extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  out.has_materials = ext != ".stl" && scene->mNumMaterials > 0;
   Collect(*scene, *scene->mRootNode, aiMatrix4x4(), out);
   if (out.vertex_count() == 0) {
     return Error{ErrorCode::kInvalidInput, path.string() + ": the mesh has no triangles"};

@@ -17,17 +17,22 @@ namespace deimos::rig {
 struct ImportedMesh {
   std::vector<Eigen::Vector3f> positions;  ///< m
   std::vector<Eigen::Vector3f> normals;    ///< unit, same size as positions (or empty)
+  std::vector<Eigen::Vector2f> uvs;        ///< texture coordinates, origin bottom-left (or empty)
   std::vector<std::uint32_t> indices;      ///< 3 per triangle
   int material = -1;                       ///< index into ImportedScene::materials
 };
 
 struct ImportedMaterial {
   Eigen::Vector4f base_color = Eigen::Vector4f(0.8f, 0.8f, 0.8f, 1.0f);  ///< linear RGBA
+  std::filesystem::path texture;  ///< diffuse texture file (resolved, existing), or empty
+  std::string texture_reference;  ///< as written in the mesh file (for messages), or empty
 };
 
 struct ImportedScene {
   std::vector<ImportedMesh> meshes;
   std::vector<ImportedMaterial> materials;
+  /// The file carries its own materials (Collada, OBJ with .mtl); false for STL.
+  bool has_materials = false;
   /// Total number of vertices over all meshes.
   size_t vertex_count() const;
 };

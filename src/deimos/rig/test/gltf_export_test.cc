@@ -1,0 +1,296 @@
+// glTF export, proven by real consumers: the Khronos glTF validator and three.js's GLTFLoader
+// (under Node, web/test/check_glb.mjs); structure read back with tinygltf.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <tiny_gltf.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "deimos/common/random.h"
+#include "deimos/common/test_robots.h"
+#include "deimos/common/testing.h"
+#include "deimos/kinematics/forward_kinematics.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/rig/gltf_export.h"
+#include "deimos/rig/tessellate.h"
+
+namespace deimos::rig {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::shared_ptr<const model::RobotModel> Load(const fs::path& path) {
+  const fs::path shared = deimos::testing::SharedDir();
+  model::UrdfLoadOptions options;
+  options.package_path = {shared / "robots", shared / "worlds"};
+  Diagnostics d;
+  auto r = model::LoadUrdfFile(path, options, d);
+  EXPECT_TRUE(r.ok()) << d.Format();
+  return r.ok() ? *r : nullptr;
+}
+
+fs::path Write(const std::string& bytes, const std::string& name) {
+  const fs::path file = deimos::testing::TempDir("glb") / name;
+  std::ofstream(file, std::ios::binary) << bytes;
+  return file;
+}
+
+// Runs the Node checker; returns its JSON report.
+json Check(const fs::path& glb, const json& pose = nullptr) {
+  std::string command = "node " + (deimos::testing::SourceDir() / "web/test/check_glb.mjs").string() + " " + glb.string();
+  if (!pose.is_null()) {
+    const fs::path pose_file = glb.parent_path() / "pose.json";
+    std::ofstream(pose_file) << pose.dump();
+    command += " " + pose_file.string();
+  }
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[65536];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int status = pclose(pipe);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  try {
+    return json::parse(out);
+  } catch (const std::exception&) {
+    ADD_FAILURE() << "check_glb.mjs printed: " << out.substr(0, 2000);
+    return json::object();
+  }
+}
+
+struct Subject {
+  std::string name;
+  fs::path urdf;
+};
+
+std::vector<Subject> Subjects() {
+  std::vector<Subject> out;
+  for (const auto& r : deimos::testing::kSharedRobots) out.push_back({r.name, fs::path(r.path)});
+  out.push_back({"project_pr2", deimos::testing::SourceDir() / "robots/pr2/pr2.urdf"});
+  return out;
+}
+
+class ExportEveryRobot : public ::testing::TestWithParam<Subject> {};
+
+TEST_P(ExportEveryRobot, ValidatorReportsNothingAndThreeJsFindsOneSkeleton) {
+  const fs::path urdf = GetParam().urdf.is_absolute() ? GetParam().urdf : deimos::testing::SharedDir() / GetParam().urdf;
+  auto robot = Load(urdf);
+  ASSERT_NE(robot, nullptr);
+  Diagnostics d;
+  GltfExportStats stats;
+  auto glb = ExportGlb(*robot, {}, d, &stats);
+  ASSERT_TRUE(glb.ok()) << glb.error().message;
+  EXPECT_EQ(d.Count(Severity::kWarning), 0) << d.Format();
+  const json report = Check(Write(*glb, GetParam().name + ".glb"));
+  EXPECT_EQ(report["validator"]["errors"], 0) << report["validator"].dump(2);
+  EXPECT_EQ(report["validator"]["warnings"], 0) << report["validator"].dump(2);
+  EXPECT_EQ(report["three"]["skeletons"], 1);
+  ASSERT_EQ(report["three"]["bones"].size(), static_cast<size_t>(robot->num_links()));
+  for (int l = 0; l < robot->num_links(); ++l) EXPECT_EQ(report["three"]["bones"][l], robot->link(l).name);
+  EXPECT_EQ(stats.links, robot->num_links());
+  EXPECT_GT(stats.vertices, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, ExportEveryRobot, ::testing::ValuesIn(Subjects()),
+                         [](const auto& info) { return info.param.name; });
+
+std::vector<double> RandomQ(const model::RobotModel& m, std::uint64_t seed) {
+  SplitMix64 rng(seed);
+  std::vector<double> q(m.num_dofs());
+  for (int i = 0; i < m.num_dofs(); ++i) {
+    const model::Dof& d = m.dofs()[i];
+    q[i] = d.bounded ? rng.Uniform(d.lower, d.upper) : rng.Uniform(-3, 3);
+  }
+  return q;
+}
+
+// three.js bone world positions (ROS frame) against our FK, for every link.
+void ExpectPositionsMatchFk(const model::RobotModel& m, const std::vector<double>& q, const json& positions) {
+  kinematics::KinematicsData data(m);
+  kinematics::ForwardKinematics(m, data, q);
+  for (int l = 0; l < m.num_links(); ++l) {
+    const json& p = positions[m.link(l).name];
+    ASSERT_TRUE(p.is_array()) << m.link(l).name;
+    const Eigen::Vector3d three(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+    EXPECT_LT((three - data.X_WL(l).translation()).norm(), 1e-5) << m.link(l).name;
+  }
+}
+
+TEST(GltfExportTest, JointMetadataDrivesTheSkeletonToOurFk) {
+  for (int r : {0, 1, 5}) {  // PR2 (mimic joints, continuous), Panda, TIAGo dual
+    auto robot = Load(deimos::testing::SharedDir() / deimos::testing::kSharedRobots[r].path);
+    ASSERT_NE(robot, nullptr);
+    Diagnostics d;
+    auto glb = ExportGlb(*robot, {}, d);
+    ASSERT_TRUE(glb.ok());
+    const std::vector<double> q = RandomQ(*robot, 40 + r);
+    json pose = json::object();
+    for (int i = 0; i < robot->num_dofs(); ++i) pose[robot->dofs()[i].name] = q[i];
+    const json report = Check(Write(*glb, "driven.glb"), pose);
+    SCOPED_TRACE(robot->name());
+    ExpectPositionsMatchFk(*robot, q, report["three"]["positions"]);
+  }
+}
+
+TEST(GltfExportTest, PoseOptionSetsTheRestPose) {
+  auto robot = Load(deimos::testing::SharedDir() / deimos::testing::kSharedRobots[0].path);
+  GltfExportOptions options;
+  options.q = RandomQ(*robot, 7);
+  Diagnostics d;
+  auto glb = ExportGlb(*robot, options, d);
+  ASSERT_TRUE(glb.ok());
+  const json report = Check(Write(*glb, "posed.glb"));
+  EXPECT_EQ(report["validator"]["errors"], 0);
+  ExpectPositionsMatchFk(*robot, options.q, report["three"]["positions"]);
+  options.q.pop_back();
+  EXPECT_THROW(ExportGlb(*robot, options, d), std::invalid_argument);
+}
+
+TEST(GltfExportTest, ChildMeshesAndSweep) {
+  auto robot = Load(deimos::testing::SharedDir() / deimos::testing::kSharedRobots[0].path);
+  GltfExportOptions options;
+  options.child_meshes = true;
+  options.sweep = true;
+  Diagnostics d;
+  auto glb = ExportGlb(*robot, options, d);
+  ASSERT_TRUE(glb.ok());
+  const json report = Check(Write(*glb, "child.glb"));
+  EXPECT_EQ(report["validator"]["errors"], 0) << report["validator"].dump(2);
+  EXPECT_EQ(report["validator"]["warnings"], 0) << report["validator"].dump(2);
+  EXPECT_EQ(report["three"]["skinned_meshes"], 0);
+  ASSERT_EQ(report["three"]["animations"].size(), 1u);
+  EXPECT_EQ(report["three"]["animations"][0]["name"], "sweep");
+  EXPECT_NEAR(report["three"]["animations"][0]["duration"].get<double>(), 2.0 * robot->num_dofs() - 1.0 / 30, 1e-3);
+}
+
+// Read back with tinygltf (a third-party reader) for what the Node checks do not show.
+tinygltf::Model ReadBack(const std::string& glb) {
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  EXPECT_TRUE(loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(glb.data()),
+                                          static_cast<unsigned>(glb.size())))
+      << err;
+  return model;
+}
+
+const float* AccessorData(const tinygltf::Model& m, int accessor) {
+  const tinygltf::Accessor& a = m.accessors[accessor];
+  const tinygltf::BufferView& v = m.bufferViews[a.bufferView];
+  return reinterpret_cast<const float*>(m.buffers[v.buffer].data.data() + v.byteOffset + a.byteOffset);
+}
+
+TEST(GltfExportTest, StructureRootConversionBindMatricesAndNames) {
+  auto robot = Load(deimos::testing::SharedDir() / deimos::testing::kSharedRobots[0].path);
+  Diagnostics d;
+  auto glb = ExportGlb(*robot, {}, d);
+  const tinygltf::Model m = ReadBack(*glb);
+  // Root link node: only the z-up -> y-up rotation.
+  ASSERT_EQ(m.nodes[0].name, "base_footprint");
+  ASSERT_EQ(m.nodes[0].rotation.size(), 4u);
+  EXPECT_NEAR(m.nodes[0].rotation[0], -std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(m.nodes[0].rotation[3], std::sqrt(0.5), 1e-12);
+  EXPECT_TRUE(m.nodes[0].translation.empty());
+  // Mesh node names never equal bone names.
+  std::set<std::string> links;
+  for (const auto& l : robot->links()) links.insert(l.name);
+  for (const auto& node : m.nodes) {
+    if (node.mesh >= 0) {
+      EXPECT_FALSE(links.count(node.name)) << node.name;
+    }
+  }
+  // Inverse bind matrices are the inverse link poses in the root frame.
+  ASSERT_EQ(m.skins.size(), 1u);
+  const float* ibm = AccessorData(m, m.skins[0].inverseBindMatrices);
+  kinematics::KinematicsData fk(*robot);
+  kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration());
+  for (int l = 0; l < robot->num_links(); ++l) {
+    Eigen::Matrix4d M;
+    for (int c = 0; c < 4; ++c) {
+      for (int r = 0; r < 4; ++r) M(r, c) = ibm[16 * l + 4 * c + r];
+    }
+    EXPECT_LT((M * fk.X_WL(l).matrix() - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-5) << robot->link(l).name;
+  }
+  // Joint metadata: a continuous joint has no limits, a mimic joint names its leader.
+  const auto& forearm = m.nodes[*robot->FindLink("r_forearm_roll_link")].extras.Get("joint");
+  EXPECT_EQ(forearm.Get("type").Get<std::string>(), "continuous");
+  EXPECT_FALSE(forearm.Has("lower"));
+  const auto& finger = m.nodes[*robot->FindLink("r_gripper_r_finger_link")].extras.Get("joint");
+  EXPECT_EQ(finger.Get("mimic").Get("joint").Get<std::string>(), "r_gripper_l_finger_joint");
+  EXPECT_GE(m.images.size(), 10u) << "the PR2's Collada textures are embedded";
+}
+
+TEST(GltfExportTest, NegativeScaleMirrorsWithCorrectWinding) {
+  // A box mesh file mirrored by scale="-1 1 1": triangles must still face outwards.
+  const fs::path dir = deimos::testing::TempDir("mirror");
+  {
+    std::ofstream stl(dir / "box.stl");
+    stl << "solid box\n";
+    const ImportedMesh box = Tessellate([] {
+      model::Geometry g;
+      g.box_size = Eigen::Vector3d(0.2, 0.1, 0.05);
+      return g;
+    }());
+    for (size_t t = 0; t < box.indices.size(); t += 3) {
+      const Eigen::Vector3f& a = box.positions[box.indices[t]];
+      const Eigen::Vector3f& b = box.positions[box.indices[t + 1]];
+      const Eigen::Vector3f& c = box.positions[box.indices[t + 2]];
+      const Eigen::Vector3f n = (b - a).cross(c - a).normalized();
+      stl << "facet normal " << n.x() << " " << n.y() << " " << n.z() << "\n outer loop\n";
+      for (const auto* p : {&a, &b, &c}) stl << "  vertex " << (*p + Eigen::Vector3f(1, 0, 0)).transpose() << "\n";
+      stl << " endloop\nendfacet\n";
+    }
+    stl << "endsolid box\n";
+  }
+  std::ofstream(dir / "r.urdf") << "<robot name=\"m\"><link name=\"a\"><visual><geometry><mesh filename=\"box.stl\" "
+                                   "scale=\"-1 1 1\"/></geometry></visual></link></robot>";
+  auto robot = Load(dir / "r.urdf");
+  Diagnostics d;
+  auto glb = ExportGlb(*robot, {}, d);
+  ASSERT_TRUE(glb.ok());
+  const tinygltf::Model m = ReadBack(*glb);
+  const auto& prim = m.meshes[0].primitives[0];
+  const float* pos = AccessorData(m, prim.attributes.at("POSITION"));
+  const auto& ia = m.accessors[prim.indices];
+  const auto* idx = reinterpret_cast<const std::uint32_t*>(AccessorData(m, prim.indices));
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  const size_t nv = m.accessors[prim.attributes.at("POSITION")].count;
+  for (size_t v = 0; v < nv; ++v) centre += Eigen::Vector3f(pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]);
+  centre /= static_cast<float>(nv);
+  EXPECT_NEAR(centre.x(), -1.0f, 1e-5) << "mirrored to x = -1";
+  for (size_t t = 0; t < ia.count; t += 3) {
+    Eigen::Vector3f p[3];
+    for (int k = 0; k < 3; ++k) p[k] = Eigen::Vector3f(pos[3 * idx[t + k]], pos[3 * idx[t + k] + 1], pos[3 * idx[t + k] + 2]);
+    const Eigen::Vector3f face = (p[1] - p[0]).cross(p[2] - p[0]);
+    EXPECT_GT(face.dot((p[0] + p[1] + p[2]) / 3 - centre), 0) << "triangle " << t / 3 << " faces inwards";
+  }
+  const json report = Check(Write(*glb, "mirror.glb"));
+  EXPECT_EQ(report["validator"]["errors"], 0) << report["validator"].dump(2);
+}
+
+TEST(TessellateTest, PrimitivesAreClosedOutwardAndUnitNormal) {
+  for (auto type : {model::GeometryType::kBox, model::GeometryType::kCylinder, model::GeometryType::kSphere}) {
+    model::Geometry g;
+    g.type = type;
+    g.box_size = Eigen::Vector3d(0.3, 0.2, 0.1);
+    g.radius = 0.1;
+    g.length = 0.4;
+    const ImportedMesh m = Tessellate(g);
+    ASSERT_EQ(m.normals.size(), m.positions.size());
+    for (const auto& n : m.normals) EXPECT_NEAR(n.norm(), 1.0f, 1e-5);
+    for (size_t t = 0; t < m.indices.size(); t += 3) {
+      const auto& a = m.positions[m.indices[t]];
+      const auto& b = m.positions[m.indices[t + 1]];
+      const auto& c = m.positions[m.indices[t + 2]];
+      const Eigen::Vector3f face = (b - a).cross(c - a);
+      EXPECT_GE(face.dot((a + b + c) / 3), 0) << "outward";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace deimos::rig
