@@ -144,6 +144,44 @@ TEST(CliTest, BenchModelPrintsOneJsonObjectPerRobot) {
   EXPECT_EQ(count, 7);
 }
 
+TEST(CliTest, ExportWritesAGlbAndASummary) {
+  const fs::path out = deimos::testing::TempDir("cli_export") / "pr2.glb";
+  CliRun r = Deimos("export " + Pr2() + " " + PackagePath() + " -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + out.string() + ": 99 links, "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" textures, "), std::string::npos);
+  std::ifstream in(out, std::ios::binary);
+  char magic[4] = {};
+  in.read(magic, 4);
+  EXPECT_EQ(std::string(magic, 4), "glTF");
+  // Baxter's missing pedestal: reported, left out, still exported.
+  CliRun baxter = Deimos("export " + (deimos::testing::SharedDir() / deimos::testing::kSharedRobots[3].path).string() +
+                         " " + PackagePath() + " -o " + out.string());
+  EXPECT_EQ(baxter.exit_code, 0) << baxter.err;
+  EXPECT_NE(baxter.out.find("1 visuals left out"), std::string::npos) << baxter.out;
+  EXPECT_NE(baxter.err.find("PEDESTAL.DAE' not found"), std::string::npos);
+  // Usage errors.
+  EXPECT_EQ(Deimos("export " + Pr2() + " " + PackagePath() + " -o " + out.string() + " --pose nothing=1").exit_code, 2);
+  EXPECT_EQ(Deimos("export " + Pr2() + " " + PackagePath() + " -o " + out.string() + " --format obj").exit_code, 2);
+  EXPECT_EQ(Deimos("export " + Pr2() + " " + PackagePath() + " -o /nonexistent/dir/x.glb").exit_code, 1);
+}
+
+TEST(CliTest, BenchExportPrintsTheDocumentedFields) {
+  CliRun r = Deimos("bench export --json --repeat 1 --shared " + deimos::testing::SharedDir().string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  int count = 0;
+  while (std::getline(lines, line)) {
+    const json j = json::parse(line);
+    for (const char* field : {"area", "robot", "links", "vertices", "textures", "bytes", "load_s", "export_s", "total_s"}) {
+      EXPECT_TRUE(j.contains(field)) << field;
+    }
+    ++count;
+  }
+  EXPECT_EQ(count, 7);
+}
+
 TEST(CliTest, BenchIkPrintsTheDocumentedFields) {
   CliRun r = Deimos("bench ik --json --targets 30 --seconds 2 --chain ur5 --chain kinova --solver deimos --solver kdl "
                     "--shared " + deimos::testing::SharedDir().string());

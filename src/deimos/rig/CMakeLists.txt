@@ -5,3 +5,6 @@ deimos_add_library(rig
 
 deimos_add_test(rig_test DEPS deimos::rig deimos::kinematics)
 deimos_add_test(gltf_export_test DEPS deimos::rig deimos::kinematics TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+deimos_add_test(blender_test DEPS deimos::kinematics nlohmann_json::nlohmann_json)
+target_compile_definitions(blender_test PRIVATE DEIMOS_BINARY="$<TARGET_FILE:deimos>")
+add_dependencies(blender_test deimos)

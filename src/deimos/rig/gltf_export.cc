@@ -108,6 +108,8 @@ Result<std::string> ExportGlb(const model::RobotModel& model, const GltfExportOp
   }
   kinematics::KinematicsData fk(model);
   kinematics::ForwardKinematics(model, fk, q);
+  RigidTransform C = RigidTransform::Identity();  // ROS z-up -> glTF y-up, the root node's rotation
+  C.linear() = kZupToYup.toRotationMatrix();
   const std::string file = model.source().string();
   GltfExportStats stats;
   stats.links = model.num_links();
@@ -267,8 +269,9 @@ Result<std::string> ExportGlb(const model::RobotModel& model, const GltfExportOp
         meshes.push_back(Tessellate(visual.geometry));
         mesh_material.push_back(material_index(urdf_rgba, {}, urdf_name, owner));
       }
-      // Into the output frame: the root link frame (skinned) or the visual's own frame.
-      const RigidTransform X = options.child_meshes ? RigidTransform::Identity() : fk.X_WL(li) * visual.X_LG;
+      // Into the output frame: glTF world, y up (skinned; the bind pose is the exported pose) or
+      // the visual's own frame (child meshes).
+      const RigidTransform X = options.child_meshes ? RigidTransform::Identity() : C * fk.X_WL(li) * visual.X_LG;
       const Eigen::Matrix3d R = X.linear();
       const bool flip = scale.prod() < 0;  // a mirroring scale reverses the winding
       std::vector<Piece> pieces;
@@ -375,10 +378,12 @@ Result<std::string> ExportGlb(const model::RobotModel& model, const GltfExportOp
   scene.name = model.name();
   scene.nodes.push_back(0);
   if (skinned && !skin_mesh.primitives.empty()) {
-    // Inverse bind matrices: inverse link poses in the root link (skeleton root) frame.
+    // Inverse bind matrices: the inverse global transforms of the joint nodes at the exported
+    // pose (root conversion included), so the bind pose is exactly the node pose (Blender's
+    // importer builds its rest pose from them).
     std::vector<float> ibm;
     for (int li = 0; li < model.num_links(); ++li) {
-      const Eigen::Matrix4d M = fk.X_WL(li).inverse().matrix();
+      const Eigen::Matrix4d M = (C * fk.X_WL(li)).inverse().matrix();
       for (int c = 0; c < 4; ++c) {
         for (int r = 0; r < 4; ++r) ibm.push_back(static_cast<float>(M(r, c)));
       }

@@ -36,8 +36,9 @@ struct GltfExportStats {
 
 /// The glb bytes. Frames: ROS z-up is turned into glTF y-up by the root node's rotation only;
 /// every other node is the link frame in its parent link's frame at the exported pose. Skinned
-/// vertices are in the root link's frame and the inverse bind matrices are the inverse link
-/// poses in that frame. Each link node's `extras.joint` holds the parent joint: name, type,
+/// vertices are in glTF world coordinates at the exported pose and the inverse bind matrices are
+/// the inverse global transforms of the joint nodes there (the skeleton root's rotation
+/// included), so the bind pose is the node pose. Each link node's `extras.joint` holds the parent joint: name, type,
 /// axis (joint frame), origin (xyz, quat_xyzw in the parent link frame), lower/upper (absent
 /// when unbounded), mimic {joint, multiplier, offset}, and the exported position; a node's local
 /// transform is origin * motion(position).

@@ -203,17 +203,20 @@ TEST(GltfExportTest, StructureRootConversionBindMatricesAndNames) {
       EXPECT_FALSE(links.count(node.name)) << node.name;
     }
   }
-  // Inverse bind matrices are the inverse link poses in the root frame.
+  // Inverse bind matrices are the inverse global joint transforms (root conversion included).
   ASSERT_EQ(m.skins.size(), 1u);
   const float* ibm = AccessorData(m, m.skins[0].inverseBindMatrices);
   kinematics::KinematicsData fk(*robot);
   kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration());
+  RigidTransform C = RigidTransform::Identity();
+  C.linear() = Eigen::AngleAxisd(-std::numbers::pi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
   for (int l = 0; l < robot->num_links(); ++l) {
     Eigen::Matrix4d M;
     for (int c = 0; c < 4; ++c) {
       for (int r = 0; r < 4; ++r) M(r, c) = ibm[16 * l + 4 * c + r];
     }
-    EXPECT_LT((M * fk.X_WL(l).matrix() - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-5) << robot->link(l).name;
+    const Eigen::Matrix4d global = (C * fk.X_WL(l)).matrix();
+    EXPECT_LT((M * global - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-5) << robot->link(l).name;
   }
   // Joint metadata: a continuous joint has no limits, a mimic joint names its leader.
   const auto& forearm = m.nodes[*robot->FindLink("r_forearm_roll_link")].extras.Get("joint");
