@@ -1,0 +1,347 @@
+#include "deimos/embody/mapping.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace deimos::embody {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+double Wrap(double a) { return std::remainder(a, 2 * kPi); }
+
+// Yaw of a frame's x axis about the world z, and how far that axis points down.
+void YawPitch(const Eigen::Matrix3d& R, double& yaw, double& pitch_down) {
+  const Eigen::Vector3d f = R.col(0);
+  yaw = std::atan2(f.y(), f.x());
+  pitch_down = -std::asin(std::clamp(f.z() / std::max(1e-12, f.norm()), -1.0, 1.0));
+}
+
+RigidTransform Planar(double x, double y, double yaw) {
+  RigidTransform X = RigidTransform::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(x, y, 0);
+  return X;
+}
+
+void RequireFinite(const RigidTransform& X, const char* field) {
+  if (!X.matrix().allFinite()) throw std::invalid_argument(std::string("BodyMapping::Step(): ") + field + " is not finite");
+}
+
+void RequireFinite(double v, const char* field) {
+  if (!std::isfinite(v)) throw std::invalid_argument(std::string("BodyMapping::Step(): ") + field + " is not finite");
+}
+
+// Smoothing factor of a first-order filter with time constant tau over dt.
+double Alpha(double dt, double tau) { return tau <= 0 ? 1.0 : 1.0 - std::exp(-dt / tau); }
+
+}  // namespace
+
+std::string_view ToString(EventType type) {
+  switch (type) {
+    case EventType::kDetached: return "detached";
+    case EventType::kReattached: return "reattached";
+    case EventType::kJointAtLimit: return "joint_at_limit";
+    case EventType::kCalibrationDone: return "calibration_done";
+    case EventType::kArmReset: return "arm_reset";
+  }
+  return "unknown";
+}
+
+Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<const model::RobotModel> robot,
+                                                               RobotProfile profile, MappingOptions options) {
+  auto m = std::shared_ptr<BodyMapping>(new BodyMapping());
+  m->robot_ = robot;
+  m->options_ = options;
+  m->rest_q_ = robot->ZeroConfiguration();
+  const std::string file = profile.source.string();
+  for (size_t a = 0; a < profile.arms.size(); ++a) {
+    ArmProfile& arm = profile.arms[a];
+    auto chain = kinematics::KinematicChain::Create(robot, arm.root, arm.tip);
+    if (!chain.ok()) return InvalidInput(file + ": arms[" + std::to_string(a) + "]: " + chain.error().message);
+    auto solver = kinematics::MakeIkSolver(options.ik_solver, *chain);
+    if (!solver.ok()) return solver.error();
+    for (const auto& [name, value] : arm.rest_by_joint) m->rest_q_[*robot->FindDof(name)] = value;
+    m->chains_.push_back(*chain);
+    m->solvers_.push_back(std::move(solver).value());
+  }
+  for (size_t a = 0; a < profile.arms.size(); ++a) {
+    ArmProfile& arm = profile.arms[a];
+    arm.rest.assign(m->chains_[a]->num_dofs(), 0.0);
+    m->chains_[a]->FromModel(m->rest_q_, arm.rest);
+    kinematics::IkOptions track;
+    track.teleoperation = true;
+    track.rest_posture = arm.rest;  // a natural elbow in the null space
+    track.time_budget = 1.0;        // bounded by attempts, so the mapping is deterministic
+    track.max_attempts = 10;
+    kinematics::IkOptions start = track;
+    start.teleoperation = false;
+    start.max_attempts = 50;
+    m->ik_track_.push_back(track);
+    m->ik_start_.push_back(start);
+  }
+
+  // Geometry of the body at rest, in the base frame.
+  kinematics::KinematicsData fk(*robot);
+  kinematics::ForwardKinematics(*robot, fk, m->rest_q_);
+  m->eye_height0_ = fk.X_WL(profile.eye_link).translation().z();
+  if (profile.head_pan_dof >= 0) {
+    const model::Joint& pan = robot->joint(robot->dofs()[profile.head_pan_dof].joint);
+    m->pan_axis_B_ = (fk.X_WL(pan.parent_link) * pan.X_PJ).translation().head<2>();
+  } else {
+    m->pan_axis_B_ = fk.X_WL(profile.eye_link).translation().head<2>();
+  }
+  // Which way the head joints turn the eye: robots differ in their axes' signs.
+  auto eye_turn = [&](int dof, bool pitch) {
+    if (dof < 0) return 1.0;
+    std::vector<double> q = m->rest_q_;
+    q[dof] += 0.01;
+    kinematics::KinematicsData moved(*robot);
+    kinematics::ForwardKinematics(*robot, moved, q);
+    double yaw0, pitch0, yaw1, pitch1;
+    YawPitch(fk.X_WL(profile.eye_link).linear(), yaw0, pitch0);
+    YawPitch(moved.X_WL(profile.eye_link).linear(), yaw1, pitch1);
+    return (pitch ? pitch1 - pitch0 : Wrap(yaw1 - yaw0)) >= 0 ? 1.0 : -1.0;
+  };
+  m->pan_sign_ = eye_turn(profile.head_pan_dof, false);
+  m->tilt_sign_ = eye_turn(profile.head_tilt_dof, true);
+  for (size_t a = 0; a < profile.arms.size(); ++a) {
+    const kinematics::KinematicChain& c = *m->chains_[a];
+    m->shoulder_B_.push_back(fk.X_WL(c.root_link()).translation());
+    // Reach: the sum of the joint-to-joint distances along the chain.
+    double reach = 0;
+    for (int j : c.model_joints()) reach += robot->joint(j).X_PJ.translation().norm();
+    m->arm_reach_.push_back(reach + profile.arms[a].X_TC.translation().norm());
+  }
+  m->profile_ = std::move(profile);
+  return std::shared_ptr<const BodyMapping>(std::move(m));
+}
+
+MappingState BodyMapping::MakeState() const {
+  MappingState s;
+  s.X_WS_ = options_.X_WS;
+  s.out_.q = rest_q_;
+  s.out_.arms.resize(profile_.arms.size());
+  s.out_.events.reserve(64);
+  s.out_.haptics.reserve(8);
+  s.at_limit_.assign(robot_->num_dofs(), false);
+  s.fk_ = std::make_unique<kinematics::KinematicsData>(*robot_);
+  if (profile_.torso_dof >= 0) s.torso_ = s.torso_target_ = rest_q_[profile_.torso_dof];
+  for (size_t a = 0; a < profile_.arms.size(); ++a) {
+    MappingState::Arm arm;
+    arm.ik = solvers_[a]->MakeData();
+    arm.q = profile_.arms[a].rest;
+    s.arms_.push_back(std::move(arm));
+  }
+  return s;
+}
+
+void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
+  RequireFinite(in.time, "time");
+  RequireFinite(in.X_SH, "headset pose");
+  for (const ControllerInput& h : in.hands) {
+    RequireFinite(h.X_SG, "controller pose");
+    RequireFinite(h.trigger, "trigger");
+    RequireFinite(h.grip, "grip");
+    RequireFinite(h.thumbstick.x(), "thumbstick");
+    RequireFinite(h.thumbstick.y(), "thumbstick");
+  }
+  const ComfortSettings& comfort = profile_.comfort;
+  BodyOutput& out = s.out_;
+  out.events.clear();
+  out.haptics.clear();
+  const double dt = s.started_ ? std::clamp(in.time - s.last_time_, 0.0, 0.1) : 0.0;
+  const bool first = !s.started_;
+  s.started_ = true;
+  s.last_time_ = in.time;
+  out.time = in.time;
+
+  // --- Where the person is. -------------------------------------------------------------------
+  double head_yaw, head_pitch;
+  YawPitch((s.X_WS_ * in.X_SH).linear(), head_yaw, head_pitch);
+  if (options_.base == BaseMode::kLocomotion) {
+    // Left stick walks (in the direction the person looks), right stick snap-turns about the head.
+    const Eigen::Vector2d stick = in.hands[0].connected ? in.hands[0].thumbstick : Eigen::Vector2d::Zero();
+    const Eigen::Rotation2Dd R(head_yaw);
+    const Eigen::Vector2d step = R * Eigen::Vector2d(stick.y(), -stick.x()) * comfort.walk_speed * dt;
+    s.X_WS_.translation().head<2>() += step;
+    const double turn = in.hands[1].connected ? in.hands[1].thumbstick.x() : 0.0;
+    if (std::abs(turn) > 0.7 && s.snap_ready_) {
+      const double angle = turn > 0 ? -comfort.snap_turn : comfort.snap_turn;
+      const Eigen::Vector3d p_WH = (s.X_WS_ * in.X_SH).translation();
+      RigidTransform turn_about_head = RigidTransform::Identity();
+      turn_about_head.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      turn_about_head.translation() = p_WH - turn_about_head.linear() * p_WH;
+      s.X_WS_ = turn_about_head * s.X_WS_;
+      s.base_yaw_ = Wrap(s.base_yaw_ + angle);
+      s.snap_ready_ = false;
+    } else if (std::abs(turn) < 0.3) {
+      s.snap_ready_ = true;
+    }
+    YawPitch((s.X_WS_ * in.X_SH).linear(), head_yaw, head_pitch);
+  }
+  const RigidTransform X_WH = s.X_WS_ * in.X_SH;
+
+  // --- Base: under the person, turning after the head. ------------------------------------------
+  double pan_lo = -kPi, pan_hi = kPi;
+  if (profile_.head_pan_dof >= 0) {
+    const model::Dof& d = robot_->dofs()[profile_.head_pan_dof];
+    if (d.bounded) pan_lo = d.lower, pan_hi = d.upper;
+  }
+  if (first) {
+    s.base_yaw_ = head_yaw;
+  } else {
+    s.base_yaw_ = Wrap(s.base_yaw_ + Alpha(dt, comfort.base_yaw_time_constant) * Wrap(head_yaw - s.base_yaw_));
+  }
+  // The head cannot turn further than its limits: then the body turns with it.
+  const double rel = Wrap(head_yaw - s.base_yaw_);
+  if (rel > pan_hi) s.base_yaw_ = Wrap(head_yaw - pan_hi);
+  if (rel < pan_lo) s.base_yaw_ = Wrap(head_yaw - pan_lo);
+  const Eigen::Vector2d p_H = X_WH.translation().head<2>();
+  const Eigen::Vector2d p_B = p_H - Eigen::Rotation2Dd(s.base_yaw_) * pan_axis_B_;
+  out.X_WB = Planar(p_B.x(), p_B.y(), s.base_yaw_);
+
+  // --- Torso: the robot's eyes at the person's eyes, as far as the limits allow. -----------------
+  std::vector<double>& q = out.q;
+  if (profile_.torso_dof >= 0) {
+    const model::Dof& d = robot_->dofs()[profile_.torso_dof];
+    const double rest = rest_q_[profile_.torso_dof];
+    const double unclamped = rest + (X_WH.translation().z() - eye_height0_);
+    const double desired = std::clamp(unclamped, d.lower, d.upper);
+    // Deadband as backlash: the target follows only by what leaves the band, so a trembling
+    // head never moves the torso; at a limit it goes all the way.
+    if (first || desired != unclamped) {
+      s.torso_target_ = desired;
+    } else {
+      s.torso_target_ = std::clamp(s.torso_target_, desired - comfort.torso_deadband, desired + comfort.torso_deadband);
+    }
+    if (first) {
+      s.torso_ = s.torso_target_;
+    } else {
+      double step = Alpha(dt, comfort.torso_time_constant) * (s.torso_target_ - s.torso_);
+      const double max_step = comfort.torso_max_speed * dt;
+      s.torso_ += std::clamp(step, -max_step, max_step);
+      if (std::abs(s.torso_target_ - s.torso_) < 1e-4) s.torso_ = s.torso_target_;  // arrive, not approach
+    }
+    q[profile_.torso_dof] = std::clamp(s.torso_, d.lower, d.upper);
+  }
+
+  // --- Head: the headset's orientation relative to the base. ------------------------------------
+  auto set_head = [&](int dof, double target) {
+    if (dof < 0) return;
+    const model::Dof& d = robot_->dofs()[dof];
+    if (d.bounded) target = std::clamp(target, d.lower, d.upper);
+    q[dof] = first ? target : q[dof] + Alpha(dt, comfort.head_time_constant) * (target - q[dof]);
+  };
+  set_head(profile_.head_pan_dof, pan_sign_ * Wrap(head_yaw - s.base_yaw_));
+  set_head(profile_.head_tilt_dof, tilt_sign_ * head_pitch);
+
+  // --- Calibration: the person stands upright, arms forward. ------------------------------------
+  auto shoulder_of = [&](int hand) {  // the person's shoulder, estimated from the headset
+    const Eigen::Rotation2Dd R(head_yaw);
+    const Eigen::Vector2d lateral = R * Eigen::Vector2d(0, hand == 0 ? 0.18 : -0.18);
+    return Eigen::Vector3d(X_WH.translation().x() + lateral.x(), X_WH.translation().y() + lateral.y(),
+                           X_WH.translation().z() - 0.25);
+  };
+  if (in.calibrate) {
+    double length = 0;
+    int hands = 0;
+    for (int h = 0; h < 2; ++h) {
+      if (!in.hands[h].connected) continue;
+      length += ((s.X_WS_ * in.hands[h].X_SG).translation() - shoulder_of(h)).norm();
+      ++hands;
+    }
+    s.eye_height_ = in.X_SH.translation().z();
+    if (hands) s.arm_length_ = length / hands;
+    out.events.push_back({EventType::kCalibrationDone, in.time, -1, -1, s.eye_height_, s.arm_length_});
+  }
+
+  // --- Arms. ------------------------------------------------------------------------------------
+  kinematics::ForwardKinematics(*robot_, *s.fk_, q, out.X_WB);
+  for (size_t a = 0; a < profile_.arms.size(); ++a) {
+    const ArmProfile& ap = profile_.arms[a];
+    MappingState::Arm& arm = s.arms_[a];
+    ArmOutput& ao = out.arms[a];
+    const ControllerInput& hand = in.hands[ap.hand];
+    const kinematics::KinematicChain& chain = *chains_[a];
+    if (in.reset_arms) {
+      arm.q = ap.rest;
+      arm.extension = 0;
+      if (!arm.attached) out.events.push_back({EventType::kReattached, in.time, static_cast<int>(a)});
+      arm.attached = true;
+      arm.bad_frames = 0;
+      out.events.push_back({EventType::kArmReset, in.time, static_cast<int>(a)});
+      chain.ToModel(arm.q, q);
+      continue;
+    }
+    if (!hand.connected) {  // hold still where it is
+      chain.ToModel(arm.q, q);
+      continue;
+    }
+    // Reach extension along the controller's pointing direction.
+    double push = (hand.button_a ? 1.0 : 0.0) - (hand.button_b ? 1.0 : 0.0);
+    if (options_.base != BaseMode::kLocomotion) push += hand.thumbstick.y();
+    arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * dt, comfort.reach_extension_min,
+                               comfort.reach_extension_max);
+    RigidTransform X_WC = s.X_WS_ * hand.X_SG;
+    if (options_.scaled_arms && s.arm_length_ > 0.1) {
+      const Eigen::Vector3d shoulder_robot = out.X_WB * shoulder_B_[a];
+      X_WC.translation() = shoulder_robot + (arm_reach_[a] / s.arm_length_) * (X_WC.translation() - shoulder_of(ap.hand));
+    }
+    X_WC.translation() += arm.extension * X_WC.linear().col(0);
+    ao.X_WC_target = X_WC;
+    ao.reach_extension = arm.extension;
+    const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
+    const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
+    // The first frame may go anywhere (the arm starts at the hand); then the arm tracks.
+    const kinematics::IkOptions& ik = first ? ik_start_[a] : ik_track_[a];
+    const kinematics::IkResult r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
+    std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
+    chain.ToModel(arm.q, q);
+    ao.ik_status = r.status;
+    ao.position_error = r.position_error;
+    ao.orientation_error = r.orientation_error;
+    // Detach with hysteresis: far for a few frames in a row detaches, close again reattaches.
+    const bool far = r.position_error > comfort.detach_position || r.orientation_error > comfort.detach_orientation;
+    const bool close = r.position_error < comfort.reattach_position && r.orientation_error < comfort.reattach_orientation;
+    if (arm.attached) {
+      arm.bad_frames = far ? arm.bad_frames + 1 : 0;
+      if (arm.bad_frames >= comfort.detach_frames) {
+        arm.attached = false;
+        out.events.push_back({EventType::kDetached, in.time, static_cast<int>(a)});
+        out.haptics.push_back({ap.hand, 0.8, 0.08});
+      }
+    } else if (close) {
+      arm.attached = true;
+      arm.bad_frames = 0;
+      out.events.push_back({EventType::kReattached, in.time, static_cast<int>(a)});
+      out.haptics.push_back({ap.hand, 0.3, 0.04});
+    }
+    ao.attached = arm.attached;
+    // Gripper: the trigger from open (0) to closed (1).
+    ao.gripper = std::clamp(hand.trigger, 0.0, 1.0);
+    for (size_t k = 0; k < ap.gripper.dofs.size(); ++k) {
+      q[ap.gripper.dofs[k]] = ap.gripper.open[k] + ao.gripper * (ap.gripper.closed[k] - ap.gripper.open[k]);
+    }
+  }
+
+  // --- Joints reaching a limit (rising edge). ---------------------------------------------------
+  for (int i = 0; i < robot_->num_dofs(); ++i) {
+    const model::Dof& d = robot_->dofs()[i];
+    if (d.bounded) q[i] = std::clamp(q[i], d.lower, d.upper);
+    const bool at = d.bounded && (q[i] <= d.lower + 1e-9 || q[i] >= d.upper - 1e-9);
+    bool is_gripper = false;
+    for (const ArmProfile& ap : profile_.arms) {
+      is_gripper = is_gripper || std::find(ap.gripper.dofs.begin(), ap.gripper.dofs.end(), i) != ap.gripper.dofs.end();
+    }
+    if (at && !s.at_limit_[i] && !first && !is_gripper) {
+      out.events.push_back({EventType::kJointAtLimit, in.time, -1, i, q[i] <= d.lower + 1e-9 ? d.lower : d.upper});
+    }
+    s.at_limit_[i] = at;
+  }
+}
+
+}  // namespace deimos::embody

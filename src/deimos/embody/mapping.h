@@ -1,0 +1,168 @@
+#pragma once
+/// @file
+/// The person-to-robot body mapping: each frame, what the person's headset and hands do
+/// becomes what the robot's body does, within the robot's limits.
+///
+/// Frames (ROS convention, metres, radians): W the world, S the person's stage (the floor of
+/// the room; WebXR `local-floor` converted to z-up by the client adapter), H the headset, G a
+/// controller's grip, B the robot's base (root link), T an arm's tip, C its tool centre.
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "deimos/common/result.h"
+#include "deimos/common/transform.h"
+#include "deimos/embody/profile.h"
+#include "deimos/kinematics/chain.h"
+#include "deimos/kinematics/forward_kinematics.h"
+#include "deimos/kinematics/ik.h"
+
+namespace deimos::embody {
+
+/// One hand controller, as the client sends it.
+struct ControllerInput {
+  bool connected = false;
+  RigidTransform X_SG = RigidTransform::Identity();  ///< grip pose in the stage; x points forward
+  double trigger = 0;   ///< 0 open .. 1 squeezed
+  double grip = 0;      ///< 0 .. 1
+  Eigen::Vector2d thumbstick = Eigen::Vector2d::Zero();  ///< x right, y forward, -1 .. 1
+  bool button_a = false;  ///< A / X: push the gripper further out
+  bool button_b = false;  ///< B / Y: pull it back
+  bool thumbstick_press = false;
+};
+
+/// Everything the person does in one frame.
+struct OperatorInput {
+  double time = 0;  ///< s, monotonic
+  bool headset_connected = true;
+  RigidTransform X_SH = RigidTransform::Identity();  ///< headset (eyes) in the stage; x forward, z up
+  std::array<ControllerInput, 2> hands;              ///< 0 left, 1 right
+  bool reset_arms = false;  ///< back to the rest posture
+  bool calibrate = false;   ///< the person stands upright, arms forward
+};
+
+enum class BaseMode {
+  kFollowHeadset,  ///< the base is where the person stands (the 2020 reference)
+  kLocomotion,     ///< thumbstick walking and snap turns on top of room-scale motion
+};
+
+struct MappingOptions {
+  BaseMode base = BaseMode::kFollowHeadset;
+  /// Map the person's arm reach onto the robot's (after calibration) instead of 1:1.
+  bool scaled_arms = false;
+  std::string ik_solver = "deimos";
+  /// The robot's base pose in the world when the stage origin is at the person's feet.
+  RigidTransform X_WS = RigidTransform::Identity();
+};
+
+struct ArmOutput {
+  bool attached = true;
+  kinematics::IkStatus ik_status = kinematics::IkStatus::kConverged;
+  double position_error = 0, orientation_error = 0;  ///< of the tool centre, m / rad
+  RigidTransform X_WC_target = RigidTransform::Identity();  ///< where the person's hand puts the tool
+  double reach_extension = 0;  ///< m
+  double gripper = 0;          ///< 0 open .. 1 closed
+};
+
+enum class EventType { kDetached, kReattached, kJointAtLimit, kCalibrationDone, kArmReset };
+std::string_view ToString(EventType type);
+
+struct Event {
+  EventType type;
+  double time = 0;
+  int arm = -1;         ///< for arm events
+  int dof = -1;         ///< for kJointAtLimit
+  double value = 0;     ///< kJointAtLimit: the limit; kCalibrationDone: the eye height
+  double value2 = 0;    ///< kCalibrationDone: the arm length
+};
+
+struct HapticRequest {
+  int hand = 0;
+  double intensity = 0;  ///< 0 .. 1
+  double duration = 0;   ///< s
+};
+
+/// What the robot does this frame.
+struct BodyOutput {
+  double time = 0;
+  RigidTransform X_WB = RigidTransform::Identity();
+  std::vector<double> q;  ///< full model configuration, within limits (mimic joints follow)
+  std::vector<ArmOutput> arms;
+  std::vector<Event> events;  ///< this frame's only
+  std::vector<HapticRequest> haptics;
+};
+
+class BodyMapping;
+
+/// Per-session state of a mapping: filters, IK seeds, attach state, calibration.
+class MappingState {
+ public:
+  const BodyOutput& last() const { return out_; }
+  double person_eye_height() const { return eye_height_; }
+  double person_arm_length() const { return arm_length_; }
+
+ private:
+  friend class BodyMapping;
+  BodyOutput out_;
+  bool started_ = false;
+  double last_time_ = 0;
+  double base_yaw_ = 0;
+  double torso_ = 0, torso_target_ = 0;
+  RigidTransform X_WS_ = RigidTransform::Identity();  // stage in the world (moved by locomotion)
+  bool snap_ready_ = true;
+  double eye_height_ = 0, arm_length_ = 0;
+  struct Arm {
+    std::unique_ptr<kinematics::IkData> ik;
+    std::vector<double> q;
+    double extension = 0;
+    bool attached = true;
+    int bad_frames = 0;
+  };
+  std::vector<Arm> arms_;
+  std::vector<bool> at_limit_;
+  std::unique_ptr<kinematics::KinematicsData> fk_;
+};
+
+/// The mapping for one robot and profile. Immutable; Step() is deterministic (the same input
+/// stream gives the same output stream) and allocates nothing per frame.
+class BodyMapping {
+ public:
+  /// Errors: profile/robot mismatch (a chain that cannot be built, a rest posture for the wrong
+  /// joints), an unknown IK solver.
+  static Result<std::shared_ptr<const BodyMapping>> Create(std::shared_ptr<const model::RobotModel> robot,
+                                                           RobotProfile profile, MappingOptions options = {});
+
+  const model::RobotModel& robot() const { return *robot_; }
+  const RobotProfile& profile() const { return profile_; }
+  const MappingOptions& options() const { return options_; }
+  const kinematics::KinematicChain& chain(int arm) const { return *chains_[arm]; }
+
+  /// A fresh state: the robot at its rest posture, base at options.X_WS.
+  MappingState MakeState() const;
+
+  /// Maps one frame of input; the result is in state.last().
+  /// @throws std::invalid_argument if the input has non-finite numbers (validate network input first).
+  void Step(MappingState& state, const OperatorInput& input) const;
+
+  /// Height of the eye link above the floor at torso 0 and head level (m).
+  double eye_height_at_torso_zero() const { return eye_height0_; }
+
+ private:
+  BodyMapping() = default;
+  std::shared_ptr<const model::RobotModel> robot_;
+  RobotProfile profile_;
+  MappingOptions options_;
+  std::vector<std::shared_ptr<const kinematics::KinematicChain>> chains_;
+  std::vector<std::unique_ptr<kinematics::IkSolver>> solvers_;
+  std::vector<kinematics::IkOptions> ik_track_, ik_start_;  // per arm
+  std::vector<double> rest_q_;          // model configuration at rest
+  Eigen::Vector2d pan_axis_B_ = Eigen::Vector2d::Zero();  // head pan axis, base frame (xy)
+  double eye_height0_ = 0;
+  double pan_sign_ = 1, tilt_sign_ = 1;  // +1 when a positive joint angle turns the eye left / down
+  std::vector<Eigen::Vector3d> shoulder_B_;  // chain roots at rest, base frame
+  std::vector<double> arm_reach_;             // robot arm reach (chain root to tip at full stretch, approx.)
+};
+
+}  // namespace deimos::embody

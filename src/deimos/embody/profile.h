@@ -1,0 +1,70 @@
+#pragma once
+/// @file
+/// RobotProfile: which joints and links of a robot are its base, torso, head, eyes, arms and
+/// grippers, and how comfortable the mapping is. One JSON file per robot (docs/profiles.md);
+/// nothing in the mapping code is specific to any robot.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "deimos/common/result.h"
+#include "deimos/common/transform.h"
+#include "deimos/model/robot_model.h"
+
+namespace deimos::embody {
+
+struct GripperProfile {
+  std::vector<int> dofs;           ///< model DOF indices the trigger drives
+  std::vector<double> open, closed;  ///< positions per DOF (from the URDF limits)
+};
+
+struct ArmProfile {
+  std::string name;             ///< e.g. "right"
+  int hand = 1;                 ///< controller: 0 left, 1 right
+  std::string root, tip;        ///< chain links
+  RigidTransform X_TC = RigidTransform::Identity();  ///< tool centre in the tip frame
+  GripperProfile gripper;
+  std::vector<double> rest;     ///< rest posture, chain DOF order (filled by BodyMapping)
+  std::vector<std::pair<std::string, double>> rest_by_joint;  ///< as written in the file
+};
+
+struct ComfortSettings {
+  double torso_deadband = 0.01;       ///< m: eye-height changes below this do not move the torso
+  double torso_time_constant = 0.25;  ///< s, smoothing of the torso
+  double torso_max_speed = 0.15;      ///< m/s
+  double base_yaw_time_constant = 0.5;  ///< s: the body turns after the head
+  double head_time_constant = 0.03;   ///< s
+  double reach_extension_max = 0.35;  ///< m beyond the hand along the controller's pointing direction
+  double reach_extension_min = -0.10;
+  double reach_speed = 0.4;           ///< m/s at full thumbstick
+  double detach_position = 0.04;      ///< m: the gripper detaches beyond this residual ...
+  double detach_orientation = 0.6;    ///< rad
+  int detach_frames = 3;              ///< ... for this many frames in a row
+  double reattach_position = 0.015;   ///< m: and comes back below this
+  double reattach_orientation = 0.25; ///< rad
+  double walk_speed = 0.6;            ///< m/s, thumbstick locomotion
+  double snap_turn = 0.5236;          ///< rad per snap turn (30 degrees)
+};
+
+struct RobotProfile {
+  std::string robot;  ///< the robot's URDF name it was written for
+  std::filesystem::path source;
+  std::vector<std::array<double, 2>> footprint;  ///< base outline in the base frame, m
+  int torso_dof = -1;                ///< prismatic torso DOF, or -1
+  int head_pan_dof = -1, head_tilt_dof = -1;
+  int eye_link = -1;                 ///< the camera the person looks through
+  std::vector<ArmProfile> arms;
+  ComfortSettings comfort;
+};
+
+/// Reads a profile and checks it against `robot`: every joint and link it names must exist,
+/// torso/head/gripper joints must be DOFs, rest postures within limits. Errors name the file
+/// and the field: `pr2.json: arms[0].tip: robot 'pr2' has no link 'r_wrist'`.
+Result<RobotProfile> LoadProfile(const std::filesystem::path& path, const model::RobotModel& robot);
+/// The same from JSON text (`source` names it in messages).
+Result<RobotProfile> ParseProfile(const std::string& json, const std::filesystem::path& source,
+                                  const model::RobotModel& robot);
+
+}  // namespace deimos::embody

@@ -1,0 +1,310 @@
+// The body mapping driven by a scripted operator, the same assertions for the project's PR2 and
+// TIAGo dual (nothing robot-specific in the code), plus profile errors pinned.
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "deimos/common/test_robots.h"
+#include "deimos/common/testing.h"
+#include "deimos/common/testing_alloc.h"
+#include "deimos/embody/mapping.h"
+#include "deimos/embody/scripted_operator.h"
+#include "deimos/model/urdf_loader.h"
+
+namespace deimos::embody {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Body {
+  const char* name;
+  const char* urdf;     // absolute below the source dir, or below shared
+  bool in_source;
+  const char* profile;  // below the source dir
+  Eigen::Vector3d reach;  // a point in front the right hand can bring the tool to (stage frame)
+};
+
+const Body kBodies[] = {
+    {"pr2", "robots/pr2/pr2.urdf", true, "profiles/pr2.json", {0.7, -0.3, 1.0}},
+    {"tiago_dual", "robots/example-robot-data/robots/tiago_description/robots/tiago_dual.urdf", false,
+     "profiles/tiago_dual.json", {0.7, -0.3, 1.0}},
+};
+
+std::shared_ptr<const model::RobotModel> Robot(const Body& b) {
+  const fs::path path = (b.in_source ? deimos::testing::SourceDir() : deimos::testing::SharedDir()) / b.urdf;
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto r = model::LoadUrdfFile(path, options, d);
+  EXPECT_TRUE(r.ok()) << d.Format();
+  return *r;
+}
+
+std::shared_ptr<const BodyMapping> Mapping(const Body& b, MappingOptions options = {}) {
+  auto robot = Robot(b);
+  auto profile = LoadProfile(deimos::testing::SourceDir() / b.profile, *robot);
+  EXPECT_TRUE(profile.ok()) << profile.error().message;
+  auto m = BodyMapping::Create(robot, *profile, options);
+  EXPECT_TRUE(m.ok()) << m.error().message;
+  return *m;
+}
+
+RigidTransform At(const Eigen::Vector3d& p) {
+  RigidTransform X = RigidTransform::Identity();
+  X.translation() = p;
+  return X;
+}
+
+// Runs a script; checks every frame stays within limits; returns every frame's output.
+std::vector<BodyOutput> RunScript(const BodyMapping& m, ScriptedOperator& op, MappingState* state_out = nullptr) {
+  MappingState state = m.MakeState();
+  std::vector<BodyOutput> frames;
+  op.Run([&](const OperatorInput& in) {
+    m.Step(state, in);
+    const BodyOutput& out = state.last();
+    for (int i = 0; i < m.robot().num_dofs(); ++i) {
+      const model::Dof& d = m.robot().dofs()[i];
+      if (d.bounded) {
+        ASSERT_GE(out.q[i], d.lower) << d.name;
+        ASSERT_LE(out.q[i], d.upper) << d.name;
+      }
+    }
+    frames.push_back(out);
+  });
+  if (state_out) *state_out = std::move(state);
+  return frames;
+}
+
+int Count(const std::vector<BodyOutput>& frames, EventType type, int arm = -2) {
+  int n = 0;
+  for (const auto& f : frames) {
+    for (const auto& e : f.events) n += e.type == type && (arm == -2 || e.arm == arm);
+  }
+  return n;
+}
+
+class EmbodyTest : public ::testing::TestWithParam<Body> {};
+
+TEST_P(EmbodyTest, WalkingMovesTheBase) {
+  auto m = Mapping(GetParam());
+  ScriptedOperator op;
+  op.Wait(0.2).WalkTo(1.5, -0.5, 0.8).Wait(1.5);
+  const auto frames = RunScript(*m, op);
+  const RigidTransform& X_WB = frames.back().X_WB;
+  EXPECT_NEAR(X_WB.translation().x(), 1.5, 0.2);
+  EXPECT_NEAR(X_WB.translation().y(), -0.5, 0.2);
+  EXPECT_NEAR(std::atan2(X_WB.linear()(1, 0), X_WB.linear()(0, 0)), 0.8, 0.05);
+  EXPECT_NEAR(X_WB.translation().z(), 0.0, 1e-12) << "the base stays on the floor";
+}
+
+TEST_P(EmbodyTest, CrouchingAndStandingMoveTheTorsoWithinLimitsWithoutJitter) {
+  auto m = Mapping(GetParam());
+  const model::Dof& torso = m->robot().dofs()[m->profile().torso_dof];
+  ScriptedOperator op;
+  op.Wait(3.0).Crouch(0.9, 1.5).Wait(3.0).Crouch(2.3, 1.5).Wait(3.0).Crouch(0.936 * 1.75, 1.0).Wait(3.0);
+  const auto frames = RunScript(*m, op);
+  const int t = m->profile().torso_dof;
+  // The first 3 s are a person standing still with a trembling head: the torso does not move.
+  for (size_t f = 1; f < 270; ++f) ASSERT_EQ(frames[f].q[t], frames[0].q[t]) << "jitter at frame " << f;
+  double lowest = 1e9, highest = -1e9;
+  for (size_t f = 1; f < frames.size(); ++f) {
+    lowest = std::min(lowest, frames[f].q[t]);
+    highest = std::max(highest, frames[f].q[t]);
+    EXPECT_LE(std::abs(frames[f].q[t] - frames[f - 1].q[t]), m->profile().comfort.torso_max_speed / 90.0 + 1e-9)
+        << "torso speed is bounded";
+  }
+  EXPECT_NEAR(lowest, torso.lower, 1e-6) << "crouching lowers the torso to its limit";
+  EXPECT_NEAR(highest, torso.upper, 1e-6) << "standing tall raises it to its limit";
+  // Back at the person's height, the robot's eyes settle within the deadband of theirs.
+  kinematics::KinematicsData fk(m->robot());
+  kinematics::ForwardKinematics(m->robot(), fk, frames.back().q, frames.back().X_WB);
+  const double eye = fk.X_WL(m->profile().eye_link).translation().z();
+  if (torso.lower < frames.back().q[t] && frames.back().q[t] < torso.upper) {
+    EXPECT_NEAR(eye, 0.936 * 1.75, m->profile().comfort.torso_deadband + 0.02);
+  }
+}
+
+TEST_P(EmbodyTest, ReachingConvergesAndReachingTooFarDetachesAndComesBack) {
+  auto m = Mapping(GetParam());
+  ScriptedOperator op;
+  const Eigen::Vector3d p = GetParam().reach;
+  op.Wait(0.3).Reach(1, At(p), 1.2).Wait(0.5);
+  op.Reach(1, At(p + Eigen::Vector3d(1.2, 0, 0)), 1.0).Wait(0.5).Reach(1, At(p), 1.0).Wait(0.5);
+  const auto frames = RunScript(*m, op);
+  // After the first reach (frame at 2.0 s): attached and converged.
+  const BodyOutput& at_target = frames[static_cast<size_t>(2.0 * 90) - 1];
+  EXPECT_TRUE(at_target.arms[0].attached);
+  EXPECT_LT(at_target.arms[0].position_error, 1e-4);
+  EXPECT_LT((at_target.arms[0].X_WC_target.translation() - p).norm(), 0.01);
+  // Too far: detached (once), with a haptic pulse; back: reattached. (Before the first reach the
+  // person's resting hand may be out of the robot's reach: the PR2's arm cannot fold that close.)
+  const std::vector<BodyOutput> after(frames.begin() + 2 * 90, frames.end());
+  EXPECT_EQ(Count(after, EventType::kDetached, 0), 1);
+  EXPECT_EQ(Count(after, EventType::kReattached, 0), 1);
+  EXPECT_TRUE(frames.back().arms[0].attached);
+  EXPECT_LT(frames.back().arms[0].position_error, 1e-4);
+  bool haptic = false;
+  for (const auto& f : frames) {
+    for (const auto& h : f.haptics) haptic = haptic || h.hand == 1;
+  }
+  EXPECT_TRUE(haptic);
+}
+
+TEST_P(EmbodyTest, TriggerMapsOntoTheGripperRange) {
+  auto m = Mapping(GetParam());
+  const GripperProfile& g = m->profile().arms[0].gripper;
+  ASSERT_FALSE(g.dofs.empty());
+  for (double trigger : {0.0, 0.5, 1.0}) {
+    ScriptedOperator op;
+    op.Wait(0.1).Squeeze(1, trigger, 0.3).Wait(0.1);
+    const auto frames = RunScript(*m, op);
+    for (size_t k = 0; k < g.dofs.size(); ++k) {
+      EXPECT_NEAR(frames.back().q[g.dofs[k]], g.open[k] + trigger * (g.closed[k] - g.open[k]), 1e-12);
+    }
+    EXPECT_NEAR(frames.back().arms[0].gripper, trigger, 1e-12);
+  }
+}
+
+TEST_P(EmbodyTest, ResetReturnsTheArmsToRest) {
+  auto m = Mapping(GetParam());
+  ScriptedOperator op;
+  op.Wait(0.2).Reach(1, At(GetParam().reach), 1.0).Wait(0.2).ResetArms();
+  const auto frames = RunScript(*m, op);
+  std::vector<double> q(m->chain(0).num_dofs());
+  m->chain(0).FromModel(frames.back().q, q);
+  for (size_t i = 0; i < q.size(); ++i) EXPECT_EQ(q[i], m->profile().arms[0].rest[i]);
+  EXPECT_EQ(Count(frames, EventType::kArmReset), 2);
+}
+
+TEST_P(EmbodyTest, HeadLooksWhereThePersonLooks) {
+  auto m = Mapping(GetParam());
+  const Eigen::Vector3d target(1.0, 0.6, 0.6);  // ahead, to the left, down
+  ScriptedOperator op;
+  op.Wait(0.2).LookAt(target, 0.8).Wait(0.5);
+  const auto frames = RunScript(*m, op);
+  kinematics::KinematicsData fk(m->robot());
+  kinematics::ForwardKinematics(m->robot(), fk, frames.back().q, frames.back().X_WB);
+  const RigidTransform& X_WE = fk.X_WL(m->profile().eye_link);
+  const Eigen::Vector3d to_target = (target - X_WE.translation()).normalized();
+  EXPECT_LT(std::acos(std::clamp(X_WE.linear().col(0).dot(to_target), -1.0, 1.0)), 0.12)
+      << "the robot's eye looks at what the person looks at";
+}
+
+TEST_P(EmbodyTest, DeterministicAndAllocationFree) {
+  auto m = Mapping(GetParam());
+  auto script = [&](ScriptedOperator& op) {
+    op.Wait(0.2).Reach(1, At(GetParam().reach), 1.0).Squeeze(1, 1).WalkTo(0.5, 0.2, 0.3).Crouch(1.4).Wait(0.3);
+  };
+  ScriptedOperator a, b;
+  script(a);
+  script(b);
+  const auto fa = RunScript(*m, a), fb = RunScript(*m, b);
+  ASSERT_EQ(fa.size(), fb.size());
+  for (size_t f = 0; f < fa.size(); ++f) ASSERT_EQ(fa[f].q, fb[f].q) << "frame " << f;
+  // Steady-state frames allocate nothing.
+  MappingState state = m->MakeState();
+  ScriptedOperator op;
+  op.Wait(0.2).Reach(1, At(GetParam().reach), 1.0).Wait(1.0);
+  for (int i = 0; i < 20; ++i) m->Step(state, op.Next());
+  std::vector<OperatorInput> inputs;
+  while (!op.done()) inputs.push_back(op.Next());
+  const std::size_t before = deimos::testing::AllocationCount();
+  for (const auto& in : inputs) m->Step(state, in);
+  EXPECT_EQ(deimos::testing::AllocationCount(), before);
+}
+
+TEST_P(EmbodyTest, LocomotionWalksAndSnapTurns) {
+  MappingOptions options;
+  options.base = BaseMode::kLocomotion;
+  auto m = Mapping(GetParam(), options);
+  ScriptedOperator op;
+  op.Wait(0.2).Stick(0, Eigen::Vector2d(0, 1), 2.0).Wait(0.5).Stick(1, Eigen::Vector2d(1, 0), 0.3).Wait(1.0);
+  const auto frames = RunScript(*m, op);
+  const RigidTransform& X = frames.back().X_WB;
+  EXPECT_NEAR(X.translation().x(), 2.0 * m->profile().comfort.walk_speed, 0.15) << "walked forward";
+  EXPECT_NEAR(std::atan2(X.linear()(1, 0), X.linear()(0, 0)), -m->profile().comfort.snap_turn, 0.02)
+      << "one snap turn to the right";
+}
+
+TEST_P(EmbodyTest, CalibrationMeasuresThePerson) {
+  auto m = Mapping(GetParam());
+  VirtualPerson person;
+  person.height = 1.62;
+  person.arm_length = 0.6;
+  ScriptedOperator op(person);
+  op.Wait(0.1).Calibrate().Wait(0.1);
+  MappingState state;
+  const auto frames = RunScript(*m, op, &state);
+  ASSERT_EQ(Count(frames, EventType::kCalibrationDone), 1);
+  EXPECT_NEAR(state.person_eye_height(), 0.936 * 1.62, 0.01);
+  EXPECT_NEAR(state.person_arm_length(), 0.6, 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(Robots, EmbodyTest, ::testing::ValuesIn(kBodies),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(EmbodyTest, NonFiniteInputIsRefused) {
+  auto m = Mapping(kBodies[0]);
+  MappingState state = m->MakeState();
+  OperatorInput in;
+  in.hands[1].trigger = std::nan("");
+  try {
+    m->Step(state, in);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "BodyMapping::Step(): trigger is not finite");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+std::string ProfileError(const std::string& json) {
+  auto robot = Robot(kBodies[0]);
+  auto p = ParseProfile(json, "pr2.json", *robot);
+  EXPECT_FALSE(p.ok());
+  return p.ok() ? "" : p.error().message;
+}
+
+TEST(ProfileTest, ShippedProfilesLoad) {
+  for (const Body& b : kBodies) {
+    auto robot = Robot(b);
+    auto p = LoadProfile(deimos::testing::SourceDir() / b.profile, *robot);
+    ASSERT_TRUE(p.ok()) << p.error().message;
+    EXPECT_EQ(p->robot, robot->name());
+    EXPECT_EQ(p->arms.size(), 2u);
+    EXPECT_GE(p->footprint.size(), 4u);
+  }
+  // The full PR2 from ../shared has the same names: the same profile serves it.
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto full = model::LoadUrdfFile(deimos::testing::SharedDir() / deimos::testing::kSharedRobots[0].path, options, d);
+  ASSERT_TRUE(full.ok());
+  auto p = LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **full);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_TRUE(BodyMapping::Create(*full, *p).ok());
+}
+
+TEST(ProfileTest, ErrorsNameTheField) {
+  const std::string head = R"("head": {"eye_link": "head_mount_kinect_rgb_link"})";
+  EXPECT_EQ(ProfileError("{" + head + R"(, "torso": {"joint": "spine"}})"),
+            "pr2.json: torso.joint: robot 'pr2' has no joint 'spine'");
+  EXPECT_EQ(ProfileError(R"({"head": {"eye_link": "eye"}})"), "pr2.json: head.eye_link: robot 'pr2' has no link 'eye'");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r", "hand": "right", "root": "torso_lift_link", "tip": "r_wrist"}]})"),
+            "pr2.json: arms[0].tip: robot 'pr2' has no link 'r_wrist'");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r", "hand": "right", "root": "r_wrist_roll_link", "tip": "torso_lift_link"}]})"),
+            "pr2.json: arms[0].tip: link 'torso_lift_link' is not below 'r_wrist_roll_link'");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r", "hand": "middle", "root": "a", "tip": "b"}]})"),
+            "pr2.json: arms[0].hand: expected \"left\" or \"right\"");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r", "hand": "right", "root": "torso_lift_link", "tip": "r_wrist_roll_link", "rest": {"r_elbow_flex_joint": 1.0}}]})"),
+            "pr2.json: arms[0].rest.r_elbow_flex_joint: 1 is outside the limits [-2.3213, 0]");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "torso": {"joint": "r_gripper_r_finger_joint"}})"),
+            "pr2.json: torso.joint: joint 'r_gripper_r_finger_joint' is not a degree of freedom (fixed or mimic)");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "comfort": {"torso_speed": 1}})"), "pr2.json: comfort.torso_speed: unknown setting");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "legs": 2})"), "pr2.json: legs: unknown field (known: robot, base, torso, head, arms, comfort)");
+  EXPECT_EQ(ProfileError(R"({"torso": {"joint": "torso_lift_joint"}})"), "pr2.json: head: missing (at least head.eye_link)");
+  EXPECT_EQ(ProfileError("{\"head\": ").rfind("pr2.json: not valid JSON: ", 0), 0u);
+}
+
+}  // namespace
+}  // namespace deimos::embody
