@@ -16,6 +16,7 @@ const std::map<std::string, std::function<int(const BenchArgs&, const fs::path&)
       {"model", BenchModel},
       {"ik", BenchIk},
       {"export", BenchExport},
+      {"embody", BenchEmbody},
   };
   return areas;
 }
@@ -41,7 +42,7 @@ int Run(const BenchArgs& args) {
 void AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "Measure an area against the reference (see docs/benchmarks.md)");
-  cmd->add_option("area", args->area, "what to measure: model, ik, export")->required();
+  cmd->add_option("area", args->area, "what to measure: model, ik, export, embody")->required();
   cmd->add_flag("--json", args->json, "one JSON object per line (fields in docs/benchmarks.md)");
   cmd->add_option("--shared", args->shared, "the shared data folder (default: ../shared beside the repository)");
   cmd->add_option("--repeat", args->repeat, "repetitions where the area repeats a measurement");

@@ -45,5 +45,6 @@ inline double Mean(const std::vector<double>& v) {
 int BenchModel(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchIk(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchExport(const BenchArgs& args, const std::filesystem::path& shared);
+int BenchEmbody(const BenchArgs& args, const std::filesystem::path& shared);
 
 }  // namespace deimos::app

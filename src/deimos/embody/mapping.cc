@@ -10,6 +10,8 @@ namespace deimos::embody {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+constexpr int kRecoveryPeriod = 30;     // frames between searches while detached (1/3 s at 90 Hz)
+constexpr double kRecoverySpeed = 1.5;  // rad/s (m/s) of a recovering arm
 
 double Wrap(double a) { return std::remainder(a, 2 * kPi); }
 
@@ -76,12 +78,20 @@ Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<c
     track.teleoperation = true;
     track.rest_posture = arm.rest;  // a natural elbow in the null space
     track.time_budget = 1.0;        // bounded by attempts, so the mapping is deterministic
-    track.max_attempts = 10;
+    // The prediction, the seed and two starts near it: a detached arm reaches towards the hand
+    // and never jumps to a far-away configuration (which a person would feel).
+    track.max_attempts = 4;
     kinematics::IkOptions start = track;
     start.teleoperation = false;
     start.max_attempts = 50;
+    kinematics::IkOptions reach = track;
+    reach.max_attempts = 1;
+    kinematics::IkOptions recover = start;
+    recover.max_attempts = 6;
     m->ik_track_.push_back(track);
     m->ik_start_.push_back(start);
+    m->ik_reach_.push_back(reach);
+    m->ik_recover_.push_back(recover);
   }
 
   // Geometry of the body at rest, in the base frame.
@@ -110,10 +120,16 @@ Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<c
   m->tilt_sign_ = eye_turn(profile.head_tilt_dof, true);
   for (size_t a = 0; a < profile.arms.size(); ++a) {
     const kinematics::KinematicChain& c = *m->chains_[a];
-    m->shoulder_B_.push_back(fk.X_WL(c.root_link()).translation());
-    // Reach: the sum of the joint-to-joint distances along the chain.
+    // The shoulder is the first moving joint; the reach runs from it through every later
+    // joint origin to the tool centre.
+    int shoulder = -1;
     double reach = 0;
-    for (int j : c.model_joints()) reach += robot->joint(j).X_PJ.translation().norm();
+    for (int j : c.model_joints()) {
+      const model::Joint& joint = robot->joint(j);
+      if (shoulder >= 0) reach += joint.X_PJ.translation().norm();
+      if (shoulder < 0 && joint.type != model::JointType::kFixed) shoulder = j;
+    }
+    m->shoulder_joint_.push_back(shoulder);
     m->arm_reach_.push_back(reach + profile.arms[a].X_TC.translation().norm());
   }
   m->profile_ = std::move(profile);
@@ -134,6 +150,7 @@ MappingState BodyMapping::MakeState() const {
     MappingState::Arm arm;
     arm.ik = solvers_[a]->MakeData();
     arm.q = profile_.arms[a].rest;
+    arm.recover_q = arm.q;
     s.arms_.push_back(std::move(arm));
   }
   return s;
@@ -288,18 +305,51 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
                                comfort.reach_extension_max);
     RigidTransform X_WC = s.X_WS_ * hand.X_SG;
     if (options_.scaled_arms && s.arm_length_ > 0.1) {
-      const Eigen::Vector3d shoulder_robot = out.X_WB * shoulder_B_[a];
-      X_WC.translation() = shoulder_robot + (arm_reach_[a] / s.arm_length_) * (X_WC.translation() - shoulder_of(ap.hand));
+      const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
+      const Eigen::Vector3d shoulder_robot = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
+      // The horizontal reach scales (the robot's arm is longer or shorter than the person's);
+      // the height stays the hand's, because objects are where they are.
+      const Eigen::Vector3d from_shoulder = X_WC.translation() - shoulder_of(ap.hand);
+      const double z = X_WC.translation().z();
+      X_WC.translation() = shoulder_robot + (arm_reach_[a] / s.arm_length_) * from_shoulder;
+      X_WC.translation().z() = z;
     }
     X_WC.translation() += arm.extension * X_WC.linear().col(0);
     ao.X_WC_target = X_WC;
     ao.reach_extension = arm.extension;
     const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
     const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
-    // The first frame may go anywhere (the arm starts at the hand); then the arm tracks.
-    const kinematics::IkOptions& ik = first ? ik_start_[a] : ik_track_[a];
-    const kinematics::IkResult r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
-    std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
+    kinematics::IkResult r;
+    if (arm.recovering) {
+      // On the way back to a configuration that reaches the hand, at a bounded joint speed.
+      bool arrived = true;
+      const double max_step = kRecoverySpeed * dt;
+      for (size_t i = 0; i < arm.q.size(); ++i) {
+        const double d = arm.recover_q[i] - arm.q[i];
+        arm.q[i] += std::clamp(d, -max_step, max_step);
+        arrived = arrived && std::abs(d) <= max_step;
+      }
+      arm.recovering = !arrived;
+      RigidTransform X_RT;
+      chain.ForwardKinematics(arm.q, X_RT);
+      kinematics::PoseError(goal, X_RT, r.position_error, r.orientation_error);
+      r.status = kinematics::IkStatus::kBestEffort;
+    } else {
+      // The first frame may go anywhere (the arm starts at the hand); then the arm tracks.
+      // A detached arm just reaches towards the hand (one start); recovery looks wider.
+      const kinematics::IkOptions& ik = first ? ik_start_[a] : arm.attached ? ik_track_[a] : ik_reach_[a];
+      r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
+      std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
+      // Detached for a while: look for any configuration that reaches the hand, and go there.
+      if (!arm.attached && ++arm.detached_frames % kRecoveryPeriod == 0) {
+        const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, ap.rest, ik_recover_[a]);
+        if (global.status == kinematics::IkStatus::kConverged) {
+          std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
+          arm.recovering = true;
+        }
+      }
+      if (arm.attached) arm.detached_frames = 0;
+    }
     chain.ToModel(arm.q, q);
     ao.ik_status = r.status;
     ao.position_error = r.position_error;

@@ -50,7 +50,8 @@ enum class BaseMode {
 
 struct MappingOptions {
   BaseMode base = BaseMode::kFollowHeadset;
-  /// Map the person's arm reach onto the robot's (after calibration) instead of 1:1.
+  /// Map the person's horizontal arm reach onto the robot's (after calibration) instead of 1:1;
+  /// heights stay 1:1.
   bool scaled_arms = false;
   std::string ik_solver = "deimos";
   /// The robot's base pose in the world when the stage origin is at the person's feet.
@@ -119,6 +120,9 @@ class MappingState {
     double extension = 0;
     bool attached = true;
     int bad_frames = 0;
+    int detached_frames = 0;
+    bool recovering = false;     // moving, at a bounded speed, to a configuration that reaches the hand
+    std::vector<double> recover_q;
   };
   std::vector<Arm> arms_;
   std::vector<bool> at_limit_;
@@ -156,13 +160,14 @@ class BodyMapping {
   MappingOptions options_;
   std::vector<std::shared_ptr<const kinematics::KinematicChain>> chains_;
   std::vector<std::unique_ptr<kinematics::IkSolver>> solvers_;
-  std::vector<kinematics::IkOptions> ik_track_, ik_start_;  // per arm
+  // Per arm: tracking, the first frame, a detached arm, the search for a way back.
+  std::vector<kinematics::IkOptions> ik_track_, ik_start_, ik_reach_, ik_recover_;
   std::vector<double> rest_q_;          // model configuration at rest
   Eigen::Vector2d pan_axis_B_ = Eigen::Vector2d::Zero();  // head pan axis, base frame (xy)
   double eye_height0_ = 0;
   double pan_sign_ = 1, tilt_sign_ = 1;  // +1 when a positive joint angle turns the eye left / down
-  std::vector<Eigen::Vector3d> shoulder_B_;  // chain roots at rest, base frame
-  std::vector<double> arm_reach_;             // robot arm reach (chain root to tip at full stretch, approx.)
+  std::vector<int> shoulder_joint_;  // per arm: the first moving joint of the chain
+  std::vector<double> arm_reach_;    // per arm: shoulder to tool centre, fully stretched (m)
 };
 
 }  // namespace deimos::embody

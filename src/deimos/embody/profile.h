@@ -34,7 +34,7 @@ struct ComfortSettings {
   double torso_deadband = 0.01;       ///< m: eye-height changes below this do not move the torso
   double torso_time_constant = 0.25;  ///< s, smoothing of the torso
   double torso_max_speed = 0.15;      ///< m/s
-  double base_yaw_time_constant = 0.5;  ///< s: the body turns after the head
+  double base_yaw_time_constant = 0.2;  ///< s: the body turns after the head
   double head_time_constant = 0.03;   ///< s
   double reach_extension_max = 0.35;  ///< m beyond the hand along the controller's pointing direction
   double reach_extension_min = -0.10;

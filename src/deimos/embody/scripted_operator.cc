@@ -110,6 +110,13 @@ ScriptedOperator& ScriptedOperator::Reach(int hand, const RigidTransform& X_SG, 
   return *this;
 }
 
+ScriptedOperator& ScriptedOperator::Rest(int hand, double duration) {
+  auto from = std::make_shared<RigidTransform>();
+  Push(duration, [this, hand, from](double) { *from = X_BG_[hand]; },
+       [this, hand, from](double s) { X_BG_[hand] = Interpolate(*from, RestHand(person_, hand), MinJerk(s)); });
+  return *this;
+}
+
 ScriptedOperator& ScriptedOperator::Squeeze(int hand, double trigger, double duration) {
   auto from = std::make_shared<double>();
   Push(duration, [this, hand, from](double) { *from = trigger_[hand]; },

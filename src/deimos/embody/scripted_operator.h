@@ -32,6 +32,8 @@ class ScriptedOperator {
   ScriptedOperator& LookAhead(double duration = 0.3);
   /// Moves the grip of `hand` (0 left, 1 right) to X_SG (stage frame) on a minimum-jerk path.
   ScriptedOperator& Reach(int hand, const RigidTransform& X_SG, double duration = 1.0);
+  /// Brings the grip of `hand` back to its resting pose beside the body.
+  ScriptedOperator& Rest(int hand, double duration = 0.8);
   ScriptedOperator& Squeeze(int hand, double trigger, double duration = 0.3);
   ScriptedOperator& Stick(int hand, const Eigen::Vector2d& stick, double duration);
   ScriptedOperator& Crouch(double eye_height, double duration = 1.0);
