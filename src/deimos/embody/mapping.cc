@@ -223,7 +223,7 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
 
   // --- Torso: the robot's eyes at the person's eyes, as far as the limits allow. -----------------
   std::vector<double>& q = out.q;
-  if (profile_.torso_dof >= 0) {
+  if (profile_.torso_dof >= 0 && options_.follow_torso) {
     const model::Dof& d = robot_->dofs()[profile_.torso_dof];
     const double rest = rest_q_[profile_.torso_dof];
     const double unclamped = rest + (X_WH.translation().z() - eye_height0_);
@@ -253,8 +253,10 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
     if (d.bounded) target = std::clamp(target, d.lower, d.upper);
     q[dof] = first ? target : q[dof] + Alpha(dt, comfort.head_time_constant) * (target - q[dof]);
   };
-  set_head(profile_.head_pan_dof, pan_sign_ * Wrap(head_yaw - s.base_yaw_));
-  set_head(profile_.head_tilt_dof, tilt_sign_ * head_pitch);
+  if (options_.follow_head) {
+    set_head(profile_.head_pan_dof, pan_sign_ * Wrap(head_yaw - s.base_yaw_));
+    set_head(profile_.head_tilt_dof, tilt_sign_ * head_pitch);
+  }
 
   // --- Calibration: the person stands upright, arms forward. ------------------------------------
   auto shoulder_of = [&](int hand) {  // the person's shoulder, estimated from the headset
@@ -294,8 +296,16 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
       chain.ToModel(arm.q, q);
       continue;
     }
-    if (!hand.connected) {  // hold still where it is
+    // Gripper: the trigger from open (0) to closed (1).
+    auto grip = [&] {
+      ao.gripper = std::clamp(hand.trigger, 0.0, 1.0);
+      for (size_t k = 0; k < ap.gripper.dofs.size(); ++k) {
+        q[ap.gripper.dofs[k]] = ap.gripper.open[k] + ao.gripper * (ap.gripper.closed[k] - ap.gripper.open[k]);
+      }
+    };
+    if (!hand.connected || !options_.follow_arms) {  // the arm holds still where it is
       chain.ToModel(arm.q, q);
+      if (hand.connected) grip();
       continue;
     }
     // Reach extension along the controller's pointing direction.
@@ -371,11 +381,7 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
       out.haptics.push_back({ap.hand, 0.3, 0.04});
     }
     ao.attached = arm.attached;
-    // Gripper: the trigger from open (0) to closed (1).
-    ao.gripper = std::clamp(hand.trigger, 0.0, 1.0);
-    for (size_t k = 0; k < ap.gripper.dofs.size(); ++k) {
-      q[ap.gripper.dofs[k]] = ap.gripper.open[k] + ao.gripper * (ap.gripper.closed[k] - ap.gripper.open[k]);
-    }
+    grip();
   }
 
   // --- Joints reaching a limit (rising edge). ---------------------------------------------------

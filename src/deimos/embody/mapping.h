@@ -53,6 +53,10 @@ struct MappingOptions {
   /// Map the person's horizontal arm reach onto the robot's (after calibration) instead of 1:1;
   /// heights stay 1:1.
   bool scaled_arms = false;
+  /// Each part can be switched off; it then holds its rest (or last) position.
+  bool follow_torso = true;  ///< the torso keeps the robot's eyes at the person's
+  bool follow_head = true;   ///< the head turns and tilts with the headset
+  bool follow_arms = true;   ///< the arms follow the controllers (grippers follow the triggers regardless)
   std::string ik_solver = "deimos";
   /// The robot's base pose in the world when the stage origin is at the person's feet.
   RigidTransform X_WS = RigidTransform::Identity();

@@ -240,6 +240,27 @@ TEST_P(EmbodyTest, CalibrationMeasuresThePerson) {
   EXPECT_NEAR(state.person_arm_length(), 0.6, 0.05);
 }
 
+TEST_P(EmbodyTest, EachPartCanBeSwitchedOff) {
+  MappingOptions options;
+  options.follow_torso = false;
+  options.follow_head = false;
+  options.follow_arms = false;
+  auto m = Mapping(GetParam(), options);
+  ScriptedOperator op;
+  op.Wait(0.2).Crouch(1.0, 0.5).LookAt({1.0, 1.0, 0.5}, 0.5).Reach(1, At(GetParam().reach), 0.8).Squeeze(1, 1.0).Wait(0.3);
+  const auto frames = RunScript(*m, op);
+  const MappingState rest = m->MakeState();
+  const std::vector<double>& q0 = rest.last().q;
+  const auto& p = m->profile();
+  EXPECT_EQ(frames.back().q[p.torso_dof], q0[p.torso_dof]);
+  EXPECT_EQ(frames.back().q[p.head_pan_dof], q0[p.head_pan_dof]);
+  EXPECT_EQ(frames.back().q[p.head_tilt_dof], q0[p.head_tilt_dof]);
+  std::vector<double> arm(m->chain(0).num_dofs());
+  m->chain(0).FromModel(frames.back().q, arm);
+  EXPECT_EQ(arm, p.arms[0].rest);
+  EXPECT_EQ(frames.back().q[p.arms[0].gripper.dofs[0]], p.arms[0].gripper.closed[0]) << "the trigger still works";
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, EmbodyTest, ::testing::ValuesIn(kBodies),
                          [](const auto& info) { return std::string(info.param.name); });
 
