@@ -5,7 +5,6 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <sys/wait.h>
 
 #include "deimos/common/test_robots.h"
 #include "deimos/common/testing.h"
@@ -15,27 +14,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct CliRun {
-  int exit_code;
-  std::string out, err;
-};
+using CliRun = deimos::testing::CommandResult;
 
-CliRun Deimos(const std::string& args) {
-  const fs::path err_file = deimos::testing::TempDir("cli") / "stderr.txt";
-  const std::string command = std::string(DEIMOS_BINARY) + " " + args + " 2>" + err_file.string();
-  FILE* pipe = popen(command.c_str(), "r");
-  CliRun run{-1, "", ""};
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) run.out.append(buf, n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_file);
-  std::stringstream s;
-  s << e.rdbuf();
-  run.err = s.str();
-  return run;
-}
+CliRun Deimos(const std::string& args) { return deimos::testing::RunCommand(std::string(DEIMOS_BINARY) + " " + args); }
 
 std::string Pr2() { return (deimos::testing::SharedDir() / deimos::testing::kSharedRobots[0].path).string(); }
 std::string PackagePath() { return "--package-path " + (deimos::testing::SharedDir() / "robots").string(); }

@@ -3,7 +3,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <sys/wait.h>
+
+#include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 namespace deimos::testing {
 
@@ -27,6 +32,26 @@ std::filesystem::path TempDir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+CommandResult RunCommand(const std::string& command) {
+  static int counter = 0;
+  const std::filesystem::path err_file = std::filesystem::temp_directory_path() /
+                                         ("deimos_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + ".err");
+  CommandResult result;
+  FILE* pipe = popen((command + " 2>" + err_file.string()).c_str(), "r");
+  if (!pipe) return result;
+  char buf[65536];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) result.out.append(buf, n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_file);
+  std::stringstream text;
+  text << in.rdbuf();
+  result.err = text.str();
+  std::filesystem::remove(err_file);
+  return result;
 }
 
 }  // namespace deimos::testing

@@ -17,4 +17,14 @@ std::filesystem::path SharedDir();
 /// A fresh empty temporary folder for one test, removed by the OS's tmp cleaning.
 std::filesystem::path TempDir(const std::string& name);
 
+/// What a shell command printed and how it ended.
+struct CommandResult {
+  int exit_code = -1;  ///< -1 if it did not exit normally
+  std::string out;     ///< standard output
+  std::string err;     ///< standard error
+};
+
+/// Runs `command` with /bin/sh and waits for it.
+CommandResult RunCommand(const std::string& command);
+
 }  // namespace deimos::testing

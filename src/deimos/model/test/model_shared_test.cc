@@ -70,7 +70,9 @@ TEST_P(SharedRobotTest, LoadsWithExactlyTheExpectedFindings) {
   for (const Joint& j : m.joints()) {
     mimics += j.mimic.has_value();
     continuous += j.type == JointType::kContinuous;
-    if (j.type == JointType::kContinuous) EXPECT_FALSE(j.limits.has_position_limits) << j.name;
+    if (j.type == JointType::kContinuous) {
+      EXPECT_FALSE(j.limits.has_position_limits) << j.name;
+    }
   }
   EXPECT_EQ(mimics, e.mimics);
   EXPECT_EQ(continuous, e.continuous);

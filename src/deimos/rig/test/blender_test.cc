@@ -2,7 +2,6 @@
 // link, the URDF hierarchy, every bone where our forward kinematics puts the link; FBX through
 // Blender's exporter reads back with the same bones.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -20,15 +19,11 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+// Runs a shell command; `output` gets what it printed (standard output and error).
 int Shell(const std::string& command, std::string* output = nullptr) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
-  if (output) *output = out;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const auto run = deimos::testing::RunCommand(command);
+  if (output) *output = run.out + run.err;
+  return run.exit_code;
 }
 
 json BlenderReport(const fs::path& file) {

@@ -1,7 +1,6 @@
 // glTF export, proven by real consumers: the Khronos glTF validator and three.js's GLTFLoader
 // (under Node, web/test/check_glb.mjs); structure read back with tinygltf.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <tiny_gltf.h>
 
 #include <cstdio>
@@ -47,17 +46,13 @@ json Check(const fs::path& glb, const json& pose = nullptr) {
     std::ofstream(pose_file) << pose.dump();
     command += " " + pose_file.string();
   }
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  std::string out;
-  char buf[65536];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  const auto run = deimos::testing::RunCommand(command);
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  const std::string& out = run.out;
   try {
     return json::parse(out);
   } catch (const std::exception&) {
-    ADD_FAILURE() << "check_glb.mjs printed: " << out.substr(0, 2000);
+    ADD_FAILURE() << "check_glb.mjs printed: " << out.substr(0, 2000) << run.err.substr(0, 2000);
     return json::object();
   }
 }
