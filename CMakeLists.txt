@@ -43,6 +43,7 @@ endif()
 find_package(orocos_kdl REQUIRED)
 find_package(assimp REQUIRED)
 find_package(TinyGLTF REQUIRED)
+find_package(mujoco REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 
@@ -56,6 +57,7 @@ add_subdirectory(src/deimos/model)
 add_subdirectory(src/deimos/kinematics)
 add_subdirectory(src/deimos/rig)
 add_subdirectory(src/deimos/embody)
+add_subdirectory(src/deimos/sim)
 add_subdirectory(apps/deimos)
 
 # The fuzz targets are built by a separate clang build (scripts/test does it) and run from here.

@@ -66,6 +66,11 @@ std::vector<Subject> Subjects() {
   std::vector<Subject> out;
   for (const auto& r : deimos::testing::kSharedRobots) out.push_back({r.name, fs::path(r.path)});
   out.push_back({"project_pr2", deimos::testing::SourceDir() / "robots/pr2/pr2.urdf"});
+  out.push_back({"project_kitchen", deimos::testing::SourceDir() / "worlds/kitchen/kitchen.urdf"});
+  for (const char* object : {"cup", "bowl", "spoon"}) {
+    out.push_back({std::string("project_") + object,
+                   deimos::testing::SourceDir() / "worlds/kitchen/objects" / (std::string(object) + ".urdf")});
+  }
   return out;
 }
 

@@ -1,0 +1,159 @@
+#include "deimos/sim/mjcf.h"
+
+#include <Eigen/Eigenvalues>
+#include <cstdio>
+#include <sstream>
+
+namespace deimos::sim {
+
+namespace {
+
+constexpr double kMinMass = 1e-3;     // kg
+constexpr double kMinInertia = 1e-7;  // kg m^2
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", std::abs(v) < 1e-15 ? 0.0 : v);
+  return buf;
+}
+
+std::string Pose(const RigidTransform& X) {
+  const Eigen::Quaterniond q(X.linear());
+  const Eigen::Vector3d& p = X.translation();
+  return "pos=\"" + Num(p.x()) + " " + Num(p.y()) + " " + Num(p.z()) + "\" quat=\"" + Num(q.w()) + " " + Num(q.x()) +
+         " " + Num(q.y()) + " " + Num(q.z()) + "\"";
+}
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) out += c == '"' ? std::string("&quot;") : c == '<' ? std::string("&lt;") : c == '&' ? std::string("&amp;") : std::string(1, c);
+  return out;
+}
+
+// MuJoCo wants positive masses and physical principal moments.
+std::string Inertial(const model::Inertial& in) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(in.I_CC);
+  Eigen::Vector3d d = eig.eigenvalues().cwiseMax(kMinInertia);
+  Eigen::Matrix3d V = eig.eigenvectors();
+  if (V.determinant() < 0) V.col(0) = -V.col(0);
+  for (int i = 0; i < 3; ++i) {  // triangle inequality: each moment at most the sum of the others
+    const double others = d.sum() - d(i);
+    if (d(i) > others) d((i + 1) % 3) += d(i) - others;
+  }
+  RigidTransform X = in.X_LC;
+  X.linear() = in.X_LC.linear() * V;
+  return "<inertial " + Pose(X) + " mass=\"" + Num(std::max(in.mass, kMinMass)) + "\" diaginertia=\"" + Num(d(0)) + " " +
+         Num(d(1)) + " " + Num(d(2)) + "\"/>";
+}
+
+class Writer {
+ public:
+  std::ostringstream out;
+  std::string error;
+
+  void Geoms(const model::Link& link, const std::string& prefix, const std::string& classname) {
+    int k = 0;
+    for (const model::Collision& c : link.collisions) {
+      const model::Geometry& g = c.geometry;
+      std::string type, size;
+      switch (g.type) {
+        case model::GeometryType::kBox:
+          type = "box";
+          size = Num(g.box_size.x() / 2) + " " + Num(g.box_size.y() / 2) + " " + Num(g.box_size.z() / 2);
+          break;
+        case model::GeometryType::kCylinder:
+          type = "cylinder";
+          size = Num(g.radius) + " " + Num(g.length / 2);
+          break;
+        case model::GeometryType::kSphere:
+          type = "sphere";
+          size = Num(g.radius);
+          break;
+        case model::GeometryType::kMesh:
+          if (error.empty()) error = "link '" + link.name + "': mesh collisions are not supported yet";
+          continue;
+      }
+      out << "      <geom name=\"" << Escape(prefix + link.name + "/" + std::to_string(k++)) << "\" class=\"" << classname
+          << "\" type=\"" << type << "\" size=\"" << size << "\" " << Pose(c.X_LG) << "/>\n";
+    }
+  }
+
+  void Body(const model::RobotModel& m, int link, const std::string& prefix, const std::string& classname) {
+    const model::Link& l = m.link(link);
+    RigidTransform X_PC = RigidTransform::Identity();
+    const model::Joint* j = l.parent_joint >= 0 ? &m.joint(l.parent_joint) : nullptr;
+    if (j) X_PC = j->X_PJ;  // the zero configuration: child frame = joint frame
+    out << "    <body name=\"" << Escape(prefix + l.name) << "\" " << Pose(X_PC) << ">\n";
+    if (j && j->type != model::JointType::kFixed) {
+      const bool slide = j->type == model::JointType::kPrismatic;
+      out << "      <joint name=\"" << Escape(prefix + j->name) << "\" type=\"" << (slide ? "slide" : "hinge") << "\" axis=\""
+          << Num(j->axis.x()) << " " << Num(j->axis.y()) << " " << Num(j->axis.z()) << "\"";
+      if (j->limits.has_position_limits) out << " range=\"" << Num(j->limits.lower) << " " << Num(j->limits.upper) << "\"";
+      if (j->dynamics.damping > 0) out << " damping=\"" << Num(j->dynamics.damping) << "\"";
+      if (j->dynamics.friction > 0) out << " frictionloss=\"" << Num(j->dynamics.friction) << "\"";
+      out << "/>\n";
+    }
+    const bool moves = j && j->type != model::JointType::kFixed;
+    if (l.inertial && l.inertial->mass > 0) {
+      out << "      " << Inertial(*l.inertial) << "\n";
+    } else if (moves) {
+      model::Inertial tiny;
+      tiny.mass = kMinMass;
+      tiny.I_CC = Eigen::Matrix3d::Identity() * kMinInertia;
+      out << "      " << Inertial(tiny) << "\n";
+    }
+    Geoms(l, prefix, classname);
+    for (int cj : l.child_joints) Body(m, m.joint(cj).child_link, prefix, classname);
+    out << "    </body>\n";
+  }
+};
+
+}  // namespace
+
+Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options) {
+  Writer w;
+  std::ostringstream& o = w.out;
+  o << "<mujoco model=\"" << Escape(world.name) << "\">\n"
+    << "  <compiler angle=\"radian\" autolimits=\"true\" boundmass=\"" << kMinMass << "\" boundinertia=\"" << kMinInertia
+    << "\"/>\n"
+    << "  <option timestep=\"" << Num(options.timestep) << "\" gravity=\"0 0 -9.81\" cone=\"elliptic\" impratio=\"10\"/>\n"
+    << "  <default>\n"
+    // Collision classes: furniture and objects touch each other and the robot; robot parts
+    // (contype 2) touch the world but not each other.
+    << "    <default class=\"world\"><geom contype=\"1\" conaffinity=\"3\" condim=\"3\" friction=\"0.8 0.01 0.001\"/></default>\n"
+    << "    <default class=\"object\"><geom contype=\"1\" conaffinity=\"3\" condim=\"4\" friction=\"1.0 0.01 0.001\" "
+       "solref=\"0.004 1\"/></default>\n"
+    << "  </default>\n"
+    << "  <worldbody>\n";
+  const std::string furniture_prefix = world.furniture->name() + "/";
+  w.Body(*world.furniture, world.furniture->root_link(), furniture_prefix, "world");
+  for (const WorldObject& obj : world.objects) {
+    const model::Link& l = obj.model->link(0);
+    o << "    <body name=\"" << Escape(obj.name) << "\" " << Pose(obj.X_WO_spawn) << ">\n"
+      << "      <freejoint name=\"" << Escape(obj.name) << "/free\"/>\n";
+    if (l.inertial && l.inertial->mass > 0) {
+      o << "      " << Inertial(*l.inertial) << "\n";
+    } else {
+      return InvalidInput("object '" + obj.name + "' (" + obj.model->source().string() + ") has no mass");
+    }
+    w.Geoms(l, obj.name + "/", "object");
+    o << "    </body>\n";
+  }
+  o << "  </worldbody>\n";
+  // Mimic joints of the furniture follow their leaders.
+  bool equality = false;
+  for (const model::Joint& j : world.furniture->joints()) {
+    if (!j.mimic) continue;
+    if (!equality) o << "  <equality>\n";
+    equality = true;
+    o << "    <joint joint1=\"" << Escape(furniture_prefix + j.name) << "\" joint2=\""
+      << Escape(furniture_prefix + world.furniture->joint(j.mimic->leader).name) << "\" polycoef=\"" << Num(j.mimic->offset)
+      << " " << Num(j.mimic->multiplier) << " 0 0 0\"/>\n";
+  }
+  if (equality) o << "  </equality>\n";
+  o << "</mujoco>\n";
+  if (!w.error.empty()) return Error{ErrorCode::kUnsupported, world.source.string() + ": " + w.error};
+  return o.str();
+}
+
+}  // namespace deimos::sim

@@ -1,0 +1,24 @@
+#pragma once
+/// @file
+/// MJCF (MuJoCo's model format) generated from our models, for MuJoCo 2.2.2.
+
+#include <string>
+
+#include "deimos/common/result.h"
+#include "deimos/sim/world.h"
+
+namespace deimos::sim {
+
+struct MjcfOptions {
+  double timestep = 1.0 / 720;  ///< s: 8 physics steps per 90 Hz tick
+};
+
+/// The world's furniture as a static body tree (its joints as MuJoCo joints with their limits,
+/// damping and friction; mimic joints as equality constraints), every object as a free body at
+/// its spawn pose. Geometry comes from the `<collision>` elements (boxes, cylinders, spheres;
+/// meshes are not handled yet and are reported). Masses and inertias are bounded so MuJoCo
+/// accepts them (a minimum mass, the triangle inequality restored). Body names are
+/// `<model>/<link>`, joint names `<model>/<joint>`.
+Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options = {});
+
+}  // namespace deimos::sim

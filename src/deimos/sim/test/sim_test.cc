@@ -1,0 +1,108 @@
+// The project's kitchen in MuJoCo 2.2.2: the world file loads, MuJoCo accepts the generated
+// MJCF, the objects fall onto the sink-area counter and rest there, upright.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "deimos/common/testing.h"
+#include "deimos/sim/simulation.h"
+
+namespace deimos::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+WorldModel Kitchen() {
+  Diagnostics d;
+  auto w = LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
+  EXPECT_TRUE(w.ok()) << w.error().message;
+  EXPECT_TRUE(d.empty()) << d.Format();
+  return *w;
+}
+
+TEST(WorldTest, KitchenLoads) {
+  const WorldModel w = Kitchen();
+  EXPECT_EQ(w.name, "deimos_kitchen");
+  ASSERT_EQ(w.objects.size(), 3u);
+  EXPECT_EQ(w.objects[0].name, "cup");
+  EXPECT_EQ(w.objects[1].name, "bowl");
+  EXPECT_EQ(w.objects[2].name, "spoon");
+  // Realistic masses: a cup, a bowl and a spoon.
+  EXPECT_NEAR(w.objects[0].model->link(0).inertial->mass, 0.25, 1e-12);
+  EXPECT_NEAR(w.objects[1].model->link(0).inertial->mass, 0.30, 1e-12);
+  EXPECT_NEAR(w.objects[2].model->link(0).inertial->mass, 0.04, 1e-12);
+  // The furniture: sink area, island, dining table, and a drawer on a prismatic joint with a handle.
+  for (const char* link : {"sink_area", "island", "dining_table", "drawer", "drawer_handle"}) {
+    EXPECT_TRUE(w.furniture->FindLink(link)) << link;
+  }
+  EXPECT_EQ(w.furniture->joint(*w.furniture->FindJoint("drawer_joint")).type, model::JointType::kPrismatic);
+}
+
+TEST(WorldTest, BadWorldFilesGiveClearErrors) {
+  const fs::path dir = deimos::testing::TempDir("world");
+  fs::copy(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.urdf", dir / "kitchen.urdf");
+  auto error = [&](const std::string& json) {
+    std::ofstream(dir / "w.json") << json;
+    Diagnostics d;
+    auto w = LoadWorld(dir / "w.json", {}, d);
+    EXPECT_FALSE(w.ok());
+    return w.ok() ? std::string() : w.error().message;
+  };
+  const std::string file = (dir / "w.json").string();
+  EXPECT_EQ(error("{}"), file + ": furniture: missing (the furniture URDF)");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "cup", "urdf": "nope.urdf"}]})"),
+            file + ": objects[0].urdf: " + (dir / "nope.urdf").string() + ": no such file");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "k", "urdf": "kitchen.urdf"}]})"),
+            file + ": objects[0].urdf: an object is one link (this one has 6)");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "k", "urdf": "kitchen.urdf", "spawn": {"xyz": [1, 2]}}]})"),
+            file + ": objects[0].urdf: an object is one link (this one has 6)");
+  EXPECT_EQ(error("{\"furniture\": ").rfind(file + ": not valid JSON: ", 0), 0u);
+}
+
+TEST(SimulationTest, MujocoAcceptsTheKitchenAndObjectsRestOnTheCounter) {
+  const WorldModel w = Kitchen();
+  auto sim = Simulation::Create(w);
+  ASSERT_TRUE(sim.ok()) << sim.error().message;
+  Simulation& s = **sim;
+  ASSERT_EQ(s.num_objects(), 3);
+  s.Step(2.0);
+  EXPECT_NEAR(s.time(), 2.0, 1e-6);
+  for (int i = 0; i < s.num_objects(); ++i) {
+    const RigidTransform X = s.ObjectPose(i);
+    const RigidTransform& spawn = w.objects[i].X_WO_spawn;
+    SCOPED_TRACE(w.objects[i].name);
+    EXPECT_LT((X.translation() - spawn.translation()).head<2>().norm(), 0.01) << "stays where it was put";
+    EXPECT_NEAR(X.translation().z(), 0.90, 0.003) << "rests on the counter top (0.90 m), not through it";
+    EXPECT_GT((X.linear() * Eigen::Vector3d::UnitZ()).z(), std::cos(0.05)) << "upright";
+    EXPECT_LT(s.ObjectSpeed(i), 1e-3) << "at rest";
+  }
+  EXPECT_NEAR(s.JointPosition("drawer_joint"), 0.0, 1e-3) << "the drawer stays closed";
+  EXPECT_TRUE(std::isnan(s.JointPosition("no_such_joint")));
+}
+
+TEST(SimulationTest, DeterministicAndResettable) {
+  const WorldModel w = Kitchen();
+  auto a = Simulation::Create(w);
+  auto b = Simulation::Create(w);
+  ASSERT_TRUE(a.ok() && b.ok());
+  (*a)->Step(0.5);
+  (*b)->Step(0.5);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ((*a)->ObjectPose(i).matrix(), (*b)->ObjectPose(i).matrix());
+  (*a)->Reset();
+  EXPECT_EQ((*a)->time(), 0.0);
+  EXPECT_LT(((*a)->ObjectPose(0).translation() - w.objects[0].X_WO_spawn.translation()).norm(), 1e-12);
+}
+
+TEST(SimulationTest, MjcfKeepsJointsLimitsAndNames) {
+  auto mjcf = GenerateMjcf(Kitchen());
+  ASSERT_TRUE(mjcf.ok());
+  EXPECT_NE(mjcf->find("<joint name=\"deimos_kitchen/drawer_joint\" type=\"slide\" axis=\"-1 0 0\" range=\"0 0.4\" "
+                       "damping=\"5\" frictionloss=\"0.5\"/>"),
+            std::string::npos);
+  EXPECT_NE(mjcf->find("<freejoint name=\"cup/free\"/>"), std::string::npos);
+  EXPECT_NE(mjcf->find("<body name=\"deimos_kitchen/sink_area\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace deimos::sim

@@ -1,0 +1,88 @@
+#include "deimos/sim/world.h"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "deimos/model/urdf_loader.h"
+
+namespace deimos::sim {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& package_path, Diagnostics& diagnostics) {
+  const std::string file = path.string();
+  std::ifstream in(path);
+  if (!in) return NotFound(file + ": cannot read the world file");
+  std::stringstream text;
+  text << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    return InvalidInput(file + ": not valid JSON: " + e.what());
+  }
+  auto field_error = [&](const std::string& field, const std::string& why) { return InvalidInput(file + ": " + field + ": " + why); };
+  auto vec3 = [&](const json& v, const std::string& field, Eigen::Vector3d& out) -> bool {
+    if (!v.is_array() || v.size() != 3) return false;
+    for (int i = 0; i < 3; ++i) {
+      if (!v[i].is_number()) return false;
+      out(i) = v[i].get<double>();
+    }
+    (void)field;
+    return out.allFinite();
+  };
+  model::UrdfLoadOptions options;
+  options.package_path = package_path;
+  auto load = [&](const std::string& field, const json& v) -> Result<std::shared_ptr<const model::RobotModel>> {
+    if (!v.is_string()) return field_error(field, "expected a file name");
+    fs::path urdf = v.get<std::string>();
+    if (urdf.is_relative()) urdf = path.parent_path() / urdf;
+    auto m = model::LoadUrdfFile(urdf, options, diagnostics);
+    if (!m.ok()) return field_error(field, m.error().message);
+    return *m;
+  };
+  WorldModel w;
+  w.source = path;
+  w.name = j.value("name", path.stem().string());
+  if (!j.contains("furniture")) return field_error("furniture", "missing (the furniture URDF)");
+  auto furniture = load("furniture", j["furniture"]);
+  if (!furniture.ok()) return furniture.error();
+  w.furniture = *furniture;
+  if (j.contains("robot_start")) {
+    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+    if (!vec3(j["robot_start"].value("xyz", json::array({0, 0, 0})), "robot_start.xyz", xyz)) {
+      return field_error("robot_start.xyz", "expected [x, y, z]");
+    }
+    const double yaw = j["robot_start"].value("yaw", 0.0);
+    w.X_WB_start = MakeTransformRpy(Eigen::Vector3d(xyz.x(), xyz.y(), 0), Eigen::Vector3d(0, 0, yaw));
+  }
+  if (j.contains("objects")) {
+    if (!j["objects"].is_array()) return field_error("objects", "expected an array");
+    for (size_t i = 0; i < j["objects"].size(); ++i) {
+      const json& o = j["objects"][i];
+      const std::string f = "objects[" + std::to_string(i) + "]";
+      WorldObject obj;
+      if (!o.contains("name") || !o["name"].is_string()) return field_error(f + ".name", "expected a string");
+      obj.name = o["name"];
+      for (const WorldObject& other : w.objects) {
+        if (other.name == obj.name) return field_error(f + ".name", "'" + obj.name + "' is used twice");
+      }
+      auto m = load(f + ".urdf", o.value("urdf", json()));
+      if (!m.ok()) return m.error();
+      if ((*m)->num_links() != 1) return field_error(f + ".urdf", "an object is one link (this one has " +
+                                                                     std::to_string((*m)->num_links()) + ")");
+      obj.model = *m;
+      Eigen::Vector3d xyz = Eigen::Vector3d::Zero(), rpy = Eigen::Vector3d::Zero();
+      const json spawn = o.value("spawn", json::object());
+      if (spawn.contains("xyz") && !vec3(spawn["xyz"], f, xyz)) return field_error(f + ".spawn.xyz", "expected [x, y, z]");
+      if (spawn.contains("rpy") && !vec3(spawn["rpy"], f, rpy)) return field_error(f + ".spawn.rpy", "expected [r, p, y]");
+      obj.X_WO_spawn = MakeTransformRpy(xyz, rpy);
+      w.objects.push_back(std::move(obj));
+    }
+  }
+  return w;
+}
+
+}  // namespace deimos::sim

@@ -1,0 +1,38 @@
+#pragma once
+/// @file
+/// WorldModel: a world described like a robot — its furniture is a URDF loaded through the model
+/// module (so `deimos export` and the client render it the same way) — plus the task's objects,
+/// each a one-link URDF that becomes a free body at its spawn pose. Immutable once loaded.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "deimos/common/diagnostics.h"
+#include "deimos/common/result.h"
+#include "deimos/common/transform.h"
+#include "deimos/model/robot_model.h"
+
+namespace deimos::sim {
+
+struct WorldObject {
+  std::string name;
+  std::shared_ptr<const model::RobotModel> model;  ///< one link: geometry and inertia
+  RigidTransform X_WO_spawn = RigidTransform::Identity();
+};
+
+struct WorldModel {
+  std::string name;
+  std::filesystem::path source;
+  std::shared_ptr<const model::RobotModel> furniture;  ///< fixed to the floor; its joints move
+  std::vector<WorldObject> objects;
+  RigidTransform X_WB_start = RigidTransform::Identity();  ///< where a robot starts (planar)
+};
+
+/// Reads a world file (JSON: name, furniture, robot_start, objects[] {name, urdf, spawn}); paths
+/// are relative to the file. Errors name the file and the field or the URDF that failed.
+Result<WorldModel> LoadWorld(const std::filesystem::path& path, const std::vector<std::filesystem::path>& package_path,
+                             Diagnostics& diagnostics);
+
+}  // namespace deimos::sim
