@@ -375,7 +375,7 @@ Result<std::string> ExportGlb(const model::RobotModel& model, const GltfExportOp
   }
 
   tinygltf::Scene scene;
-  scene.name = model.name();
+  scene.name = unique_name(model.name());  // loaders make scene and node names unique together
   scene.nodes.push_back(0);
   if (skinned && !skin_mesh.primitives.empty()) {
     // Inverse bind matrices: the inverse global transforms of the joint nodes at the exported
