@@ -36,9 +36,13 @@ std::string Inertial(const model::Inertial& in) {
   Eigen::Vector3d d = eig.eigenvalues().cwiseMax(kMinInertia);
   Eigen::Matrix3d V = eig.eigenvectors();
   if (V.determinant() < 0) V.col(0) = -V.col(0);
-  for (int i = 0; i < 3; ++i) {  // triangle inequality: each moment at most the sum of the others
-    const double others = d.sum() - d(i);
-    if (d(i) > others) d((i + 1) % 3) += d(i) - others;
+  // Triangle inequality (each moment at most the sum of the others), with a margin so that
+  // MuJoCo's own check passes in floating point.
+  for (int pass = 0; pass < 3; ++pass) {
+    for (int i = 0; i < 3; ++i) {
+      const double others = d.sum() - d(i);
+      if (d(i) >= others) d((i + 1) % 3) += (d(i) - others) * (1 + 1e-6) + 1e-12;
+    }
   }
   RigidTransform X = in.X_LC;
   X.linear() = in.X_LC.linear() * V;
@@ -110,17 +114,19 @@ class Writer {
 
 }  // namespace
 
-Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options) {
+Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options, const model::RobotModel* robot) {
   Writer w;
   std::ostringstream& o = w.out;
   o << "<mujoco model=\"" << Escape(world.name) << "\">\n"
     << "  <compiler angle=\"radian\" autolimits=\"true\" boundmass=\"" << kMinMass << "\" boundinertia=\"" << kMinInertia
     << "\"/>\n"
     << "  <option timestep=\"" << Num(options.timestep) << "\" gravity=\"0 0 -9.81\" cone=\"elliptic\" impratio=\"10\"/>\n"
+    << "  <size nconmax=\"400\" njmax=\"2000\"/>\n"
     << "  <default>\n"
     // Collision classes: furniture and objects touch each other and the robot; robot parts
     // (contype 2) touch the world but not each other.
     << "    <default class=\"world\"><geom contype=\"1\" conaffinity=\"3\" condim=\"3\" friction=\"0.8 0.01 0.001\"/></default>\n"
+    << "    <default class=\"robot\"><geom contype=\"2\" conaffinity=\"1\" condim=\"4\" friction=\"1.0 0.01 0.001\"/></default>\n"
     << "    <default class=\"object\"><geom contype=\"1\" conaffinity=\"3\" condim=\"4\" friction=\"1.0 0.01 0.001\" "
        "solref=\"0.004 1\"/></default>\n"
     << "  </default>\n"
@@ -137,6 +143,27 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
       return InvalidInput("object '" + obj.name + "' (" + obj.model->source().string() + ") has no mass");
     }
     w.Geoms(l, obj.name + "/", "object");
+    o << "    </body>\n";
+  }
+  if (robot) {
+    const model::Link& root = robot->link(robot->root_link());
+    // The base moves in the plane on three joints (x, y, yaw) that the simulation sets, so it
+    // collides like any moving body (a mocap body would count as static and never meet the
+    // furniture). The root link's geometry is on it; every other link is a body below.
+    o << "    <body name=\"robot/base\" pos=\"0 0 " << Num(world.X_WB_start.translation().z()) << "\">\n"
+      << "      <joint name=\"robot/base_x\" type=\"slide\" axis=\"1 0 0\"/>\n"
+      << "      <joint name=\"robot/base_y\" type=\"slide\" axis=\"0 1 0\"/>\n"
+      << "      <joint name=\"robot/base_yaw\" type=\"hinge\" axis=\"0 0 1\"/>\n";
+    if (root.inertial && root.inertial->mass > 0) {
+      o << "      " << Inertial(*root.inertial) << "\n";
+    } else {
+      model::Inertial heavy;  // the base: heavy, so contacts barely disturb it between steps
+      heavy.mass = 100;
+      heavy.I_CC = Eigen::Matrix3d::Identity() * 10;
+      o << "      " << Inertial(heavy) << "\n";
+    }
+    w.Geoms(root, "robot/", "robot");
+    for (int cj : root.child_joints) w.Body(*robot, robot->joint(cj).child_link, "robot/", "robot");
     o << "    </body>\n";
   }
   o << "  </worldbody>\n";

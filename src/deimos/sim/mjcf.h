@@ -19,6 +19,11 @@ struct MjcfOptions {
 /// meshes are not handled yet and are reported). Masses and inertias are bounded so MuJoCo
 /// accepts them (a minimum mass, the triangle inequality restored). Body names are
 /// `<model>/<link>`, joint names `<model>/<joint>`.
-Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options = {});
+/// With `robot`, the robot is added under a mocap body `robot/base` at world.X_WB_start (its
+/// base moves kinematically), its links as bodies `robot/<link>` and its joints as `robot/<joint>`
+/// (mimic joints included: the simulation sets every one of them), in the collision class that
+/// touches the world but not itself.
+Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options = {},
+                                 const model::RobotModel* robot = nullptr);
 
 }  // namespace deimos::sim

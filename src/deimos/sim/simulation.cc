@@ -3,17 +3,35 @@
 #include <mujoco/mujoco.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <stdexcept>
 #include <filesystem>
 #include <fstream>
 
 namespace deimos::sim {
 
+namespace {
+
+// (x, y, yaw) of a base pose.
+Eigen::Vector3d Planar(const RigidTransform& X) {
+  return {X.translation().x(), X.translation().y(), std::atan2(X.linear()(1, 0), X.linear()(0, 0))};
+}
+
+}  // namespace
+
 Result<std::unique_ptr<Simulation>> Simulation::Create(const WorldModel& world, const MjcfOptions& options) {
-  auto mjcf = GenerateMjcf(world, options);
+  return Create(world, nullptr, options);
+}
+
+Result<std::unique_ptr<Simulation>> Simulation::Create(const WorldModel& world,
+                                                       std::shared_ptr<const model::RobotModel> robot,
+                                                       const MjcfOptions& options) {
+  auto mjcf = GenerateMjcf(world, options, robot.get());
   if (!mjcf.ok()) return mjcf.error();
   // MuJoCo 2.2 reads MJCF from a file.
-  static int counter = 0;
+  static std::atomic<int> counter{0};
   const std::filesystem::path file = std::filesystem::temp_directory_path() /
                                      ("deimos_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + ".xml");
   {
@@ -29,10 +47,73 @@ Result<std::unique_ptr<Simulation>> Simulation::Create(const WorldModel& world, 
   sim->model_ = m;
   sim->data_ = mj_makeData(m);
   sim->mjcf_ = std::move(mjcf).value();
+  sim->furniture_ = world.furniture;
   sim->furniture_prefix_ = world.furniture->name() + "/";
   for (const WorldObject& o : world.objects) sim->object_body_.push_back(mj_name2id(m, mjOBJ_BODY, o.name.c_str()));
+  sim->body_robot_link_.assign(m->nbody, -1);
+  sim->body_furniture_link_.assign(m->nbody, -1);
+  for (int l = 0; l < world.furniture->num_links(); ++l) {
+    const int b = mj_name2id(m, mjOBJ_BODY, (sim->furniture_prefix_ + world.furniture->link(l).name).c_str());
+    if (b >= 0) sim->body_furniture_link_[b] = l;
+  }
+  if (robot) {
+    sim->robot_ = robot;
+    sim->fk_ = std::make_unique<kinematics::KinematicsData>(*robot);
+    const int base = mj_name2id(m, mjOBJ_BODY, "robot/base");
+    sim->body_robot_link_[base] = robot->root_link();
+    for (int k = 0; k < 3; ++k) {
+      const char* names[] = {"robot/base_x", "robot/base_y", "robot/base_yaw"};
+      const int id = mj_name2id(m, mjOBJ_JOINT, names[k]);
+      sim->base_qpos_[k] = m->jnt_qposadr[id];
+      sim->base_dof_[k] = m->jnt_dofadr[id];
+    }
+    for (int l = 0; l < robot->num_links(); ++l) {
+      const int b = mj_name2id(m, mjOBJ_BODY, ("robot/" + robot->link(l).name).c_str());
+      if (b >= 0) sim->body_robot_link_[b] = l;
+    }
+    for (int j = 0; j < robot->num_joints(); ++j) {
+      if (robot->joint(j).type == model::JointType::kFixed) continue;
+      const int id = mj_name2id(m, mjOBJ_JOINT, ("robot/" + robot->joint(j).name).c_str());
+      if (id >= 0) sim->robot_joints_.push_back({j, m->jnt_qposadr[id], m->jnt_dofadr[id]});
+    }
+    sim->X_WB_from_ = sim->X_WB_to_ = world.X_WB_start;
+    sim->joint_from_.assign(sim->robot_joints_.size(), 0.0);
+    sim->joint_to_ = sim->joint_from_;
+    sim->SetRobotTarget(world.X_WB_start, robot->ZeroConfiguration());
+    sim->joint_from_ = sim->joint_to_;
+    sim->ApplyRobot(1.0);
+  }
   mj_forward(m, sim->data_);
   return sim;
+}
+
+void Simulation::SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q) {
+  if (!robot_) throw std::invalid_argument("Simulation::SetRobotTarget(): this simulation has no robot");
+  if (static_cast<int>(q.size()) != robot_->num_dofs()) {
+    throw std::invalid_argument("Simulation::SetRobotTarget(): q has size " + std::to_string(q.size()) + ", expected " +
+                                std::to_string(robot_->num_dofs()));
+  }
+  if (!X_WB.matrix().allFinite()) throw std::invalid_argument("Simulation::SetRobotTarget(): the base pose is not finite");
+  for (double v : q) {
+    if (!std::isfinite(v)) throw std::invalid_argument("Simulation::SetRobotTarget(): q is not finite");
+  }
+  X_WB_from_ = X_WB_to_;
+  X_WB_to_ = X_WB;
+  kinematics::ForwardKinematics(*robot_, *fk_, q);  // for the mimic joints' positions
+  for (size_t k = 0; k < robot_joints_.size(); ++k) {
+    joint_from_[k] = joint_to_[k];
+    joint_to_[k] = fk_->joint_positions()[robot_joints_[k].model_joint];
+  }
+}
+
+void Simulation::ApplyRobot(double s) {
+  if (!robot_) return;
+  const Eigen::Vector3d from = Planar(X_WB_from_), to = Planar(X_WB_to_);
+  const Eigen::Vector3d delta(to.x() - from.x(), to.y() - from.y(), std::remainder(to.z() - from.z(), 2 * M_PI));
+  for (int k = 0; k < 3; ++k) data_->qpos[base_qpos_[k]] = from(k) + s * delta(k);
+  for (size_t k = 0; k < robot_joints_.size(); ++k) {
+    data_->qpos[robot_joints_[k].qpos] = joint_from_[k] + s * (joint_to_[k] - joint_from_[k]);
+  }
 }
 
 Simulation::~Simulation() {
@@ -41,12 +122,58 @@ Simulation::~Simulation() {
 }
 
 void Simulation::Step(double seconds) {
-  const int steps = static_cast<int>(std::lround(seconds / model_->opt.timestep));
-  for (int i = 0; i < steps; ++i) mj_step(model_, data_);
+  const int steps = std::max(1, static_cast<int>(std::lround(seconds / model_->opt.timestep)));
+  for (int i = 0; i < steps; ++i) {
+    if (robot_) {
+      // Kinematic robot: where the command says, at the command's velocity.
+      ApplyRobot(static_cast<double>(i + 1) / steps);
+      for (size_t k = 0; k < robot_joints_.size(); ++k) {
+        data_->qvel[robot_joints_[k].dof] = (joint_to_[k] - joint_from_[k]) / seconds;
+      }
+      const Eigen::Vector3d from = Planar(X_WB_from_), to = Planar(X_WB_to_);
+      const double dyaw = std::remainder(to.z() - from.z(), 2 * M_PI);
+      data_->qvel[base_dof_[0]] = (to.x() - from.x()) / seconds;
+      data_->qvel[base_dof_[1]] = (to.y() - from.y()) / seconds;
+      data_->qvel[base_dof_[2]] = dyaw / seconds;
+    }
+    mj_step(model_, data_);
+  }
+  if (robot_) {  // hold the reached pose until the next target
+    X_WB_from_ = X_WB_to_;
+    joint_from_ = joint_to_;
+    ApplyRobot(1.0);
+    for (const RobotJoint& j : robot_joints_) data_->qvel[j.dof] = 0;
+    for (int k = 0; k < 3; ++k) data_->qvel[base_dof_[k]] = 0;
+    mj_forward(model_, data_);
+  }
+}
+
+void Simulation::RobotFurnitureContacts(std::vector<RobotContact>& out) const {
+  out.clear();
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& con = data_->contact[c];
+    const int b1 = model_->geom_bodyid[con.geom1], b2 = model_->geom_bodyid[con.geom2];
+    int robot_link = body_robot_link_[b1], furniture_link = body_furniture_link_[b2];
+    if (robot_link < 0 || furniture_link < 0) {
+      robot_link = body_robot_link_[b2];
+      furniture_link = body_furniture_link_[b1];
+    }
+    if (robot_link < 0 || furniture_link < 0) continue;
+    const double depth = -con.dist;
+    auto it = std::find_if(out.begin(), out.end(), [&](const RobotContact& r) {
+      return r.robot_link == robot_link && r.furniture_link == furniture_link;
+    });
+    if (it == out.end()) {
+      out.push_back({robot_link, furniture_link, depth});
+    } else {
+      it->depth = std::max(it->depth, depth);
+    }
+  }
 }
 
 void Simulation::Reset() {
   mj_resetData(model_, data_);
+  ApplyRobot(1.0);
   mj_forward(model_, data_);
 }
 

@@ -3,7 +3,11 @@
 /// A MuJoCo 2.2.2 simulation of a WorldModel. MuJoCo's headers stay inside sim/.
 
 #include <memory>
+#include <span>
 #include <string>
+#include <vector>
+
+#include "deimos/kinematics/forward_kinematics.h"
 
 #include "deimos/common/result.h"
 #include "deimos/common/transform.h"
@@ -19,6 +23,26 @@ class Simulation {
  public:
   /// Generates the MJCF and loads it; MuJoCo's compile errors come back as the Error.
   static Result<std::unique_ptr<Simulation>> Create(const WorldModel& world, const MjcfOptions& options = {});
+  /// The same with `robot` in the world, at world.X_WB_start and its zero configuration.
+  static Result<std::unique_ptr<Simulation>> Create(const WorldModel& world, std::shared_ptr<const model::RobotModel> robot,
+                                                    const MjcfOptions& options = {});
+
+  /// The robot's pose for the next Step(): base in the world and the model configuration (size
+  /// robot.num_dofs()). Step() moves it there linearly over its physics steps, kinematically
+  /// (positions and velocities are set), so it pushes what it touches and nothing pushes it.
+  /// @throws std::invalid_argument without a robot, or for a wrong size or non-finite values.
+  void SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q);
+
+  /// A robot part touching the furniture: which robot link and which furniture link, and how
+  /// deep (m, positive = penetrating).
+  struct RobotContact {
+    int robot_link = -1;
+    int furniture_link = -1;
+    double depth = 0;
+  };
+  /// The robot–furniture contacts of the last step (deepest per link pair). Does not allocate
+  /// once the vector has grown.
+  void RobotFurnitureContacts(std::vector<RobotContact>& out) const;
   ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
@@ -40,6 +64,20 @@ class Simulation {
 
  private:
   Simulation() = default;
+  void ApplyRobot(double s);  // robot at fraction s of the way from the last to the target pose
+
+  std::shared_ptr<const model::RobotModel> robot_;
+  std::shared_ptr<const model::RobotModel> furniture_;
+  struct RobotJoint {
+    int model_joint;
+    int qpos, dof;
+  };
+  std::vector<RobotJoint> robot_joints_;
+  int base_qpos_[3] = {-1, -1, -1}, base_dof_[3] = {-1, -1, -1};  // base x, y, yaw joints
+  std::vector<int> body_robot_link_, body_furniture_link_;  // per MuJoCo body, -1 if none
+  RigidTransform X_WB_from_ = RigidTransform::Identity(), X_WB_to_ = RigidTransform::Identity();
+  std::vector<double> joint_from_, joint_to_;  // per robot joint: position (mimic applied)
+  std::unique_ptr<kinematics::KinematicsData> fk_;
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
   std::vector<int> object_body_;

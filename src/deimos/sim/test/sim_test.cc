@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "deimos/common/testing.h"
+#include "deimos/model/urdf_loader.h"
 #include "deimos/sim/simulation.h"
 
 namespace deimos::sim {
@@ -102,6 +103,93 @@ TEST(SimulationTest, MjcfKeepsJointsLimitsAndNames) {
             std::string::npos);
   EXPECT_NE(mjcf->find("<freejoint name=\"cup/free\"/>"), std::string::npos);
   EXPECT_NE(mjcf->find("<body name=\"deimos_kitchen/sink_area\""), std::string::npos);
+}
+
+
+std::shared_ptr<const model::RobotModel> ProjectPr2() {
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto r = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
+  EXPECT_TRUE(r.ok()) << d.Format();
+  return *r;
+}
+
+// The PR2's arms tucked in (its standard "tuck arms" posture).
+std::vector<double> Tucked(const model::RobotModel& pr2) {
+  std::vector<double> q = pr2.ZeroConfiguration();
+  const std::pair<const char*, double> joints[] = {
+      {"r_shoulder_pan_joint", -0.06}, {"r_shoulder_lift_joint", 1.25}, {"r_upper_arm_roll_joint", -1.79},
+      {"r_elbow_flex_joint", -1.68},   {"r_forearm_roll_joint", -1.73}, {"r_wrist_flex_joint", -0.1},
+      {"l_shoulder_pan_joint", 0.06},  {"l_shoulder_lift_joint", 1.25}, {"l_upper_arm_roll_joint", 1.79},
+      {"l_elbow_flex_joint", -1.68},   {"l_forearm_roll_joint", 1.73},  {"l_wrist_flex_joint", -0.1}};
+  for (const auto& [name, value] : joints) q[*pr2.FindDof(name)] = value;
+  return q;
+}
+
+RigidTransform Base(double x, double y, double yaw) {
+  return MakeTransformRpy(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(0, 0, yaw));
+}
+
+TEST(RobotSimulationTest, ThePr2StandsInTheKitchenTouchingNothing) {
+  const WorldModel w = Kitchen();
+  auto robot = ProjectPr2();
+  auto sim = Simulation::Create(w, robot);
+  ASSERT_TRUE(sim.ok()) << sim.error().message;
+  (*sim)->SetRobotTarget(w.X_WB_start, Tucked(*robot));
+  (*sim)->Step(1.0);
+  std::vector<Simulation::RobotContact> contacts;
+  (*sim)->RobotFurnitureContacts(contacts);
+  for (const auto& c : contacts) {
+    ADD_FAILURE() << robot->link(c.robot_link).name << " touches " << w.furniture->link(c.furniture_link).name;
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR((*sim)->ObjectPose(i).translation().z(), 0.90, 0.003);
+}
+
+TEST(RobotSimulationTest, DrivingIntoTheIslandIsACollisionOfTheBase) {
+  const WorldModel w = Kitchen();
+  auto robot = ProjectPr2();
+  auto sim = Simulation::Create(w, robot);
+  ASSERT_TRUE(sim.ok()) << sim.error().message;
+  const std::vector<double> q = Tucked(*robot);
+  std::vector<Simulation::RobotContact> contacts;
+  // Backwards towards the island (its front face at x = -1.02 m), the base box 0.334 m from its
+  // centre: it touches at x = -0.686 m.
+  double base_depth = 0;
+  std::string first;
+  for (double x = 0.4; x >= -0.85; x -= 0.02) {
+    (*sim)->SetRobotTarget(Base(x, 0, 3.14159), q);
+    (*sim)->Step(1.0 / 90);
+    (*sim)->RobotFurnitureContacts(contacts);
+    for (const auto& c : contacts) {
+      const std::string& link = robot->link(c.robot_link).name;
+      EXPECT_EQ(w.furniture->link(c.furniture_link).name, "island") << link;
+      if (first.empty()) first = link;
+      if (link == "base_link") base_depth = std::max(base_depth, c.depth);
+    }
+  }
+  EXPECT_TRUE(first == "base_link" || first.find("caster") != std::string::npos) << "first to touch: " << first;
+  EXPECT_GT(base_depth, 0.03) << "the base's collision with the island is reported with its depth";
+}
+
+TEST(RobotSimulationTest, TheRobotPushesObjects) {
+  WorldModel w = Kitchen();
+  w.objects.resize(1);  // the cup, on the floor in front of the robot
+  w.objects[0].X_WO_spawn = MakeTransformRpy(Eigen::Vector3d(1.0, 0, 0), Eigen::Vector3d::Zero());
+  auto robot = ProjectPr2();
+  auto sim = Simulation::Create(w, robot);
+  ASSERT_TRUE(sim.ok()) << sim.error().message;
+  const std::vector<double> q = robot->ZeroConfiguration();  // arms forward, above the cup
+  (*sim)->Step(0.5);
+  const Eigen::Vector3d before = (*sim)->ObjectPose(0).translation();
+  for (double x = 0.4; x <= 0.9; x += 0.01) {
+    (*sim)->SetRobotTarget(Base(x, 0, 0), q);
+    (*sim)->Step(1.0 / 90);
+  }
+  (*sim)->Step(1.0);
+  const Eigen::Vector3d after = (*sim)->ObjectPose(0).translation();
+  EXPECT_GT(after.x() - before.x(), 0.1) << "the base pushed the cup along";
+  EXPECT_THROW((*sim)->SetRobotTarget(Base(0, 0, 0), std::vector<double>(3, 0.0)), std::invalid_argument);
 }
 
 }  // namespace
