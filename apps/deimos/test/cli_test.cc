@@ -21,6 +21,18 @@ CliRun Deimos(const std::string& args) { return deimos::testing::RunCommand(std:
 std::string Pr2() { return (deimos::testing::SharedDir() / deimos::testing::kSharedRobots[0].path).string(); }
 std::string PackagePath() { return "--package-path " + (deimos::testing::SharedDir() / "robots").string(); }
 
+// `deimos bench AREA --json` output: one object per line, each with `fields`.
+std::vector<json> JsonLines(const std::string& out, std::initializer_list<const char*> fields) {
+  std::vector<json> objects;
+  std::istringstream lines(out);
+  std::string line;
+  while (std::getline(lines, line)) {
+    objects.push_back(json::parse(line));
+    for (const char* field : fields) EXPECT_TRUE(objects.back().contains(field)) << field << " in " << line;
+  }
+  return objects;
+}
+
 TEST(CliTest, InspectJsonHasTheDocumentedFields) {
   CliRun r = Deimos("inspect " + Pr2() + " " + PackagePath() + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -111,18 +123,9 @@ TEST(CliTest, ProjectPr2NeedsNoPackagePath) {
 TEST(CliTest, BenchModelPrintsOneJsonObjectPerRobot) {
   CliRun r = Deimos("bench model --json --repeat 2 --shared " + deimos::testing::SharedDir().string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::istringstream lines(r.out);
-  std::string line;
-  int count = 0;
-  while (std::getline(lines, line)) {
-    const json j = json::parse(line);
-    for (const char* field : {"area", "robot", "links", "dofs", "load_ms", "fk_us", "kdl_fk_us", "kdl_over_deimos"}) {
-      EXPECT_TRUE(j.contains(field)) << field << " in " << line;
-    }
-    EXPECT_GT(j["fk_us"].get<double>(), 0);
-    ++count;
-  }
-  EXPECT_EQ(count, 7);
+  const auto objects = JsonLines(r.out, {"area", "robot", "links", "dofs", "load_ms", "fk_us", "kdl_fk_us", "kdl_over_deimos"});
+  for (const json& j : objects) EXPECT_GT(j["fk_us"].get<double>(), 0);
+  EXPECT_EQ(objects.size(), 7u);
 }
 
 TEST(CliTest, ExportWritesAGlbAndASummary) {
@@ -150,31 +153,18 @@ TEST(CliTest, ExportWritesAGlbAndASummary) {
 TEST(CliTest, BenchExportPrintsTheDocumentedFields) {
   CliRun r = Deimos("bench export --json --repeat 1 --shared " + deimos::testing::SharedDir().string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::istringstream lines(r.out);
-  std::string line;
-  int count = 0;
-  while (std::getline(lines, line)) {
-    const json j = json::parse(line);
-    for (const char* field : {"area", "robot", "links", "vertices", "textures", "bytes", "load_s", "export_s", "total_s"}) {
-      EXPECT_TRUE(j.contains(field)) << field;
-    }
-    ++count;
-  }
-  EXPECT_EQ(count, 7);
+  EXPECT_EQ(JsonLines(r.out, {"area", "robot", "links", "vertices", "textures", "bytes", "load_s", "export_s", "total_s"}).size(),
+            7u);
 }
 
 TEST(CliTest, BenchIkPrintsTheDocumentedFields) {
   CliRun r = Deimos("bench ik --json --targets 30 --seconds 2 --chain ur5 --chain kinova --solver deimos --solver kdl "
                     "--shared " + deimos::testing::SharedDir().string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::istringstream lines(r.out);
-  std::string line;
   int random = 0, stream = 0;
-  while (std::getline(lines, line)) {
-    const json j = json::parse(line);
-    for (const char* field : {"area", "chain", "solver", "test", "samples", "success_pct", "mean_us", "median_us", "p99_us"}) {
-      EXPECT_TRUE(j.contains(field)) << field << " in " << line;
-    }
+  for (const json& j : JsonLines(r.out, {"area", "chain", "solver", "test", "samples", "success_pct", "mean_us",
+                                         "median_us", "p99_us"})) {
+    const std::string line = j.dump();
     EXPECT_EQ(j["area"], "ik");
     EXPECT_TRUE(j["solver"] == "deimos" || j["solver"] == "kdl");
     if (j["test"] == "random") {
