@@ -146,6 +146,70 @@ void Simulation::Step(double seconds) {
     for (int k = 0; k < 3; ++k) data_->qvel[base_dof_[k]] = 0;
     mj_forward(model_, data_);
   }
+  UpdateEvents();
+}
+
+std::string_view Simulation::ToString(EventType type) {
+  switch (type) {
+    case EventType::kCollisionBegin: return "collision_begin";
+    case EventType::kCollisionEnd: return "collision_end";
+    case EventType::kSupportBegin: return "support_begin";
+    case EventType::kSupportEnd: return "support_end";
+  }
+  return "unknown";
+}
+
+void Simulation::UpdateEvents() {
+  events_.clear();
+  const double t = data_->time;
+  // Robot-furniture collisions: edges of the set of touching (robot link, furniture link) pairs.
+  std::swap(previous_contacts_, contacts_);
+  RobotFurnitureContacts(contacts_);
+  auto same = [](const RobotContact& a, const RobotContact& b) {
+    return a.robot_link == b.robot_link && a.furniture_link == b.furniture_link;
+  };
+  for (const RobotContact& c : contacts_) {
+    if (std::none_of(previous_contacts_.begin(), previous_contacts_.end(), [&](const RobotContact& p) { return same(p, c); })) {
+      events_.push_back({EventType::kCollisionBegin, t, c.robot_link, c.furniture_link, -1, -1, c.depth});
+    }
+  }
+  for (const RobotContact& p : previous_contacts_) {
+    if (std::none_of(contacts_.begin(), contacts_.end(), [&](const RobotContact& c) { return same(p, c); })) {
+      events_.push_back({EventType::kCollisionEnd, t, p.robot_link, p.furniture_link, -1, -1, p.depth});
+    }
+  }
+  // Supports: an object touching something below it (contact normal mostly vertical, the other
+  // body underneath) rests on it.
+  std::swap(previous_supports_, supports_);
+  supports_.clear();
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& con = data_->contact[c];
+    const int b1 = model_->geom_bodyid[con.geom1], b2 = model_->geom_bodyid[con.geom2];
+    for (int o = 0; o < num_objects(); ++o) {
+      const int ob = object_body_[o];
+      if (b1 != ob && b2 != ob) continue;
+      const int other = b1 == ob ? b2 : b1;
+      // The frame's first axis is the normal, pointing from geom1 to geom2.
+      const double nz = con.frame[2] * (b1 == ob ? -1.0 : 1.0);  // normal pointing up into the object
+      if (nz < 0.7) continue;
+      Support s{o, body_furniture_link_[other], -1};
+      for (int k = 0; k < num_objects(); ++k) {
+        if (object_body_[k] == other) s.on_object = k;
+      }
+      if (s.furniture_link < 0 && s.on_object < 0) continue;  // held by the robot, not supported
+      if (std::find(supports_.begin(), supports_.end(), s) == supports_.end()) supports_.push_back(s);
+    }
+  }
+  for (const Support& s : supports_) {
+    if (std::find(previous_supports_.begin(), previous_supports_.end(), s) == previous_supports_.end()) {
+      events_.push_back({EventType::kSupportBegin, t, -1, s.furniture_link, s.object, s.on_object, 0});
+    }
+  }
+  for (const Support& s : previous_supports_) {
+    if (std::find(supports_.begin(), supports_.end(), s) == supports_.end()) {
+      events_.push_back({EventType::kSupportEnd, t, -1, s.furniture_link, s.object, s.on_object, 0});
+    }
+  }
 }
 
 void Simulation::RobotFurnitureContacts(std::vector<RobotContact>& out) const {
@@ -175,6 +239,9 @@ void Simulation::Reset() {
   mj_resetData(model_, data_);
   ApplyRobot(1.0);
   mj_forward(model_, data_);
+  contacts_.clear();
+  supports_.clear();
+  events_.clear();
 }
 
 double Simulation::time() const { return data_->time; }

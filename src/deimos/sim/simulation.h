@@ -33,6 +33,26 @@ class Simulation {
   /// @throws std::invalid_argument without a robot, or for a wrong size or non-finite values.
   void SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q);
 
+  /// What changed during the last Step(), in a stable order (collisions, then supports).
+  enum class EventType {
+    kCollisionBegin,  ///< a robot link started touching a furniture link
+    kCollisionEnd,
+    kSupportBegin,    ///< an object came to rest on a furniture link (or on another object)
+    kSupportEnd,      ///< ... and left it
+  };
+  struct Event {
+    EventType type;
+    double time = 0;
+    int robot_link = -1;      ///< collisions
+    int furniture_link = -1;  ///< collisions; supports on furniture
+    int object = -1;          ///< supports: the object held up
+    int on_object = -1;       ///< supports: the object it rests on, if not furniture
+    double depth = 0;         ///< collisions: deepest penetration, m
+  };
+  /// The events of the last Step() (cleared by each Step).
+  const std::vector<Event>& events() const { return events_; }
+  static std::string_view ToString(EventType type);
+
   /// A robot part touching the furniture: which robot link and which furniture link, and how
   /// deep (m, positive = penetrating).
   struct RobotContact {
@@ -78,6 +98,14 @@ class Simulation {
   RigidTransform X_WB_from_ = RigidTransform::Identity(), X_WB_to_ = RigidTransform::Identity();
   std::vector<double> joint_from_, joint_to_;  // per robot joint: position (mimic applied)
   std::unique_ptr<kinematics::KinematicsData> fk_;
+  void UpdateEvents();
+  std::vector<Event> events_;
+  std::vector<RobotContact> contacts_, previous_contacts_;
+  struct Support {
+    int object, furniture_link, on_object;
+    bool operator==(const Support&) const = default;
+  };
+  std::vector<Support> supports_, previous_supports_;
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
   std::vector<int> object_body_;

@@ -192,5 +192,58 @@ TEST(RobotSimulationTest, TheRobotPushesObjects) {
   EXPECT_THROW((*sim)->SetRobotTarget(Base(0, 0, 0), std::vector<double>(3, 0.0)), std::invalid_argument);
 }
 
+TEST(SimulationEventsTest, ObjectsComeToRestOnTheSinkAreaAndThenNothingHappens) {
+  const WorldModel w = Kitchen();
+  auto sim = Simulation::Create(w);
+  ASSERT_TRUE(sim.ok());
+  std::vector<Simulation::Event> all;
+  for (int tick = 0; tick < 90; ++tick) {  // 1 s at 90 Hz
+    (*sim)->Step(1.0 / 90);
+    all.insert(all.end(), (*sim)->events().begin(), (*sim)->events().end());
+  }
+  // Each object lands once on the sink area and stays (no flicker of begin/end).
+  std::vector<int> landed(3, 0);
+  for (const auto& e : all) {
+    ASSERT_EQ(e.type, Simulation::EventType::kSupportBegin) << Simulation::ToString(e.type);
+    EXPECT_EQ(w.furniture->link(e.furniture_link).name, "sink_area");
+    ++landed[e.object];
+  }
+  EXPECT_EQ(landed, (std::vector<int>{1, 1, 1}));
+  (*sim)->Step(1.0);
+  EXPECT_TRUE((*sim)->events().empty());
+}
+
+TEST(SimulationEventsTest, CollisionsBeginAndEndWithTheRobotPart) {
+  const WorldModel w = Kitchen();
+  auto robot = ProjectPr2();
+  auto sim = Simulation::Create(w, robot);
+  ASSERT_TRUE(sim.ok());
+  const std::vector<double> q = Tucked(*robot);
+  std::vector<Simulation::Event> all;
+  auto drive = [&](double from, double to) {
+    const double step = from < to ? 0.02 : -0.02;
+    for (double x = from; step > 0 ? x <= to : x >= to; x += step) {
+      (*sim)->SetRobotTarget(Base(x, 0, 3.14159), q);
+      (*sim)->Step(1.0 / 90);
+      for (const auto& e : (*sim)->events()) {
+        if (e.type == Simulation::EventType::kCollisionBegin || e.type == Simulation::EventType::kCollisionEnd) all.push_back(e);
+      }
+    }
+  };
+  drive(0.4, -0.8);  // into the island
+  drive(-0.8, 0.4);  // and out again
+  int begins = 0, ends = 0;
+  bool base = false;
+  for (const auto& e : all) {
+    EXPECT_EQ(w.furniture->link(e.furniture_link).name, "island");
+    begins += e.type == Simulation::EventType::kCollisionBegin;
+    ends += e.type == Simulation::EventType::kCollisionEnd;
+    base = base || (e.type == Simulation::EventType::kCollisionBegin && robot->link(e.robot_link).name == "base_link");
+  }
+  EXPECT_GT(begins, 0);
+  EXPECT_EQ(begins, ends) << "every collision that began also ended";
+  EXPECT_TRUE(base) << "the base's collision is an event with the base as the robot part";
+}
+
 }  // namespace
 }  // namespace deimos::sim
