@@ -24,13 +24,12 @@ Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& 
     return InvalidInput(file + ": not valid JSON: " + e.what());
   }
   auto field_error = [&](const std::string& field, const std::string& why) { return InvalidInput(file + ": " + field + ": " + why); };
-  auto vec3 = [&](const json& v, const std::string& field, Eigen::Vector3d& out) -> bool {
+  auto vec3 = [](const json& v, Eigen::Vector3d& out) -> bool {  // [x, y, z], finite
     if (!v.is_array() || v.size() != 3) return false;
     for (int i = 0; i < 3; ++i) {
       if (!v[i].is_number()) return false;
       out(i) = v[i].get<double>();
     }
-    (void)field;
     return out.allFinite();
   };
   model::UrdfLoadOptions options;
@@ -52,7 +51,7 @@ Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& 
   w.furniture = *furniture;
   if (j.contains("robot_start")) {
     Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
-    if (!vec3(j["robot_start"].value("xyz", json::array({0, 0, 0})), "robot_start.xyz", xyz)) {
+    if (!vec3(j["robot_start"].value("xyz", json::array({0, 0, 0})), xyz)) {
       return field_error("robot_start.xyz", "expected [x, y, z]");
     }
     const double yaw = j["robot_start"].value("yaw", 0.0);
@@ -76,8 +75,8 @@ Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& 
       obj.model = *m;
       Eigen::Vector3d xyz = Eigen::Vector3d::Zero(), rpy = Eigen::Vector3d::Zero();
       const json spawn = o.value("spawn", json::object());
-      if (spawn.contains("xyz") && !vec3(spawn["xyz"], f, xyz)) return field_error(f + ".spawn.xyz", "expected [x, y, z]");
-      if (spawn.contains("rpy") && !vec3(spawn["rpy"], f, rpy)) return field_error(f + ".spawn.rpy", "expected [r, p, y]");
+      if (spawn.contains("xyz") && !vec3(spawn["xyz"], xyz)) return field_error(f + ".spawn.xyz", "expected [x, y, z]");
+      if (spawn.contains("rpy") && !vec3(spawn["rpy"], rpy)) return field_error(f + ".spawn.rpy", "expected [r, p, y]");
       obj.X_WO_spawn = MakeTransformRpy(xyz, rpy);
       w.objects.push_back(std::move(obj));
     }
