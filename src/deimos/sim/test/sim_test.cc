@@ -56,8 +56,11 @@ TEST(WorldTest, BadWorldFilesGiveClearErrors) {
             file + ": objects[0].urdf: " + (dir / "nope.urdf").string() + ": no such file");
   EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "k", "urdf": "kitchen.urdf"}]})"),
             file + ": objects[0].urdf: an object is one link (this one has 6)");
-  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "k", "urdf": "kitchen.urdf", "spawn": {"xyz": [1, 2]}}]})"),
-            file + ": objects[0].urdf: an object is one link (this one has 6)");
+  fs::copy(deimos::testing::SourceDir() / "worlds/kitchen/objects/cup.urdf", dir / "cup.urdf");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "cup", "urdf": "cup.urdf", "spawn": {"xyz": [1, 2]}}]})"),
+            file + ": objects[0].spawn.xyz: expected [x, y, z]");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "cup", "urdf": "cup.urdf"}, {"name": "cup", "urdf": "cup.urdf"}]})"),
+            file + ": objects[1].name: 'cup' is used twice");
   EXPECT_EQ(error("{\"furniture\": ").rfind(file + ": not valid JSON: ", 0), 0u);
 }
 
