@@ -132,6 +132,10 @@ Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<c
     m->shoulder_joint_.push_back(shoulder);
     m->arm_reach_.push_back(reach + profile.arms[a].X_TC.translation().norm());
   }
+  m->gripper_dof_.assign(robot->num_dofs(), false);  // grippers reach their limits by design
+  for (const ArmProfile& arm : profile.arms) {
+    for (int dof : arm.gripper.dofs) m->gripper_dof_[dof] = true;
+  }
   m->profile_ = std::move(profile);
   return std::shared_ptr<const BodyMapping>(std::move(m));
 }
@@ -389,11 +393,7 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
     const model::Dof& d = robot_->dofs()[i];
     if (d.bounded) q[i] = std::clamp(q[i], d.lower, d.upper);
     const bool at = d.bounded && (q[i] <= d.lower + 1e-9 || q[i] >= d.upper - 1e-9);
-    bool is_gripper = false;
-    for (const ArmProfile& ap : profile_.arms) {
-      is_gripper = is_gripper || std::find(ap.gripper.dofs.begin(), ap.gripper.dofs.end(), i) != ap.gripper.dofs.end();
-    }
-    if (at && !s.at_limit_[i] && !first && !is_gripper) {
+    if (at && !s.at_limit_[i] && !first && !gripper_dof_[i]) {
       out.events.push_back({EventType::kJointAtLimit, in.time, -1, i, q[i] <= d.lower + 1e-9 ? d.lower : d.upper});
     }
     s.at_limit_[i] = at;

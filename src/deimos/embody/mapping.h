@@ -170,6 +170,7 @@ class BodyMapping {
   Eigen::Vector2d pan_axis_B_ = Eigen::Vector2d::Zero();  // head pan axis, base frame (xy)
   double eye_height0_ = 0;
   double pan_sign_ = 1, tilt_sign_ = 1;  // +1 when a positive joint angle turns the eye left / down
+  std::vector<bool> gripper_dof_;    // per model DOF: driven by a trigger (no limit events)
   std::vector<int> shoulder_joint_;  // per arm: the first moving joint of the chain
   std::vector<double> arm_reach_;    // per arm: shoulder to tool centre, fully stretched (m)
 };
