@@ -49,7 +49,11 @@ Result<std::unique_ptr<Simulation>> Simulation::Create(const WorldModel& world,
   sim->mjcf_ = std::move(mjcf).value();
   sim->furniture_ = world.furniture;
   sim->furniture_prefix_ = world.furniture->name() + "/";
-  for (const WorldObject& o : world.objects) sim->object_body_.push_back(mj_name2id(m, mjOBJ_BODY, o.name.c_str()));
+  sim->body_object_.assign(m->nbody, -1);
+  for (const WorldObject& o : world.objects) {
+    sim->object_body_.push_back(mj_name2id(m, mjOBJ_BODY, o.name.c_str()));
+    sim->body_object_[sim->object_body_.back()] = sim->num_objects() - 1;
+  }
   sim->body_robot_link_.assign(m->nbody, -1);
   sim->body_furniture_link_.assign(m->nbody, -1);
   for (int l = 0; l < world.furniture->num_links(); ++l) {
@@ -185,17 +189,14 @@ void Simulation::UpdateEvents() {
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& con = data_->contact[c];
     const int b1 = model_->geom_bodyid[con.geom1], b2 = model_->geom_bodyid[con.geom2];
-    for (int o = 0; o < num_objects(); ++o) {
-      const int ob = object_body_[o];
-      if (b1 != ob && b2 != ob) continue;
-      const int other = b1 == ob ? b2 : b1;
+    for (int side = 0; side < 2; ++side) {  // each object in the contact, held up by the other body
+      const int ob = side == 0 ? b1 : b2, other = side == 0 ? b2 : b1;
+      const int o = body_object_[ob];
+      if (o < 0) continue;
       // The frame's first axis is the normal, pointing from geom1 to geom2.
-      const double nz = con.frame[2] * (b1 == ob ? -1.0 : 1.0);  // normal pointing up into the object
+      const double nz = con.frame[2] * (side == 0 ? -1.0 : 1.0);  // normal pointing up into the object
       if (nz < 0.7) continue;
-      Support s{o, body_furniture_link_[other], -1};
-      for (int k = 0; k < num_objects(); ++k) {
-        if (object_body_[k] == other) s.on_object = k;
-      }
+      const Support s{o, body_furniture_link_[other], body_object_[other]};
       if (s.furniture_link < 0 && s.on_object < 0) continue;  // held by the robot, not supported
       if (std::find(supports_.begin(), supports_.end(), s) == supports_.end()) supports_.push_back(s);
     }

@@ -94,7 +94,7 @@ class Simulation {
   };
   std::vector<RobotJoint> robot_joints_;
   int base_qpos_[3] = {-1, -1, -1}, base_dof_[3] = {-1, -1, -1};  // base x, y, yaw joints
-  std::vector<int> body_robot_link_, body_furniture_link_;  // per MuJoCo body, -1 if none
+  std::vector<int> body_robot_link_, body_furniture_link_, body_object_;  // per MuJoCo body, -1 if none
   RigidTransform X_WB_from_ = RigidTransform::Identity(), X_WB_to_ = RigidTransform::Identity();
   std::vector<double> joint_from_, joint_to_;  // per robot joint: position (mimic applied)
   std::unique_ptr<kinematics::KinematicsData> fk_;
