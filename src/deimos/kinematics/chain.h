@@ -68,6 +68,12 @@ class KinematicChain {
   void FromModel(std::span<const double> q_model, std::span<double> q_chain) const;
   void ToModel(std::span<const double> q_chain, std::span<double> q_model) const;
 
+  struct Segment;
+  /// The moving joints, root to tip, with the fixed joints before each folded in.
+  std::span<const Segment> segments() const { return segments_; }
+  /// The tip frame in the frame of the last moving joint (the fixed joints after it).
+  const RigidTransform& X_last_T() const { return X_last_T_; }
+
   /// One moving joint of the chain after collapsing the fixed ones before it.
   struct Segment {
     RigidTransform X_prev_J;   ///< joint frame in the previous segment's moved frame (or root)

@@ -20,24 +20,19 @@ namespace {
 constexpr int kMaxIterations = 100;  // as the reference
 constexpr double kEps = 1e-6;        // as the reference
 
-// KDL's chain of a KinematicChain: one segment per moving joint, the tip offset last.
+// KDL's chain of a KinematicChain: one segment per moving joint (the chain's own segments,
+// fixed joints already folded in), the tip offset last. Chains with mimic joints never get here.
 KDL::Chain ToKdlChain(const KinematicChain& chain) {
   KDL::Chain out;
-  const model::RobotModel& m = chain.model();
-  RigidTransform accumulated = RigidTransform::Identity();
-  for (int ji : chain.model_joints()) {
-    const model::Joint& j = m.joint(ji);
-    if (j.type == model::JointType::kFixed) {
-      accumulated = accumulated * j.X_PJ;
-      continue;
-    }
-    const KDL::Frame F = ToKdl(accumulated * j.X_PJ);
-    const KDL::Vector axis = F.M * KDL::Vector(j.axis.x(), j.axis.y(), j.axis.z());
-    const auto type = j.type == model::JointType::kPrismatic ? KDL::Joint::TransAxis : KDL::Joint::RotAxis;
-    out.addSegment(KDL::Segment(m.link(j.child_link).name, KDL::Joint(j.name, F.p, axis, type), F));
-    accumulated = RigidTransform::Identity();
+  int k = 0;
+  for (const KinematicChain::Segment& s : chain.segments()) {
+    const KDL::Frame F = ToKdl(s.X_prev_J);
+    const KDL::Vector axis = F.M * KDL::Vector(s.axis.x(), s.axis.y(), s.axis.z());
+    const auto type = s.prismatic ? KDL::Joint::TransAxis : KDL::Joint::RotAxis;
+    const std::string name = chain.dofs()[s.dof].name;
+    out.addSegment(KDL::Segment("segment_" + std::to_string(k++), KDL::Joint(name, F.p, axis, type), F));
   }
-  out.addSegment(KDL::Segment("tip", KDL::Joint(KDL::Joint::None), ToKdl(accumulated)));
+  out.addSegment(KDL::Segment("tip", KDL::Joint(KDL::Joint::None), ToKdl(chain.X_last_T())));
   return out;
 }
 
