@@ -1,5 +1,5 @@
 deimos_add_library(embody
-  SOURCES profile.cc mapping.cc scripted_operator.cc
+  SOURCES profile.cc mapping.cc scripted_operator.cc script.cc
   DEPS deimos::kinematics
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 

@@ -6,29 +6,66 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <stdexcept>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <stdexcept>
 
 namespace deimos::sim {
 
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // (x, y, yaw) of a base pose.
 Eigen::Vector3d Planar(const RigidTransform& X) {
   return {X.translation().x(), X.translation().y(), std::atan2(X.linear()(1, 0), X.linear()(0, 0))};
 }
 
-}  // namespace
-
-Result<std::unique_ptr<Simulation>> Simulation::Create(const WorldModel& world, const MjcfOptions& options) {
-  return Create(world, nullptr, options);
+RigidTransform BodyPose(const mjData* d, int b) {
+  const mjtNum* p = d->xpos + 3 * b;
+  const mjtNum* q = d->xquat + 4 * b;
+  return MakeTransform(Eigen::Vector3d(p[0], p[1], p[2]), q[1], q[2], q[3], q[0]);
 }
 
-Result<std::unique_ptr<Simulation>> Simulation::Create(const WorldModel& world,
-                                                       std::shared_ptr<const model::RobotModel> robot,
-                                                       const MjcfOptions& options) {
-  auto mjcf = GenerateMjcf(world, options, robot.get());
+// MuJoCo prints warnings through a global handler; keep them off stdout (the simulation
+// reports what matters as events and errors).
+void QuietWarning(const char*) {}
+
+}  // namespace
+
+std::string_view ToString(EventType type) {
+  switch (type) {
+    case EventType::kCollisionBegin: return "collision_begin";
+    case EventType::kCollisionEnd: return "collision_end";
+    case EventType::kSupportBegin: return "support_begin";
+    case EventType::kSupportEnd: return "support_end";
+    case EventType::kGraspBegin: return "grasp_begin";
+    case EventType::kGraspEnd: return "grasp_end";
+    case EventType::kDropped: return "dropped";
+    case EventType::kFellToFloor: return "fell_to_floor";
+  }
+  return "unknown";
+}
+
+// ---------------------------------------------------------------------------------------------
+// SimModel
+
+Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world,
+                                                         std::shared_ptr<const model::RobotModel> robot,
+                                                         std::vector<GripperSpec> grippers, const SimOptions& options) {
+  if (!grippers.empty() && !robot) return InvalidInput("grippers without a robot");
+  for (const GripperSpec& g : grippers) {
+    if (g.dofs.empty() || g.open.size() != g.dofs.size() || g.closed.size() != g.dofs.size()) {
+      return InvalidInput("gripper '" + g.name + "': expected as many open and closed values as DOFs (at least one)");
+    }
+    for (int dof : g.dofs) {
+      if (dof < 0 || dof >= robot->num_dofs()) {
+        return InvalidInput("gripper '" + g.name + "': DOF " + std::to_string(dof) + " is not in the robot");
+      }
+    }
+  }
+  auto mjcf = GenerateMjcf(world, options.mjcf, robot.get());
   if (!mjcf.ok()) return mjcf.error();
   // MuJoCo 2.2 reads MJCF from a file.
   static std::atomic<int> counter{0};
@@ -39,132 +76,431 @@ Result<std::unique_ptr<Simulation>> Simulation::Create(const WorldModel& world,
     out << *mjcf;
     if (!out.flush()) return Error{ErrorCode::kIo, "cannot write " + file.string()};
   }
+  mju_user_warning = QuietWarning;
   char error[1024] = "";
   mjModel* m = mj_loadXML(file.c_str(), nullptr, error, sizeof error);
   std::filesystem::remove(file);
   if (!m) return InvalidInput(world.source.string() + ": MuJoCo rejected the generated model: " + error);
-  auto sim = std::unique_ptr<Simulation>(new Simulation());
+  auto sim = std::shared_ptr<SimModel>(new SimModel());
   sim->model_ = m;
-  sim->data_ = mj_makeData(m);
+  sim->world_ = world;
+  sim->options_ = options;
   sim->mjcf_ = std::move(mjcf).value();
-  sim->furniture_ = world.furniture;
   sim->furniture_prefix_ = world.furniture->name() + "/";
   sim->body_object_.assign(m->nbody, -1);
   for (const WorldObject& o : world.objects) {
-    sim->object_body_.push_back(mj_name2id(m, mjOBJ_BODY, o.name.c_str()));
-    sim->body_object_[sim->object_body_.back()] = sim->num_objects() - 1;
+    const int b = mj_name2id(m, mjOBJ_BODY, o.name.c_str());
+    const int j = m->body_jntadr[b];
+    sim->body_object_[b] = sim->num_objects();
+    sim->object_body_.push_back(b);
+    sim->object_qpos_.push_back(m->jnt_qposadr[j]);
+    sim->object_dof_.push_back(m->jnt_dofadr[j]);
   }
   sim->body_robot_link_.assign(m->nbody, -1);
   sim->body_furniture_link_.assign(m->nbody, -1);
+  sim->body_gripper_.assign(m->nbody, -1);
+  sim->body_finger_.assign(m->nbody, -1);
+  sim->body_part_.assign(m->nbody, -1);
   for (int l = 0; l < world.furniture->num_links(); ++l) {
     const int b = mj_name2id(m, mjOBJ_BODY, (sim->furniture_prefix_ + world.furniture->link(l).name).c_str());
-    if (b >= 0) sim->body_furniture_link_[b] = l;
+    if (b < 0) continue;
+    sim->body_furniture_link_[b] = l;
+    // Parents come first in the body list. A part: a body with a joint and what is fixed to it.
+    sim->body_part_[b] = m->body_jntnum[b] > 0 ? b : m->body_parentid[b] > 0 ? sim->body_part_[m->body_parentid[b]] : -1;
   }
-  if (robot) {
-    sim->robot_ = robot;
-    sim->fk_ = std::make_unique<kinematics::KinematicsData>(*robot);
-    const int base = mj_name2id(m, mjOBJ_BODY, "robot/base");
-    sim->body_robot_link_[base] = robot->root_link();
-    for (int k = 0; k < 3; ++k) {
-      const char* names[] = {"robot/base_x", "robot/base_y", "robot/base_yaw"};
-      const int id = mj_name2id(m, mjOBJ_JOINT, names[k]);
-      sim->base_qpos_[k] = m->jnt_qposadr[id];
-      sim->base_dof_[k] = m->jnt_dofadr[id];
+  if (!robot) return std::shared_ptr<const SimModel>(std::move(sim));
+
+  sim->robot_ = robot;
+  std::vector<int> link_body(robot->num_links(), -1);
+  link_body[robot->root_link()] = mj_name2id(m, mjOBJ_BODY, "robot/base");
+  for (int l = 0; l < robot->num_links(); ++l) {
+    if (l != robot->root_link()) link_body[l] = mj_name2id(m, mjOBJ_BODY, ("robot/" + robot->link(l).name).c_str());
+    if (link_body[l] >= 0) sim->body_robot_link_[link_body[l]] = l;
+  }
+  for (int k = 0; k < 3; ++k) {
+    const char* names[] = {"robot/base_x", "robot/base_y", "robot/base_yaw"};
+    const int id = mj_name2id(m, mjOBJ_JOINT, names[k]);
+    sim->base_qpos_[k] = m->jnt_qposadr[id];
+    sim->base_dof_[k] = m->jnt_dofadr[id];
+  }
+  // Which gripper's DOFs move each joint (directly or as a mimic of one).
+  std::vector<int> joint_gripper(robot->num_joints(), -1);
+  for (int j = 0; j < robot->num_joints(); ++j) {
+    const model::Joint& joint = robot->joint(j);
+    const int dof_joint = joint.mimic ? joint.mimic->leader : j;
+    const int dof = robot->joint(dof_joint).q_start;
+    if (dof < 0) continue;
+    for (size_t g = 0; g < grippers.size(); ++g) {
+      if (std::find(grippers[g].dofs.begin(), grippers[g].dofs.end(), dof) != grippers[g].dofs.end()) joint_gripper[j] = static_cast<int>(g);
     }
+  }
+  for (int j = 0; j < robot->num_joints(); ++j) {
+    if (robot->joint(j).type == model::JointType::kFixed) continue;
+    const int id = mj_name2id(m, mjOBJ_JOINT, ("robot/" + robot->joint(j).name).c_str());
+    if (id >= 0) sim->robot_joints_.push_back({j, m->jnt_qposadr[id], m->jnt_dofadr[id], joint_gripper[j]});
+  }
+  // Fingers: each subtree hanging from a joint of the gripper whose parent link the gripper
+  // does not move. Links are in depth-first order, so a parent's finger is known before its child's.
+  std::vector<int> link_finger(robot->num_links(), -1);
+  for (size_t g = 0; g < grippers.size(); ++g) {
+    Gripper gripper{grippers[g]};
     for (int l = 0; l < robot->num_links(); ++l) {
-      const int b = mj_name2id(m, mjOBJ_BODY, ("robot/" + robot->link(l).name).c_str());
-      if (b >= 0) sim->body_robot_link_[b] = l;
+      const model::Link& link = robot->link(l);
+      if (link.parent_joint < 0) continue;
+      if (link_finger[link.parent_link] >= 0) {  // below a finger of this gripper
+        link_finger[l] = link_finger[link.parent_link];
+      } else if (joint_gripper[link.parent_joint] == static_cast<int>(g)) {
+        if (gripper.palm_link < 0) gripper.palm_link = link.parent_link;
+        if (gripper.palm_link != link.parent_link) {
+          return InvalidInput("gripper '" + gripper.spec.name + "': its fingers hang from two links ('" +
+                              robot->link(gripper.palm_link).name + "' and '" + robot->link(link.parent_link).name + "')");
+        }
+        link_finger[l] = gripper.num_fingers++;
+      } else {
+        continue;
+      }
+      sim->body_gripper_[link_body[l]] = static_cast<int>(g);
+      sim->body_finger_[link_body[l]] = link_finger[l];
     }
-    for (int j = 0; j < robot->num_joints(); ++j) {
-      if (robot->joint(j).type == model::JointType::kFixed) continue;
-      const int id = mj_name2id(m, mjOBJ_JOINT, ("robot/" + robot->joint(j).name).c_str());
-      if (id >= 0) sim->robot_joints_.push_back({j, m->jnt_qposadr[id], m->jnt_dofadr[id]});
+    if (gripper.num_fingers < 2) {
+      return InvalidInput("gripper '" + gripper.spec.name + "': its DOFs move " + std::to_string(gripper.num_fingers) +
+                          " finger(s); a grasp needs two");
     }
-    sim->X_WB_from_ = sim->X_WB_to_ = world.X_WB_start;
-    sim->joint_from_.assign(sim->robot_joints_.size(), 0.0);
-    sim->joint_to_ = sim->joint_from_;
-    sim->SetRobotTarget(world.X_WB_start, robot->ZeroConfiguration());
-    sim->joint_from_ = sim->joint_to_;
-    sim->ApplyRobot(1.0);
+    gripper.palm_body = link_body[gripper.palm_link];
+    sim->grippers_.push_back(std::move(gripper));
+    std::fill(link_finger.begin(), link_finger.end(), -1);
   }
-  mj_forward(m, sim->data_);
-  return sim;
+  return std::shared_ptr<const SimModel>(std::move(sim));
 }
 
-void Simulation::SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q) {
-  if (!robot_) throw std::invalid_argument("Simulation::SetRobotTarget(): this simulation has no robot");
-  if (static_cast<int>(q.size()) != robot_->num_dofs()) {
-    throw std::invalid_argument("Simulation::SetRobotTarget(): q has size " + std::to_string(q.size()) + ", expected " +
-                                std::to_string(robot_->num_dofs()));
-  }
-  if (!X_WB.matrix().allFinite()) throw std::invalid_argument("Simulation::SetRobotTarget(): the base pose is not finite");
-  for (double v : q) {
-    if (!std::isfinite(v)) throw std::invalid_argument("Simulation::SetRobotTarget(): q is not finite");
-  }
-  X_WB_from_ = X_WB_to_;
-  X_WB_to_ = X_WB;
-  kinematics::ForwardKinematics(*robot_, *fk_, q);  // for the mimic joints' positions
-  for (size_t k = 0; k < robot_joints_.size(); ++k) {
-    joint_from_[k] = joint_to_[k];
-    joint_to_[k] = fk_->joint_positions()[robot_joints_[k].model_joint];
-  }
-}
-
-void Simulation::ApplyRobot(double s) {
-  if (!robot_) return;
-  const Eigen::Vector3d from = Planar(X_WB_from_), to = Planar(X_WB_to_);
-  const Eigen::Vector3d delta(to.x() - from.x(), to.y() - from.y(), std::remainder(to.z() - from.z(), 2 * M_PI));
-  for (int k = 0; k < 3; ++k) data_->qpos[base_qpos_[k]] = from(k) + s * delta(k);
-  for (size_t k = 0; k < robot_joints_.size(); ++k) {
-    data_->qpos[robot_joints_[k].qpos] = joint_from_[k] + s * (joint_to_[k] - joint_from_[k]);
-  }
-}
-
-Simulation::~Simulation() {
-  if (data_) mj_deleteData(data_);
+SimModel::~SimModel() {
   if (model_) mj_deleteModel(model_);
 }
 
-void Simulation::Step(double seconds) {
-  const int steps = std::max(1, static_cast<int>(std::lround(seconds / model_->opt.timestep)));
-  for (int i = 0; i < steps; ++i) {
-    if (robot_) {
-      // Kinematic robot: where the command says, at the command's velocity.
-      ApplyRobot(static_cast<double>(i + 1) / steps);
-      for (size_t k = 0; k < robot_joints_.size(); ++k) {
-        data_->qvel[robot_joints_[k].dof] = (joint_to_[k] - joint_from_[k]) / seconds;
+double SimModel::timestep() const { return model_->opt.timestep; }
+
+// ---------------------------------------------------------------------------------------------
+// WorldState
+
+WorldState::WorldState(std::shared_ptr<const SimModel> model) : model_(std::move(model)), m_(model_->model_) {
+  data_ = mj_makeData(m_);
+  if (!data_) throw std::bad_alloc();
+  const int n = model_->num_objects();
+  released_height_.assign(n, kNaN);
+  on_floor_.assign(n, false);
+  held_.resize(model_->num_grippers());
+  int fingers = 0;
+  for (const auto& g : model_->grippers_) fingers = std::max(fingers, g.num_fingers);
+  finger_touch_.assign(fingers, -1);
+  contacts_.reserve(64);
+  previous_contacts_.reserve(64);
+  supports_.reserve(2 * n + 8);
+  seen_.reserve(2 * n + 8);
+  events_.reserve(64);
+  if (const model::RobotModel* robot = model_->robot()) {
+    fk_ = std::make_unique<kinematics::KinematicsData>(*robot);
+    joint_from_.assign(model_->robot_joints_.size(), 0.0);
+    joint_to_ = joint_from_;
+    q_ = robot->ZeroConfiguration();
+  }
+  Reset();
+}
+
+WorldState::~WorldState() {
+  if (data_) mj_deleteData(data_);
+}
+
+void WorldState::Reset() {
+  mj_resetData(m_, data_);
+  for (Held& h : held_) h = Held{};
+  std::fill(released_height_.begin(), released_height_.end(), kNaN);
+  std::fill(on_floor_.begin(), on_floor_.end(), false);
+  pulled_ = false;
+  contacts_.clear();
+  supports_.clear();
+  events_.clear();
+  if (const model::RobotModel* robot = model_->robot()) {
+    X_WB_from_ = X_WB_to_ = model_->world().X_WB_start;
+    const std::vector<double> zero = robot->ZeroConfiguration();
+    SetRobotTarget(X_WB_to_, zero);
+    joint_from_ = joint_to_;
+    ApplyRobot(1.0);
+  }
+  mj_forward(m_, data_);
+}
+
+double WorldState::Closure(int g, std::span<const double> q) const {
+  const GripperSpec& spec = model_->grippers_[g].spec;
+  const double range = spec.closed[0] - spec.open[0];
+  if (range == 0) return 0;
+  return std::clamp((q[spec.dofs[0]] - spec.open[0]) / range, 0.0, 1.0);
+}
+
+void WorldState::SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q) {
+  const model::RobotModel* robot = model_->robot();
+  if (!robot) throw std::invalid_argument("WorldState::SetRobotTarget(): this world has no robot");
+  if (static_cast<int>(q.size()) != robot->num_dofs()) {
+    throw std::invalid_argument("WorldState::SetRobotTarget(): q has size " + std::to_string(q.size()) + ", expected " +
+                                std::to_string(robot->num_dofs()));
+  }
+  if (!X_WB.matrix().allFinite()) throw std::invalid_argument("WorldState::SetRobotTarget(): the base pose is not finite");
+  for (double v : q) {
+    if (!std::isfinite(v)) throw std::invalid_argument("WorldState::SetRobotTarget(): q is not finite");
+  }
+  X_WB_from_ = X_WB_to_;
+  X_WB_to_ = X_WB;
+  std::copy(q.begin(), q.end(), q_.begin());
+  for (int g = 0; g < model_->num_grippers(); ++g) {
+    Held& h = held_[g];
+    const double command = Closure(g, q);
+    h.closure_from = h.closure_to;
+    h.closure_to = command;
+    if (!h.holding()) continue;
+    if (command < h.closure - model_->options_.release_margin) {
+      h.release = true;  // the fingers follow the command from the next Step on
+      continue;
+    }
+    // Held: the fingers stay where they stopped on the object.
+    const GripperSpec& spec = model_->grippers_[g].spec;
+    for (size_t k = 0; k < spec.dofs.size(); ++k) {
+      q_[spec.dofs[k]] = spec.open[k] + h.closure * (spec.closed[k] - spec.open[k]);
+    }
+    h.closure_from = h.closure_to = h.closure;
+  }
+  kinematics::ForwardKinematics(*robot, *fk_, q_);  // for the mimic joints' positions
+  for (size_t k = 0; k < model_->robot_joints_.size(); ++k) {
+    joint_from_[k] = joint_to_[k];
+    joint_to_[k] = fk_->joint_positions()[model_->robot_joints_[k].model_joint];
+  }
+}
+
+void WorldState::ApplyRobot(double s) {
+  if (!model_->robot()) return;
+  const Eigen::Vector3d from = Planar(X_WB_from_), to = Planar(X_WB_to_);
+  const Eigen::Vector3d delta(to.x() - from.x(), to.y() - from.y(), std::remainder(to.z() - from.z(), 2 * M_PI));
+  for (int k = 0; k < 3; ++k) data_->qpos[model_->base_qpos_[k]] = from(k) + s * delta(k);
+  const auto& joints = model_->robot_joints_;
+  for (size_t k = 0; k < joints.size(); ++k) {
+    data_->qpos[joints[k].qpos] = joint_from_[k] + s * (joint_to_[k] - joint_from_[k]);
+  }
+}
+
+void WorldState::PlaceHeld(double dt) {
+  for (int g = 0; g < model_->num_grippers(); ++g) {
+    Held& h = held_[g];
+    if (h.object < 0) continue;
+    const RigidTransform X_WO = BodyPose(data_, model_->grippers_[g].palm_body) * h.X_PO;
+    mjtNum* qpos = data_->qpos + model_->object_qpos_[h.object];
+    mjtNum* qvel = data_->qvel + model_->object_dof_[h.object];
+    const Eigen::Vector3d p0(qpos[0], qpos[1], qpos[2]);
+    const Eigen::Quaterniond q0(qpos[3], qpos[4], qpos[5], qpos[6]);
+    const Eigen::Vector3d p1 = X_WO.translation();
+    Eigen::Quaterniond q1(X_WO.linear());
+    if (q1.dot(q0) < 0) q1.coeffs() = -q1.coeffs();
+    if (dt > 0) {
+      // A free joint's velocity: linear in the world frame, angular in the body's own frame.
+      const Eigen::Vector3d v = (p1 - p0) / dt;
+      const Eigen::AngleAxisd turn(q0.conjugate() * q1);
+      const Eigen::Vector3d w = turn.axis() * (turn.angle() / dt);
+      for (int k = 0; k < 3; ++k) {
+        h.velocity[k] = v(k);
+        h.velocity[3 + k] = std::isfinite(w(k)) ? w(k) : 0.0;
       }
+      for (int k = 0; k < 6; ++k) qvel[k] = h.velocity[k];
+    } else {
+      for (int k = 0; k < 6; ++k) qvel[k] = 0;
+    }
+    qpos[0] = p1.x();
+    qpos[1] = p1.y();
+    qpos[2] = p1.z();
+    qpos[3] = q1.w();
+    qpos[4] = q1.x();
+    qpos[5] = q1.y();
+    qpos[6] = q1.z();
+  }
+}
+
+void WorldState::PullFurniture(double dt) {
+  const SimOptions& o = model_->options_;
+  mju_zero(data_->qfrc_applied, m_->nv);
+  for (int g = 0; g < model_->num_grippers(); ++g) {
+    Held& h = held_[g];
+    if (h.furniture_link < 0) continue;
+    // A spring-damper from the grasped point Q of the part to where the fingers hold it.
+    const Eigen::Vector3d target = BodyPose(data_, model_->grippers_[g].palm_body) * h.p_PQ;
+    const Eigen::Vector3d p = BodyPose(data_, h.furniture_body) * h.p_FQ;
+    const Eigen::Vector3d v_target = (target - h.p_WQ_target_last) / dt, v = (p - h.p_WQ_last) / dt;
+    h.p_WQ_target_last = target;
+    h.p_WQ_last = p;
+    if ((target - p).norm() > o.furniture_grip_slip) {  // pulled past what the part allows: it slips out
+      h.release = true;
+      continue;
+    }
+    Eigen::Vector3d f = o.furniture_grip_stiffness * (target - p) + o.furniture_grip_damping * (v_target - v);
+    if (f.norm() > o.furniture_grip_max_force) f *= o.furniture_grip_max_force / f.norm();
+    const mjtNum force[3] = {f.x(), f.y(), f.z()}, torque[3] = {0, 0, 0}, point[3] = {p.x(), p.y(), p.z()};
+    mj_applyFT(m_, data_, force, torque, point, h.furniture_body, data_->qfrc_applied);
+  }
+}
+
+void WorldState::DetectGrasps(double s) {
+  for (int g = 0; g < model_->num_grippers(); ++g) {
+    Held& h = held_[g];
+    if (h.holding() || h.closure_to <= h.closure_from) continue;  // only a closing gripper grasps
+    // Which body each finger touches: an object nobody holds, or a moving furniture part.
+    std::fill(finger_touch_.begin(), finger_touch_.end(), -1);
+    int body = -1;
+    const mjtNum* p_WQ = nullptr;
+    for (int c = 0; c < data_->ncon && body < 0; ++c) {
+      const mjContact& con = data_->contact[c];
+      int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
+      if (model_->body_gripper_[b1] != g) std::swap(b1, b2);
+      if (model_->body_gripper_[b1] != g) continue;
+      const int o = model_->body_object_[b2];
+      if (o >= 0 ? holder(o) >= 0 : model_->body_part_[b2] < 0) continue;
+      const int finger = model_->body_finger_[b1];
+      finger_touch_[finger] = b2;
+      for (int f = 0; f < static_cast<int>(finger_touch_.size()); ++f) {
+        if (f != finger && finger_touch_[f] == b2) {
+          body = b2;
+          p_WQ = con.pos;
+        }
+      }
+    }
+    if (body < 0) continue;
+    const int object = model_->body_object_[body];
+    // The fingers stop here: the gripper's joints hold their present positions.
+    h.object = object;
+    h.closure = h.closure_from + s * (h.closure_to - h.closure_from);
+    h.closure_from = h.closure_to = h.closure;
+    const auto& joints = model_->robot_joints_;
+    for (size_t k = 0; k < joints.size(); ++k) {
+      if (joints[k].gripper != g) continue;
+      joint_from_[k] = joint_to_[k] = joint_from_[k] + s * (joint_to_[k] - joint_from_[k]);
+    }
+    const GripperSpec& spec = model_->grippers_[g].spec;
+    for (size_t k = 0; k < spec.dofs.size(); ++k) {
+      q_[spec.dofs[k]] = spec.open[k] + h.closure * (spec.closed[k] - spec.open[k]);
+    }
+    // Held at the relative pose of this moment (xpos/xquat are those of the contacts).
+    const RigidTransform X_WP = BodyPose(data_, model_->grippers_[g].palm_body);
+    Event e{EventType::kGraspBegin, data_->time};
+    e.gripper = g;
+    if (object >= 0) {
+      h.object = object;
+      h.X_PO = X_WP.inverse() * BodyPose(data_, body);
+      std::fill(std::begin(h.velocity), std::end(h.velocity), 0.0);
+      released_height_[object] = kNaN;
+      on_floor_[object] = false;
+      e.object = object;
+    } else {
+      h.object = -1;
+      h.furniture_body = body;
+      h.furniture_link = model_->body_furniture_link_[body];
+      const Eigen::Vector3d p(p_WQ[0], p_WQ[1], p_WQ[2]);
+      h.p_PQ = X_WP.inverse() * p;
+      h.p_FQ = BodyPose(data_, body).inverse() * p;
+      h.p_WQ_target_last = h.p_WQ_last = p;
+      e.furniture_link = h.furniture_link;
+    }
+    events_.push_back(e);
+  }
+}
+
+void WorldState::Release(int g) {
+  Held& h = held_[g];
+  Event e{EventType::kGraspEnd, data_->time};
+  e.gripper = g;
+  if (h.furniture_link >= 0) {
+    e.furniture_link = h.furniture_link;
+    events_.push_back(e);
+    h = Held{};
+    h.closure_from = h.closure_to = Closure(g, q_);
+    return;
+  }
+  const int o = h.object;
+  const int body = model_->object_body_[o];
+  // The kinematic hand may have pressed the object into a surface; physics would throw it out.
+  // Move it out along the deepest contact with anything but the robot first.
+  double deepest = 0;
+  Eigen::Vector3d out = Eigen::Vector3d::Zero();
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& con = data_->contact[c];
+    const int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
+    if (b1 != body && b2 != body) continue;
+    const int other = b1 == body ? b2 : b1;
+    if (model_->body_robot_link_[other] >= 0 || -con.dist <= deepest) continue;
+    deepest = -con.dist;
+    // The normal (frame's first axis) points from geom1 to geom2.
+    const Eigen::Vector3d n(con.frame[0], con.frame[1], con.frame[2]);
+    out = b1 == body ? -n : n;
+  }
+  mjtNum* qpos = data_->qpos + model_->object_qpos_[o];
+  for (int k = 0; k < 3; ++k) qpos[k] += deepest * out(k);
+  mjtNum* qvel = data_->qvel + model_->object_dof_[o];
+  for (int k = 0; k < 6; ++k) qvel[k] = deepest > 0 ? 0.0 : h.velocity[k];
+  released_height_[o] = qpos[2];
+  e.object = o;
+  events_.push_back(e);
+  h = Held{};
+  h.closure_from = h.closure_to = Closure(g, q_);
+}
+
+int WorldState::holder(int i) const {
+  for (size_t g = 0; g < held_.size(); ++g) {
+    if (held_[g].object == i) return static_cast<int>(g);
+  }
+  return -1;
+}
+
+void WorldState::Step(double seconds) {
+  events_.clear();
+  for (int g = 0; g < model_->num_grippers(); ++g) {
+    if (held_[g].release) Release(g);  // SetRobotTarget already gave the fingers the command
+  }
+  const bool pulling = std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.furniture_link >= 0; });
+  if (pulling || pulled_) mju_zero(data_->qfrc_applied, m_->nv);
+  pulled_ = pulling;
+  const int steps = std::max(1, static_cast<int>(std::lround(seconds / m_->opt.timestep)));
+  const double dt = m_->opt.timestep;
+  const bool robot = model_->robot() != nullptr;
+  for (int i = 0; i < steps; ++i) {
+    const double s = static_cast<double>(i + 1) / steps;
+    if (robot) {
+      // Kinematic robot: where the command says, at the command's velocity.
+      ApplyRobot(s);
+      const auto& joints = model_->robot_joints_;
+      for (size_t k = 0; k < joints.size(); ++k) data_->qvel[joints[k].dof] = (joint_to_[k] - joint_from_[k]) / seconds;
       const Eigen::Vector3d from = Planar(X_WB_from_), to = Planar(X_WB_to_);
       const double dyaw = std::remainder(to.z() - from.z(), 2 * M_PI);
-      data_->qvel[base_dof_[0]] = (to.x() - from.x()) / seconds;
-      data_->qvel[base_dof_[1]] = (to.y() - from.y()) / seconds;
-      data_->qvel[base_dof_[2]] = dyaw / seconds;
+      data_->qvel[model_->base_dof_[0]] = (to.x() - from.x()) / seconds;
+      data_->qvel[model_->base_dof_[1]] = (to.y() - from.y()) / seconds;
+      data_->qvel[model_->base_dof_[2]] = dyaw / seconds;
+      if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.holding(); })) {
+        mj_kinematics(m_, data_);
+        PlaceHeld(dt);
+        PullFurniture(dt);
+      }
     }
-    mj_step(model_, data_);
+    mj_step(m_, data_);
+    if (robot) DetectGrasps(s);
   }
-  if (robot_) {  // hold the reached pose until the next target
+  if (robot) {  // hold the reached pose until the next target
     X_WB_from_ = X_WB_to_;
     joint_from_ = joint_to_;
     ApplyRobot(1.0);
-    for (const RobotJoint& j : robot_joints_) data_->qvel[j.dof] = 0;
-    for (int k = 0; k < 3; ++k) data_->qvel[base_dof_[k]] = 0;
-    mj_forward(model_, data_);
+    for (const auto& j : model_->robot_joints_) data_->qvel[j.dof] = 0;
+    for (int k = 0; k < 3; ++k) data_->qvel[model_->base_dof_[k]] = 0;
+    if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.object >= 0; })) {
+      mj_kinematics(m_, data_);
+      PlaceHeld(0);
+    }
+    mj_forward(m_, data_);
   }
   UpdateEvents();
 }
 
-std::string_view Simulation::ToString(EventType type) {
-  switch (type) {
-    case EventType::kCollisionBegin: return "collision_begin";
-    case EventType::kCollisionEnd: return "collision_end";
-    case EventType::kSupportBegin: return "support_begin";
-    case EventType::kSupportEnd: return "support_end";
-  }
-  return "unknown";
-}
-
-void Simulation::UpdateEvents() {
-  events_.clear();
+void WorldState::UpdateEvents() {
   const double t = data_->time;
   // Robot-furniture collisions: edges of the set of touching (robot link, furniture link) pairs.
   std::swap(previous_contacts_, contacts_);
@@ -174,56 +510,110 @@ void Simulation::UpdateEvents() {
   };
   for (const RobotContact& c : contacts_) {
     if (std::none_of(previous_contacts_.begin(), previous_contacts_.end(), [&](const RobotContact& p) { return same(p, c); })) {
-      events_.push_back({EventType::kCollisionBegin, t, c.robot_link, c.furniture_link, -1, -1, c.depth});
+      Event e{EventType::kCollisionBegin, t, c.robot_link, c.furniture_link};
+      e.value = c.depth;
+      events_.push_back(e);
     }
   }
   for (const RobotContact& p : previous_contacts_) {
     if (std::none_of(contacts_.begin(), contacts_.end(), [&](const RobotContact& c) { return same(p, c); })) {
-      events_.push_back({EventType::kCollisionEnd, t, p.robot_link, p.furniture_link, -1, -1, p.depth});
+      Event e{EventType::kCollisionEnd, t, p.robot_link, p.furniture_link};
+      e.value = p.depth;
+      events_.push_back(e);
     }
   }
-  // Supports: an object touching something below it (contact normal mostly vertical, the other
-  // body underneath) rests on it.
-  std::swap(previous_supports_, supports_);
-  supports_.clear();
+  // Supports: an object that is not held, touching something below it (contact normal mostly
+  // vertical, the other body underneath), rests on it. The floor is any world geometry touched
+  // below SimOptions::floor_height.
+  seen_.clear();
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& con = data_->contact[c];
-    const int b1 = model_->geom_bodyid[con.geom1], b2 = model_->geom_bodyid[con.geom2];
+    const int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
     for (int side = 0; side < 2; ++side) {  // each object in the contact, held up by the other body
       const int ob = side == 0 ? b1 : b2, other = side == 0 ? b2 : b1;
-      const int o = body_object_[ob];
-      if (o < 0) continue;
+      const int o = model_->body_object_[ob];
+      if (o < 0 || holder(o) >= 0) continue;
+      const int furniture = model_->body_furniture_link_[other];
+      if (furniture >= 0 && con.pos[2] < model_->options_.floor_height && !on_floor_[o]) {
+        on_floor_[o] = true;
+        Event e{EventType::kFellToFloor, t};
+        e.object = o;
+        e.furniture_link = furniture;
+        events_.push_back(e);
+      }
       // The frame's first axis is the normal, pointing from geom1 to geom2.
       const double nz = con.frame[2] * (side == 0 ? -1.0 : 1.0);  // normal pointing up into the object
       if (nz < 0.7) continue;
-      const Support s{o, body_furniture_link_[other], body_object_[other]};
-      if (s.furniture_link < 0 && s.on_object < 0) continue;  // held by the robot, not supported
-      if (std::find(supports_.begin(), supports_.end(), s) == supports_.end()) supports_.push_back(s);
+      const Support s{o, furniture, model_->body_object_[other], t};
+      if (s.furniture_link < 0 && s.on_object < 0) continue;  // held up by the robot, not supported
+      if (std::find(seen_.begin(), seen_.end(), s) == seen_.end()) seen_.push_back(s);
     }
   }
-  for (const Support& s : supports_) {
-    if (std::find(previous_supports_.begin(), previous_supports_.end(), s) == previous_supports_.end()) {
-      events_.push_back({EventType::kSupportBegin, t, -1, s.furniture_link, s.object, s.on_object, 0});
+  // Supports begin at once and end when gone for support_debounce (at once when picked up).
+  for (const Support& s : seen_) {
+    auto it = std::find(supports_.begin(), supports_.end(), s);
+    if (it != supports_.end()) {
+      it->last_seen = t;
+      continue;
     }
+    supports_.push_back(s);
+    Event e{EventType::kSupportBegin, t, -1, s.furniture_link};
+    e.object = s.object;
+    e.on_object = s.on_object;
+    events_.push_back(e);
   }
-  for (const Support& s : previous_supports_) {
-    if (std::find(supports_.begin(), supports_.end(), s) == supports_.end()) {
-      events_.push_back({EventType::kSupportEnd, t, -1, s.furniture_link, s.object, s.on_object, 0});
+  for (size_t k = 0; k < supports_.size();) {
+    const Support& s = supports_[k];
+    if (s.last_seen == t || (t - s.last_seen < model_->options_.support_debounce && holder(s.object) < 0)) {
+      ++k;
+      continue;
+    }
+    Event e{EventType::kSupportEnd, t, -1, s.furniture_link};
+    e.object = s.object;
+    e.on_object = s.on_object;
+    events_.push_back(e);
+    supports_.erase(supports_.begin() + k);
+  }
+  // A released object that lands: dropped if it fell far.
+  for (int o = 0; o < model_->num_objects(); ++o) {
+    if (std::isnan(released_height_[o]) || (support(o).first < 0 && support(o).second < 0 && !on_floor_[o])) continue;
+    const double fall = released_height_[o] - data_->qpos[model_->object_qpos_[o] + 2];
+    released_height_[o] = kNaN;
+    if (fall > model_->options_.drop_height) {
+      Event e{EventType::kDropped, t};
+      e.object = o;
+      e.value = fall;
+      events_.push_back(e);
     }
   }
 }
 
-void Simulation::RobotFurnitureContacts(std::vector<RobotContact>& out) const {
+std::pair<int, int> WorldState::support(int i) const {
+  for (const Support& s : supports_) {
+    if (s.object == i) return {s.furniture_link, s.on_object};
+  }
+  return {-1, -1};
+}
+
+void WorldState::RobotFurnitureContacts(std::vector<RobotContact>& out) const {
   out.clear();
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& con = data_->contact[c];
-    const int b1 = model_->geom_bodyid[con.geom1], b2 = model_->geom_bodyid[con.geom2];
-    int robot_link = body_robot_link_[b1], furniture_link = body_furniture_link_[b2];
+    const int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
+    int robot_link = model_->body_robot_link_[b1], furniture_link = model_->body_furniture_link_[b2], furniture_body = b2;
     if (robot_link < 0 || furniture_link < 0) {
-      robot_link = body_robot_link_[b2];
-      furniture_link = body_furniture_link_[b1];
+      robot_link = model_->body_robot_link_[b2];
+      furniture_link = model_->body_furniture_link_[b1];
+      furniture_body = b1;
     }
     if (robot_link < 0 || furniture_link < 0) continue;
+    // A gripper touching the furniture part it holds (the handle and the drawer it is fixed
+    // to) is not a collision.
+    const int g = std::max(model_->body_gripper_[b1], model_->body_gripper_[b2]);
+    if (g >= 0 && held_[g].furniture_body >= 0 &&
+        model_->body_part_[held_[g].furniture_body] == model_->body_part_[furniture_body]) {
+      continue;
+    }
     const double depth = -con.dist;
     auto it = std::find_if(out.begin(), out.end(), [&](const RobotContact& r) {
       return r.robot_link == robot_link && r.furniture_link == furniture_link;
@@ -236,35 +626,40 @@ void Simulation::RobotFurnitureContacts(std::vector<RobotContact>& out) const {
   }
 }
 
-void Simulation::Reset() {
-  mj_resetData(model_, data_);
-  ApplyRobot(1.0);
-  mj_forward(model_, data_);
-  contacts_.clear();
-  supports_.clear();
-  events_.clear();
+WorldState::Grip WorldState::GripOf(int g) const {
+  const Held& h = held_.at(g);
+  Grip grip;
+  grip.closure = h.holding() ? h.closure : h.closure_to;
+  const int held_body = h.object >= 0 ? model_->object_body_[h.object] : h.furniture_body;
+  if (held_body < 0) return grip;
+  unsigned touching = 0;  // bit per finger
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& con = data_->contact[c];
+    int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
+    if (model_->body_gripper_[b1] != g) std::swap(b1, b2);
+    if (model_->body_gripper_[b1] != g || b2 != held_body) continue;
+    touching |= 1u << std::min(model_->body_finger_[b1], 31);
+    grip.depth = std::max(grip.depth, -con.dist);
+  }
+  grip.fingers_touching = __builtin_popcount(touching);
+  return grip;
 }
 
-double Simulation::time() const { return data_->time; }
+double WorldState::time() const { return data_->time; }
 
-RigidTransform Simulation::ObjectPose(int i) const {
-  const int b = object_body_.at(i);
-  const mjtNum* p = data_->xpos + 3 * b;
-  const mjtNum* q = data_->xquat + 4 * b;
-  return MakeTransform(Eigen::Vector3d(p[0], p[1], p[2]), q[1], q[2], q[3], q[0]);
-}
+RigidTransform WorldState::ObjectPose(int i) const { return BodyPose(data_, model_->object_body_.at(i)); }
 
-double Simulation::ObjectSpeed(int i) const {
-  const int b = object_body_.at(i);
+double WorldState::ObjectSpeed(int i) const {
+  const int b = model_->object_body_.at(i);
   // cvel: (angular; linear) at the subtree centre of mass, in world orientation.
   const mjtNum* v = data_->cvel + 6 * b;
   return std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]);
 }
 
-double Simulation::JointPosition(const std::string& joint) const {
-  const int j = mj_name2id(model_, mjOBJ_JOINT, (furniture_prefix_ + joint).c_str());
-  if (j < 0) return std::nan("");
-  return data_->qpos[model_->jnt_qposadr[j]];
+double WorldState::JointPosition(const std::string& joint) const {
+  const int j = mj_name2id(m_, mjOBJ_JOINT, (model_->furniture_prefix_ + joint).c_str());
+  if (j < 0) return kNaN;
+  return data_->qpos[m_->jnt_qposadr[j]];
 }
 
 }  // namespace deimos::sim

@@ -1,16 +1,22 @@
 #pragma once
 /// @file
-/// A MuJoCo 2.2.2 simulation of a WorldModel. MuJoCo's headers stay inside sim/.
+/// A MuJoCo 2.2.2 simulation of a WorldModel, as a description and a state (MuJoCo's own
+/// mjModel/mjData split): `SimModel` is built once from the world (and a robot with its
+/// grippers), validated and immutable, and can be shared; `WorldState` is one running world
+/// (one per session), stepped at a fixed rate. MuJoCo's headers stay inside sim/.
+///
+/// The robot is kinematic: each tick it goes where the mapping says (see SetRobotTarget), so it
+/// pushes what it touches and nothing pushes it. What a gripper holds becomes part of it (see
+/// GripperSpec): held exactly at the relative pose it had when the fingers closed on it.
 
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
-#include "deimos/kinematics/forward_kinematics.h"
-
 #include "deimos/common/result.h"
 #include "deimos/common/transform.h"
+#include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/sim/mjcf.h"
 #include "deimos/sim/world.h"
 
@@ -19,98 +25,223 @@ struct mjData_;
 
 namespace deimos::sim {
 
-class Simulation {
+/// A gripper of the robot: the model DOFs its trigger drives and their open and closed values
+/// (the trigger moves them linearly from open to closed). Its fingers are found from the model:
+/// each subtree moved by these DOFs (mimic joints included) that hangs from the same palm link.
+struct GripperSpec {
+  std::string name;            ///< e.g. "right"
+  std::vector<int> dofs;       ///< indices into the robot's q
+  std::vector<double> open;    ///< per DOF
+  std::vector<double> closed;  ///< per DOF
+};
+
+struct SimOptions {
+  MjcfOptions mjcf;
+  /// A grasp is let go when the trigger opens this far (fraction of the gripper's range) past
+  /// where the fingers stopped on the object.
+  double release_margin = 0.05;
+  /// An object released above its next support by more than this was dropped (m).
+  double drop_height = 0.03;
+  /// An object touching world geometry below this height is on the floor (m; the floor is z = 0).
+  double floor_height = 0.02;
+  /// A support ends when its contact has been gone this long (s): a settling object rocks.
+  double support_debounce = 0.1;
+  /// A gripper closing on a moving part of the furniture (a drawer's handle, a door) holds it
+  /// by a spring between the fingers and the grasped point: stiffness (N/m), damping
+  /// (N s/m), the largest force (N), and how far the point may lag before it slips out (m).
+  double furniture_grip_stiffness = 2000;
+  double furniture_grip_damping = 120;
+  double furniture_grip_max_force = 150;
+  double furniture_grip_slip = 0.05;
+};
+
+/// What changed during a Step(), in a stable order.
+enum class EventType {
+  kCollisionBegin,  ///< a robot link started touching a furniture link
+  kCollisionEnd,
+  kSupportBegin,    ///< an object came to rest on a furniture link (or on another object)
+  kSupportEnd,      ///< ... and left it
+  kGraspBegin,      ///< a gripper's fingers closed on an object (or a moving furniture link): it is held
+  kGraspEnd,        ///< the gripper opened and let it go (or a furniture link slipped out)
+  kDropped,         ///< a released object fell more than SimOptions::drop_height before landing
+  kFellToFloor,     ///< an object reached the floor
+};
+std::string_view ToString(EventType type);
+
+struct Event {
+  EventType type;
+  double time = 0;          ///< s, simulation time
+  int robot_link = -1;      ///< collisions
+  int furniture_link = -1;  ///< collisions; supports on furniture; grasps of furniture (a handle)
+  int object = -1;          ///< supports, grasps, drops: the object
+  int on_object = -1;       ///< supports: the object it rests on, if not furniture
+  int gripper = -1;         ///< grasps
+  double value = 0;         ///< collisions: deepest penetration (m); drops: fall height (m)
+};
+
+/// A robot part touching the furniture: which robot link and which furniture link, and how
+/// deep (m, positive = penetrating).
+struct RobotContact {
+  int robot_link = -1;
+  int furniture_link = -1;
+  double depth = 0;
+};
+
+class SimModel {
  public:
-  /// Generates the MJCF and loads it; MuJoCo's compile errors come back as the Error.
-  static Result<std::unique_ptr<Simulation>> Create(const WorldModel& world, const MjcfOptions& options = {});
-  /// The same with `robot` in the world, at world.X_WB_start and its zero configuration.
-  static Result<std::unique_ptr<Simulation>> Create(const WorldModel& world, std::shared_ptr<const model::RobotModel> robot,
-                                                    const MjcfOptions& options = {});
+  /// Generates the MJCF and loads it. Errors: MuJoCo's compile errors, a gripper whose DOFs
+  /// are out of range or move fewer than two fingers.
+  static Result<std::shared_ptr<const SimModel>> Create(const WorldModel& world,
+                                                        std::shared_ptr<const model::RobotModel> robot = nullptr,
+                                                        std::vector<GripperSpec> grippers = {},
+                                                        const SimOptions& options = {});
+  ~SimModel();
+  SimModel(const SimModel&) = delete;
+  SimModel& operator=(const SimModel&) = delete;
 
-  /// The robot's pose for the next Step(): base in the world and the model configuration (size
-  /// robot.num_dofs()). Step() moves it there linearly over its physics steps, kinematically
-  /// (positions and velocities are set), so it pushes what it touches and nothing pushes it.
-  /// @throws std::invalid_argument without a robot, or for a wrong size or non-finite values.
-  void SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q);
-
-  /// What changed during the last Step(), in a stable order (collisions, then supports).
-  enum class EventType {
-    kCollisionBegin,  ///< a robot link started touching a furniture link
-    kCollisionEnd,
-    kSupportBegin,    ///< an object came to rest on a furniture link (or on another object)
-    kSupportEnd,      ///< ... and left it
-  };
-  struct Event {
-    EventType type;
-    double time = 0;
-    int robot_link = -1;      ///< collisions
-    int furniture_link = -1;  ///< collisions; supports on furniture
-    int object = -1;          ///< supports: the object held up
-    int on_object = -1;       ///< supports: the object it rests on, if not furniture
-    double depth = 0;         ///< collisions: deepest penetration, m
-  };
-  /// The events of the last Step() (cleared by each Step).
-  const std::vector<Event>& events() const { return events_; }
-  static std::string_view ToString(EventType type);
-
-  /// A robot part touching the furniture: which robot link and which furniture link, and how
-  /// deep (m, positive = penetrating).
-  struct RobotContact {
-    int robot_link = -1;
-    int furniture_link = -1;
-    double depth = 0;
-  };
-  /// The robot–furniture contacts of the last step (deepest per link pair). Does not allocate
-  /// once the vector has grown.
-  void RobotFurnitureContacts(std::vector<RobotContact>& out) const;
-  ~Simulation();
-  Simulation(const Simulation&) = delete;
-  Simulation& operator=(const Simulation&) = delete;
-
-  /// Advances by `seconds` in physics steps. Never allocates.
-  void Step(double seconds);
-  /// Back to the spawn state.
-  void Reset();
-  double time() const;
-
+  const WorldModel& world() const { return world_; }
+  /// The robot, or null.
+  const model::RobotModel* robot() const { return robot_.get(); }
+  const SimOptions& options() const { return options_; }
   int num_objects() const { return static_cast<int>(object_body_.size()); }
-  /// World pose of object `i` (in WorldModel::objects order).
-  RigidTransform ObjectPose(int i) const;
-  /// Linear speed of object `i`, m/s.
-  double ObjectSpeed(int i) const;
-  /// Position of a furniture joint (e.g. the drawer), or NaN if there is none of that name.
-  double JointPosition(const std::string& joint) const;
+  int num_grippers() const { return static_cast<int>(grippers_.size()); }
+  const GripperSpec& gripper(int g) const { return grippers_.at(g).spec; }
+  /// The robot link the fingers of gripper `g` hang from.
+  int palm_link(int g) const { return grippers_.at(g).palm_link; }
+  /// The generated MJCF.
   const std::string& mjcf() const { return mjcf_; }
+  double timestep() const;
 
  private:
-  Simulation() = default;
-  void ApplyRobot(double s);  // robot at fraction s of the way from the last to the target pose
+  friend class WorldState;
+  SimModel() = default;
 
+  WorldModel world_;
+  SimOptions options_;
   std::shared_ptr<const model::RobotModel> robot_;
-  std::shared_ptr<const model::RobotModel> furniture_;
+  mjModel_* model_ = nullptr;
+  std::string mjcf_;
+  std::string furniture_prefix_;
   struct RobotJoint {
     int model_joint;
     int qpos, dof;
+    int gripper;  // the gripper whose DOFs move it, or -1
   };
   std::vector<RobotJoint> robot_joints_;
   int base_qpos_[3] = {-1, -1, -1}, base_dof_[3] = {-1, -1, -1};  // base x, y, yaw joints
   std::vector<int> body_robot_link_, body_furniture_link_, body_object_;  // per MuJoCo body, -1 if none
+  std::vector<int> body_gripper_, body_finger_;  // per MuJoCo body: gripper and finger, -1 if none
+  std::vector<int> body_part_;  // per furniture body: the body of the moving part it belongs to, -1 if static
+  std::vector<int> object_body_, object_qpos_, object_dof_;
+  struct Gripper {
+    GripperSpec spec;
+    int palm_link = -1, palm_body = -1;
+    int num_fingers = 0;
+  };
+  std::vector<Gripper> grippers_;
+};
+
+/// One running world: MuJoCo's state, the robot's command, what each gripper holds, and the
+/// events of the last step. Sized from its SimModel; Step() does not allocate.
+class WorldState {
+ public:
+  /// The world at its spawn state, with the robot at world().X_WB_start in its zero configuration.
+  explicit WorldState(std::shared_ptr<const SimModel> model);
+  ~WorldState();
+  WorldState(const WorldState&) = delete;
+  WorldState& operator=(const WorldState&) = delete;
+
+  const SimModel& model() const { return *model_; }
+
+  /// The robot's pose for the next Step(): base in the world and the model configuration (size
+  /// robot.num_dofs()). Step() moves it there linearly over its physics steps, kinematically
+  /// (positions and velocities are set). A gripper holding an object cannot close further than
+  /// where its fingers stopped; opening it by SimOptions::release_margin lets the object go.
+  /// @throws std::invalid_argument without a robot, or for a wrong size or non-finite values.
+  void SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q);
+
+  /// Advances by `seconds` in physics steps (MjcfOptions::timestep each). Never allocates.
+  void Step(double seconds);
+  /// Back to the spawn state, nothing held.
+  void Reset();
+  double time() const;
+
+  /// The events of the last Step() (cleared by each Step).
+  const std::vector<Event>& events() const { return events_; }
+  /// The robot–furniture contacts of the last step (deepest per link pair). Does not allocate
+  /// once `out` has grown.
+  void RobotFurnitureContacts(std::vector<RobotContact>& out) const;
+
+  /// World pose of object `i` (in WorldModel::objects order).
+  RigidTransform ObjectPose(int i) const;
+  /// Linear speed of object `i`, m/s.
+  double ObjectSpeed(int i) const;
+  /// The object gripper `g` holds, or -1.
+  int held_object(int g) const { return held_.at(g).object; }
+  /// The furniture link gripper `g` holds (e.g. a drawer handle), or -1.
+  int held_furniture(int g) const { return held_.at(g).furniture_link; }
+  /// How gripper `g` holds what it holds, from the contacts of the last step.
+  struct Grip {
+    int fingers_touching = 0;  ///< fingers in contact with the held object or part
+    double depth = 0;          ///< deepest finger penetration into it, m
+    double closure = 0;        ///< 0 open .. 1 closed: where the fingers are
+  };
+  Grip GripOf(int g) const;
+  /// The gripper holding object `i`, or -1.
+  int holder(int i) const;
+  /// The surface object `i` rests on: a furniture link (first) or an object (second), -1 if none.
+  std::pair<int, int> support(int i) const;
+  /// Position of a furniture joint (e.g. the drawer), or NaN if there is none of that name.
+  double JointPosition(const std::string& joint) const;
+  /// The robot's configuration as simulated (the command, with held grippers stopped at their
+  /// object), size robot.num_dofs().
+  std::span<const double> robot_q() const { return q_; }
+  /// The robot's base pose as simulated.
+  const RigidTransform& X_WB() const { return X_WB_to_; }
+
+ private:
+  void ApplyRobot(double s);  // robot at fraction s of the way from the last to the target pose
+  void PlaceHeld(double dt);  // held objects follow their palms (needs current kinematics)
+  void PullFurniture(double dt);  // held furniture is pulled towards the palm (needs current kinematics)
+  void DetectGrasps(double s);
+  void Release(int g);
+  void UpdateEvents();
+  double Closure(int g, std::span<const double> q) const;  // 0 open .. 1 closed
+
+  std::shared_ptr<const SimModel> model_;
+  mjModel_* m_ = nullptr;
+  mjData_* data_ = nullptr;
   RigidTransform X_WB_from_ = RigidTransform::Identity(), X_WB_to_ = RigidTransform::Identity();
+  std::vector<double> q_;                     // the applied command (model DOFs)
   std::vector<double> joint_from_, joint_to_;  // per robot joint: position (mimic applied)
   std::unique_ptr<kinematics::KinematicsData> fk_;
-  void UpdateEvents();
+  struct Held {
+    int object = -1;
+    int furniture_link = -1, furniture_body = -1;  // or a moving part of the furniture
+    Eigen::Vector3d p_PQ = Eigen::Vector3d::Zero(), p_FQ = Eigen::Vector3d::Zero();  // grasped point Q in palm and part
+    Eigen::Vector3d p_WQ_target_last = Eigen::Vector3d::Zero(), p_WQ_last = Eigen::Vector3d::Zero();
+    bool holding() const { return object >= 0 || furniture_link >= 0; }
+    double closure = 0;        // where the fingers stopped
+    double closure_from = 0, closure_to = 0;  // this tick's command
+    bool release = false;      // let go at the start of the next Step
+    RigidTransform X_PO = RigidTransform::Identity();  // object in the palm
+    double velocity[6] = {0, 0, 0, 0, 0, 0};  // its free-joint velocity on the last physics step
+  };
+  std::vector<Held> held_;
+  std::vector<int> finger_touch_;  // scratch: per finger of the gripper being checked, the object touched
   std::vector<Event> events_;
   std::vector<RobotContact> contacts_, previous_contacts_;
   struct Support {
     int object, furniture_link, on_object;
-    bool operator==(const Support&) const = default;
+    double last_seen = 0;  // s
+    bool operator==(const Support& o) const {
+      return object == o.object && furniture_link == o.furniture_link && on_object == o.on_object;
+    }
   };
-  std::vector<Support> supports_, previous_supports_;
-  mjModel_* model_ = nullptr;
-  mjData_* data_ = nullptr;
-  std::vector<int> object_body_;
-  std::string furniture_prefix_;
-  std::string mjcf_;
+  std::vector<Support> supports_, seen_;  // confirmed; touching in this step
+  std::vector<double> released_height_;  // per object: height at release while it is falling, NaN otherwise
+  std::vector<bool> on_floor_;
+  bool pulled_ = false;  // forces were applied on the last Step
 };
 
 }  // namespace deimos::sim

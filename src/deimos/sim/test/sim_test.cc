@@ -14,6 +14,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
+std::unique_ptr<WorldState> MakeWorld(const WorldModel& w, std::shared_ptr<const model::RobotModel> robot = nullptr) {
+  auto m = SimModel::Create(w, std::move(robot));
+  EXPECT_TRUE(m.ok()) << m.error().message;
+  if (!m.ok()) return nullptr;
+  return std::make_unique<WorldState>(*m);
+}
+
 WorldModel Kitchen() {
   Diagnostics d;
   auto w = LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
@@ -66,13 +73,13 @@ TEST(WorldTest, BadWorldFilesGiveClearErrors) {
 
 TEST(SimulationTest, MujocoAcceptsTheKitchenAndObjectsRestOnTheCounter) {
   const WorldModel w = Kitchen();
-  auto sim = Simulation::Create(w);
-  ASSERT_TRUE(sim.ok()) << sim.error().message;
-  Simulation& s = **sim;
-  ASSERT_EQ(s.num_objects(), 3);
+  auto sim = MakeWorld(w);
+  ASSERT_TRUE(sim);
+  WorldState& s = *sim;
+  ASSERT_EQ(s.model().num_objects(), 3);
   s.Step(2.0);
   EXPECT_NEAR(s.time(), 2.0, 1e-6);
-  for (int i = 0; i < s.num_objects(); ++i) {
+  for (int i = 0; i < s.model().num_objects(); ++i) {
     const RigidTransform X = s.ObjectPose(i);
     const RigidTransform& spawn = w.objects[i].X_WO_spawn;
     SCOPED_TRACE(w.objects[i].name);
@@ -87,19 +94,19 @@ TEST(SimulationTest, MujocoAcceptsTheKitchenAndObjectsRestOnTheCounter) {
 
 TEST(SimulationTest, DeterministicAndResettable) {
   const WorldModel w = Kitchen();
-  auto a = Simulation::Create(w);
-  auto b = Simulation::Create(w);
-  ASSERT_TRUE(a.ok() && b.ok());
-  (*a)->Step(0.5);
-  (*b)->Step(0.5);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ((*a)->ObjectPose(i).matrix(), (*b)->ObjectPose(i).matrix());
-  (*a)->Reset();
-  EXPECT_EQ((*a)->time(), 0.0);
-  EXPECT_LT(((*a)->ObjectPose(0).translation() - w.objects[0].X_WO_spawn.translation()).norm(), 1e-12);
+  auto a = MakeWorld(w);
+  auto b = MakeWorld(w);
+  ASSERT_TRUE(a && b);
+  a->Step(0.5);
+  b->Step(0.5);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(a->ObjectPose(i).matrix(), b->ObjectPose(i).matrix());
+  a->Reset();
+  EXPECT_EQ(a->time(), 0.0);
+  EXPECT_LT((a->ObjectPose(0).translation() - w.objects[0].X_WO_spawn.translation()).norm(), 1e-12);
 }
 
 TEST(SimulationTest, MjcfKeepsJointsLimitsAndNames) {
-  auto mjcf = GenerateMjcf(Kitchen());
+  auto mjcf = GenerateMjcf(Kitchen());  // what SimModel::mjcf() holds
   ASSERT_TRUE(mjcf.ok());
   EXPECT_NE(mjcf->find("<joint name=\"deimos_kitchen/drawer_joint\" type=\"slide\" axis=\"-1 0 0\" range=\"0 0.4\" "
                        "damping=\"5\" frictionloss=\"0.5\"/>"),
@@ -137,33 +144,33 @@ RigidTransform Base(double x, double y, double yaw) {
 TEST(RobotSimulationTest, ThePr2StandsInTheKitchenTouchingNothing) {
   const WorldModel w = Kitchen();
   auto robot = ProjectPr2();
-  auto sim = Simulation::Create(w, robot);
-  ASSERT_TRUE(sim.ok()) << sim.error().message;
-  (*sim)->SetRobotTarget(w.X_WB_start, Tucked(*robot));
-  (*sim)->Step(1.0);
-  std::vector<Simulation::RobotContact> contacts;
-  (*sim)->RobotFurnitureContacts(contacts);
+  auto sim = MakeWorld(w, robot);
+  ASSERT_TRUE(sim);
+  sim->SetRobotTarget(w.X_WB_start, Tucked(*robot));
+  sim->Step(1.0);
+  std::vector<RobotContact> contacts;
+  sim->RobotFurnitureContacts(contacts);
   for (const auto& c : contacts) {
     ADD_FAILURE() << robot->link(c.robot_link).name << " touches " << w.furniture->link(c.furniture_link).name;
   }
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR((*sim)->ObjectPose(i).translation().z(), 0.90, 0.003);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(sim->ObjectPose(i).translation().z(), 0.90, 0.003);
 }
 
 TEST(RobotSimulationTest, DrivingIntoTheIslandIsACollisionOfTheBase) {
   const WorldModel w = Kitchen();
   auto robot = ProjectPr2();
-  auto sim = Simulation::Create(w, robot);
-  ASSERT_TRUE(sim.ok()) << sim.error().message;
+  auto sim = MakeWorld(w, robot);
+  ASSERT_TRUE(sim);
   const std::vector<double> q = Tucked(*robot);
-  std::vector<Simulation::RobotContact> contacts;
+  std::vector<RobotContact> contacts;
   // Backwards towards the island (its front face at x = -1.02 m), the base box 0.334 m from its
   // centre: it touches at x = -0.686 m.
   double base_depth = 0;
   std::string first;
   for (double x = 0.4; x >= -0.85; x -= 0.02) {
-    (*sim)->SetRobotTarget(Base(x, 0, 3.14159), q);
-    (*sim)->Step(1.0 / 90);
-    (*sim)->RobotFurnitureContacts(contacts);
+    sim->SetRobotTarget(Base(x, 0, 3.14159), q);
+    sim->Step(1.0 / 90);
+    sim->RobotFurnitureContacts(contacts);
     for (const auto& c : contacts) {
       const std::string& link = robot->link(c.robot_link).name;
       EXPECT_EQ(w.furniture->link(c.furniture_link).name, "island") << link;
@@ -180,56 +187,56 @@ TEST(RobotSimulationTest, TheRobotPushesObjects) {
   w.objects.resize(1);  // the cup, on the floor in front of the robot
   w.objects[0].X_WO_spawn = MakeTransformRpy(Eigen::Vector3d(1.0, 0, 0), Eigen::Vector3d::Zero());
   auto robot = ProjectPr2();
-  auto sim = Simulation::Create(w, robot);
-  ASSERT_TRUE(sim.ok()) << sim.error().message;
+  auto sim = MakeWorld(w, robot);
+  ASSERT_TRUE(sim);
   const std::vector<double> q = robot->ZeroConfiguration();  // arms forward, above the cup
-  (*sim)->Step(0.5);
-  const Eigen::Vector3d before = (*sim)->ObjectPose(0).translation();
+  sim->Step(0.5);
+  const Eigen::Vector3d before = sim->ObjectPose(0).translation();
   for (double x = 0.4; x <= 0.9; x += 0.01) {
-    (*sim)->SetRobotTarget(Base(x, 0, 0), q);
-    (*sim)->Step(1.0 / 90);
+    sim->SetRobotTarget(Base(x, 0, 0), q);
+    sim->Step(1.0 / 90);
   }
-  (*sim)->Step(1.0);
-  const Eigen::Vector3d after = (*sim)->ObjectPose(0).translation();
+  sim->Step(1.0);
+  const Eigen::Vector3d after = sim->ObjectPose(0).translation();
   EXPECT_GT(after.x() - before.x(), 0.1) << "the base pushed the cup along";
-  EXPECT_THROW((*sim)->SetRobotTarget(Base(0, 0, 0), std::vector<double>(3, 0.0)), std::invalid_argument);
+  EXPECT_THROW(sim->SetRobotTarget(Base(0, 0, 0), std::vector<double>(3, 0.0)), std::invalid_argument);
 }
 
 TEST(SimulationEventsTest, ObjectsComeToRestOnTheSinkAreaAndThenNothingHappens) {
   const WorldModel w = Kitchen();
-  auto sim = Simulation::Create(w);
-  ASSERT_TRUE(sim.ok());
-  std::vector<Simulation::Event> all;
+  auto sim = MakeWorld(w);
+  ASSERT_TRUE(sim);
+  std::vector<Event> all;
   for (int tick = 0; tick < 90; ++tick) {  // 1 s at 90 Hz
-    (*sim)->Step(1.0 / 90);
-    all.insert(all.end(), (*sim)->events().begin(), (*sim)->events().end());
+    sim->Step(1.0 / 90);
+    all.insert(all.end(), sim->events().begin(), sim->events().end());
   }
   // Each object lands once on the sink area and stays (no flicker of begin/end).
   std::vector<int> landed(3, 0);
   for (const auto& e : all) {
-    ASSERT_EQ(e.type, Simulation::EventType::kSupportBegin) << Simulation::ToString(e.type);
+    ASSERT_EQ(e.type, EventType::kSupportBegin) << ToString(e.type);
     EXPECT_EQ(w.furniture->link(e.furniture_link).name, "sink_area");
     ++landed[e.object];
   }
   EXPECT_EQ(landed, (std::vector<int>{1, 1, 1}));
-  (*sim)->Step(1.0);
-  EXPECT_TRUE((*sim)->events().empty());
+  sim->Step(1.0);
+  EXPECT_TRUE(sim->events().empty());
 }
 
 TEST(SimulationEventsTest, CollisionsBeginAndEndWithTheRobotPart) {
   const WorldModel w = Kitchen();
   auto robot = ProjectPr2();
-  auto sim = Simulation::Create(w, robot);
-  ASSERT_TRUE(sim.ok());
+  auto sim = MakeWorld(w, robot);
+  ASSERT_TRUE(sim);
   const std::vector<double> q = Tucked(*robot);
-  std::vector<Simulation::Event> all;
+  std::vector<Event> all;
   auto drive = [&](double from, double to) {
     const double step = from < to ? 0.02 : -0.02;
     for (double x = from; step > 0 ? x <= to : x >= to; x += step) {
-      (*sim)->SetRobotTarget(Base(x, 0, 3.14159), q);
-      (*sim)->Step(1.0 / 90);
-      for (const auto& e : (*sim)->events()) {
-        if (e.type == Simulation::EventType::kCollisionBegin || e.type == Simulation::EventType::kCollisionEnd) all.push_back(e);
+      sim->SetRobotTarget(Base(x, 0, 3.14159), q);
+      sim->Step(1.0 / 90);
+      for (const auto& e : sim->events()) {
+        if (e.type == EventType::kCollisionBegin || e.type == EventType::kCollisionEnd) all.push_back(e);
       }
     }
   };
@@ -239,9 +246,9 @@ TEST(SimulationEventsTest, CollisionsBeginAndEndWithTheRobotPart) {
   bool base = false;
   for (const auto& e : all) {
     EXPECT_EQ(w.furniture->link(e.furniture_link).name, "island");
-    begins += e.type == Simulation::EventType::kCollisionBegin;
-    ends += e.type == Simulation::EventType::kCollisionEnd;
-    base = base || (e.type == Simulation::EventType::kCollisionBegin && robot->link(e.robot_link).name == "base_link");
+    begins += e.type == EventType::kCollisionBegin;
+    ends += e.type == EventType::kCollisionEnd;
+    base = base || (e.type == EventType::kCollisionBegin && robot->link(e.robot_link).name == "base_link");
   }
   EXPECT_GT(begins, 0);
   EXPECT_EQ(begins, ends) << "every collision that began also ended";

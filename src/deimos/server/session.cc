@@ -1,0 +1,122 @@
+#include "deimos/server/session.h"
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+namespace deimos::server {
+
+std::vector<sim::GripperSpec> GrippersOf(const embody::RobotProfile& profile) {
+  std::vector<sim::GripperSpec> grippers;
+  for (const embody::ArmProfile& arm : profile.arms) {
+    grippers.push_back({arm.name, arm.gripper.dofs, arm.gripper.open, arm.gripper.closed});
+  }
+  return grippers;
+}
+
+Result<std::unique_ptr<Session>> Session::Create(std::shared_ptr<const model::RobotModel> robot, embody::RobotProfile profile,
+                                                 const sim::WorldModel& world, SessionOptions options) {
+  if (!(options.rate > 0 && options.rate <= 1000)) return InvalidInput("session rate must be in (0, 1000] Hz");
+  auto session = std::unique_ptr<Session>(new Session());
+  options.mapping.X_WS = world.X_WB_start;
+  std::vector<sim::GripperSpec> grippers = GrippersOf(profile);
+  auto mapping = embody::BodyMapping::Create(robot, std::move(profile), options.mapping);
+  if (!mapping.ok()) return mapping.error();
+  auto sim = sim::SimModel::Create(world, robot, std::move(grippers), options.sim);
+  if (!sim.ok()) return sim.error();
+  session->options_ = options;
+  session->robot_ = robot;
+  session->mapping_ = *mapping;
+  session->sim_ = *sim;
+  session->Reset();
+  return session;
+}
+
+void Session::Reset() {
+  state_ = mapping_->MakeState();
+  world_ = std::make_unique<sim::WorldState>(sim_);
+  ticks_ = 0;
+}
+
+void Session::Tick(const embody::OperatorInput& input) {
+  mapping_->Step(state_, input);
+  const embody::BodyOutput& out = state_.last();
+  world_->SetRobotTarget(out.X_WB, out.q);
+  world_->Step(1.0 / options_.rate);
+  ++ticks_;
+}
+
+namespace {
+
+std::string Fixed(double v, int digits) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+}  // namespace
+
+std::string Session::Describe(const sim::Event& e) const {
+  const model::RobotModel& furniture = *sim_->world().furniture;
+  auto object = [&](int o) { return o >= 0 ? sim_->world().objects[o].name : std::string("-"); };
+  auto surface = [&]() {  // the object or furniture link the event is about, besides its subject
+    if ((e.type == sim::EventType::kGraspBegin || e.type == sim::EventType::kGraspEnd) && e.object >= 0) return object(e.object);
+    return e.on_object >= 0 ? object(e.on_object) : e.furniture_link >= 0 ? furniture.link(e.furniture_link).name : std::string("-");
+  };
+  std::string line = std::string(sim::ToString(e.type));
+  switch (e.type) {
+    case sim::EventType::kCollisionBegin:
+    case sim::EventType::kCollisionEnd:
+      line += "  " + robot_->link(e.robot_link).name + " with " + furniture.link(e.furniture_link).name;
+      if (e.type == sim::EventType::kCollisionBegin) line += ", depth " + Fixed(e.value * 1000, 1) + " mm";
+      break;
+    case sim::EventType::kSupportBegin:
+    case sim::EventType::kSupportEnd: line += "  " + object(e.object) + " on " + surface(); break;
+    case sim::EventType::kGraspBegin:
+    case sim::EventType::kGraspEnd: line += "  " + sim_->gripper(e.gripper).name + " gripper, " + surface(); break;
+    case sim::EventType::kDropped: line += "  " + object(e.object) + ", fell " + Fixed(e.value, 2) + " m"; break;
+    case sim::EventType::kFellToFloor: line += "  " + object(e.object); break;
+  }
+  return line;
+}
+
+std::string Session::Describe(const embody::Event& e) const {
+  std::string line = std::string(embody::ToString(e.type));
+  if (e.arm >= 0) line += "  " + mapping_->profile().arms[e.arm].name + " arm";
+  if (e.type == embody::EventType::kJointAtLimit) line += "  " + robot_->dofs()[e.dof].name + " at " + Fixed(e.value, 3);
+  if (e.type == embody::EventType::kCalibrationDone) {
+    line += "  eye height " + Fixed(e.value, 3) + " m, arm length " + Fixed(e.value2, 3) + " m";
+  }
+  return line;
+}
+
+std::string Session::ToJson(const sim::Event& e) const {
+  nlohmann::json j;
+  j["time"] = e.time;
+  j["event"] = sim::ToString(e.type);
+  if (e.robot_link >= 0) j["robot_link"] = robot_->link(e.robot_link).name;
+  if (e.furniture_link >= 0) j["furniture_link"] = sim_->world().furniture->link(e.furniture_link).name;
+  if (e.object >= 0) j["object"] = sim_->world().objects[e.object].name;
+  if (e.on_object >= 0) j["on_object"] = sim_->world().objects[e.on_object].name;
+  if (e.gripper >= 0) j["gripper"] = sim_->gripper(e.gripper).name;
+  if (e.type == sim::EventType::kCollisionBegin || e.type == sim::EventType::kCollisionEnd) j["depth"] = e.value;
+  if (e.type == sim::EventType::kDropped) j["fall"] = e.value;
+  return j.dump();
+}
+
+std::string Session::ToJson(const embody::Event& e) const {
+  nlohmann::json j;
+  j["time"] = e.time;
+  j["event"] = embody::ToString(e.type);
+  if (e.arm >= 0) j["arm"] = mapping_->profile().arms[e.arm].name;
+  if (e.dof >= 0) {
+    j["joint"] = robot_->dofs()[e.dof].name;
+    j["limit"] = e.value;
+  }
+  if (e.type == embody::EventType::kCalibrationDone) {
+    j["eye_height"] = e.value;
+    j["arm_length"] = e.value2;
+  }
+  return j.dump();
+}
+
+}  // namespace deimos::server

@@ -1,0 +1,67 @@
+#pragma once
+/// @file
+/// A session: one person (a headset, a desktop or a scripted operator) inside one robot in
+/// one world. Each tick the operator's input goes through the body mapping (embody) and the
+/// robot's new pose through the physics world (sim). The server runs one per connected
+/// operator; `deimos sim --script` runs one headless.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "deimos/common/result.h"
+#include "deimos/embody/mapping.h"
+#include "deimos/sim/simulation.h"
+
+namespace deimos::server {
+
+struct SessionOptions {
+  embody::MappingOptions mapping;  ///< X_WS is replaced by the world's robot start
+  sim::SimOptions sim;
+  double rate = 90;  ///< ticks per second
+};
+
+/// The grippers of a profile's arms, as the simulation needs them (same order as the arms).
+std::vector<sim::GripperSpec> GrippersOf(const embody::RobotProfile& profile);
+
+class Session {
+ public:
+  /// Builds the mapping and the physics world. Errors: a profile that does not fit the robot,
+  /// a world MuJoCo rejects, a gripper with fewer than two fingers.
+  static Result<std::unique_ptr<Session>> Create(std::shared_ptr<const model::RobotModel> robot, embody::RobotProfile profile,
+                                                 const sim::WorldModel& world, SessionOptions options = {});
+
+  /// One tick: maps `input`, moves the robot there and steps the world by 1/rate s.
+  /// @throws std::invalid_argument for non-finite input (validate network input first).
+  void Tick(const embody::OperatorInput& input);
+  /// Back to the start: the world at its spawn state, a fresh mapping state.
+  void Reset();
+
+  const embody::BodyMapping& mapping() const { return *mapping_; }
+  const embody::MappingState& mapping_state() const { return state_; }
+  /// The mapping's output of the last tick (the command; world().robot_q() is what was simulated).
+  const embody::BodyOutput& body() const { return state_.last(); }
+  const sim::SimModel& sim_model() const { return *sim_; }
+  const sim::WorldState& world() const { return *world_; }
+  int ticks() const { return ticks_; }
+  double rate() const { return options_.rate; }
+
+  /// One line for a person: `grasp_begin  right  cup`.
+  std::string Describe(const sim::Event& e) const;
+  std::string Describe(const embody::Event& e) const;
+  /// One JSON object (no newline), the same fields by name.
+  std::string ToJson(const sim::Event& e) const;
+  std::string ToJson(const embody::Event& e) const;
+
+ private:
+  Session() = default;
+  SessionOptions options_;
+  std::shared_ptr<const model::RobotModel> robot_;
+  std::shared_ptr<const embody::BodyMapping> mapping_;
+  embody::MappingState state_;
+  std::shared_ptr<const sim::SimModel> sim_;
+  std::unique_ptr<sim::WorldState> world_;
+  int ticks_ = 0;
+};
+
+}  // namespace deimos::server

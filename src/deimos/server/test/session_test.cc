@@ -1,0 +1,254 @@
+// Scripted episodes in the project's kitchen: a virtual person inside the PR2 (embody) in the
+// physics kitchen (sim), tick by tick, as `deimos sim --script` runs them. These are the
+// integration tests of issue 6: grasp, carry and place the cup, bowl and spoon, open the
+// drawer by its handle, run the base into the island.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "deimos/common/testing.h"
+#include "deimos/embody/script.h"
+#include "deimos/kinematics/forward_kinematics.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/server/session.h"
+
+namespace deimos::server {
+namespace {
+
+using sim::EventType;
+
+std::unique_ptr<Session> KitchenSession() {
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
+  EXPECT_TRUE(robot.ok());
+  auto profile = embody::LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **robot);
+  EXPECT_TRUE(profile.ok()) << profile.error().message;
+  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
+  EXPECT_TRUE(world.ok());
+  auto session = Session::Create(*robot, *profile, *world);
+  EXPECT_TRUE(session.ok()) << session.error().message;
+  return session.ok() ? std::move(session).value() : nullptr;
+}
+
+// One episode, with what the tests look at recorded every tick.
+struct Episode {
+  std::unique_ptr<Session> session;
+  std::vector<sim::Event> events;
+  std::string log;  // every event, one line each (printed when a test fails)
+  // While gripper g holds an object: the largest change of the object's pose in the palm
+  // (from the simulated robot configuration by our own forward kinematics), m and rad.
+  double drift_position = 0, drift_angle = 0;
+  int held_ticks = 0;
+  // How the fingers held it (the first tick held, and the deepest finger penetration over all).
+  sim::WorldState::Grip grip;
+  double grip_depth = 0;
+
+  int Count(EventType type) const {
+    return static_cast<int>(std::count_if(events.begin(), events.end(), [&](const sim::Event& e) { return e.type == type; }));
+  }
+  // The events about object `o` of the given types, in order.
+  std::vector<sim::Event> Of(int o, std::initializer_list<EventType> types) const {
+    std::vector<sim::Event> out;
+    for (const auto& e : events) {
+      if (e.object == o && std::find(types.begin(), types.end(), e.type) != types.end()) out.push_back(e);
+    }
+    return out;
+  }
+  std::string Furniture(int link) const {
+    return link >= 0 ? session->sim_model().world().furniture->link(link).name : std::string("-");
+  }
+};
+
+// Grippers in the profile's arm order.
+constexpr int kRight = 0, kLeft = 1;
+
+Episode RunScript(const std::string& script, int gripper = -1) {
+  Episode e;
+  e.session = KitchenSession();
+  if (!e.session) return e;
+  Session& s = *e.session;
+  auto parsed = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts" / script,
+                                   s.sim_model().world().X_WB_start);
+  EXPECT_TRUE(parsed.ok()) << parsed.error().message;
+  if (!parsed.ok()) return e;
+  const model::RobotModel& robot = s.mapping().robot();
+  kinematics::KinematicsData fk(robot);
+  RigidTransform X_PO_first = RigidTransform::Identity();
+  while (!parsed->op->done()) {
+    s.Tick(parsed->op->Next());
+    for (const auto& ev : s.world().events()) {
+      e.events.push_back(ev);
+      e.log += std::to_string(ev.time) + "  " + s.Describe(ev) + "\n";
+    }
+    if (gripper < 0 || s.world().held_object(gripper) < 0) continue;
+    kinematics::ForwardKinematics(robot, fk, s.world().robot_q(), s.world().X_WB());
+    const RigidTransform X_PO = fk.X_WL(s.sim_model().palm_link(gripper)).inverse() *
+                                s.world().ObjectPose(s.world().held_object(gripper));
+    const auto grip = s.world().GripOf(gripper);
+    if (e.held_ticks++ == 0) {
+      X_PO_first = X_PO;
+      e.grip = grip;
+    }
+    e.grip_depth = std::max(e.grip_depth, grip.depth);
+    e.drift_position = std::max(e.drift_position, (X_PO.translation() - X_PO_first.translation()).norm());
+    e.drift_angle = std::max(e.drift_angle, Eigen::AngleAxisd(X_PO_first.linear().transpose() * X_PO.linear()).angle());
+  }
+  return e;
+}
+
+// Checks a pick-and-place episode: grasped once, carried without drift, support moving from
+// the sink area to the island, standing upright at the place.
+void ExpectPickAndPlace(const Episode& e, int object, int gripper, const Eigen::Vector2d& place, double max_closure) {
+  ASSERT_TRUE(e.session);
+  SCOPED_TRACE(e.log);
+  const sim::WorldState& w = e.session->world();
+  const auto grasps = e.Of(object, {EventType::kGraspBegin, EventType::kGraspEnd});
+  ASSERT_EQ(grasps.size(), 2u);
+  EXPECT_EQ(grasps[0].type, EventType::kGraspBegin);
+  EXPECT_EQ(grasps[1].type, EventType::kGraspEnd);
+  EXPECT_EQ(grasps[0].gripper, gripper);
+  EXPECT_EQ(grasps[1].gripper, gripper);
+  EXPECT_EQ(e.Count(EventType::kGraspBegin), 1) << "nothing else was grasped";
+  EXPECT_EQ(e.Count(EventType::kDropped), 0);
+  EXPECT_EQ(e.Count(EventType::kFellToFloor), 0);
+
+  // Which surface holds it: the sink area until it is picked up, the island after it is put down.
+  const auto supports = e.Of(object, {EventType::kSupportBegin, EventType::kSupportEnd});
+  ASSERT_EQ(supports.size(), 3u);
+  EXPECT_EQ(supports[0].type, EventType::kSupportBegin);
+  EXPECT_EQ(e.Furniture(supports[0].furniture_link), "sink_area");
+  EXPECT_EQ(supports[1].type, EventType::kSupportEnd);
+  EXPECT_EQ(e.Furniture(supports[1].furniture_link), "sink_area");
+  EXPECT_NEAR(supports[1].time, grasps[0].time, 0.05) << "it leaves the counter when it is grasped";
+  EXPECT_EQ(supports[2].type, EventType::kSupportBegin);
+  EXPECT_EQ(e.Furniture(supports[2].furniture_link), "island");
+  EXPECT_GE(supports[2].time, grasps[1].time);
+  EXPECT_LT(supports[2].time, grasps[1].time + 0.5) << "put down, not dropped";
+
+  // Held exactly: the object's pose in the palm did not change while carried (several metres,
+  // a half turn).
+  EXPECT_GT(e.held_ticks, 300);
+  EXPECT_LT(e.drift_position, 1e-6);
+  EXPECT_LT(e.drift_angle, 1e-6);
+  // The fingers stopped at the object (the trigger was squeezed fully): both touch it, neither
+  // goes into it.
+  EXPECT_EQ(e.grip.fingers_touching, 2);
+  EXPECT_LT(e.grip_depth, 0.001);
+  EXPECT_LT(e.grip.closure, max_closure);
+  EXPECT_EQ(w.held_object(gripper), -1);
+
+  // Where it was put: on the island top (0.92 m), upright, at rest, near the planned place.
+  const RigidTransform X = w.ObjectPose(object);
+  EXPECT_NEAR(X.translation().z(), 0.92, 0.003);
+  EXPECT_GT((X.linear() * Eigen::Vector3d::UnitZ()).z(), std::cos(3 * M_PI / 180)) << "upright";
+  EXPECT_LT((X.translation().head<2>() - place).norm(), 0.03);
+  EXPECT_LT(w.ObjectSpeed(object), 1e-3);
+  EXPECT_EQ(e.Furniture(w.support(object).first), "island");
+}
+
+TEST(EpisodeTest, CupFromTheSinkAreaToTheIslandWithTheRightArm) {
+  const Episode e = RunScript("cup_to_island.json", kRight);
+  // Held by its rim: the cup's wall is 4 mm thick.
+  ExpectPickAndPlace(e, 0, kRight, Eigen::Vector2d(-1.302, 0.0), 0.97);
+  // The other objects stayed where they were.
+  for (int o : {1, 2}) EXPECT_EQ(e.Of(o, {EventType::kSupportBegin, EventType::kSupportEnd}).size(), 1u);
+}
+
+TEST(EpisodeTest, BowlToTheIslandWithTheLeftArm) {
+  const Episode e = RunScript("bowl_to_island.json", kLeft);
+  // By its rim, 6 mm.
+  ExpectPickAndPlace(e, 1, kLeft, Eigen::Vector2d(-1.30, -0.35), 0.96);
+}
+
+TEST(EpisodeTest, TheThinSpoonFromTheCounterWithTheLeftArm) {
+  const Episode e = RunScript("spoon_to_island.json", kLeft);
+  // Across its handle, 12 mm wide and 4 mm thick, lying flat on the counter.
+  ExpectPickAndPlace(e, 2, kLeft, Eigen::Vector2d(-1.30, -0.53), 0.9);
+}
+
+TEST(EpisodeTest, TheDrawerOpensByItsHandle) {
+  const Episode e = RunScript("open_drawer.json");
+  ASSERT_TRUE(e.session);
+  SCOPED_TRACE(e.log);
+  std::vector<sim::Event> grasps;
+  for (const auto& ev : e.events) {
+    if (ev.type == EventType::kGraspBegin || ev.type == EventType::kGraspEnd) grasps.push_back(ev);
+  }
+  ASSERT_EQ(grasps.size(), 2u) << "one grasp of the handle, released once";
+  EXPECT_EQ(grasps[0].type, EventType::kGraspBegin);
+  EXPECT_EQ(e.Furniture(grasps[0].furniture_link), "drawer_handle");
+  EXPECT_EQ(grasps[0].gripper, kRight);
+  EXPECT_EQ(grasps[1].type, EventType::kGraspEnd);
+  // The person stepped back 0.30 m holding the handle: the drawer followed.
+  EXPECT_NEAR(e.session->world().JointPosition("drawer_joint"), 0.30, 0.02);
+  for (const auto& ev : e.events) {
+    if (ev.type == EventType::kCollisionBegin && ev.time > grasps[0].time && ev.time < grasps[1].time) {
+      EXPECT_NE(e.Furniture(ev.furniture_link), "drawer_handle") << "touching the handle it holds is not a collision";
+      EXPECT_NE(e.Furniture(ev.furniture_link), "drawer") << "nor the drawer it is fixed to";
+    }
+  }
+}
+
+TEST(EpisodeTest, WalkingBackwardsIntoTheIslandIsACollisionOfTheBase) {
+  const Episode e = RunScript("base_into_island.json");
+  ASSERT_TRUE(e.session);
+  SCOPED_TRACE(e.log);
+  const model::RobotModel& robot = e.session->mapping().robot();
+  int begins = 0, ends = 0;
+  double depth = 0;
+  for (const auto& ev : e.events) {
+    if (ev.type != EventType::kCollisionBegin && ev.type != EventType::kCollisionEnd) continue;
+    EXPECT_EQ(e.Furniture(ev.furniture_link), "island");
+    if (robot.link(ev.robot_link).name != "base_link") continue;
+    begins += ev.type == EventType::kCollisionBegin;
+    ends += ev.type == EventType::kCollisionEnd;
+    depth = std::max(depth, ev.value);
+  }
+  EXPECT_EQ(begins, 1) << "the base ran into the island once";
+  EXPECT_EQ(ends, 1) << "and came out";
+  EXPECT_GE(depth, 0.0);
+}
+
+TEST(EpisodeTest, TheSameScriptGivesTheSameEpisode) {
+  const Episode a = RunScript("cup_to_island.json");
+  const Episode b = RunScript("cup_to_island.json");
+  ASSERT_TRUE(a.session && b.session);
+  EXPECT_EQ(a.log, b.log);
+  for (int o = 0; o < 3; ++o) {
+    EXPECT_EQ(a.session->world().ObjectPose(o).matrix(), b.session->world().ObjectPose(o).matrix());
+  }
+}
+
+TEST(ScriptTest, BadScriptsGiveClearErrors) {
+  auto error = [](const std::string& json) {
+    auto s = embody::ParseScript(json, "s.json", RigidTransform::Identity());
+    EXPECT_FALSE(s.ok());
+    return s.ok() ? std::string() : s.error().message;
+  };
+  EXPECT_EQ(error("{}"), "s.json: steps: expected an array of activities");
+  EXPECT_EQ(error(R"({"steps": [{"do": "reach", "hand": "middle", "xyz": [1, 2, 3]}]})"),
+            "s.json: steps[0].hand: expected \"left\" or \"right\"");
+  EXPECT_EQ(error(R"({"steps": [{"do": "wait"}, {"do": "reach", "hand": "left", "xyz": [1, 2]}]})"),
+            "s.json: steps[1].xyz: expected 3 numbers");
+  EXPECT_EQ(error(R"({"steps": [{"do": "squeeze", "hand": "left", "trigger": 2}]})"),
+            "s.json: steps[0].trigger: expected 0 .. 1, got 2");
+  EXPECT_EQ(error(R"({"steps": [{"do": "fly"}]})").rfind("s.json: steps[0].do: unknown activity 'fly'", 0), 0u);
+  EXPECT_EQ(error(R"({"person": {"height": 5}, "steps": []})"), "s.json: person.height: expected 1 .. 2.3, got 5");
+  EXPECT_EQ(error("[").rfind("s.json: not valid JSON", 0), 0u);
+}
+
+TEST(ScriptTest, WorldCoordinatesBecomeStageCoordinates) {
+  // The stage (the person's room) starts where the robot does; a script speaks of the world.
+  const RigidTransform X_WS = MakeTransformRpy(Eigen::Vector3d(0.4, 0.1, 0), Eigen::Vector3d(0, 0, 0.5));
+  auto s = embody::ParseScript(R"({"steps": [{"do": "reach", "hand": "right", "xyz": [1.2, -0.3, 1.0], "duration": 0.1}]})",
+                               "s.json", X_WS);
+  ASSERT_TRUE(s.ok());
+  embody::OperatorInput in;
+  while (!s->op->done()) in = s->op->Next();
+  EXPECT_LT(((X_WS * in.hands[1].X_SG).translation() - Eigen::Vector3d(1.2, -0.3, 1.0)).norm(), 0.005);
+}
+
+}  // namespace
+}  // namespace deimos::server
