@@ -292,8 +292,9 @@ void WorldState::PlaceHeld(double dt) {
     const RigidTransform X_WO = BodyPose(data_, model_->grippers_[g].palm_body) * h.X_PO;
     mjtNum* qpos = data_->qpos + model_->object_qpos_[h.object];
     mjtNum* qvel = data_->qvel + model_->object_dof_[h.object];
-    const Eigen::Vector3d p0(qpos[0], qpos[1], qpos[2]);
-    const Eigen::Quaterniond q0(qpos[3], qpos[4], qpos[5], qpos[6]);
+    // From where it was put last (not from qpos, which the physics step has moved on since).
+    const Eigen::Vector3d p0 = h.p_WO_last;
+    const Eigen::Quaterniond q0 = h.q_WO_last;
     const Eigen::Vector3d p1 = X_WO.translation();
     Eigen::Quaterniond q1(X_WO.linear());
     if (q1.dot(q0) < 0) q1.coeffs() = -q1.coeffs();
@@ -310,6 +311,8 @@ void WorldState::PlaceHeld(double dt) {
     } else {
       for (int k = 0; k < 6; ++k) qvel[k] = 0;
     }
+    h.p_WO_last = p1;
+    h.q_WO_last = q1;
     qpos[0] = p1.x();
     qpos[1] = p1.y();
     qpos[2] = p1.z();
@@ -388,7 +391,10 @@ void WorldState::DetectGrasps(double s) {
     e.gripper = g;
     if (object >= 0) {
       h.object = object;
-      h.X_PO = X_WP.inverse() * BodyPose(data_, body);
+      const RigidTransform X_WO = BodyPose(data_, body);
+      h.X_PO = X_WP.inverse() * X_WO;
+      h.p_WO_last = X_WO.translation();
+      h.q_WO_last = Eigen::Quaterniond(X_WO.linear());
       std::fill(std::begin(h.velocity), std::end(h.velocity), 0.0);
       released_height_[object] = kNaN;
       on_floor_[object] = false;

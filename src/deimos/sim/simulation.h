@@ -226,6 +226,8 @@ class WorldState {
     bool release = false;      // let go at the start of the next Step
     RigidTransform X_PO = RigidTransform::Identity();  // object in the palm
     double velocity[6] = {0, 0, 0, 0, 0, 0};  // its free-joint velocity on the last physics step
+    Eigen::Vector3d p_WO_last = Eigen::Vector3d::Zero();  // where it was put on the last physics step
+    Eigen::Quaterniond q_WO_last = Eigen::Quaterniond::Identity();
   };
   std::vector<Held> held_;
   std::vector<int> finger_touch_;  // scratch: per finger of the gripper being checked, the object touched

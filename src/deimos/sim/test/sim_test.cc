@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "deimos/common/testing.h"
+#include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/sim/simulation.h"
 
@@ -253,6 +254,204 @@ TEST(SimulationEventsTest, CollisionsBeginAndEndWithTheRobotPart) {
   EXPECT_GT(begins, 0);
   EXPECT_EQ(begins, ends) << "every collision that began also ended";
   EXPECT_TRUE(base) << "the base's collision is an event with the base as the robot part";
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Grasping, with a robot made for it: a palm on two slides (lift, reach) and two fingers that
+// slide apart (the second a mimic of the first), in a world with a floor and a 4 cm cube.
+
+struct GraspWorld {
+  std::shared_ptr<const model::RobotModel> robot;
+  WorldModel world;
+  int lift = -1, reach = -1, finger = -1;  // DOFs
+};
+
+GraspWorld MakeGraspWorld() {
+  const fs::path dir = deimos::testing::TempDir("grasp_world");
+  std::ofstream(dir / "robot.urdf") << R"(<?xml version="1.0"?>
+<robot name="grasper">
+  <link name="base"><collision><origin xyz="0 0 0.05"/><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+  <joint name="lift" type="prismatic"><parent link="base"/><child link="mast"/><axis xyz="0 0 1"/>
+    <limit lower="0" upper="2" effort="1" velocity="1"/></joint>
+  <link name="mast"/>
+  <joint name="reach" type="prismatic"><parent link="mast"/><child link="palm"/><axis xyz="1 0 0"/>
+    <limit lower="0" upper="2" effort="1" velocity="1"/></joint>
+  <link name="palm"><collision><origin xyz="0 0 0.03"/><geometry><box size="0.04 0.14 0.02"/></geometry></collision></link>
+  <joint name="finger_l_joint" type="prismatic"><parent link="palm"/><child link="finger_l"/><axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.05" effort="1" velocity="1"/></joint>
+  <link name="finger_l"><collision><origin xyz="0 0.005 0"/><geometry><box size="0.02 0.01 0.04"/></geometry></collision></link>
+  <joint name="finger_r_joint" type="prismatic"><parent link="palm"/><child link="finger_r"/><axis xyz="0 -1 0"/>
+    <limit lower="0" upper="0.05" effort="1" velocity="1"/><mimic joint="finger_l_joint"/></joint>
+  <link name="finger_r"><collision><origin xyz="0 -0.005 0"/><geometry><box size="0.02 0.01 0.04"/></geometry></collision></link>
+</robot>
+)";
+  std::ofstream(dir / "floor.urdf") << R"(<?xml version="1.0"?>
+<robot name="room"><link name="floor"><collision><origin xyz="0 0 -0.05"/><geometry><box size="6 6 0.1"/></geometry></collision></link></robot>
+)";
+  std::ofstream(dir / "cube.urdf") << R"(<?xml version="1.0"?>
+<robot name="cube"><link name="cube">
+  <inertial><mass value="0.1"/><inertia ixx="2.7e-5" ixy="0" ixz="0" iyy="2.7e-5" iyz="0" izz="2.7e-5"/></inertial>
+  <collision><origin xyz="0 0 0.02"/><geometry><box size="0.04 0.04 0.04"/></geometry></collision>
+</link></robot>
+)";
+  std::ofstream(dir / "world.json") << R"({"name": "grasp", "furniture": "floor.urdf", "robot_start": {"xyz": [0.5, 0, 0]},
+    "objects": [{"name": "cube", "urdf": "cube.urdf", "spawn": {"xyz": [0.8, 0, 0]}}]})";
+  GraspWorld g;
+  Diagnostics d;
+  model::UrdfLoadOptions options;
+  auto robot = model::LoadUrdfFile(dir / "robot.urdf", options, d);
+  EXPECT_TRUE(robot.ok()) << (robot.ok() ? "" : robot.error().message);
+  g.robot = *robot;
+  auto world = LoadWorld(dir / "world.json", {}, d);
+  EXPECT_TRUE(world.ok()) << (world.ok() ? "" : world.error().message);
+  g.world = *world;
+  g.lift = *g.robot->FindDof("lift");
+  g.reach = *g.robot->FindDof("reach");
+  g.finger = *g.robot->FindDof("finger_l_joint");
+  return g;
+}
+
+class GraspTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    g_ = MakeGraspWorld();
+    auto model = SimModel::Create(g_.world, g_.robot, {{"hand", {g_.finger}, {0.05}, {0.0}}});
+    ASSERT_TRUE(model.ok()) << model.error().message;
+    state_ = std::make_unique<WorldState>(*model);
+    q_ = g_.robot->ZeroConfiguration();
+    Move(0.1, 0.0, 0.0, 0.2);  // up, fingers open
+    Move(0.1, 0.3, 0.0, 0.2);  // over the cube
+  }
+  // Moves linearly to (lift, reach, trigger) over `seconds`, tick by tick, collecting events.
+  void Move(double lift, double reach, double trigger, double seconds, double base_x = 0.5) {
+    const double lift0 = q_[g_.lift], reach0 = q_[g_.reach], trigger0 = 1 - q_[g_.finger] / 0.05;
+    const int ticks = std::max(1, static_cast<int>(std::lround(seconds * 90)));
+    for (int i = 1; i <= ticks; ++i) {
+      const double s = static_cast<double>(i) / ticks;
+      q_[g_.lift] = lift0 + s * (lift - lift0);
+      q_[g_.reach] = reach0 + s * (reach - reach0);
+      q_[g_.finger] = 0.05 * (1 - (trigger0 + s * (trigger - trigger0)));
+      state_->SetRobotTarget(MakeTransformRpy(Eigen::Vector3d(base_x, 0, 0), Eigen::Vector3d::Zero()), q_);
+      state_->Step(1.0 / 90);
+      events_.insert(events_.end(), state_->events().begin(), state_->events().end());
+    }
+  }
+  int Count(EventType type) const {
+    return static_cast<int>(std::count_if(events_.begin(), events_.end(), [&](const Event& e) { return e.type == type; }));
+  }
+  RigidTransform CubeInPalm() const {
+    kinematics::KinematicsData fk(*g_.robot);
+    kinematics::ForwardKinematics(*g_.robot, fk, state_->robot_q(), state_->X_WB());
+    return fk.X_WL(*g_.robot->FindLink("palm")).inverse() * state_->ObjectPose(0);
+  }
+
+  GraspWorld g_;
+  std::unique_ptr<WorldState> state_;
+  std::vector<double> q_;
+  std::vector<Event> events_;
+};
+
+TEST_F(GraspTest, TheFingersStopAtTheObjectAndHoldItExactly) {
+  // Down around the cube: the palm's origin 2 cm above the floor, the fingers from 0 to 4 cm.
+  Move(0.02, 0.3, 0.0, 0.3);
+  events_.clear();
+  Move(0.02, 0.3, 1.0, 0.4);  // squeeze
+  ASSERT_EQ(Count(EventType::kGraspBegin), 1);
+  EXPECT_EQ(state_->held_object(0), 0);
+  EXPECT_EQ(state_->holder(0), 0);
+  // Closed on a 4 cm cube, each finger stops 2 cm from the middle (within a physics step's travel).
+  EXPECT_NEAR(state_->robot_q()[g_.finger], 0.02, 0.0005) << "the fingers did not close through the cube";
+  const WorldState::Grip grip = state_->GripOf(0);
+  EXPECT_EQ(grip.fingers_touching, 2);
+  EXPECT_LT(grip.depth, 0.0005);
+  // Lift it 30 cm and carry it 50 cm: it follows the palm exactly.
+  const RigidTransform X_PO = CubeInPalm();
+  Move(0.32, 0.3, 1.0, 0.5);
+  Move(0.32, 0.8, 1.0, 0.5);
+  EXPECT_LT((CubeInPalm().translation() - X_PO.translation()).norm(), 1e-9);
+  EXPECT_LT(Eigen::AngleAxisd(CubeInPalm().linear().transpose() * X_PO.linear()).angle(), 1e-9);
+  EXPECT_NEAR(state_->ObjectPose(0).translation().z(), 0.30, 0.002);
+  EXPECT_EQ(state_->support(0).first, -1) << "held, not supported";
+  EXPECT_NEAR(state_->robot_q()[g_.finger], 0.02, 0.0005) << "still stopped at the cube";
+}
+
+TEST_F(GraspTest, OpeningReleasesItAndADroppedObjectIsReported) {
+  Move(0.02, 0.3, 0.0, 0.3);
+  Move(0.02, 0.3, 1.0, 0.4);
+  ASSERT_EQ(state_->held_object(0), 0);
+  Move(0.32, 0.3, 1.0, 0.5);
+  events_.clear();
+  Move(0.32, 0.3, 0.0, 0.3);  // open, 30 cm up
+  EXPECT_EQ(state_->held_object(0), -1);
+  Move(0.32, 0.3, 0.0, 1.5);  // it falls
+  ASSERT_EQ(Count(EventType::kGraspEnd), 1);
+  ASSERT_EQ(Count(EventType::kDropped), 1);
+  ASSERT_EQ(Count(EventType::kFellToFloor), 1);
+  const auto dropped = std::find_if(events_.begin(), events_.end(), [](const Event& e) { return e.type == EventType::kDropped; });
+  EXPECT_NEAR(dropped->value, 0.30, 0.01) << "the fall height";
+  EXPECT_EQ(dropped->object, 0);
+  EXPECT_NEAR(state_->ObjectPose(0).translation().z(), 0.0, 0.002) << "on the floor";
+  EXPECT_EQ(Count(EventType::kSupportBegin), 1);
+}
+
+TEST_F(GraspTest, APlacedObjectIsNotDroppedAndTheFingersFollowTheTriggerAgain) {
+  Move(0.02, 0.3, 0.0, 0.3);
+  Move(0.02, 0.3, 1.0, 0.4);
+  Move(0.05, 0.3, 1.0, 0.3);
+  Move(0.0205, 0.6, 1.0, 0.6);  // put it down 30 cm further, 0.5 mm above the floor
+  events_.clear();
+  Move(0.0205, 0.6, 0.0, 0.3);
+  Move(0.0205, 0.6, 0.0, 0.5);
+  EXPECT_EQ(Count(EventType::kGraspEnd), 1);
+  EXPECT_EQ(Count(EventType::kDropped), 0) << "put down, not dropped";
+  EXPECT_NEAR(state_->robot_q()[g_.finger], 0.05, 1e-9) << "open again";
+  EXPECT_NEAR(state_->ObjectPose(0).translation().x(), 1.1, 0.003);
+  EXPECT_LT(state_->ObjectSpeed(0), 1e-3);
+}
+
+TEST_F(GraspTest, AReleasedObjectKeepsTheHandsVelocity) {
+  Move(0.02, 0.3, 0.0, 0.3);
+  Move(0.02, 0.3, 1.0, 0.4);
+  Move(0.32, 0.3, 1.0, 0.5);
+  // Swing forward at 1 m/s and let go on the way.
+  Move(0.32, 0.5, 1.0, 0.2);
+  Move(0.32, 0.55, 0.0, 0.05);
+  EXPECT_EQ(state_->held_object(0), -1);
+  Move(0.32, 0.55, 0.0, 1.0);
+  // It flew on: 0.25 s of falling from 30 cm at about 1 m/s carries it some 20 cm beyond.
+  EXPECT_GT(state_->ObjectPose(0).translation().x(), 0.5 + 0.55 + 0.12);
+}
+
+TEST_F(GraspTest, ClosingOnNothingGraspsNothing) {
+  Move(0.02, 0.6, 0.0, 0.3);  // beside the cube
+  Move(0.02, 0.6, 1.0, 0.4);
+  EXPECT_EQ(Count(EventType::kGraspBegin), 0);
+  EXPECT_EQ(state_->held_object(0), -1);
+  EXPECT_NEAR(state_->robot_q()[g_.finger], 0.0, 1e-9) << "closed all the way";
+}
+
+TEST_F(GraspTest, ResetLetsGo) {
+  Move(0.02, 0.3, 0.0, 0.3);
+  Move(0.02, 0.3, 1.0, 0.4);
+  ASSERT_EQ(state_->held_object(0), 0);
+  state_->Reset();
+  EXPECT_EQ(state_->held_object(0), -1);
+  EXPECT_EQ(state_->time(), 0.0);
+  EXPECT_LT((state_->ObjectPose(0).translation() - Eigen::Vector3d(0.8, 0, 0)).norm(), 1e-9);
+}
+
+TEST(GripperSpecTest, AGripperNeedsTwoFingers) {
+  const GraspWorld g = MakeGraspWorld();
+  auto bad = SimModel::Create(g.world, g.robot, {{"mast", {g.lift}, {0.0}, {1.0}}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().message, "gripper 'mast': its DOFs move 1 finger(s); a grasp needs two");
+  auto wrong = SimModel::Create(g.world, g.robot, {{"hand", {99}, {0.0}, {1.0}}});
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_EQ(wrong.error().message, "gripper 'hand': DOF 99 is not in the robot");
+  auto sizes = SimModel::Create(g.world, g.robot, {{"hand", {g.finger}, {0.0, 1.0}, {1.0}}});
+  ASSERT_FALSE(sizes.ok());
+  EXPECT_EQ(sizes.error().message, "gripper 'hand': expected as many open and closed values as DOFs (at least one)");
 }
 
 }  // namespace
