@@ -3,7 +3,22 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "deimos/rig/collisions.h"
+
 namespace deimos::server {
+
+Result<sim::WorldModel> LoadWorld(const std::filesystem::path& path, const std::vector<std::filesystem::path>& package_path,
+                                  Diagnostics& diagnostics) {
+  return sim::LoadWorld(path, package_path, diagnostics,
+                        [](std::shared_ptr<const model::RobotModel> furniture, Diagnostics& d)
+                            -> Result<std::shared_ptr<const model::RobotModel>> {
+                          const bool needed = std::any_of(furniture->links().begin(), furniture->links().end(), [](const model::Link& l) {
+                            return l.collisions.empty() && !l.visuals.empty();
+                          });
+                          if (!needed) return furniture;
+                          return rig::DeriveCollisions(*furniture, {}, d);
+                        });
+}
 
 std::vector<sim::GripperSpec> GrippersOf(const embody::RobotProfile& profile) {
   std::vector<sim::GripperSpec> grippers;

@@ -21,6 +21,11 @@ struct SessionOptions {
   double rate = 90;  ///< ticks per second
 };
 
+/// Loads a world for simulation: sim::LoadWorld, with collision geometry derived from the
+/// visuals of furniture links that have none (rig::DeriveCollisions; the IAI kitchen).
+Result<sim::WorldModel> LoadWorld(const std::filesystem::path& path, const std::vector<std::filesystem::path>& package_path,
+                                  Diagnostics& diagnostics);
+
 /// The grippers of a profile's arms, as the simulation needs them (same order as the arms).
 std::vector<sim::GripperSpec> GrippersOf(const embody::RobotProfile& profile);
 

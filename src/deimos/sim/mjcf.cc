@@ -1,7 +1,10 @@
 #include "deimos/sim/mjcf.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 namespace deimos::sim {
@@ -54,6 +57,8 @@ class Writer {
  public:
   std::ostringstream out;
   std::string error;
+  std::vector<std::string> meshes;  // <asset> entries
+  double default_mass = kMinMass;   // moving links without an inertial
 
   void Geoms(const model::Link& link, const std::string& prefix, const std::string& classname) {
     int k = 0;
@@ -73,9 +78,25 @@ class Writer {
           type = "sphere";
           size = Num(g.radius);
           break;
-        case model::GeometryType::kMesh:
-          if (error.empty()) error = "link '" + link.name + "': mesh collisions are not supported yet";
+        case model::GeometryType::kMesh: {
+          // MuJoCo 2.2 reads STL and OBJ (and collides their convex hull).
+          std::string ext = g.mesh_path.extension().string();
+          std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+          if (g.mesh_path.empty()) continue;  // missing: reported when the model was loaded
+          if (ext != ".stl" && ext != ".obj") {
+            if (error.empty()) {
+              error = "link '" + link.name + "': MuJoCo 2.2 reads STL and OBJ collision meshes, not " + g.mesh_path.string() +
+                      " (`deimos simplify` turns meshes into primitives)";
+            }
+            continue;
+          }
+          const std::string name = "mesh" + std::to_string(meshes.size());
+          meshes.push_back("<mesh name=\"" + name + "\" file=\"" + Escape(std::filesystem::absolute(g.mesh_path).string()) +
+                           "\" scale=\"" + Num(g.mesh_scale.x()) + " " + Num(g.mesh_scale.y()) + " " + Num(g.mesh_scale.z()) + "\"/>");
+          out << "      <geom name=\"" << Escape(prefix + link.name + "/" + std::to_string(k++)) << "\" class=\"" << classname
+              << "\" type=\"mesh\" mesh=\"" << name << "\" " << Pose(c.X_LG) << "/>\n";
           continue;
+        }
       }
       out << "      <geom name=\"" << Escape(prefix + link.name + "/" + std::to_string(k++)) << "\" class=\"" << classname
           << "\" type=\"" << type << "\" size=\"" << size << "\" " << Pose(c.X_LG) << "/>\n";
@@ -102,8 +123,8 @@ class Writer {
       out << "      " << Inertial(*l.inertial) << "\n";
     } else if (moves) {
       model::Inertial tiny;
-      tiny.mass = kMinMass;
-      tiny.I_CC = Eigen::Matrix3d::Identity() * kMinInertia;
+      tiny.mass = default_mass;
+      tiny.I_CC = Eigen::Matrix3d::Identity() * std::max(kMinInertia, default_mass * 0.01);
       out << "      " << Inertial(tiny) << "\n";
     }
     Geoms(l, prefix, classname);
@@ -131,8 +152,12 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
        "solref=\"0.004 1\"/></default>\n"
     << "  </default>\n"
     << "  <worldbody>\n";
+  if (world.floor) o << "    <geom name=\"floor\" class=\"world\" type=\"plane\" size=\"0 0 1\"/>\n";
   const std::string furniture_prefix = world.furniture->name() + "/";
+  // A drawer or door without mass properties moves like something of 1 kg, not 1 g.
+  w.default_mass = 1.0;
   w.Body(*world.furniture, world.furniture->root_link(), furniture_prefix, "world");
+  w.default_mass = kMinMass;
   for (const WorldObject& obj : world.objects) {
     const model::Link& l = obj.model->link(0);
     o << "    <body name=\"" << Escape(obj.name) << "\" " << Pose(obj.X_WO_spawn) << ">\n"
@@ -167,6 +192,11 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     o << "    </body>\n";
   }
   o << "  </worldbody>\n";
+  if (!w.meshes.empty()) {
+    o << "  <asset>\n";
+    for (const std::string& m : w.meshes) o << "    " << m << "\n";
+    o << "  </asset>\n";
+  }
   // Mimic joints of the furniture follow their leaders.
   bool equality = false;
   for (const model::Joint& j : world.furniture->joints()) {

@@ -101,6 +101,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
   sim->body_gripper_.assign(m->nbody, -1);
   sim->body_finger_.assign(m->nbody, -1);
   sim->body_part_.assign(m->nbody, -1);
+  if (world.floor) sim->body_furniture_link_[0] = world.furniture->root_link();  // the ground plane
   for (int l = 0; l < world.furniture->num_links(); ++l) {
     const int b = mj_name2id(m, mjOBJ_BODY, (sim->furniture_prefix_ + world.furniture->link(l).name).c_str());
     if (b < 0) continue;

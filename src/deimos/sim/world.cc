@@ -11,8 +11,26 @@ namespace deimos::sim {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& package_path, Diagnostics& diagnostics) {
+Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& package_path, Diagnostics& diagnostics,
+                             const FurniturePreparer& prepare) {
   const std::string file = path.string();
+  model::UrdfLoadOptions options;
+  options.package_path = package_path;
+  if (path.extension() == ".urdf") {  // furniture alone
+    auto m = model::LoadUrdfFile(path, options, diagnostics);
+    if (!m.ok()) return m.error();
+    WorldModel w;
+    w.source = path;
+    w.name = (*m)->name();
+    w.furniture = *m;
+    w.floor = true;
+    if (prepare) {
+      auto prepared = prepare(w.furniture, diagnostics);
+      if (!prepared.ok()) return prepared.error();
+      w.furniture = *prepared;
+    }
+    return w;
+  }
   std::ifstream in(path);
   if (!in) return NotFound(file + ": cannot read the world file");
   std::stringstream text;
@@ -32,8 +50,6 @@ Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& 
     }
     return out.allFinite();
   };
-  model::UrdfLoadOptions options;
-  options.package_path = package_path;
   auto load = [&](const std::string& field, const json& v) -> Result<std::shared_ptr<const model::RobotModel>> {
     if (!v.is_string()) return field_error(field, "expected a file name");
     fs::path urdf = v.get<std::string>();
@@ -49,6 +65,15 @@ Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& 
   auto furniture = load("furniture", j["furniture"]);
   if (!furniture.ok()) return furniture.error();
   w.furniture = *furniture;
+  if (prepare) {
+    auto prepared = prepare(w.furniture, diagnostics);
+    if (!prepared.ok()) return field_error("furniture", prepared.error().message);
+    w.furniture = *prepared;
+  }
+  if (j.contains("floor")) {
+    if (!j["floor"].is_boolean()) return field_error("floor", "expected true or false");
+    w.floor = j["floor"].get<bool>();
+  }
   if (j.contains("robot_start")) {
     Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
     if (!vec3(j["robot_start"].value("xyz", json::array({0, 0, 0})), xyz)) {

@@ -5,6 +5,7 @@
 /// each a one-link URDF that becomes a free body at its spawn pose. Immutable once loaded.
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,11 +29,19 @@ struct WorldModel {
   std::shared_ptr<const model::RobotModel> furniture;  ///< fixed to the floor; its joints move
   std::vector<WorldObject> objects;
   RigidTransform X_WB_start = RigidTransform::Identity();  ///< where a robot starts (planar)
+  bool floor = false;  ///< add a ground plane at z = 0 (for furniture that has no floor of its own)
 };
 
-/// Reads a world file (JSON: name, furniture, robot_start, objects[] {name, urdf, spawn}); paths
-/// are relative to the file. Errors name the file and the field or the URDF that failed.
+/// Turns the loaded furniture into what the simulation needs; the app passes the `rig` module's
+/// DeriveCollisions here (sim does not read meshes itself). Errors abort the load.
+using FurniturePreparer = std::function<Result<std::shared_ptr<const model::RobotModel>>(
+    std::shared_ptr<const model::RobotModel>, Diagnostics&)>;
+
+/// Reads a world file (JSON: name, furniture, robot_start, floor, objects[] {name, urdf, spawn});
+/// paths are relative to the file. A `.urdf` instead is a world of that furniture alone, on a
+/// floor, the robot starting at the origin. Errors name the file and the field or the URDF that
+/// failed. `prepare`, if set, is applied to the furniture.
 Result<WorldModel> LoadWorld(const std::filesystem::path& path, const std::vector<std::filesystem::path>& package_path,
-                             Diagnostics& diagnostics);
+                             Diagnostics& diagnostics, const FurniturePreparer& prepare = nullptr);
 
 }  // namespace deimos::sim

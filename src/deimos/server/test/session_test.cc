@@ -252,3 +252,75 @@ TEST(ScriptTest, WorldCoordinatesBecomeStageCoordinates) {
 
 }  // namespace
 }  // namespace deimos::server
+namespace deimos::server {
+namespace {
+
+// The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
+// its meshes. A cup dropped over the kitchen island lands on it, and the PR2 driven into the
+// island collides with it.
+TEST(IaiKitchenTest, CollisionGeometryFromItsMeshesHoldsACup) {
+  Diagnostics d;
+  const auto shared = deimos::testing::SharedDir();
+  auto loaded = LoadWorld(shared / "worlds/iai_kitchen/urdf/IAI_kitchen.urdf", {shared / "worlds"}, d);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  EXPECT_TRUE(d.empty()) << d.Format();
+  sim::WorldModel w = *loaded;
+  EXPECT_TRUE(w.floor) << "a bare URDF world stands on a ground plane";
+  int links_with = 0, links_showing = 0;
+  for (const auto& l : w.furniture->links()) {
+    links_showing += !l.visuals.empty();
+    links_with += !l.visuals.empty() && !l.collisions.empty();
+  }
+  EXPECT_EQ(links_with, links_showing) << "every link that shows something can be touched";
+  // The cup from the project's kitchen, 10 cm over the island (its top is at 0.85 m).
+  Diagnostics od;
+  auto kitchen = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, od);
+  ASSERT_TRUE(kitchen.ok());
+  w.objects = {kitchen->objects[0]};
+  w.objects[0].X_WO_spawn = MakeTransformRpy(Eigen::Vector3d(-1.05, 1.7, 0.95), Eigen::Vector3d::Zero());
+  auto model = sim::SimModel::Create(w);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  sim::WorldState state(*model);
+  std::vector<sim::Event> events;
+  for (int i = 0; i < 180; ++i) {
+    state.Step(1.0 / 90);
+    events.insert(events.end(), state.events().begin(), state.events().end());
+  }
+  const RigidTransform X = state.ObjectPose(0);
+  EXPECT_NEAR(X.translation().z(), 0.852, 0.004) << "on the island's top";
+  EXPECT_GT((X.linear() * Eigen::Vector3d::UnitZ()).z(), std::cos(0.05));
+  EXPECT_LT(state.ObjectSpeed(0), 1e-3);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events[0].type, sim::EventType::kSupportBegin);
+  EXPECT_EQ(w.furniture->link(events[0].furniture_link).name, "kitchen_island");
+}
+
+TEST(IaiKitchenTest, ThePr2CollidesWithTheIsland) {
+  Diagnostics d;
+  const auto shared = deimos::testing::SharedDir();
+  auto loaded = LoadWorld(shared / "worlds/iai_kitchen/urdf/IAI_kitchen.urdf", {shared / "worlds"}, d);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  sim::WorldModel w = *loaded;
+  w.X_WB_start = MakeTransformRpy(Eigen::Vector3d(0.3, 1.7, 0), Eigen::Vector3d(0, 0, M_PI));
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
+  ASSERT_TRUE(robot.ok());
+  auto model = sim::SimModel::Create(w, *robot);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  sim::WorldState state(*model);
+  std::vector<double> q = (*robot)->ZeroConfiguration();
+  std::vector<std::string> touched;
+  for (double x = 0.3; x > -0.5; x -= 0.01) {  // forwards (facing -x) into the island at x = -0.67
+    state.SetRobotTarget(MakeTransformRpy(Eigen::Vector3d(x, 1.7, 0), Eigen::Vector3d(0, 0, M_PI)), q);
+    state.Step(1.0 / 90);
+    for (const auto& e : state.events()) {
+      if (e.type == sim::EventType::kCollisionBegin) touched.push_back((*robot)->link(e.robot_link).name + "/" + w.furniture->link(e.furniture_link).name);
+    }
+  }
+  ASSERT_FALSE(touched.empty());
+  EXPECT_NE(std::find(touched.begin(), touched.end(), "base_link/kitchen_island"), touched.end()) << ::testing::PrintToString(touched);
+}
+
+}  // namespace
+}  // namespace deimos::server

@@ -157,6 +157,48 @@ TEST(RobotSimulationTest, ThePr2StandsInTheKitchenTouchingNothing) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(sim->ObjectPose(i).translation().z(), 0.90, 0.003);
 }
 
+TEST(RobotSimulationTest, TheFullPr2CollidesThroughItsStlMeshes) {
+  // The real PR2 description: its collisions are STL meshes (MuJoCo collides their convex hulls).
+  const fs::path shared = deimos::testing::SharedDir();
+  model::UrdfLoadOptions options;
+  options.package_path = {shared / "robots"};
+  Diagnostics d;
+  auto pr2 = model::LoadUrdfFile(shared / "robots/iai_pr2_description/robots/pr2_calibrated_with_ft2.xml", options, d);
+  ASSERT_TRUE(pr2.ok()) << d.Format();
+  const WorldModel w = Kitchen();
+  auto model = SimModel::Create(w, *pr2);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  EXPECT_NE((*model)->mjcf().find("type=\"mesh\""), std::string::npos);
+  EXPECT_NE((*model)->mjcf().find(".stl\""), std::string::npos);
+  WorldState s(*model);
+  std::vector<RobotContact> contacts;
+  bool base = false;
+  for (double x = 0.4; x >= -0.8; x -= 0.02) {  // backwards into the island
+    s.SetRobotTarget(Base(x, 0, 3.14159), Tucked(**pr2));
+    s.Step(1.0 / 90);
+    s.RobotFurnitureContacts(contacts);
+    for (const auto& c : contacts) base = base || (*pr2)->link(c.robot_link).name == "base_link";
+  }
+  EXPECT_TRUE(base) << "the base mesh meets the island";
+}
+
+TEST(RobotSimulationTest, AColladaCollisionMeshIsAClearError) {
+  const fs::path dir = deimos::testing::TempDir("dae_collision");
+  std::ofstream(dir / "part.dae") << "<COLLADA/>";
+  std::ofstream(dir / "robot.urdf") << R"(<?xml version="1.0"?>
+<robot name="r"><link name="base"><collision><geometry><mesh filename="part.dae"/></geometry></collision></link></robot>
+)";
+  model::UrdfLoadOptions options;
+  Diagnostics d;
+  auto robot = model::LoadUrdfFile(dir / "robot.urdf", options, d);
+  ASSERT_TRUE(robot.ok()) << d.Format();
+  auto model = SimModel::Create(Kitchen(), *robot);
+  ASSERT_FALSE(model.ok());
+  EXPECT_NE(model.error().message.find("link 'base': MuJoCo 2.2 reads STL and OBJ collision meshes, not "), std::string::npos)
+      << model.error().message;
+  EXPECT_NE(model.error().message.find("part.dae (`deimos simplify` turns meshes into primitives)"), std::string::npos);
+}
+
 TEST(RobotSimulationTest, DrivingIntoTheIslandIsACollisionOfTheBase) {
   const WorldModel w = Kitchen();
   auto robot = ProjectPr2();
