@@ -46,5 +46,6 @@ int BenchModel(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchIk(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchExport(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchEmbody(const BenchArgs& args, const std::filesystem::path& shared);
+int BenchSim(const BenchArgs& args, const std::filesystem::path& shared);
 
 }  // namespace deimos::app

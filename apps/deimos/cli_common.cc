@@ -66,6 +66,22 @@ Json DiagnosticsJson(const Diagnostics& diagnostics) {
   return out;
 }
 
+fs::path DataDir() {
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("DEIMOS_DATA_DIR")) candidates.emplace_back(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    candidates.push_back(exe.parent_path() / "../share/deimos");  // installed
+    candidates.push_back(exe.parent_path() / "../..");            // build/bin/deimos in the repository
+  }
+  candidates.push_back(fs::path(DEIMOS_SOURCE_DIR));
+  for (const fs::path& c : candidates) {
+    if (fs::is_regular_file(c / "robots/pr2/pr2.urdf", ec)) return fs::weakly_canonical(c, ec);
+  }
+  return fs::path(DEIMOS_SOURCE_DIR);
+}
+
 fs::path FindSharedDir(const fs::path& override_dir) {
   std::vector<fs::path> candidates;
   if (!override_dir.empty()) candidates.push_back(override_dir);

@@ -43,6 +43,10 @@ Json DiagnosticsJson(const Diagnostics& diagnostics);
 /// `override_dir` when not empty). Empty when it cannot be found.
 std::filesystem::path FindSharedDir(const std::filesystem::path& override_dir);
 
+/// Where the project's own models live (robots/, worlds/, profiles/): DEIMOS_DATA_DIR, the
+/// install prefix's share/deimos, the repository this binary sits in, or the source directory.
+std::filesystem::path DataDir();
+
 /// The exit code a command hands back through CLI11 (0 ok, 1 failed, 2 usage).
 struct ExitCode {
   int code;
@@ -52,5 +56,6 @@ void AddInspectCommand(CLI::App& app);
 void AddSimplifyCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
+void AddSimCommand(CLI::App& app);
 
 }  // namespace deimos::app

@@ -1,5 +1,6 @@
 #include "deimos/server/session.h"
 
+#include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -53,10 +54,16 @@ void Session::Reset() {
 }
 
 void Session::Tick(const embody::OperatorInput& input) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
   mapping_->Step(state_, input);
   const embody::BodyOutput& out = state_.last();
+  const auto t1 = Clock::now();
   world_->SetRobotTarget(out.X_WB, out.q);
   world_->Step(1.0 / options_.rate);
+  const auto t2 = Clock::now();
+  mapping_seconds_ = std::chrono::duration<double>(t1 - t0).count();
+  world_seconds_ = std::chrono::duration<double>(t2 - t1).count();
   ++ticks_;
 }
 

@@ -49,6 +49,10 @@ class Session {
   const sim::SimModel& sim_model() const { return *sim_; }
   const sim::WorldState& world() const { return *world_; }
   int ticks() const { return ticks_; }
+  /// Wall time of the last tick's parts, s: the mapping (IK included) and the world (physics,
+  /// grasps, events).
+  double last_mapping_seconds() const { return mapping_seconds_; }
+  double last_world_seconds() const { return world_seconds_; }
   double rate() const { return options_.rate; }
 
   /// One line for a person: `grasp_begin  right  cup`.
@@ -67,6 +71,7 @@ class Session {
   std::shared_ptr<const sim::SimModel> sim_;
   std::unique_ptr<sim::WorldState> world_;
   int ticks_ = 0;
+  double mapping_seconds_ = 0, world_seconds_ = 0;
 };
 
 }  // namespace deimos::server

@@ -1,5 +1,7 @@
 #include "deimos/sim/mjcf.h"
 
+#include "deimos/kinematics/forward_kinematics.h"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cctype>
@@ -59,8 +61,11 @@ class Writer {
   std::string error;
   std::vector<std::string> meshes;  // <asset> entries
   double default_mass = kMinMass;   // moving links without an inertial
+  bool moving_ = false;             // inside a body that a joint moves
 
-  void Geoms(const model::Link& link, const std::string& prefix, const std::string& classname) {
+  // The link's collision geometry, in the body that carries the link at X_BL.
+  void Geoms(const model::Link& link, const std::string& prefix, const std::string& classname,
+             const RigidTransform& X_BL = RigidTransform::Identity()) {
     int k = 0;
     for (const model::Collision& c : link.collisions) {
       const model::Geometry& g = c.geometry;
@@ -94,12 +99,12 @@ class Writer {
           meshes.push_back("<mesh name=\"" + name + "\" file=\"" + Escape(std::filesystem::absolute(g.mesh_path).string()) +
                            "\" scale=\"" + Num(g.mesh_scale.x()) + " " + Num(g.mesh_scale.y()) + " " + Num(g.mesh_scale.z()) + "\"/>");
           out << "      <geom name=\"" << Escape(prefix + link.name + "/" + std::to_string(k++)) << "\" class=\"" << classname
-              << "\" type=\"mesh\" mesh=\"" << name << "\" " << Pose(c.X_LG) << "/>\n";
+              << "\" type=\"mesh\" mesh=\"" << name << "\" " << Pose(X_BL * c.X_LG) << "/>\n";
           continue;
         }
       }
       out << "      <geom name=\"" << Escape(prefix + link.name + "/" + std::to_string(k++)) << "\" class=\"" << classname
-          << "\" type=\"" << type << "\" size=\"" << size << "\" " << Pose(c.X_LG) << "/>\n";
+          << "\" type=\"" << type << "\" size=\"" << size << "\" " << Pose(X_BL * c.X_LG) << "/>\n";
     }
   }
 
@@ -127,8 +132,13 @@ class Writer {
       tiny.I_CC = Eigen::Matrix3d::Identity() * std::max(kMinInertia, default_mass * 0.01);
       out << "      " << Inertial(tiny) << "\n";
     }
-    Geoms(l, prefix, classname);
+    // Furniture that a joint moves (a drawer and its handle) is in its own collision class.
+    const std::string cls = classname == "world" && (moves || moving_) ? "part" : classname;
+    const bool was_moving = moving_;
+    moving_ = moving_ || moves;
+    Geoms(l, prefix, cls);
     for (int cj : l.child_joints) Body(m, m.joint(cj).child_link, prefix, classname);
+    moving_ = was_moving;
     out << "    </body>\n";
   }
 };
@@ -144,11 +154,15 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     << "  <option timestep=\"" << Num(options.timestep) << "\" gravity=\"0 0 -9.81\" cone=\"elliptic\" impratio=\"10\"/>\n"
     << "  <size nconmax=\"400\" njmax=\"2000\"/>\n"
     << "  <default>\n"
-    // Collision classes: furniture and objects touch each other and the robot; robot parts
-    // (contype 2) touch the world but not each other.
-    << "    <default class=\"world\"><geom contype=\"1\" conaffinity=\"3\" condim=\"3\" friction=\"0.8 0.01 0.001\"/></default>\n"
-    << "    <default class=\"robot\"><geom contype=\"2\" conaffinity=\"1\" condim=\"4\" friction=\"1.0 0.01 0.001\"/></default>\n"
-    << "    <default class=\"object\"><geom contype=\"1\" conaffinity=\"3\" condim=\"4\" friction=\"1.0 0.01 0.001\" "
+    // Collision classes, one bit each: static furniture (1), robot (2), objects (4), moving
+    // furniture parts (8). Objects touch everything; the robot touches all but itself; moving
+    // parts touch the robot and objects but not the furniture they slide in (their boxes,
+    // derived from meshes, overlap the carcass).
+    << "    <default class=\"world\"><geom contype=\"1\" conaffinity=\"0\" condim=\"3\" friction=\"0.8 0.01 0.001\"/></default>\n"
+    << "    <default class=\"part\"><geom contype=\"8\" conaffinity=\"6\" condim=\"3\" friction=\"0.8 0.01 0.001\"/></default>\n"
+    << "    <default class=\"robot\"><geom contype=\"2\" conaffinity=\"13\" condim=\"4\" friction=\"1.0 0.01 0.001\" "
+       "solref=\"0.004 1\"/></default>\n"
+    << "    <default class=\"object\"><geom contype=\"4\" conaffinity=\"15\" condim=\"4\" friction=\"1.0 0.01 0.001\" "
        "solref=\"0.004 1\"/></default>\n"
     << "  </default>\n"
     << "  <worldbody>\n";
@@ -171,25 +185,42 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     o << "    </body>\n";
   }
   if (robot) {
+    // The robot is kinematic. Its base moves in the plane on three joints (x, y, yaw) whose
+    // positions and velocities the simulation sets, so MuJoCo knows how fast it goes and pushes
+    // what it drives into (a mocap body would tunnel through a thin cup wall). Every other link is
+    // a mocap body placed where our forward kinematics says: MuJoCo then spends nothing on the
+    // arms' dynamics (60-odd joints made its constraint solver three times slower) and collides
+    // them with everything that moves; their contacts with static furniture, which MuJoCo skips
+    // for mocap bodies, the simulation finds itself.
     const model::Link& root = robot->link(robot->root_link());
-    // The base moves in the plane on three joints (x, y, yaw) that the simulation sets, so it
-    // collides like any moving body (a mocap body would count as static and never meet the
-    // furniture). The root link's geometry is on it; every other link is a body below.
-    o << "    <body name=\"robot/base\" pos=\"0 0 " << Num(world.X_WB_start.translation().z()) << "\">\n"
+    o << "    <body name=\"" << Escape("robot/" + root.name) << "\" pos=\"0 0 " << Num(world.X_WB_start.translation().z()) << "\">\n"
       << "      <joint name=\"robot/base_x\" type=\"slide\" axis=\"1 0 0\"/>\n"
       << "      <joint name=\"robot/base_y\" type=\"slide\" axis=\"0 1 0\"/>\n"
       << "      <joint name=\"robot/base_yaw\" type=\"hinge\" axis=\"0 0 1\"/>\n";
-    if (root.inertial && root.inertial->mass > 0) {
-      o << "      " << Inertial(*root.inertial) << "\n";
-    } else {
-      model::Inertial heavy;  // the base: heavy, so contacts barely disturb it between steps
-      heavy.mass = 100;
-      heavy.I_CC = Eigen::Matrix3d::Identity() * 10;
-      o << "      " << Inertial(heavy) << "\n";
+    model::Inertial heavy;  // heavy, so contacts barely disturb it between steps
+    heavy.mass = 100;
+    heavy.I_CC = Eigen::Matrix3d::Identity() * 10;
+    o << "      " << Inertial(heavy) << "\n";
+    // The links fixed to the root (a PR2's base_link under base_footprint) collide as part of
+    // the base; their bodies stay, as mocap bodies without geometry, for their poses.
+    kinematics::KinematicsData fk(*robot);
+    kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration());
+    std::vector<bool> on_base(robot->num_links(), false);
+    for (int l = 0; l < robot->num_links(); ++l) {
+      const model::Link& link = robot->link(l);
+      on_base[l] = l == robot->root_link() ||
+                   (on_base[link.parent_link] && robot->joint(link.parent_joint).type == model::JointType::kFixed);
+      if (on_base[l]) w.Geoms(link, "robot/", "robot", fk.X_WL(l));
     }
-    w.Geoms(root, "robot/", "robot");
-    for (int cj : root.child_joints) w.Body(*robot, robot->joint(cj).child_link, "robot/", "robot");
     o << "    </body>\n";
+    kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration(), world.X_WB_start);
+    for (int l = 0; l < robot->num_links(); ++l) {
+      if (l == robot->root_link()) continue;
+      const model::Link& link = robot->link(l);
+      o << "    <body name=\"" << Escape("robot/" + link.name) << "\" mocap=\"true\" " << Pose(fk.X_WL(l)) << ">\n";
+      if (!on_base[l]) w.Geoms(link, "robot/", "robot");
+      o << "    </body>\n";
+    }
   }
   o << "  </worldbody>\n";
   if (!w.meshes.empty()) {

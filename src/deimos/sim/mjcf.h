@@ -19,10 +19,10 @@ struct MjcfOptions {
 /// meshes are not handled yet and are reported). Masses and inertias are bounded so MuJoCo
 /// accepts them (a minimum mass, the triangle inequality restored). Body names are
 /// `<model>/<link>`, joint names `<model>/<joint>`.
-/// With `robot`, the robot is added under a mocap body `robot/base` at world.X_WB_start (its
-/// base moves kinematically), its links as bodies `robot/<link>` and its joints as `robot/<joint>`
-/// (mimic joints included: the simulation sets every one of them), in the collision class that
-/// touches the world but not itself.
+/// With `robot`, its root link is a body `robot/<link>` on planar joints `robot/base_x`,
+/// `robot/base_y`, `robot/base_yaw`, and every other link a mocap body `robot/<link>` (placed at
+/// world.X_WB_start in the zero configuration; the simulation moves them), in the collision
+/// class that touches the world but not itself. Collision meshes must be STL or OBJ (absolute paths are written).
 Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options = {},
                                  const model::RobotModel* robot = nullptr);
 

@@ -113,10 +113,22 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
 
   sim->robot_ = robot;
   std::vector<int> link_body(robot->num_links(), -1);
-  link_body[robot->root_link()] = mj_name2id(m, mjOBJ_BODY, "robot/base");
+  sim->link_mocap_.assign(robot->num_links(), -1);
   for (int l = 0; l < robot->num_links(); ++l) {
-    if (l != robot->root_link()) link_body[l] = mj_name2id(m, mjOBJ_BODY, ("robot/" + robot->link(l).name).c_str());
-    if (link_body[l] >= 0) sim->body_robot_link_[link_body[l]] = l;
+    link_body[l] = mj_name2id(m, mjOBJ_BODY, ("robot/" + robot->link(l).name).c_str());
+    sim->body_robot_link_[link_body[l]] = l;
+    sim->link_mocap_[l] = m->body_mocapid[link_body[l]];
+  }
+  sim->link_body_ = link_body;
+  sim->geom_robot_link_.assign(m->ngeom, -1);
+  for (int g = 0; g < m->ngeom; ++g) {  // named robot/<link>/<k>
+    if (sim->body_robot_link_[m->geom_bodyid[g]] < 0) continue;
+    const std::string name = mj_id2name(m, mjOBJ_GEOM, g);
+    const size_t slash = name.rfind('/');
+    if (auto l = robot->FindLink(name.substr(6, slash - 6))) sim->geom_robot_link_[g] = *l;
+  }
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (m->body_mocapid[m->geom_bodyid[g]] >= 0) sim->robot_geoms_.push_back(g);
   }
   for (int k = 0; k < 3; ++k) {
     const char* names[] = {"robot/base_x", "robot/base_y", "robot/base_yaw"};
@@ -125,20 +137,15 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
     sim->base_dof_[k] = m->jnt_dofadr[id];
   }
   // Which gripper's DOFs move each joint (directly or as a mimic of one).
+  sim->dof_gripper_.assign(robot->num_dofs(), -1);
+  for (size_t g = 0; g < grippers.size(); ++g) {
+    for (int dof : grippers[g].dofs) sim->dof_gripper_[dof] = static_cast<int>(g);
+  }
   std::vector<int> joint_gripper(robot->num_joints(), -1);
   for (int j = 0; j < robot->num_joints(); ++j) {
     const model::Joint& joint = robot->joint(j);
-    const int dof_joint = joint.mimic ? joint.mimic->leader : j;
-    const int dof = robot->joint(dof_joint).q_start;
-    if (dof < 0) continue;
-    for (size_t g = 0; g < grippers.size(); ++g) {
-      if (std::find(grippers[g].dofs.begin(), grippers[g].dofs.end(), dof) != grippers[g].dofs.end()) joint_gripper[j] = static_cast<int>(g);
-    }
-  }
-  for (int j = 0; j < robot->num_joints(); ++j) {
-    if (robot->joint(j).type == model::JointType::kFixed) continue;
-    const int id = mj_name2id(m, mjOBJ_JOINT, ("robot/" + robot->joint(j).name).c_str());
-    if (id >= 0) sim->robot_joints_.push_back({j, m->jnt_qposadr[id], m->jnt_dofadr[id], joint_gripper[j]});
+    const int dof = robot->joint(joint.mimic ? joint.mimic->leader : j).q_start;
+    if (dof >= 0) joint_gripper[j] = sim->dof_gripper_[dof];
   }
   // Fingers: each subtree hanging from a joint of the gripper whose parent link the gripper
   // does not move. Links are in depth-first order, so a parent's finger is known before its child's.
@@ -171,7 +178,52 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
     sim->grippers_.push_back(std::move(gripper));
     std::fill(link_finger.begin(), link_finger.end(), -1);
   }
+  sim->FindStaticGeoms();
   return std::shared_ptr<const SimModel>(std::move(sim));
+}
+
+namespace {
+
+// A world-aligned box around geom g as placed in d (generous for round shapes and meshes).
+void GeomBox(const mjModel* m, const mjData* d, int g, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
+  const Eigen::Map<const Eigen::Vector3d> p(d->geom_xpos + 3 * g);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->geom_xmat + 9 * g);
+  const mjtNum* size = m->geom_size + 3 * g;
+  Eigen::Vector3d half;
+  switch (m->geom_type[g]) {
+    case mjGEOM_PLANE:
+      lo = Eigen::Vector3d::Constant(-INFINITY);
+      hi = Eigen::Vector3d::Constant(INFINITY);
+      return;
+    case mjGEOM_BOX:
+    case mjGEOM_ELLIPSOID: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[1], size[2]); break;
+    case mjGEOM_SPHERE: half = Eigen::Vector3d::Constant(size[0]); break;
+    case mjGEOM_CAPSULE: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[0], size[1] + size[0]); break;
+    case mjGEOM_CYLINDER: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[0], size[1]); break;
+    default: half = Eigen::Vector3d::Constant(m->geom_rbound[g]); break;
+  }
+  lo = p - half;
+  hi = p + half;
+}
+
+bool CanCollide(const mjModel* m, int g1, int g2) {
+  return (m->geom_contype[g1] & m->geom_conaffinity[g2]) || (m->geom_contype[g2] & m->geom_conaffinity[g1]);
+}
+
+}  // namespace
+
+void SimModel::FindStaticGeoms() {
+  if (!robot_) return;
+  mjData* d = mj_makeData(model_);
+  mj_forward(model_, d);
+  for (int g = 0; g < model_->ngeom; ++g) {
+    const int b = model_->geom_bodyid[g];
+    if (body_furniture_link_[b] < 0 || body_part_[b] >= 0) continue;  // not furniture, or it moves
+    StaticGeom sg{g, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    GeomBox(model_, d, g, sg.lo, sg.hi);
+    static_geoms_.push_back(sg);
+  }
+  mj_deleteData(d);
 }
 
 SimModel::~SimModel() {
@@ -200,9 +252,8 @@ WorldState::WorldState(std::shared_ptr<const SimModel> model) : model_(std::move
   events_.reserve(64);
   if (const model::RobotModel* robot = model_->robot()) {
     fk_ = std::make_unique<kinematics::KinematicsData>(*robot);
-    joint_from_.assign(model_->robot_joints_.size(), 0.0);
-    joint_to_ = joint_from_;
-    q_ = robot->ZeroConfiguration();
+    q_from_ = q_to_ = q_step_ = robot->ZeroConfiguration();
+    narrow_.resize(sizeof(mjContact) * mjMAXCONPAIR);
   }
   Reset();
 }
@@ -222,9 +273,7 @@ void WorldState::Reset() {
   events_.clear();
   if (const model::RobotModel* robot = model_->robot()) {
     X_WB_from_ = X_WB_to_ = model_->world().X_WB_start;
-    const std::vector<double> zero = robot->ZeroConfiguration();
-    SetRobotTarget(X_WB_to_, zero);
-    joint_from_ = joint_to_;
+    q_from_ = q_to_ = robot->ZeroConfiguration();
     ApplyRobot(1.0);
   }
   mj_forward(m_, data_);
@@ -250,7 +299,8 @@ void WorldState::SetRobotTarget(const RigidTransform& X_WB, std::span<const doub
   }
   X_WB_from_ = X_WB_to_;
   X_WB_to_ = X_WB;
-  std::copy(q.begin(), q.end(), q_.begin());
+  std::copy(q_to_.begin(), q_to_.end(), q_from_.begin());
+  std::copy(q.begin(), q.end(), q_to_.begin());
   for (int g = 0; g < model_->num_grippers(); ++g) {
     Held& h = held_[g];
     const double command = Closure(g, q);
@@ -264,25 +314,40 @@ void WorldState::SetRobotTarget(const RigidTransform& X_WB, std::span<const doub
     // Held: the fingers stay where they stopped on the object.
     const GripperSpec& spec = model_->grippers_[g].spec;
     for (size_t k = 0; k < spec.dofs.size(); ++k) {
-      q_[spec.dofs[k]] = spec.open[k] + h.closure * (spec.closed[k] - spec.open[k]);
+      q_to_[spec.dofs[k]] = spec.open[k] + h.closure * (spec.closed[k] - spec.open[k]);
     }
     h.closure_from = h.closure_to = h.closure;
-  }
-  kinematics::ForwardKinematics(*robot, *fk_, q_);  // for the mimic joints' positions
-  for (size_t k = 0; k < model_->robot_joints_.size(); ++k) {
-    joint_from_[k] = joint_to_[k];
-    joint_to_[k] = fk_->joint_positions()[model_->robot_joints_[k].model_joint];
   }
 }
 
 void WorldState::ApplyRobot(double s) {
-  if (!model_->robot()) return;
+  const model::RobotModel* robot = model_->robot();
+  if (!robot) return;
+  for (size_t k = 0; k < q_step_.size(); ++k) q_step_[k] = q_from_[k] + s * (q_to_[k] - q_from_[k]);
   const Eigen::Vector3d from = Planar(X_WB_from_), to = Planar(X_WB_to_);
-  const Eigen::Vector3d delta(to.x() - from.x(), to.y() - from.y(), std::remainder(to.z() - from.z(), 2 * M_PI));
-  for (int k = 0; k < 3; ++k) data_->qpos[model_->base_qpos_[k]] = from(k) + s * delta(k);
-  const auto& joints = model_->robot_joints_;
-  for (size_t k = 0; k < joints.size(); ++k) {
-    data_->qpos[joints[k].qpos] = joint_from_[k] + s * (joint_to_[k] - joint_from_[k]);
+  const double yaw = from.z() + s * std::remainder(to.z() - from.z(), 2 * M_PI);
+  RigidTransform X_WB = RigidTransform::Identity();
+  X_WB.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X_WB.translation() = Eigen::Vector3d(from.x() + s * (to.x() - from.x()), from.y() + s * (to.y() - from.y()),
+                                       X_WB_to_.translation().z());
+  kinematics::ForwardKinematics(*robot, *fk_, q_step_, X_WB);
+  data_->qpos[model_->base_qpos_[0]] = X_WB.translation().x();
+  data_->qpos[model_->base_qpos_[1]] = X_WB.translation().y();
+  data_->qpos[model_->base_qpos_[2]] = yaw;
+  for (int l = 0; l < robot->num_links(); ++l) {
+    const int mocap = model_->link_mocap_[l];
+    if (mocap < 0) continue;
+    const RigidTransform& X = fk_->X_WL(l);
+    const Eigen::Quaterniond q(X.linear());
+    mjtNum* pos = data_->mocap_pos + 3 * mocap;
+    mjtNum* quat = data_->mocap_quat + 4 * mocap;
+    pos[0] = X.translation().x();
+    pos[1] = X.translation().y();
+    pos[2] = X.translation().z();
+    quat[0] = q.w();
+    quat[1] = q.x();
+    quat[2] = q.y();
+    quat[3] = q.z();
   }
 }
 
@@ -290,7 +355,7 @@ void WorldState::PlaceHeld(double dt) {
   for (int g = 0; g < model_->num_grippers(); ++g) {
     Held& h = held_[g];
     if (h.object < 0) continue;
-    const RigidTransform X_WO = BodyPose(data_, model_->grippers_[g].palm_body) * h.X_PO;
+    const RigidTransform X_WO = fk_->X_WL(model_->grippers_[g].palm_link) * h.X_PO;
     mjtNum* qpos = data_->qpos + model_->object_qpos_[h.object];
     mjtNum* qvel = data_->qvel + model_->object_dof_[h.object];
     // From where it was put last (not from qpos, which the physics step has moved on since).
@@ -331,7 +396,7 @@ void WorldState::PullFurniture(double dt) {
     Held& h = held_[g];
     if (h.furniture_link < 0) continue;
     // A spring-damper from the grasped point Q of the part to where the fingers hold it.
-    const Eigen::Vector3d target = BodyPose(data_, model_->grippers_[g].palm_body) * h.p_PQ;
+    const Eigen::Vector3d target = fk_->X_WL(model_->grippers_[g].palm_link) * h.p_PQ;
     const Eigen::Vector3d p = BodyPose(data_, h.furniture_body) * h.p_FQ;
     const Eigen::Vector3d v_target = (target - h.p_WQ_target_last) / dt, v = (p - h.p_WQ_last) / dt;
     h.p_WQ_target_last = target;
@@ -377,17 +442,9 @@ void WorldState::DetectGrasps(double s) {
     h.object = object;
     h.closure = h.closure_from + s * (h.closure_to - h.closure_from);
     h.closure_from = h.closure_to = h.closure;
-    const auto& joints = model_->robot_joints_;
-    for (size_t k = 0; k < joints.size(); ++k) {
-      if (joints[k].gripper != g) continue;
-      joint_from_[k] = joint_to_[k] = joint_from_[k] + s * (joint_to_[k] - joint_from_[k]);
-    }
-    const GripperSpec& spec = model_->grippers_[g].spec;
-    for (size_t k = 0; k < spec.dofs.size(); ++k) {
-      q_[spec.dofs[k]] = spec.open[k] + h.closure * (spec.closed[k] - spec.open[k]);
-    }
-    // Held at the relative pose of this moment (xpos/xquat are those of the contacts).
-    const RigidTransform X_WP = BodyPose(data_, model_->grippers_[g].palm_body);
+    for (int dof : model_->grippers_[g].spec.dofs) q_from_[dof] = q_to_[dof] = q_step_[dof];
+    // Held at the relative pose of this moment (the contacts' and the placement's).
+    const RigidTransform X_WP = fk_->X_WL(model_->grippers_[g].palm_link);
     Event e{EventType::kGraspBegin, data_->time};
     e.gripper = g;
     if (object >= 0) {
@@ -422,7 +479,7 @@ void WorldState::Release(int g) {
     e.furniture_link = h.furniture_link;
     events_.push_back(e);
     h = Held{};
-    h.closure_from = h.closure_to = Closure(g, q_);
+    h.closure_from = h.closure_to = Closure(g, q_to_);
     return;
   }
   const int o = h.object;
@@ -450,7 +507,7 @@ void WorldState::Release(int g) {
   e.object = o;
   events_.push_back(e);
   h = Held{};
-  h.closure_from = h.closure_to = Closure(g, q_);
+  h.closure_from = h.closure_to = Closure(g, q_to_);
 }
 
 int WorldState::holder(int i) const {
@@ -474,17 +531,14 @@ void WorldState::Step(double seconds) {
   for (int i = 0; i < steps; ++i) {
     const double s = static_cast<double>(i + 1) / steps;
     if (robot) {
-      // Kinematic robot: where the command says, at the command's velocity.
+      // Kinematic robot: where the command says, the base at the command's velocity (the rest are
+      // mocap bodies); what it holds goes with it.
       ApplyRobot(s);
-      const auto& joints = model_->robot_joints_;
-      for (size_t k = 0; k < joints.size(); ++k) data_->qvel[joints[k].dof] = (joint_to_[k] - joint_from_[k]) / seconds;
       const Eigen::Vector3d from = Planar(X_WB_from_), to = Planar(X_WB_to_);
-      const double dyaw = std::remainder(to.z() - from.z(), 2 * M_PI);
       data_->qvel[model_->base_dof_[0]] = (to.x() - from.x()) / seconds;
       data_->qvel[model_->base_dof_[1]] = (to.y() - from.y()) / seconds;
-      data_->qvel[model_->base_dof_[2]] = dyaw / seconds;
+      data_->qvel[model_->base_dof_[2]] = std::remainder(to.z() - from.z(), 2 * M_PI) / seconds;
       if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.holding(); })) {
-        mj_kinematics(m_, data_);
         PlaceHeld(dt);
         PullFurniture(dt);
       }
@@ -494,14 +548,10 @@ void WorldState::Step(double seconds) {
   }
   if (robot) {  // hold the reached pose until the next target
     X_WB_from_ = X_WB_to_;
-    joint_from_ = joint_to_;
+    q_from_ = q_to_;
     ApplyRobot(1.0);
-    for (const auto& j : model_->robot_joints_) data_->qvel[j.dof] = 0;
     for (int k = 0; k < 3; ++k) data_->qvel[model_->base_dof_[k]] = 0;
-    if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.object >= 0; })) {
-      mj_kinematics(m_, data_);
-      PlaceHeld(0);
-    }
+    if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.object >= 0; })) PlaceHeld(0);
     mj_forward(m_, data_);
   }
   UpdateEvents();
@@ -511,7 +561,7 @@ void WorldState::UpdateEvents() {
   const double t = data_->time;
   // Robot-furniture collisions: edges of the set of touching (robot link, furniture link) pairs.
   std::swap(previous_contacts_, contacts_);
-  RobotFurnitureContacts(contacts_);
+  StaticContacts();
   auto same = [](const RobotContact& a, const RobotContact& b) {
     return a.robot_link == b.robot_link && a.furniture_link == b.furniture_link;
   };
@@ -603,16 +653,37 @@ std::pair<int, int> WorldState::support(int i) const {
 }
 
 void WorldState::RobotFurnitureContacts(std::vector<RobotContact>& out) const {
-  out.clear();
+  out.assign(contacts_.begin(), contacts_.end());
+}
+
+namespace {
+
+void AddContact(std::vector<RobotContact>& out, int robot_link, int furniture_link, double depth) {
+  auto it = std::find_if(out.begin(), out.end(), [&](const RobotContact& r) {
+    return r.robot_link == robot_link && r.furniture_link == furniture_link;
+  });
+  if (it == out.end()) {
+    out.push_back({robot_link, furniture_link, depth});
+  } else {
+    it->depth = std::max(it->depth, depth);
+  }
+}
+
+}  // namespace
+
+void WorldState::StaticContacts() {
+  contacts_.clear();
+  if (!model_->robot()) return;
+  // Against the furniture's moving parts (drawers, doors): MuJoCo's own contacts.
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& con = data_->contact[c];
     const int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
-    int robot_link = model_->body_robot_link_[b1], furniture_link = model_->body_furniture_link_[b2], furniture_body = b2;
-    if (robot_link < 0 || furniture_link < 0) {
-      robot_link = model_->body_robot_link_[b2];
-      furniture_link = model_->body_furniture_link_[b1];
+    int robot_link = model_->geom_robot_link_[con.geom1], furniture_body = b2;
+    if (robot_link < 0) {
+      robot_link = model_->geom_robot_link_[con.geom2];
       furniture_body = b1;
     }
+    const int furniture_link = model_->body_furniture_link_[furniture_body];
     if (robot_link < 0 || furniture_link < 0) continue;
     // A gripper touching the furniture part it holds (the handle and the drawer it is fixed
     // to) is not a collision.
@@ -621,14 +692,26 @@ void WorldState::RobotFurnitureContacts(std::vector<RobotContact>& out) const {
         model_->body_part_[held_[g].furniture_body] == model_->body_part_[furniture_body]) {
       continue;
     }
-    const double depth = -con.dist;
-    auto it = std::find_if(out.begin(), out.end(), [&](const RobotContact& r) {
-      return r.robot_link == robot_link && r.furniture_link == furniture_link;
-    });
-    if (it == out.end()) {
-      out.push_back({robot_link, furniture_link, depth});
-    } else {
-      it->depth = std::max(it->depth, depth);
+    AddContact(contacts_, robot_link, furniture_link, -con.dist);
+  }
+  // Against static furniture, which MuJoCo does not collide with mocap bodies: bounding boxes,
+  // then MuJoCo's own narrow phase for the pairs that overlap.
+  mjContact* buffer = reinterpret_cast<mjContact*>(narrow_.data());
+  for (int rg : model_->robot_geoms_) {
+    Eigen::Vector3d lo, hi;
+    GeomBox(m_, data_, rg, lo, hi);
+    const int robot_link = model_->geom_robot_link_[rg];
+    for (const SimModel::StaticGeom& sg : model_->static_geoms_) {
+      if ((lo.array() > sg.hi.array()).any() || (hi.array() < sg.lo.array()).any()) continue;
+      if (!CanCollide(m_, rg, sg.geom)) continue;
+      int g1 = rg, g2 = sg.geom;
+      if (m_->geom_type[g1] > m_->geom_type[g2]) std::swap(g1, g2);
+      mjfCollision collide = mjCOLLISIONFUNC[m_->geom_type[g1]][m_->geom_type[g2]];
+      if (!collide) continue;
+      const int n = collide(m_, data_, buffer, g1, g2, 0.0);
+      double depth = -INFINITY;
+      for (int k = 0; k < n; ++k) depth = std::max(depth, -buffer[k].dist);
+      if (n > 0 && depth > 0) AddContact(contacts_, robot_link, model_->body_furniture_link_[m_->geom_bodyid[sg.geom]], depth);
     }
   }
 }

@@ -115,6 +115,7 @@ class SimModel {
  private:
   friend class WorldState;
   SimModel() = default;
+  void FindStaticGeoms();
 
   WorldModel world_;
   SimOptions options_;
@@ -122,14 +123,17 @@ class SimModel {
   mjModel_* model_ = nullptr;
   std::string mjcf_;
   std::string furniture_prefix_;
-  struct RobotJoint {
-    int model_joint;
-    int qpos, dof;
-    int gripper;  // the gripper whose DOFs move it, or -1
+  std::vector<int> link_body_, link_mocap_;  // per robot link (the root is not a mocap body: -1)
+  int base_qpos_[3] = {-1, -1, -1}, base_dof_[3] = {-1, -1, -1};  // the root's x, y, yaw joints
+  std::vector<int> dof_gripper_;             // per robot DOF: the gripper it drives, or -1
+  std::vector<int> robot_geoms_;             // MuJoCo geoms of the robot's mocap bodies
+  struct StaticGeom {
+    int geom;
+    Eigen::Vector3d lo, hi;  // world bounding box
   };
-  std::vector<RobotJoint> robot_joints_;
-  int base_qpos_[3] = {-1, -1, -1}, base_dof_[3] = {-1, -1, -1};  // base x, y, yaw joints
+  std::vector<StaticGeom> static_geoms_;  // furniture that never moves (MuJoCo skips it against mocap bodies)
   std::vector<int> body_robot_link_, body_furniture_link_, body_object_;  // per MuJoCo body, -1 if none
+  std::vector<int> geom_robot_link_;  // per MuJoCo geom: the robot link it belongs to (the base body carries several)
   std::vector<int> body_gripper_, body_finger_;  // per MuJoCo body: gripper and finger, -1 if none
   std::vector<int> body_part_;  // per furniture body: the body of the moving part it belongs to, -1 if static
   std::vector<int> object_body_, object_qpos_, object_dof_;
@@ -195,12 +199,13 @@ class WorldState {
   double JointPosition(const std::string& joint) const;
   /// The robot's configuration as simulated (the command, with held grippers stopped at their
   /// object), size robot.num_dofs().
-  std::span<const double> robot_q() const { return q_; }
+  std::span<const double> robot_q() const { return q_to_; }
   /// The robot's base pose as simulated.
   const RigidTransform& X_WB() const { return X_WB_to_; }
 
  private:
   void ApplyRobot(double s);  // robot at fraction s of the way from the last to the target pose
+  void StaticContacts();      // robot against static furniture, into contacts_
   void PlaceHeld(double dt);  // held objects follow their palms (needs current kinematics)
   void PullFurniture(double dt);  // held furniture is pulled towards the palm (needs current kinematics)
   void DetectGrasps(double s);
@@ -212,9 +217,9 @@ class WorldState {
   mjModel_* m_ = nullptr;
   mjData_* data_ = nullptr;
   RigidTransform X_WB_from_ = RigidTransform::Identity(), X_WB_to_ = RigidTransform::Identity();
-  std::vector<double> q_;                     // the applied command (model DOFs)
-  std::vector<double> joint_from_, joint_to_;  // per robot joint: position (mimic applied)
-  std::unique_ptr<kinematics::KinematicsData> fk_;
+  std::vector<double> q_from_, q_to_, q_step_;  // robot DOFs: last tick's, this tick's, this physics step's
+  std::unique_ptr<kinematics::KinematicsData> fk_;  // the robot at this physics step
+  std::vector<unsigned char> narrow_;              // scratch for MuJoCo's narrow phase (mjContact[])
   struct Held {
     int object = -1;
     int furniture_link = -1, furniture_body = -1;  // or a moving part of the furniture

@@ -1,0 +1,182 @@
+// deimos sim: a scripted operator inside the robot in a world, headless; prints what happened.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "cli_common.h"
+#include "deimos/embody/profile.h"
+#include "deimos/embody/script.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/server/session.h"
+
+namespace deimos::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SimArgs {
+  fs::path world, robot, profile, script, mjcf;
+  std::vector<fs::path> package_path;
+  bool json = false;
+  bool locomotion = false;
+  double duration = 0;
+  double rate = 90;
+};
+
+void PrintDiagnostics(const Diagnostics& d) {
+  if (!d.empty()) std::cerr << d.Format();
+}
+
+int Run(const SimArgs& args) {
+  const fs::path data = DataDir();
+  const fs::path world_path = args.world.empty() ? data / "worlds/kitchen/kitchen.json" : args.world;
+  const fs::path robot_path = args.robot.empty() ? data / "robots/pr2/pr2.urdf" : args.robot;
+  const fs::path profile_path = args.profile.empty() ? data / "profiles/pr2.json" : args.profile;
+  Diagnostics diagnostics;
+  auto world = server::LoadWorld(world_path, args.package_path, diagnostics);
+  if (!world.ok()) {
+    PrintDiagnostics(diagnostics);
+    std::cerr << "deimos sim: " << world.error().message << "\n";
+    return 1;
+  }
+  model::UrdfLoadOptions options;
+  options.package_path = args.package_path;
+  auto robot = model::LoadUrdfFile(robot_path, options, diagnostics);
+  if (!robot.ok()) {
+    PrintDiagnostics(diagnostics);
+    std::cerr << "deimos sim: " << robot.error().message << "\n";
+    return 1;
+  }
+  auto profile = embody::LoadProfile(profile_path, **robot);
+  if (!profile.ok()) {
+    std::cerr << "deimos sim: " << profile.error().message << "\n";
+    return 1;
+  }
+  server::SessionOptions session_options;
+  session_options.rate = args.rate;
+  session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
+  auto session = server::Session::Create(*robot, *profile, *world, session_options);
+  if (!session.ok()) {
+    std::cerr << "deimos sim: " << session.error().message << "\n";
+    return 1;
+  }
+  server::Session& s = **session;
+  if (!args.mjcf.empty()) {
+    std::ofstream out(args.mjcf);
+    out << s.sim_model().mjcf();
+    if (!out.flush()) {
+      std::cerr << "deimos sim: cannot write " << args.mjcf << "\n";
+      return 1;
+    }
+  }
+  std::unique_ptr<embody::ScriptedOperator> op;
+  std::string script_name = "-";
+  if (!args.script.empty()) {
+    auto script = embody::LoadScript(args.script, world->X_WB_start, args.rate);
+    if (!script.ok()) {
+      std::cerr << "deimos sim: " << script.error().message << "\n";
+      return 1;
+    }
+    script_name = script->name;
+    op = std::move(script->op);
+  } else {
+    op = std::make_unique<embody::ScriptedOperator>(embody::VirtualPerson{}, args.rate);  // a person standing still
+  }
+  if (args.duration > 0) op->Wait(args.duration);
+  PrintDiagnostics(diagnostics);
+  if (!args.json) {
+    std::cout << "deimos sim: " << (*robot)->name() << " in " << world->name << ", script " << script_name << ", "
+              << args.rate << " Hz\n";
+  }
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::vector<double> tick_ms;
+  char time_text[32];
+  while (!op->done()) {
+    const embody::OperatorInput& input = op->Next();
+    const auto t0 = std::chrono::steady_clock::now();
+    s.Tick(input);
+    tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    for (const auto& e : s.body().events) {
+      std::snprintf(time_text, sizeof time_text, "%9.3f", e.time);
+      if (args.json) {
+        std::cout << s.ToJson(e) << "\n";
+      } else {
+        std::cout << time_text << "  " << s.Describe(e) << "\n";
+      }
+    }
+    for (const auto& e : s.world().events()) {
+      std::snprintf(time_text, sizeof time_text, "%9.3f", e.time);
+      if (args.json) {
+        std::cout << s.ToJson(e) << "\n";
+      } else {
+        std::cout << time_text << "  " << s.Describe(e) << "\n";
+      }
+    }
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  std::vector<double> sorted = tick_ms;
+  std::sort(sorted.begin(), sorted.end());
+  auto percentile = [&](double p) {
+    return sorted.empty() ? 0.0 : sorted[std::min(sorted.size() - 1, static_cast<size_t>(p * sorted.size()))];
+  };
+  Json objects = Json::array();
+  const sim::WorldState& w = s.world();
+  for (int o = 0; o < s.sim_model().num_objects(); ++o) {
+    const RigidTransform X = w.ObjectPose(o);
+    const auto [furniture, on_object] = w.support(o);
+    const std::string on = on_object >= 0 ? world->objects[on_object].name
+                           : furniture >= 0 ? world->furniture->link(furniture).name
+                                            : std::string();
+    const double tilt = std::acos(std::clamp((X.linear() * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
+    objects.push_back({{"name", world->objects[o].name},
+                       {"xyz", {X.translation().x(), X.translation().y(), X.translation().z()}},
+                       {"tilt", tilt},
+                       {"on", on},
+                       {"held_by", w.holder(o) >= 0 ? s.sim_model().gripper(w.holder(o)).name : std::string()}});
+  }
+  if (args.json) {
+    Json summary = {{"summary",
+                     {{"ticks", s.ticks()},
+                      {"simulated_s", w.time()},
+                      {"wall_s", wall},
+                      {"tick_p50_ms", percentile(0.5)},
+                      {"tick_p99_ms", percentile(0.99)},
+                      {"objects", objects}}}};
+    std::cout << summary.dump() << "\n";
+    return 0;
+  }
+  std::printf("done: %.2f s simulated in %.2f s (%d ticks, tick p50 %.3f ms, p99 %.3f ms)\n", w.time(), wall, s.ticks(),
+              percentile(0.5), percentile(0.99));
+  for (const auto& o : objects) {
+    const auto& p = o["xyz"];
+    std::printf("  %-8s at (%.3f, %.3f, %.3f), tilted %.1f deg, %s\n", o["name"].get<std::string>().c_str(), p[0].get<double>(),
+                p[1].get<double>(), p[2].get<double>(), o["tilt"].get<double>() * 180 / M_PI,
+                !o["held_by"].get<std::string>().empty() ? ("held by the " + o["held_by"].get<std::string>() + " gripper").c_str()
+                : !o["on"].get<std::string>().empty()   ? ("on " + o["on"].get<std::string>()).c_str()
+                                                         : "on nothing");
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddSimCommand(CLI::App& app) {
+  auto args = std::make_shared<SimArgs>();
+  CLI::App* cmd = app.add_subcommand("sim", "Run a scripted operator inside the robot in a world, headless, and print the events");
+  cmd->add_option("--world", args->world, "world file (.json, docs/worlds.md) or a furniture URDF (default: the project's kitchen)");
+  cmd->add_option("--robot", args->robot, "robot URDF (default: the project's PR2)");
+  cmd->add_option("--profile", args->profile, "robot profile (default: profiles/pr2.json)");
+  cmd->add_option("--script", args->script, "operator script (docs/scripts.md); without one the person stands still");
+  cmd->add_option("--duration", args->duration, "seconds to run after the script (or alone)");
+  cmd->add_option("--rate", args->rate, "ticks per second (default 90)");
+  cmd->add_option("--package-path", args->package_path, "folders holding ROS packages, for package:// URIs (repeatable)");
+  cmd->add_option("--mjcf", args->mjcf, "also write the generated MuJoCo model (MJCF) to this file");
+  cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
+  cmd->add_flag("--json", args->json, "one JSON object per event, then a summary (fields in docs/cli.md)");
+  cmd->callback([args] { throw ExitCode{Run(*args)}; });
+}
+
+}  // namespace deimos::app
