@@ -51,7 +51,7 @@ int BenchSim(const BenchArgs& args, const fs::path& shared) {
                  "tick times; its grasp closed the fingers through the objects and its collisions were only drawn.\n\n"
               << std::left << std::setw(18) << "scenario" << std::right << std::setw(7) << "ticks" << std::setw(9) << "geoms"
               << std::setw(11) << "world p50" << std::setw(11) << "world p99" << std::setw(11) << "world max"
-              << std::setw(12) << "+mapping p99" << std::setw(8) << "goal" << "   (us)\n";
+              << std::setw(14) << "+mapping p99" << std::setw(8) << "goal" << "   (us)\n";
   }
   int failures = 0;
   for (const Scenario& sc : scenarios) {
@@ -102,7 +102,7 @@ int BenchSim(const BenchArgs& args, const fs::path& shared) {
     } else {
       std::cout << std::left << std::setw(18) << sc.name << std::right << std::fixed << std::setprecision(0) << std::setw(7)
                 << world_us.size() << std::setw(9) << geoms << std::setw(11) << p50 << std::setw(11) << p99 << std::setw(11)
-                << max << std::setw(12) << total_p99 << std::setw(8) << (met ? "met" : "MISSED") << "\n";
+                << max << std::setw(14) << total_p99 << std::setw(8) << (met ? "met" : "MISSED") << "\n";
     }
   }
   return failures ? 1 : 0;

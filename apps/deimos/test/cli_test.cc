@@ -184,3 +184,63 @@ TEST(CliTest, BenchIkPrintsTheDocumentedFields) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string Script(const char* name) {
+  return (deimos::testing::SourceDir() / "worlds/kitchen/scripts" / name).string();
+}
+
+TEST(CliSimTest, AScriptedEpisodePrintsItsEventsAndWhereThingsEnded) {
+  CliRun r = Deimos("sim --script " + Script("cup_to_island.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("deimos sim: pr2 in deimos_kitchen, script cup_to_island, 90 Hz"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("grasp_begin  right gripper, cup"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("support_begin  cup on island"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("cup      at (-1.30"), std::string::npos) << r.out;
+}
+
+TEST(CliSimTest, JsonIsOneObjectPerEventThenASummary) {
+  CliRun r = Deimos("sim --json --script " + Script("open_drawer.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<json> lines;
+  std::istringstream in(r.out);
+  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+  ASSERT_GT(lines.size(), 2u);
+  bool grasped = false;
+  for (size_t i = 0; i + 1 < lines.size(); ++i) {
+    EXPECT_TRUE(lines[i].contains("time") && lines[i].contains("event")) << lines[i];
+    if (lines[i]["event"] == "grasp_begin") {
+      grasped = true;
+      EXPECT_EQ(lines[i]["gripper"], "right");
+      EXPECT_EQ(lines[i]["furniture_link"], "drawer_handle");
+    }
+  }
+  EXPECT_TRUE(grasped);
+  const json& summary = lines.back()["summary"];
+  for (const char* f : {"ticks", "simulated_s", "wall_s", "tick_p50_ms", "tick_p99_ms", "objects"}) EXPECT_TRUE(summary.contains(f)) << f;
+  EXPECT_EQ(summary["objects"].size(), 3u);
+  EXPECT_EQ(summary["objects"][0]["on"], "sink_area");
+}
+
+TEST(CliSimTest, BadInputIsAClearError) {
+  const fs::path dir = deimos::testing::TempDir("cli_sim");
+  std::ofstream(dir / "bad.json") << R"({"steps": [{"do": "walk_to", "xy": [1, 2]}]})";
+  CliRun bad = Deimos("sim --script " + (dir / "bad.json").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find((dir / "bad.json").string() + ": steps[0].yaw: missing"), std::string::npos) << bad.err;
+  CliRun world = Deimos("sim --world " + (dir / "nope.json").string());
+  EXPECT_EQ(world.exit_code, 1);
+  EXPECT_NE(world.err.find("nope.json: cannot read the world file"), std::string::npos) << world.err;
+}
+
+TEST(CliSimTest, BenchSimPrintsTheDocumentedFields) {
+  CliRun r = Deimos("bench sim --json --repeat 1 --shared " + deimos::testing::SharedDir().string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto objects = JsonLines(r.out, {"area", "scenario", "world", "ticks", "geoms", "events", "world_p50_us", "world_p99_us",
+                                         "world_max_us", "session_p50_us", "session_p99_us", "goal_p99_us", "goal_met"});
+  EXPECT_EQ(objects.size(), 6u);
+  for (const json& j : objects) EXPECT_GT(j["world_p50_us"].get<double>(), 0);
+}
+
+}  // namespace
