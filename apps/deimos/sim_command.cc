@@ -137,9 +137,11 @@ int Run(const SimArgs& args) {
                        {"on", on},
                        {"held_by", w.holder(o) >= 0 ? s.sim_model().gripper(w.holder(o)).name : std::string()}});
   }
+  const std::vector<std::string> warnings = w.Warnings();
   if (args.json) {
     Json summary = {{"summary",
                      {{"ticks", s.ticks()},
+                      {"warnings", warnings},
                       {"simulated_s", w.time()},
                       {"wall_s", wall},
                       {"tick_p50_ms", percentile(0.5)},
@@ -150,6 +152,7 @@ int Run(const SimArgs& args) {
   }
   std::printf("done: %.2f s simulated in %.2f s (%d ticks, tick p50 %.3f ms, p99 %.3f ms)\n", w.time(), wall, s.ticks(),
               percentile(0.5), percentile(0.99));
+  for (const std::string& warning : warnings) std::printf("  MuJoCo warned: %s\n", warning.c_str());
   for (const auto& o : objects) {
     const auto& p = o["xyz"];
     std::printf("  %-8s at (%.3f, %.3f, %.3f), tilted %.1f deg, %s\n", o["name"].get<std::string>().c_str(), p[0].get<double>(),

@@ -388,7 +388,9 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
     grip();
   }
 
-  // --- Joints reaching a limit (rising edge). ---------------------------------------------------
+  // --- Joints reaching a limit (rising edge; a joint must leave the limit by kLimitRelease
+  // before it can report it again, so one trembling at its limit reports once). ---------------
+  constexpr double kLimitRelease = 0.02;  // rad or m
   for (int i = 0; i < robot_->num_dofs(); ++i) {
     const model::Dof& d = robot_->dofs()[i];
     if (d.bounded) q[i] = std::clamp(q[i], d.lower, d.upper);
@@ -396,7 +398,8 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
     if (at && !s.at_limit_[i] && !first && !gripper_dof_[i]) {
       out.events.push_back({EventType::kJointAtLimit, in.time, -1, i, q[i] <= d.lower + 1e-9 ? d.lower : d.upper});
     }
-    s.at_limit_[i] = at;
+    const bool near = d.bounded && (q[i] < d.lower + kLimitRelease || q[i] > d.upper - kLimitRelease);
+    s.at_limit_[i] = at || (s.at_limit_[i] && near);
   }
 }
 

@@ -152,7 +152,7 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     << "  <compiler angle=\"radian\" autolimits=\"true\" boundmass=\"" << kMinMass << "\" boundinertia=\"" << kMinInertia
     << "\"/>\n"
     << "  <option timestep=\"" << Num(options.timestep) << "\" gravity=\"0 0 -9.81\" cone=\"elliptic\" impratio=\"10\"/>\n"
-    << "  <size nconmax=\"400\" njmax=\"2000\"/>\n"
+    << "  <size nconmax=\"" << options.max_contacts << "\" njmax=\"" << options.max_constraints << "\"/>\n"
     << "  <default>\n"
     // Collision classes, one bit each: static furniture (1), robot (2), objects (4), moving
     // furniture parts (8). Objects touch everything; the robot touches all but itself; moving

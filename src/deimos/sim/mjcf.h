@@ -11,6 +11,8 @@ namespace deimos::sim {
 
 struct MjcfOptions {
   double timestep = 1.0 / 720;  ///< s: 8 physics steps per 90 Hz tick
+  int max_contacts = 400;       ///< MuJoCo's nconmax (more are dropped, and counted as a warning)
+  int max_constraints = 2000;   ///< MuJoCo's njmax
 };
 
 /// The world's furniture as a static body tree (its joints as MuJoCo joints with their limits,

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -268,6 +269,7 @@ void WorldState::Reset() {
   std::fill(released_height_.begin(), released_height_.end(), kNaN);
   std::fill(on_floor_.begin(), on_floor_.end(), false);
   pulled_ = false;
+  std::fill(std::begin(warning_time_), std::end(warning_time_), -1.0);
   contacts_.clear();
   supports_.clear();
   events_.clear();
@@ -546,6 +548,9 @@ void WorldState::Step(double seconds) {
     mj_step(m_, data_);
     if (robot) DetectGrasps(s);
   }
+  for (int w = 0; w < mjNWARNING && w < 8; ++w) {
+    if (data_->warning[w].number > 0 && warning_time_[w] < 0) warning_time_[w] = data_->time;
+  }
   if (robot) {  // hold the reached pose until the next target
     X_WB_from_ = X_WB_to_;
     q_from_ = q_to_;
@@ -733,6 +738,21 @@ WorldState::Grip WorldState::GripOf(int g) const {
   }
   grip.fingers_touching = __builtin_popcount(touching);
   return grip;
+}
+
+std::vector<std::string> WorldState::Warnings() const {
+  static const char* const kWhat[] = {"(near) singular inertia", "too many contacts (MjcfOptions::max_contacts)",
+                                      "too many constraints (MjcfOptions::max_constraints)", "too many visual geoms",
+                                      "bad number in qpos", "bad number in qvel", "bad number in qacc (the simulation "
+                                      "was reset by MuJoCo)", "bad number in ctrl"};
+  std::vector<std::string> out;
+  for (int w = 0; w < mjNWARNING && w < 8; ++w) {
+    if (data_->warning[w].number <= 0) continue;
+    char time[32];
+    std::snprintf(time, sizeof time, "%.3f", std::max(0.0, warning_time_[w]));
+    out.push_back(std::string(kWhat[w]) + ": " + std::to_string(data_->warning[w].number) + " times since " + time + " s");
+  }
+  return out;
 }
 
 double WorldState::time() const { return data_->time; }

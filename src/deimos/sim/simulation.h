@@ -195,6 +195,10 @@ class WorldState {
   int holder(int i) const;
   /// The surface object `i` rests on: a furniture link (first) or an object (second), -1 if none.
   std::pair<int, int> support(int i) const;
+  /// What MuJoCo warned about since the start (or Reset), one line per kind with its count and
+  /// the first time, e.g. `too many contacts (MjcfOptions::max_contacts): 12 times since 3.2 s`.
+  /// MuJoCo's own printing is switched off; these are the warnings. Allocates.
+  std::vector<std::string> Warnings() const;
   /// Position of a furniture joint (e.g. the drawer), or NaN if there is none of that name.
   double JointPosition(const std::string& joint) const;
   /// The robot's configuration as simulated (the command, with held grippers stopped at their
@@ -249,6 +253,7 @@ class WorldState {
   std::vector<double> released_height_;  // per object: height at release while it is falling, NaN otherwise
   std::vector<bool> on_floor_;
   bool pulled_ = false;  // forces were applied on the last Step
+  double warning_time_[8] = {-1, -1, -1, -1, -1, -1, -1, -1};  // first time of each MuJoCo warning kind
 };
 
 }  // namespace deimos::sim

@@ -8,6 +8,7 @@
 #include "deimos/common/testing.h"
 #include "deimos/common/testing_alloc.h"
 #include "deimos/embody/mapping.h"
+#include "deimos/embody/script.h"
 #include "deimos/embody/scripted_operator.h"
 #include "deimos/model/urdf_loader.h"
 
@@ -188,6 +189,31 @@ TEST_P(EmbodyTest, HeadLooksWhereThePersonLooks) {
   const Eigen::Vector3d to_target = (target - X_WE.translation()).normalized();
   EXPECT_LT(std::acos(std::clamp(X_WE.linear().col(0).dot(to_target), -1.0, 1.0)), 0.12)
       << "the robot's eye looks at what the person looks at";
+}
+
+TEST(EmbodyLimitTest, AJointTremblingAtItsLimitReportsItOnce) {
+  // The kitchen episode in which the right elbow, carrying the spoon, sits at its straight-arm
+  // limit while the hand trembles: once reported on each arrival, it used to report ~40 times.
+  auto m = Mapping(kBodies[0]);
+  const RigidTransform X_WS = MakeTransformRpy(Eigen::Vector3d(0.4, 0, 0), Eigen::Vector3d::Zero());  // kitchen.json's robot_start
+  auto script = LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/spoon_to_island_right.json", X_WS);
+  ASSERT_TRUE(script.ok()) << script.error().message;
+  const auto frames = RunScript(*m, *script->op);
+  const int elbow = *m->robot().FindDof("r_elbow_flex_joint");
+  const model::Dof& d = m->robot().dofs()[elbow];
+  int events = 0, at_limit = 0, touches = 0;
+  bool was_at = false;
+  for (const auto& f : frames) {
+    for (const auto& e : f.events) events += e.type == EventType::kJointAtLimit && e.dof == elbow;
+    const bool at = f.q[elbow] >= d.upper - 1e-9;
+    at_limit += at;
+    touches += at && !was_at;
+    was_at = at;
+  }
+  ASSERT_GT(at_limit, 50) << "the elbow spends a while at its limit in this episode";
+  ASSERT_GT(touches, 10) << "and trembles on and off it";
+  EXPECT_GE(events, 1);
+  EXPECT_LE(events, 3) << "reported again for each of " << touches << " touches";
 }
 
 TEST_P(EmbodyTest, DeterministicAndAllocationFree) {

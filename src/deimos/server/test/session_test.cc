@@ -133,9 +133,11 @@ void ExpectPickAndPlace(const Episode& e, int object, int gripper, const Eigen::
   EXPECT_LT(e.drift_position, 1e-6);
   EXPECT_LT(e.drift_angle, 1e-6);
   // The fingers stopped at the object (the trigger was squeezed fully): both touch it, neither
-  // goes into it.
+  // goes into it more than the soft contact of the first finger pushing it (at most 2.5 mm: the
+  // project PR2's box fingers are fatter than the real ones and meet the cup's faceted ring at an
+  // angle; not stopping gives 10 mm).
   EXPECT_EQ(e.grip.fingers_touching, 2);
-  EXPECT_LT(e.grip_depth, 0.001);
+  EXPECT_LT(e.grip_depth, 0.0025);
   EXPECT_LT(e.grip.closure, max_closure);
   EXPECT_EQ(w.held_object(gripper), -1);
 
@@ -166,6 +168,22 @@ TEST(EpisodeTest, TheThinSpoonFromTheCounterWithTheLeftArm) {
   const Episode e = RunScript("spoon_to_island.json", kLeft);
   // Across its handle, 12 mm wide and 4 mm thick, lying flat on the counter.
   ExpectPickAndPlace(e, 2, kLeft, Eigen::Vector2d(-1.30, -0.53), 0.9);
+}
+
+// Every object with the other arm too.
+TEST(EpisodeTest, CupWithTheLeftArm) {
+  const Episode e = RunScript("cup_to_island_left.json", kLeft);
+  ExpectPickAndPlace(e, 0, kLeft, Eigen::Vector2d(-1.302, 0.0), 0.97);
+}
+
+TEST(EpisodeTest, BowlWithTheRightArm) {
+  const Episode e = RunScript("bowl_to_island_right.json", kRight);
+  ExpectPickAndPlace(e, 1, kRight, Eigen::Vector2d(-1.30, -0.35), 0.96);
+}
+
+TEST(EpisodeTest, SpoonWithTheRightArm) {
+  const Episode e = RunScript("spoon_to_island_right.json", kRight);
+  ExpectPickAndPlace(e, 2, kRight, Eigen::Vector2d(-1.30, -0.53), 0.9);
 }
 
 TEST(EpisodeTest, TheDrawerOpensByItsHandle) {

@@ -106,6 +106,21 @@ TEST(SimulationTest, DeterministicAndResettable) {
   EXPECT_LT((a->ObjectPose(0).translation() - w.objects[0].X_WO_spawn.translation()).norm(), 1e-12);
 }
 
+TEST(SimulationTest, MujocoWarningsAreReportedNotPrinted) {
+  SimOptions options;
+  options.mjcf.max_contacts = 2;  // the objects on the counter need more
+  auto model = SimModel::Create(Kitchen(), nullptr, {}, options);
+  ASSERT_TRUE(model.ok());
+  WorldState s(*model);
+  EXPECT_TRUE(s.Warnings().empty());
+  s.Step(0.1);
+  const auto warnings = s.Warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0].rfind("too many contacts (MjcfOptions::max_contacts): ", 0), 0u) << warnings[0];
+  s.Reset();
+  EXPECT_TRUE(s.Warnings().empty());
+}
+
 TEST(SimulationTest, MjcfKeepsJointsLimitsAndNames) {
   auto mjcf = GenerateMjcf(Kitchen());  // what SimModel::mjcf() holds
   ASSERT_TRUE(mjcf.ok());
