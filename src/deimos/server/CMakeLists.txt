@@ -1,6 +1,10 @@
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+
 deimos_add_library(server
-  SOURCES session.cc
+  SOURCES session.cc protocol.cc http_server.cc
   DEPS deimos::embody deimos::sim deimos::rig
-  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
 
 deimos_add_test(session_test DEPS deimos::server)
+deimos_add_test(server_test DEPS deimos::server Boost::headers Threads::Threads nlohmann_json::nlohmann_json)

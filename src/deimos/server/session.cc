@@ -51,6 +51,7 @@ void Session::Reset() {
   state_ = mapping_->MakeState();
   world_ = std::make_unique<sim::WorldState>(sim_);
   ticks_ = 0;
+  mapped_ = false;
 }
 
 void Session::Tick(const embody::OperatorInput& input) {
@@ -64,6 +65,19 @@ void Session::Tick(const embody::OperatorInput& input) {
   const auto t2 = Clock::now();
   mapping_seconds_ = std::chrono::duration<double>(t1 - t0).count();
   world_seconds_ = std::chrono::duration<double>(t2 - t1).count();
+  mapped_ = true;
+  ++ticks_;
+}
+
+void Session::Hold() {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto q = world_->robot_q();
+  hold_q_.assign(q.begin(), q.end());
+  world_->SetRobotTarget(world_->X_WB(), hold_q_);
+  world_->Step(1.0 / options_.rate);
+  world_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  mapping_seconds_ = 0;
+  mapped_ = false;
   ++ticks_;
 }
 

@@ -39,8 +39,13 @@ class Session {
   /// One tick: maps `input`, moves the robot there and steps the world by 1/rate s.
   /// @throws std::invalid_argument for non-finite input (validate network input first).
   void Tick(const embody::OperatorInput& input);
+  /// One tick without an operator: the robot holds its pose, the world steps on (objects fall
+  /// and settle). The mapping is not run.
+  void Hold();
   /// Back to the start: the world at its spawn state, a fresh mapping state.
   void Reset();
+  /// The mapping's events of the last tick (none after Hold()).
+  const std::vector<embody::Event>& body_events() const { return mapped_ ? state_.last().events : no_events_; }
 
   const embody::BodyMapping& mapping() const { return *mapping_; }
   const embody::MappingState& mapping_state() const { return state_; }
@@ -72,6 +77,9 @@ class Session {
   std::unique_ptr<sim::WorldState> world_;
   int ticks_ = 0;
   double mapping_seconds_ = 0, world_seconds_ = 0;
+  bool mapped_ = false;
+  std::vector<double> hold_q_;
+  std::vector<embody::Event> no_events_;
 };
 
 }  // namespace deimos::server

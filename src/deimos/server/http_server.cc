@@ -1,0 +1,529 @@
+#include "deimos/server/http_server.h"
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "deimos/rig/gltf_export.h"
+#include "deimos/server/protocol.h"
+
+namespace deimos::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+namespace fs = std::filesystem;
+
+bool IsLoopback(const std::string& address) {
+  if (address == "localhost") return true;
+  boost::system::error_code ec;
+  const auto a = net::ip::make_address(address, ec);
+  return !ec && a.is_loopback();
+}
+
+namespace {
+
+std::string_view MimeType(const fs::path& path) {
+  const std::string ext = path.extension().string();
+  if (ext == ".html") return "text/html; charset=utf-8";
+  if (ext == ".js" || ext == ".mjs") return "text/javascript; charset=utf-8";
+  if (ext == ".css") return "text/css; charset=utf-8";
+  if (ext == ".json") return "application/json";
+  if (ext == ".glb") return "model/gltf-binary";
+  if (ext == ".png") return "image/png";
+  if (ext == ".jpg" || ext == ".jpeg") return "image/jpeg";
+  if (ext == ".svg") return "image/svg+xml";
+  if (ext == ".wasm") return "application/wasm";
+  if (ext == ".map") return "application/json";
+  return "application/octet-stream";
+}
+
+// The query parameter `key` of a request target, or "".
+std::string Query(std::string_view target, std::string_view key) {
+  const size_t q = target.find('?');
+  if (q == std::string_view::npos) return {};
+  std::string_view rest = target.substr(q + 1);
+  while (!rest.empty()) {
+    const size_t amp = rest.find('&');
+    const std::string_view item = rest.substr(0, amp);
+    const size_t eq = item.find('=');
+    if (item.substr(0, eq) == key) return std::string(eq == std::string_view::npos ? std::string_view() : item.substr(eq + 1));
+    if (amp == std::string_view::npos) break;
+    rest = rest.substr(amp + 1);
+  }
+  return {};
+}
+
+std::string_view PathOf(std::string_view target) { return target.substr(0, target.find('?')); }
+
+class WsConnection;
+
+}  // namespace
+
+struct Server::Impl {
+  ServerOptions options;
+  std::unique_ptr<Session> session;
+  ServerStats stats;
+  std::map<std::string, std::string> assets;  // path -> glb bytes
+  std::string welcome_operator, welcome_spectator;
+
+  net::io_context ioc{1};
+  tcp::acceptor acceptor{ioc};
+  std::thread io_thread, tick_thread;
+  std::atomic<bool> running{false};
+  std::atomic<bool> stopped{false};
+
+  // Shared between the network thread and the tick thread.
+  std::mutex mu;
+  std::vector<std::weak_ptr<WsConnection>> clients;
+  std::weak_ptr<WsConnection> operator_connection;
+  ClientMessage latest;       // the operator's latest input
+  bool have_input = false;    // since the operator connected
+  bool reset_requested = false;
+
+  void Accept();
+  void TickLoop();
+  void Broadcast(std::shared_ptr<const std::string> message);
+  // HTTP: the response for one request.
+  http::response<http::string_body> Handle(http::request<http::string_body>&& req);
+  bool Authorized(std::string_view target) const {
+    return options.token.empty() || Query(target, "token") == options.token;
+  }
+};
+
+namespace {
+
+// One WebSocket client: an operator or a spectator. Writes are queued; a state waiting to be
+// written is replaced by a newer one, so a slow client gets fewer states, never a growing queue.
+class WsConnection : public std::enable_shared_from_this<WsConnection> {
+ public:
+  WsConnection(tcp::socket&& socket, Server::Impl& server, bool is_operator)
+      : ws_(std::move(socket)), server_(server), operator_(is_operator) {}
+
+  bool is_operator() const { return operator_; }
+
+  void Accept(http::request<http::string_body> req, std::string first_message, bool refuse) {
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    // Up to 1 MB is read and answered with an error (ParseClientMessage refuses more than
+    // kMaxClientMessage); beyond that the connection is closed.
+    ws_.read_message_max(1 << 20);
+    ws_.async_accept(req, [self = shared_from_this(), first = std::move(first_message), refuse](beast::error_code ec) {
+      if (ec) return;
+      self->Queue(std::make_shared<const std::string>(first), false);
+      if (refuse) {
+        self->closing_ = true;  // close after the message
+        return;
+      }
+      self->Read();
+    });
+  }
+
+  // From the network thread only.
+  void Queue(std::shared_ptr<const std::string> message, bool is_state) {
+    if (is_state) {
+      if (writing_) {
+        pending_state_ = std::move(message);
+        return;
+      }
+    }
+    queue_.push_back(std::move(message));
+    if (!writing_) Write();
+  }
+
+  void Close() {
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
+    beast::get_lowest_layer(ws_).socket().close(ec);
+  }
+
+ private:
+  void Write() {
+    if (queue_.empty() && pending_state_) {
+      queue_.push_back(std::move(pending_state_));
+      pending_state_.reset();
+    }
+    if (queue_.empty()) {
+      writing_ = false;
+      if (closing_) {
+        ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, "an operator is already connected"),
+                        [self = shared_from_this()](beast::error_code) {});
+      }
+      return;
+    }
+    writing_ = true;
+    auto message = queue_.front();
+    queue_.pop_front();
+    ws_.text(true);
+    ws_.async_write(net::buffer(*message), [self = shared_from_this(), message](beast::error_code ec, size_t bytes) {
+      if (ec) {
+        self->writing_ = false;
+        return;
+      }
+      self->server_.stats.bytes_sent += bytes;
+      self->Write();
+    });
+  }
+
+  void Read() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, size_t) {
+      if (ec) {
+        self->Gone();
+        return;
+      }
+      const std::string text = beast::buffers_to_string(self->buffer_.data());
+      self->buffer_.consume(self->buffer_.size());
+      self->OnMessage(text);
+      self->Read();
+    });
+  }
+
+  void OnMessage(const std::string& text) {
+    auto message = ParseClientMessage(text);
+    if (!message.ok()) {
+      ++server_.stats.rejected;
+      Queue(std::make_shared<const std::string>(ErrorJson(message.error().message)), false);
+      return;
+    }
+    if (message->type == ClientMessage::Type::kPing) {
+      char pong[96];
+      std::snprintf(pong, sizeof pong, "{\"type\":\"pong\",\"t\":%.6f}", message->client_time);
+      Queue(std::make_shared<const std::string>(pong), false);
+      return;
+    }
+    if (!operator_) {
+      ++server_.stats.rejected;
+      Queue(std::make_shared<const std::string>(ErrorJson("type: a spectator cannot drive the robot")), false);
+      return;
+    }
+    std::lock_guard lock(server_.mu);
+    if (message->type == ClientMessage::Type::kResetWorld) {
+      server_.reset_requested = true;
+      return;
+    }
+    server_.latest = std::move(message).value();
+    server_.have_input = true;
+    ++server_.stats.inputs;
+  }
+
+  void Gone() {
+    std::lock_guard lock(server_.mu);
+    if (operator_) {
+      --server_.stats.operators;
+      server_.have_input = false;  // the robot freezes until an operator sends again
+    } else {
+      --server_.stats.spectators;
+    }
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Server::Impl& server_;
+  bool operator_;
+  beast::flat_buffer buffer_;
+  std::deque<std::shared_ptr<const std::string>> queue_;
+  std::shared_ptr<const std::string> pending_state_;
+  bool writing_ = false;
+  bool closing_ = false;
+};
+
+// One HTTP connection: requests until it upgrades to a WebSocket or closes.
+class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
+ public:
+  HttpConnection(tcp::socket&& socket, Server::Impl& server) : stream_(std::move(socket)), server_(server) {}
+
+  void Read() {
+    parser_.emplace();
+    parser_->body_limit(64 * 1024);
+    stream_.expires_after(std::chrono::seconds(30));
+    http::async_read(stream_, buffer_, *parser_, [self = shared_from_this()](beast::error_code ec, size_t) {
+      if (ec) return;
+      self->OnRequest(self->parser_->release());
+    });
+  }
+
+ private:
+  void OnRequest(http::request<http::string_body> req) {
+    if (websocket::is_upgrade(req) && PathOf(std::string_view(req.target().data(), req.target().size())) == "/ws") {
+      Upgrade(std::move(req));
+      return;
+    }
+    const bool keep = req.keep_alive();
+    auto res = std::make_shared<http::response<http::string_body>>(server_.Handle(std::move(req)));
+    http::async_write(stream_, *res,
+                       [self = shared_from_this(), keep, res](beast::error_code ec, size_t bytes) {
+                         self->server_.stats.bytes_sent += bytes;
+                         if (ec || !keep) {
+                           beast::error_code ignored;
+                           self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+                           return;
+                         }
+                         self->Read();
+                       });
+  }
+
+  void Upgrade(http::request<http::string_body> req) {
+    const std::string target(req.target());
+    stream_.expires_never();
+    const std::string role = Query(target, "role").empty() ? "spectator" : Query(target, "role");
+    if (!server_.Authorized(target) || (role != "operator" && role != "spectator")) {
+      ++server_.stats.rejected;
+      http::response<http::string_body> res{http::status::forbidden, req.version()};
+      res.set(http::field::content_type, "text/plain");
+      res.body() = !server_.Authorized(target) ? "a token is needed: /ws?token=...\n" : "role must be operator or spectator\n";
+      res.prepare_payload();
+      auto message = std::make_shared<http::response<http::string_body>>(std::move(res));
+      http::async_write(stream_, *message, [self = shared_from_this(), message](beast::error_code, size_t) {});
+      return;
+    }
+    std::lock_guard lock(server_.mu);
+    const bool is_operator = role == "operator";
+    bool refuse = false;
+    if (is_operator && !server_.operator_connection.expired()) refuse = true;
+    auto ws = std::make_shared<WsConnection>(stream_.release_socket(), server_, is_operator && !refuse);
+    std::string first;
+    if (refuse) {
+      ++server_.stats.rejected;
+      first = ErrorJson("role: an operator is already connected; join as a spectator (/ws?role=spectator)");
+    } else {
+      first = is_operator ? server_.welcome_operator : server_.welcome_spectator;
+      server_.clients.push_back(ws);
+      if (is_operator) {
+        server_.operator_connection = ws;
+        server_.have_input = false;
+        ++server_.stats.operators;
+      } else {
+        ++server_.stats.spectators;
+      }
+    }
+    ws->Accept(std::move(req), std::move(first), refuse);
+  }
+
+  beast::tcp_stream stream_;
+  Server::Impl& server_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+};
+
+}  // namespace
+
+http::response<http::string_body> Server::Impl::Handle(http::request<http::string_body>&& req) {
+  const std::string target(req.target());
+  const std::string path(PathOf(target));
+  auto respond = [&](http::status status, std::string_view type, std::string body) {
+    http::response<http::string_body> res{status, req.version()};
+    res.set(http::field::server, "deimos");
+    res.set(http::field::content_type, std::string(type));
+    res.set(http::field::cache_control, "no-cache");
+    res.keep_alive(req.keep_alive());
+    res.body() = std::move(body);
+    res.prepare_payload();
+    return res;
+  };
+  if (req.method() != http::verb::get && req.method() != http::verb::head) {
+    return respond(http::status::method_not_allowed, "text/plain", "only GET\n");
+  }
+  if (auto it = assets.find(path); it != assets.end()) return respond(http::status::ok, "model/gltf-binary", it->second);
+  if (path.rfind("/api/", 0) == 0) {
+    if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    if (path == "/api/session") {
+      nlohmann::json j = {{"protocol", kProtocolVersion},
+                          {"rate", session->rate()},
+                          {"ticks", stats.ticks.load()},
+                          {"operator", stats.operators.load() > 0},
+                          {"spectators", stats.spectators.load()},
+                          {"inputs", stats.inputs.load()},
+                          {"rejected", stats.rejected.load()},
+                          {"last_tick_ms", stats.last_tick_ms.load()}};
+      return respond(http::status::ok, "application/json", j.dump());
+    }
+    if (path == "/api/robot" || path == "/api/world" || path == "/api/welcome") {
+      nlohmann::json w = nlohmann::json::parse(welcome_spectator);
+      const std::string body = path == "/api/robot" ? w["robot"].dump() : path == "/api/world" ? w["world"].dump() : w.dump();
+      return respond(http::status::ok, "application/json", body);
+    }
+    return respond(http::status::not_found, "text/plain", "no such API: " + path + "\n");
+  }
+  // Static files of the client, never outside its folder.
+  if (options.web_root.empty()) return respond(http::status::not_found, "text/plain", "no web client was built\n");
+  if (path.find("..") != std::string::npos || path.find('\\') != std::string::npos || path.find('\0') != std::string::npos ||
+      path.empty() || path[0] != '/') {
+    return respond(http::status::bad_request, "text/plain", "bad path\n");
+  }
+  fs::path file = options.web_root / (path == "/" ? std::string("index.html") : path.substr(1));
+  std::error_code ec;
+  const fs::path canonical = fs::weakly_canonical(file, ec);
+  const fs::path root = fs::weakly_canonical(options.web_root, ec);
+  const std::string c = canonical.string(), r = root.string();
+  if (ec || c.compare(0, r.size(), r) != 0 || (c.size() > r.size() && c[r.size()] != '/')) {
+    return respond(http::status::bad_request, "text/plain", "bad path\n");
+  }
+  std::ifstream in(canonical, std::ios::binary);
+  if (!in || fs::is_directory(canonical)) return respond(http::status::not_found, "text/plain", "not found: " + path + "\n");
+  std::ostringstream body;
+  body << in.rdbuf();
+  return respond(http::status::ok, MimeType(canonical), body.str());
+}
+
+void Server::Impl::Accept() {
+  acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
+    if (ec) {
+      if (running) Accept();
+      return;
+    }
+    std::make_shared<HttpConnection>(std::move(socket), *this)->Read();
+    Accept();
+  });
+}
+
+void Server::Impl::Broadcast(std::shared_ptr<const std::string> message) {
+  net::post(ioc, [this, message] {
+    std::lock_guard lock(mu);
+    for (auto it = clients.begin(); it != clients.end();) {
+      if (auto c = it->lock()) {
+        c->Queue(message, true);
+        ++it;
+      } else {
+        it = clients.erase(it);
+      }
+    }
+  });
+}
+
+void Server::Impl::TickLoop() {
+  using Clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / session->rate()));
+  auto next = Clock::now();
+  std::uint64_t tick = 0, input_seq = 0;
+  std::string state;
+  state.reserve(4096);
+  embody::OperatorInput input;
+  while (running) {
+    next += period;
+    std::this_thread::sleep_until(next);
+    if (Clock::now() - next > 10 * period) next = Clock::now();  // fell far behind (debugger, suspend): do not race
+    bool drive = false, reset = false, op = false;
+    {
+      std::lock_guard lock(mu);
+      op = !operator_connection.expired();
+      drive = op && have_input;
+      if (drive) {
+        input = latest.input;
+        input_seq = latest.seq;
+      }
+      reset = reset_requested;
+      reset_requested = false;
+    }
+    const auto t0 = Clock::now();
+    if (reset) session->Reset();
+    // The session's clock, not the client's, times the mapping.
+    input.time = static_cast<double>(tick + 1) / session->rate();
+    if (drive) {
+      session->Tick(input);
+    } else {
+      session->Hold();  // no operator (or none sent yet): the robot stays, the world goes on
+    }
+    ++tick;
+    StateJson(*session, tick, input_seq, op, state);
+    stats.last_tick_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    stats.ticks = tick;
+    Broadcast(std::make_shared<const std::string>(state));
+  }
+}
+
+Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<Session> session, ServerOptions options) {
+  if (!IsLoopback(options.bind)) {
+    return InvalidInput("--bind " + options.bind +
+                        ": serving beyond this machine needs TLS and a token (WebXR needs a secure context except on "
+                        "localhost), and TLS is not built into this version; serve on 127.0.0.1 and reach it from a "
+                        "Quest over USB with `adb reverse tcp:" + std::to_string(options.port) + " tcp:" +
+                        std::to_string(options.port) + "` (see README)");
+  }
+  auto server = std::unique_ptr<Server>(new Server());
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->session = std::move(session);
+  Session& s = *impl->session;
+  // The assets, once.
+  Diagnostics d;
+  auto robot_glb = rig::ExportGlb(s.mapping().robot(), {}, d);
+  if (!robot_glb.ok()) return robot_glb.error();
+  impl->assets["/robot.glb"] = std::move(robot_glb).value();
+  const sim::WorldModel& world = s.sim_model().world();
+  auto world_glb = rig::ExportGlb(*world.furniture, {}, d);
+  if (!world_glb.ok()) return world_glb.error();
+  impl->assets["/world.glb"] = std::move(world_glb).value();
+  for (const sim::WorldObject& o : world.objects) {
+    auto glb = rig::ExportGlb(*o.model, {}, d);
+    if (!glb.ok()) return glb.error();
+    impl->assets["/objects/" + o.name + ".glb"] = std::move(glb).value();
+  }
+  impl->welcome_operator = WelcomeJson(s, "operator");
+  impl->welcome_spectator = WelcomeJson(s, "spectator");
+  // Bind now, so a port in use is an error here.
+  boost::system::error_code ec;
+  const auto address = net::ip::make_address(options.bind == "localhost" ? "127.0.0.1" : options.bind, ec);
+  if (ec) return InvalidInput("--bind " + options.bind + ": not an IP address");
+  const tcp::endpoint endpoint(address, options.port);
+  impl->acceptor.open(endpoint.protocol(), ec);
+  if (!ec) impl->acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) impl->acceptor.bind(endpoint, ec);
+  if (!ec) impl->acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) return Error{ErrorCode::kIo, options.bind + ":" + std::to_string(options.port) + ": " + ec.message()};
+  server->impl_ = std::move(impl);
+  return server;
+}
+
+void Server::Start() {
+  Impl& s = *impl_;
+  s.running = true;
+  s.Accept();
+  s.io_thread = std::thread([&s] { s.ioc.run(); });
+  s.tick_thread = std::thread([&s] { s.TickLoop(); });
+}
+
+void Server::Stop() {
+  if (!impl_ || impl_->stopped.exchange(true)) return;
+  Impl& s = *impl_;
+  s.running = false;
+  if (s.tick_thread.joinable()) s.tick_thread.join();
+  net::post(s.ioc, [&s] {
+    boost::system::error_code ec;
+    s.acceptor.close(ec);
+    std::lock_guard lock(s.mu);
+    for (auto& w : s.clients) {
+      if (auto c = w.lock()) c->Close();
+    }
+  });
+  // Let the closes run, then stop.
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  s.ioc.stop();
+  if (s.io_thread.joinable()) s.io_thread.join();
+}
+
+void Server::Wait() {
+  while (!stop_requested_ && !impl_->stopped) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  Stop();
+}
+
+Server::~Server() { Stop(); }
+
+unsigned short Server::port() const {
+  boost::system::error_code ec;
+  return impl_->acceptor.local_endpoint(ec).port();
+}
+
+const ServerStats& Server::stats() const { return impl_->stats; }
+
+}  // namespace deimos::server

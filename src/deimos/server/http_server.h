@@ -1,0 +1,68 @@
+#pragma once
+/// @file
+/// `deimos serve`: the session served over HTTP and WebSocket (Boost.Beast). One operator
+/// drives the robot, any number of spectators watch; the server runs the fixed-rate loop
+/// (latest operator input -> embody -> sim -> state to every client) on its own thread, the
+/// network on another. Static files come from the built web client, the robot's, world's and
+/// objects' glb from the `rig` module (made once, kept in memory).
+
+#include <atomic>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "deimos/common/result.h"
+#include "deimos/server/session.h"
+
+namespace deimos::server {
+
+struct ServerOptions {
+  std::string bind = "127.0.0.1";
+  unsigned short port = 8080;  ///< 0: any free port (see Server::port())
+  std::filesystem::path web_root;  ///< the built client (index.html, app.js); may be empty
+  std::string token;  ///< when set, /ws and /api need ?token=...
+};
+
+/// Counters of a running server (read from any thread).
+struct ServerStats {
+  std::atomic<std::uint64_t> ticks{0};
+  std::atomic<std::uint64_t> inputs{0};     ///< operator inputs accepted
+  std::atomic<std::uint64_t> rejected{0};   ///< client messages refused (malformed, wrong role, ...)
+  std::atomic<int> operators{0}, spectators{0};
+  std::atomic<std::uint64_t> bytes_sent{0};
+  std::atomic<double> last_tick_ms{0};
+};
+
+class Server {
+ public:
+  /// Makes the assets (glb of robot, furniture and objects) and binds. Errors: a bind address
+  /// beyond loopback without a token and TLS, a port in use, an export that fails.
+  static Result<std::unique_ptr<Server>> Create(std::unique_ptr<Session> session, ServerOptions options);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  /// Starts the network and tick threads; returns at once.
+  void Start();
+  /// Stops both threads and closes every connection. Idempotent.
+  void Stop();
+  /// Blocks until Stop() (from another thread or a signal handler via RequestStop()).
+  void Wait();
+  /// Asks the server to stop (async-signal-safe).
+  void RequestStop() { stop_requested_ = true; }
+
+  unsigned short port() const;
+  const ServerStats& stats() const;
+
+  struct Impl;
+
+ private:
+  Server() = default;
+  std::unique_ptr<Impl> impl_;
+  std::atomic<bool> stop_requested_{false};
+};
+
+/// True for 127.0.0.0/8, ::1 and "localhost".
+bool IsLoopback(const std::string& address);
+
+}  // namespace deimos::server

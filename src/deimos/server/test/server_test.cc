@@ -1,0 +1,298 @@
+// `deimos serve` over a real socket: HTTP, the API, the WebSocket session with an operator and
+// spectators, untrusted input, disconnects. The clients are plain Beast clients.
+#include <gtest/gtest.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "deimos/common/testing.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/server/http_server.h"
+#include "deimos/server/protocol.h"
+
+namespace deimos::server {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::unique_ptr<Session> KitchenSession() {
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
+  EXPECT_TRUE(robot.ok());
+  auto profile = embody::LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **robot);
+  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
+  auto session = Session::Create(*robot, *profile, *world);
+  EXPECT_TRUE(session.ok());
+  return std::move(session).value();
+}
+
+struct Http {
+  int status = 0;
+  std::string body;
+};
+
+Http Get(unsigned short port, const std::string& target) {
+  net::io_context ioc;
+  tcp::resolver resolver(ioc);
+  beast::tcp_stream stream(ioc);
+  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+  http::request<http::empty_body> req{http::verb::get, target, 11};
+  req.set(http::field::host, "localhost");
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  return {static_cast<int>(res.result_int()), res.body()};
+}
+
+// A blocking WebSocket client.
+class Client {
+ public:
+  Client(unsigned short port, const std::string& target) : ws_(ioc_) {
+    tcp::resolver resolver(ioc_);
+    net::connect(beast::get_lowest_layer(ws_), resolver.resolve("127.0.0.1", std::to_string(port)));
+    ws_.handshake("localhost", target);
+  }
+  void Send(const std::string& text) {
+    ws_.text(true);
+    ws_.write(net::buffer(text));
+  }
+  json Read() {
+    beast::flat_buffer buffer;
+    ws_.read(buffer);
+    return json::parse(beast::buffers_to_string(buffer.data()));
+  }
+  // Reads until a message of `type` comes.
+  json ReadType(const std::string& type) {
+    for (int i = 0; i < 10000; ++i) {
+      json j = Read();
+      if (j["type"] == type) return j;
+    }
+    return {};
+  }
+  void Close() { ws_.close(websocket::close_code::normal); }
+
+ private:
+  net::io_context ioc_;
+  websocket::stream<tcp::socket> ws_;
+};
+
+// An operator's input: standing at the stage origin, the right hand at p_S (stage frame, z up).
+std::string Input(std::uint64_t seq, const Eigen::Vector3d& p_S, double trigger = 0) {
+  json hand = {{"p", {p_S.x(), p_S.y(), p_S.z()}}, {"q", {0, 0, 0, 1}}, {"trigger", trigger}};
+  return json{{"type", "input"}, {"seq", seq}, {"t", seq / 90.0},
+              {"head", {{"p", {0, 0, 1.64}}, {"q", {0, 0, 0, 1}}}},
+              {"hands", {nullptr, hand}}}.dump();
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    web_ = deimos::testing::TempDir("web_root");
+    std::ofstream(web_ / "index.html") << "<!doctype html><title>Deimos</title>";
+    std::ofstream(web_.parent_path() / "secret.txt") << "not to be served";
+    ServerOptions options;
+    options.port = 0;
+    options.web_root = web_;
+    auto server = Server::Create(KitchenSession(), options);
+    ASSERT_TRUE(server.ok()) << server.error().message;
+    server_ = std::move(server).value();
+    server_->Start();
+    port_ = server_->port();
+  }
+  void TearDown() override {
+    if (server_) server_->Stop();
+  }
+  fs::path web_;
+  std::unique_ptr<Server> server_;
+  unsigned short port_ = 0;
+};
+
+int Pr2Dofs() {
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  return (*model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d))->num_dofs();
+}
+
+// Reads states until the one that applied input `seq`, then `more`.
+json StateAfter(Client& c, std::uint64_t seq, int more = 5) {
+  json state;
+  for (int i = 0; i < 2000; ++i) {
+    state = c.ReadType("state");
+    if (state["input_seq"] == seq) break;
+  }
+  for (int i = 0; i < more; ++i) state = c.ReadType("state");
+  return state;
+}
+
+TEST_F(ServerTest, ServesTheClientTheAssetsAndTheApi) {
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(Get(port_, "/").body, "<!doctype html><title>Deimos</title>");
+  const Http glb = Get(port_, "/robot.glb");
+  EXPECT_EQ(glb.status, 200);
+  EXPECT_EQ(glb.body.substr(0, 4), "glTF");
+  EXPECT_EQ(Get(port_, "/world.glb").body.substr(0, 4), "glTF");
+  EXPECT_EQ(Get(port_, "/objects/cup.glb").body.substr(0, 4), "glTF");
+  const json session = json::parse(Get(port_, "/api/session").body);
+  EXPECT_EQ(session["protocol"], kProtocolVersion);
+  EXPECT_EQ(session["rate"], 90);
+  EXPECT_GT(session["ticks"].get<int>(), 0) << "the loop runs without anyone connected";
+  const json robot = json::parse(Get(port_, "/api/robot").body);
+  EXPECT_EQ(robot["name"], "pr2");
+  EXPECT_EQ(robot["dofs"].size(), static_cast<size_t>(Pr2Dofs()));
+  // Static files never leave their folder.
+  EXPECT_EQ(Get(port_, "/../secret.txt").status, 400);
+  EXPECT_EQ(Get(port_, "/%2e%2e/secret.txt").status, 404);
+  EXPECT_EQ(Get(port_, "/nothing.js").status, 404);
+}
+
+TEST_F(ServerTest, TheOperatorDrivesTheArmAndASpectatorSeesTheSameState) {
+  Client op(port_, "/ws?role=operator");
+  const json welcome = op.ReadType("welcome");
+  EXPECT_EQ(welcome["protocol"], kProtocolVersion);
+  EXPECT_EQ(welcome["role"], "operator");
+  EXPECT_EQ(welcome["robot"]["arms"][0]["name"], "right");
+  Client spectator(port_, "/ws?role=spectator");
+  EXPECT_EQ(spectator.ReadType("welcome")["role"], "spectator");
+  // The right hand 55 cm ahead, 25 cm to the right, 1 m high: reachable for the PR2.
+  const Eigen::Vector3d hand(0.55, -0.25, 1.0);
+  for (std::uint64_t seq = 1; seq <= 150; ++seq) {
+    op.Send(Input(seq, hand));
+    std::this_thread::sleep_for(std::chrono::milliseconds(11));
+  }
+  const json state = StateAfter(op, 150);
+  EXPECT_EQ(state["operator"], true);
+  EXPECT_EQ(state["input_seq"], 150);
+  const json& right = state["arms"][0];
+  EXPECT_EQ(right["attached"], true);
+  EXPECT_LT(right["error"].get<double>(), 0.01) << "the palm within 1 cm of the hand's target";
+  // The target is the hand in the world: the stage starts at the robot's start (0.4, 0, 0).
+  EXPECT_NEAR(right["target"][0].get<double>(), 0.95, 1e-3);
+  EXPECT_NEAR(right["target"][1].get<double>(), -0.25, 1e-3);
+  // The spectator gets the same states.
+  const json seen = spectator.ReadType("state");
+  EXPECT_EQ(seen["q"].size(), static_cast<size_t>(Pr2Dofs()));
+  EXPECT_EQ(seen["objects"].size(), 3u);
+  EXPECT_EQ(json::parse(Get(port_, "/api/session").body)["spectators"], 1);
+  // A spectator cannot drive.
+  spectator.Send(Input(1, hand));
+  EXPECT_EQ(spectator.ReadType("error")["message"], "type: a spectator cannot drive the robot");
+}
+
+TEST_F(ServerTest, ASecondOperatorIsToldSo) {
+  Client op(port_, "/ws?role=operator");
+  op.ReadType("welcome");
+  Client second(port_, "/ws?role=operator");
+  const json answer = second.Read();
+  EXPECT_EQ(answer["type"], "error");
+  EXPECT_NE(answer["message"].get<std::string>().find("an operator is already connected"), std::string::npos);
+}
+
+TEST_F(ServerTest, AFloodOfMalformedMessagesLeavesTheSessionRunningAndTheRobotWhereItWas) {
+  Client op(port_, "/ws?role=operator");
+  op.ReadType("welcome");
+  for (std::uint64_t seq = 1; seq <= 60; ++seq) {
+    op.Send(Input(seq, Eigen::Vector3d(0.55, -0.25, 1.0)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(11));
+  }
+  const json before = StateAfter(op, 60, 20);
+  const std::vector<std::string> bad = {
+      "not json", "[]", "{}", R"({"type": "fly"})", R"({"type": "input", "hands": [null]})",
+      R"({"type": "input", "head": {"p": [0, 0, 1e400], "q": [0, 0, 0, 1]}})",
+      R"({"type": "input", "head": {"p": [0, 0, "x"], "q": [0, 0, 0, 1]}})",
+      R"({"type": "input", "head": {"p": [0, 0, 1], "q": [0, 0, 0, 0]}})",
+      R"({"type": "input", "hands": [null, {"p": [0, 0, 1], "q": [0, 0, 0, 1], "trigger": 7}]})",
+      std::string(20000, '{')};
+  int sent = 0;
+  for (int round = 0; round < 50; ++round) {
+    for (const std::string& b : bad) {
+      op.Send(b);
+      ++sent;
+    }
+  }
+  int errors = 0;
+  std::string last;
+  json after;
+  while (errors < sent - 50) {  // the 20 kB ones close nothing; every one gets an answer
+    json j = op.Read();
+    if (j["type"] == "error") {
+      ++errors;
+      last = j["message"];
+    }
+    if (j["type"] == "state") after = j;
+  }
+  after = op.ReadType("state");
+  EXPECT_GE(server_->stats().rejected.load(), 450u);
+  // The robot stayed: the last good input still drives it, nothing else did.
+  for (size_t i = 0; i < before["q"].size(); ++i) EXPECT_NEAR(after["q"][i].get<double>(), before["q"][i].get<double>(), 0.01) << i;
+  EXPECT_GT(after["tick"].get<int>(), before["tick"].get<int>());
+  // The errors name what is wrong.
+  EXPECT_EQ(ParseClientMessage(R"({"type": "input", "hands": [null, {"p": [0, 0, 1], "q": [0, 0, 0, 1], "trigger": 7}]})")
+                .error()
+                .message,
+            "hands[1].trigger: expected a number in 0 .. 1");
+  EXPECT_EQ(ParseClientMessage("not json").error().message, "message: not valid JSON");
+  EXPECT_EQ(ParseClientMessage(R"({"type": "input", "head": {"p": [0, 0, 1], "q": [0, 0, 0, 0]}})").error().message,
+            "head.q: expected a unit quaternion");
+}
+
+TEST_F(ServerTest, TheOperatorLeavingFreezesTheRobotAndComingBackResumes) {
+  auto op = std::make_unique<Client>(port_, "/ws?role=operator");
+  op->ReadType("welcome");
+  for (std::uint64_t seq = 1; seq <= 90; ++seq) {
+    op->Send(Input(seq, Eigen::Vector3d(0.55, -0.25, 1.0)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(11));
+  }
+  op->Close();
+  op.reset();
+  Client spectator(port_, "/ws?role=spectator");
+  spectator.ReadType("welcome");
+  json a = spectator.ReadType("state");
+  for (int i = 0; i < 30; ++i) spectator.ReadType("state");
+  json b = spectator.ReadType("state");
+  EXPECT_EQ(b["operator"], false);
+  for (size_t i = 0; i < a["q"].size(); ++i) EXPECT_EQ(a["q"][i], b["q"][i]) << "frozen, DOF " << i;
+  // Back: the operator's new hand position moves the arm again.
+  Client again(port_, "/ws?role=operator");
+  EXPECT_EQ(again.ReadType("welcome")["role"], "operator");
+  for (std::uint64_t seq = 1; seq <= 120; ++seq) {
+    again.Send(Input(seq, Eigen::Vector3d(0.6, -0.1, 1.1)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(11));
+  }
+  const json c = StateAfter(again, 120);
+  EXPECT_EQ(c["operator"], true);
+  EXPECT_NEAR(c["arms"][0]["target"][0].get<double>(), 1.0, 1e-3);
+  EXPECT_LT(c["arms"][0]["error"].get<double>(), 0.01);
+}
+
+TEST(ServerOptionsTest, BindingBeyondLoopbackIsRefusedWithTheWayToAQuest) {
+  ServerOptions options;
+  options.bind = "0.0.0.0";
+  options.port = 0;
+  auto server = Server::Create(KitchenSession(), options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_NE(server.error().message.find("adb reverse"), std::string::npos) << server.error().message;
+  EXPECT_TRUE(IsLoopback("127.0.0.1"));
+  EXPECT_TRUE(IsLoopback("::1"));
+  EXPECT_TRUE(IsLoopback("localhost"));
+  EXPECT_FALSE(IsLoopback("192.168.1.5"));
+}
+
+}  // namespace
+}  // namespace deimos::server
