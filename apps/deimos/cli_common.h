@@ -57,5 +57,6 @@ void AddSimplifyCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
 void AddSimCommand(CLI::App& app);
+void AddServeCommand(CLI::App& app);
 
 }  // namespace deimos::app

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   deimos::app::AddInspectCommand(app);
   deimos::app::AddSimplifyCommand(app);
   deimos::app::AddExportCommand(app);
+  deimos::app::AddServeCommand(app);
   deimos::app::AddSimCommand(app);
   deimos::app::AddBenchCommand(app);
   try {

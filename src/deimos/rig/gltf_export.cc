@@ -134,7 +134,9 @@ Result<std::string> ExportGlb(const model::RobotModel& model, const GltfExportOp
     for (int j : link.child_joints) node.children.push_back(model.joint(j).child_link);
     if (li == 0) {
       SetTransform(node, Eigen::Vector3d::Zero(), kZupToYup);
-      node.extras = Value(Value::Object{{"robot", Value(model.name())}, {"up_axis_conversion", Value("ros_z_up_to_gltf_y_up")}});
+      node.extras = Value(Value::Object{{"robot", Value(model.name())},
+                                        {"link", Value(link.name)},
+                                        {"up_axis_conversion", Value("ros_z_up_to_gltf_y_up")}});
     } else {
       const model::Joint& j = model.joint(link.parent_joint);
       const RigidTransform X_PC = fk.X_WL(link.parent_link).inverse() * fk.X_WL(li);
@@ -156,7 +158,7 @@ Result<std::string> ExportGlb(const model::RobotModel& model, const GltfExportOp
                                              {"multiplier", Value(j.mimic->multiplier)},
                                              {"offset", Value(j.mimic->offset)}});
       }
-      node.extras = Value(Value::Object{{"joint", Value(joint)}});
+      node.extras = Value(Value::Object{{"joint", Value(joint)}, {"link", Value(link.name)}});
     }
     b.gltf.nodes.push_back(node);
   }

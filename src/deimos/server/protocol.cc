@@ -171,6 +171,8 @@ std::string WelcomeJson(const Session& session, std::string_view role) {
   }
   json objects = json::array();
   for (const sim::WorldObject& o : world.objects) objects.push_back({{"name", o.name}, {"glb", "/objects/" + o.name + ".glb"}});
+  json furniture_dofs = json::array();
+  for (const model::Dof& d : world.furniture->dofs()) furniture_dofs.push_back(d.name);
   const RigidTransform X_WS = world.X_WB_start;
   json j = {{"type", "welcome"},
             {"protocol", kProtocolVersion},
@@ -178,7 +180,7 @@ std::string WelcomeJson(const Session& session, std::string_view role) {
             {"rate", session.rate()},
             {"robot", {{"name", robot.name()}, {"glb", "/robot.glb"}, {"dofs", dofs}, {"arms", arms},
                        {"eye_link", robot.link(session.mapping().profile().eye_link).name}}},
-            {"world", {{"name", world.name}, {"glb", "/world.glb"}, {"objects", objects}}},
+            {"world", {{"name", world.name}, {"glb", "/world.glb"}, {"objects", objects}, {"dofs", furniture_dofs}}},
             {"stage", {{"p", {X_WS.translation().x(), X_WS.translation().y(), X_WS.translation().z()}},
                        {"yaw", std::atan2(X_WS.linear()(1, 0), X_WS.linear()(0, 0))}}}};
   return j.dump();
@@ -203,6 +205,13 @@ void StateJson(const Session& session, std::uint64_t tick, std::uint64_t input_s
   for (size_t i = 0; i < q.size(); ++i) {
     if (i) out += ',';
     Append(out, "%.5f", q[i]);
+  }
+  out += "],\"furniture_q\":[";
+  thread_local std::vector<double> furniture_q;
+  w.FurnitureConfiguration(furniture_q);
+  for (size_t i = 0; i < furniture_q.size(); ++i) {
+    if (i) out += ',';
+    Append(out, "%.5f", furniture_q[i]);
   }
   out += "],\"objects\":[";
   for (int o = 0; o < session.sim_model().num_objects(); ++o) {

@@ -103,6 +103,10 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
   sim->body_finger_.assign(m->nbody, -1);
   sim->body_part_.assign(m->nbody, -1);
   if (world.floor) sim->body_furniture_link_[0] = world.furniture->root_link();  // the ground plane
+  for (const model::Dof& dof : world.furniture->dofs()) {
+    const int j = mj_name2id(m, mjOBJ_JOINT, (sim->furniture_prefix_ + world.furniture->joint(dof.joint).name).c_str());
+    sim->furniture_dof_qpos_.push_back(j >= 0 ? m->jnt_qposadr[j] : -1);
+  }
   for (int l = 0; l < world.furniture->num_links(); ++l) {
     const int b = mj_name2id(m, mjOBJ_BODY, (sim->furniture_prefix_ + world.furniture->link(l).name).c_str());
     if (b < 0) continue;
@@ -764,6 +768,14 @@ double WorldState::ObjectSpeed(int i) const {
   // cvel: (angular; linear) at the subtree centre of mass, in world orientation.
   const mjtNum* v = data_->cvel + 6 * b;
   return std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]);
+}
+
+void WorldState::FurnitureConfiguration(std::vector<double>& q) const {
+  q.resize(model_->furniture_dof_qpos_.size());
+  for (size_t i = 0; i < q.size(); ++i) {
+    const int a = model_->furniture_dof_qpos_[i];
+    q[i] = a >= 0 ? data_->qpos[a] : 0.0;
+  }
 }
 
 double WorldState::JointPosition(const std::string& joint) const {

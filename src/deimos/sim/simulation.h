@@ -137,6 +137,7 @@ class SimModel {
   std::vector<int> body_gripper_, body_finger_;  // per MuJoCo body: gripper and finger, -1 if none
   std::vector<int> body_part_;  // per furniture body: the body of the moving part it belongs to, -1 if static
   std::vector<int> object_body_, object_qpos_, object_dof_;
+  std::vector<int> furniture_dof_qpos_;  // per furniture DOF: its MuJoCo qpos address, -1 if absent
   struct Gripper {
     GripperSpec spec;
     int palm_link = -1, palm_body = -1;
@@ -199,6 +200,9 @@ class WorldState {
   /// the first time, e.g. `too many contacts (MjcfOptions::max_contacts): 12 times since 3.2 s`.
   /// MuJoCo's own printing is switched off; these are the warnings. Allocates.
   std::vector<std::string> Warnings() const;
+  /// The furniture's configuration (its model's DOF order: the drawer, doors). Does not
+  /// allocate once `q` has grown.
+  void FurnitureConfiguration(std::vector<double>& q) const;
   /// Position of a furniture joint (e.g. the drawer), or NaN if there is none of that name.
   double JointPosition(const std::string& joint) const;
   /// The robot's configuration as simulated (the command, with held grippers stopped at their

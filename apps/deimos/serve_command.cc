@@ -1,0 +1,117 @@
+// deimos serve: the person steps inside the robot (the server of issue 7).
+#include <csignal>
+#include <iostream>
+
+#include "cli_common.h"
+#include "deimos/embody/profile.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/server/http_server.h"
+
+namespace deimos::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ServeArgs {
+  fs::path world, robot, profile, web;
+  std::vector<fs::path> package_path;
+  std::string bind = "127.0.0.1";
+  int port = 8080;
+  std::string token;
+  bool locomotion = false;
+};
+
+server::Server* g_server = nullptr;
+
+void OnSignal(int) {
+  if (g_server) g_server->RequestStop();
+}
+
+int Run(const ServeArgs& args) {
+  const fs::path data = DataDir();
+  const fs::path world_path = args.world.empty() ? data / "worlds/kitchen/kitchen.json" : args.world;
+  const fs::path robot_path = args.robot.empty() ? data / "robots/pr2/pr2.urdf" : args.robot;
+  const fs::path profile_path = args.profile.empty() ? data / "profiles/pr2.json" : args.profile;
+  const fs::path web = args.web.empty() ? data / "web/dist" : args.web;
+  if (args.port < 0 || args.port > 65535) {
+    std::cerr << "deimos serve: --port " << args.port << ": expected 0 .. 65535\n";
+    return 2;
+  }
+  Diagnostics diagnostics;
+  auto world = server::LoadWorld(world_path, args.package_path, diagnostics);
+  if (!world.ok()) {
+    std::cerr << diagnostics.Format() << "deimos serve: " << world.error().message << "\n";
+    return 1;
+  }
+  model::UrdfLoadOptions options;
+  options.package_path = args.package_path;
+  auto robot = model::LoadUrdfFile(robot_path, options, diagnostics);
+  if (!robot.ok()) {
+    std::cerr << diagnostics.Format() << "deimos serve: " << robot.error().message << "\n";
+    return 1;
+  }
+  auto profile = embody::LoadProfile(profile_path, **robot);
+  if (!profile.ok()) {
+    std::cerr << "deimos serve: " << profile.error().message << "\n";
+    return 1;
+  }
+  server::SessionOptions session_options;
+  session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
+  auto session = server::Session::Create(*robot, *profile, *world, session_options);
+  if (!session.ok()) {
+    std::cerr << "deimos serve: " << session.error().message << "\n";
+    return 1;
+  }
+  if (!fs::is_regular_file(web / "index.html")) {
+    std::cerr << "deimos serve: warning: no web client in " << web << " (scripts/setup builds it); serving the API and "
+              << "the WebSocket only\n";
+  }
+  server::ServerOptions server_options;
+  server_options.bind = args.bind;
+  server_options.port = static_cast<unsigned short>(args.port);
+  server_options.web_root = fs::is_regular_file(web / "index.html") ? web : fs::path();
+  server_options.token = args.token;
+  auto server = server::Server::Create(std::move(session).value(), server_options);
+  if (!server.ok()) {
+    std::cerr << "deimos serve: " << server.error().message << "\n";
+    return 1;
+  }
+  g_server = server->get();
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  (*server)->Start();
+  const std::string host = args.bind == "127.0.0.1" || args.bind == "::1" ? "localhost" : args.bind;
+  const std::string token = args.token.empty() ? "" : "?token=" + args.token;
+  std::cout << "deimos serve: " << (*robot)->name() << " in " << world->name << ", " << session_options.rate << " Hz\n"
+            << "  open http://" << host << ":" << (*server)->port() << "/" << token
+            << "  (a headset browser: Enter VR; a desktop browser: keyboard and mouse)\n"
+            << "  spectators: http://" << host << ":" << (*server)->port() << "/" << (token.empty() ? "?" : token + "&")
+            << "role=spectator\n"
+            << "  Ctrl+C stops\n"
+            << std::flush;
+  for (const auto& d : diagnostics.entries()) std::cerr << "warning: " << d.message << "\n";
+  (*server)->Wait();
+  g_server = nullptr;
+  std::cout << "deimos serve: stopped after " << (*server)->stats().ticks.load() << " ticks\n";
+  return 0;
+}
+
+}  // namespace
+
+void AddServeCommand(CLI::App& app) {
+  auto args = std::make_shared<ServeArgs>();
+  CLI::App* cmd = app.add_subcommand("serve", "Serve the robot in its world to WebXR and desktop browsers (docs/protocol.md)");
+  cmd->add_option("--world", args->world, "world file or furniture URDF (default: the project's kitchen)");
+  cmd->add_option("--robot", args->robot, "robot URDF (default: the project's PR2)");
+  cmd->add_option("--profile", args->profile, "robot profile (default: profiles/pr2.json)");
+  cmd->add_option("--package-path", args->package_path, "folders holding ROS packages, for package:// URIs (repeatable)");
+  cmd->add_option("--bind", args->bind, "address to listen on (default 127.0.0.1; others need TLS, see README)");
+  cmd->add_option("--port", args->port, "port (default 8080; 0: any free one)");
+  cmd->add_option("--token", args->token, "a token clients must give (?token=...) to connect");
+  cmd->add_option("--web", args->web, "the built web client (default: web/dist beside the binary's repository)");
+  cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
+  cmd->callback([args] { throw ExitCode{Run(*args)}; });
+}
+
+}  // namespace deimos::app

@@ -1,0 +1,24 @@
+// Builds the client into dist/: app.js (with the emulation chunk split off), sender.worker.js,
+// index.html. `node build.mjs` (scripts/setup runs it); `--check` also type-checks with tsc.
+import { build } from 'esbuild';
+import { copyFileSync, mkdirSync } from 'node:fs';
+import { execFileSync } from 'node:child_process';
+
+const here = new URL('.', import.meta.url).pathname;
+mkdirSync(here + 'dist', { recursive: true });
+if (process.argv.includes('--check')) {
+  execFileSync(process.execPath, [here + 'node_modules/typescript/bin/tsc', '-p', here + 'tsconfig.json'], { stdio: 'inherit' });
+}
+await build({
+  entryPoints: { app: here + 'src/main.ts', 'sender.worker': here + 'src/sender.worker.ts' },
+  outdir: here + 'dist',
+  bundle: true,
+  splitting: true,
+  format: 'esm',
+  target: 'es2022',
+  sourcemap: true,
+  minify: true,
+  logLevel: 'warning',
+});
+copyFileSync(here + 'index.html', here + 'dist/index.html');
+console.log('web client built in ' + here + 'dist');

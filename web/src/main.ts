@@ -1,0 +1,333 @@
+// The Deimos web client: renders what the server says (robot, world, objects) and sends what the
+// person does — from a WebXR headset and its controllers, or from keyboard and mouse.
+// The server is the authority; nothing here decides the robot's state.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
+import { rosPoseToThree, rosToThree, stagePose, xrToStage, type PoseArray } from './frames';
+import { Rig } from './robot_rig';
+
+const params = new URLSearchParams(location.search);
+const role = params.get('role') === 'spectator' ? 'spectator' : 'operator';
+const token = params.get('token');
+if (params.has('emulate')) await import('./emulate');
+
+// --- What the server said. -------------------------------------------------------------------
+interface Welcome {
+  protocol: number;
+  role: string;
+  rate: number;
+  robot: { name: string; glb: string; dofs: { name: string; lower?: number; upper?: number }[]; arms: { name: string; hand: string; tip: string }[]; eye_link: string };
+  world: { name: string; glb: string; objects: { name: string; glb: string }[]; dofs: string[] };
+  stage: { p: number[]; yaw: number };
+}
+interface ArmState { attached: boolean; error: number; target: PoseArray; gripper: number; holding: string | null }
+interface State {
+  tick: number; t: number; input_seq: number; operator: boolean; base: PoseArray; q: number[];
+  furniture_q: number[]; objects: PoseArray[]; arms: ArmState[]; events: Record<string, unknown>[];
+}
+
+const status = {
+  connected: false,
+  welcome: null as Welcome | null,
+  state: null as State | null,
+  states: 0,
+  errors: [] as string[],
+  latencyMs: NaN,
+  fps: 0,
+  ready: false,  // every model loaded
+  collisions: new Set<string>(),
+  inXR: false,
+  view: 'first' as 'first' | 'third',
+};
+(window as unknown as { deimos: typeof status }).deimos = status;  // for tests and the console
+
+// --- Rendering. -------------------------------------------------------------------------------
+const canvas = document.getElementById('view') as HTMLCanvasElement;
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+renderer.setSize(window.innerWidth, window.innerHeight);
+renderer.xr.enabled = true;
+renderer.xr.setReferenceSpaceType('local-floor');
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(0xdfe6ee);
+scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8070, 2.2));
+const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+sun.position.set(2, 6, 3);
+scene.add(sun);
+const camera = new THREE.PerspectiveCamera(75, window.innerWidth / window.innerHeight, 0.03, 60);
+// The XR rig: local-floor (y up, -z forward) placed at the person's stage in the world.
+const xrRig = new THREE.Group();
+xrRig.matrixAutoUpdate = false;
+xrRig.add(camera);
+scene.add(xrRig);
+const orbit = new OrbitControls(camera, canvas);
+orbit.enabled = role === 'spectator';
+window.addEventListener('resize', () => {
+  camera.aspect = window.innerWidth / window.innerHeight;
+  camera.updateProjectionMatrix();
+  renderer.setSize(window.innerWidth, window.innerHeight);
+});
+
+let robot: Rig | null = null;
+let world: Rig | null = null;
+const objects: Rig[] = [];
+// A detached gripper is drawn at the hand's target, apart from the wrist.
+const ghosts: THREE.Mesh[] = [];
+const ghostMaterial = new THREE.MeshStandardMaterial({ color: 0xff5533, transparent: true, opacity: 0.55 });
+
+async function load(welcome: Welcome) {
+  const url = (path: string) => path + (token ? `?token=${encodeURIComponent(token)}` : '');
+  robot = await Rig.load(url(welcome.robot.glb));
+  robot.bind(welcome.robot.dofs.map((d) => d.name));
+  scene.add(robot.root);
+  world = await Rig.load(url(welcome.world.glb));
+  world.bind(welcome.world.dofs);
+  scene.add(world.root);
+  for (const o of welcome.world.objects) {
+    const rig = await Rig.load(url(o.glb));
+    rig.bind([]);
+    scene.add(rig.root);
+    objects.push(rig);
+  }
+  for (let a = 0; a < welcome.robot.arms.length; ++a) {
+    const ghost = new THREE.Mesh(new THREE.BoxGeometry(0.16, 0.03, 0.08), ghostMaterial);
+    ghost.matrixAutoUpdate = false;
+    ghost.visible = false;
+    scene.add(ghost);
+    ghosts.push(ghost);
+  }
+  // A mirror, so the person can see their robot body.
+  const mirror = new Reflector(new THREE.PlaneGeometry(1.0, 2.0), {
+    textureWidth: 512, textureHeight: 1024, color: 0xb8bcc0,
+  });
+  mirror.position.copy(rosToThree(1.0, 1.6, 1.05));
+  mirror.rotation.y = Math.PI;  // facing -y in ROS (towards the robot's start)
+  scene.add(mirror);
+  // The stage in the world; local-floor's -z (forward) along the stage's x.
+  const s = welcome.stage;
+  const X_WS = rosPoseToThree([s.p[0], s.p[1], s.p[2], 0, 0, Math.sin(s.yaw / 2), Math.cos(s.yaw / 2)]);
+  xrRig.matrix.copy(X_WS).multiply(new THREE.Matrix4().makeRotationY(-Math.PI / 2));
+  xrRig.matrixWorldNeedsUpdate = true;
+  status.ready = true;
+}
+
+function applyState(st: State) {
+  if (!robot || !world) return;
+  robot.setBase(st.base);
+  robot.setConfiguration(st.q);
+  world.setConfiguration(st.furniture_q);
+  st.objects.forEach((p, i) => objects[i]?.setBase(p));
+  st.arms.forEach((arm, i) => {
+    const g = ghosts[i];
+    if (!g) return;
+    g.visible = !arm.attached;
+    if (g.visible) rosPoseToThree(arm.target, g.matrix);
+    g.matrixWorldNeedsUpdate = true;
+  });
+}
+
+// --- The connection (in a worker). ----------------------------------------------------------------
+const worker = new Worker(new URL('./sender.worker.js', import.meta.url), { type: 'module' });
+const wsUrl = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws?role=${role}` +
+  (token ? `&token=${encodeURIComponent(token)}` : '');
+worker.postMessage({ kind: 'connect', url: wsUrl, rate: 90 });
+worker.onmessage = (e: MessageEvent) => {
+  const m = e.data;
+  if (m.kind === 'open') status.connected = true;
+  if (m.kind === 'closed') status.connected = false;
+  if (m.kind !== 'message') return;
+  const msg = JSON.parse(m.text);
+  if (msg.type === 'welcome') {
+    status.welcome = msg;
+    if (!status.ready) void load(msg);
+  } else if (msg.type === 'state') {
+    status.state = msg;
+    status.states += 1;
+    for (const ev of msg.events as Record<string, unknown>[]) onEvent(ev);
+  } else if (msg.type === 'pong') {
+    status.latencyMs = performance.now() - (msg.t as number);
+  } else if (msg.type === 'error') {
+    status.errors.push(msg.message);
+    if (status.errors.length > 20) status.errors.shift();
+  }
+};
+setInterval(() => worker.postMessage({ kind: 'send', message: { type: 'ping', t: performance.now() } }), 1000);
+
+function onEvent(ev: Record<string, unknown>) {
+  const hand = (arm: string) => status.welcome?.robot.arms.find((a) => a.name === arm)?.hand;
+  if (ev.event === 'collision_begin') status.collisions.add(`${ev.robot_link}/${ev.furniture_link}`);
+  if (ev.event === 'collision_end') status.collisions.delete(`${ev.robot_link}/${ev.furniture_link}`);
+  if (ev.event === 'detached' && typeof ev.arm === 'string') vibrate(hand(ev.arm), 0.8, 120);
+  if (ev.event === 'collision_begin') vibrate('left', 0.4, 60), vibrate('right', 0.4, 60);
+}
+
+function vibrate(hand: string | undefined, intensity: number, ms: number) {
+  const session = renderer.xr.getSession();
+  if (!session || !hand) return;
+  for (const source of session.inputSources) {
+    if (source.handedness !== hand) continue;
+    const actuator = (source.gamepad as unknown as { hapticActuators?: { pulse(v: number, d: number): void }[] })?.hapticActuators?.[0];
+    actuator?.pulse(intensity, ms);
+  }
+}
+
+// --- The person at a desk: keyboard and mouse. ------------------------------------------------------
+// The person's feet, heading and eyes in the stage (ROS frame, relative to where the robot starts).
+const desk = {
+  x: 0, y: 0, yaw: 0, pitch: 0.35, eye: 1.64,
+  hands: [{ x: 0.6, y: 0.25, z: 1.0, trigger: 0 }, { x: 0.6, y: -0.25, z: 1.0, trigger: 0 }],  // within the PR2's reach
+  selected: 1,  // 0 left, 1 right
+  reset: false, calibrate: false,
+};
+const keys = new Set<string>();
+window.addEventListener('keydown', (e) => {
+  keys.add(e.code);
+  if (e.code === 'Digit1') desk.selected = 0;
+  if (e.code === 'Digit2') desk.selected = 1;
+  if (e.code === 'KeyR') desk.reset = true;
+  if (e.code === 'KeyC') desk.calibrate = true;
+  if (e.code === 'KeyT') status.view = status.view === 'first' ? 'third' : 'first';
+});
+window.addEventListener('keyup', (e) => keys.delete(e.code));
+canvas.addEventListener('click', () => { if (role === 'operator' && !status.inXR) canvas.requestPointerLock?.(); });
+window.addEventListener('mousemove', (e) => {
+  if (document.pointerLockElement !== canvas) return;
+  desk.yaw -= e.movementX * 0.003;
+  desk.pitch = Math.max(-1.2, Math.min(1.2, desk.pitch + e.movementY * 0.003));
+});
+window.addEventListener('mousedown', (e) => { if (e.button === 0 && document.pointerLockElement === canvas) desk.hands[desk.selected].trigger = 1; });
+window.addEventListener('mouseup', (e) => { if (e.button === 0) desk.hands[desk.selected].trigger = 0; });
+window.addEventListener('wheel', (e) => { desk.hands[desk.selected].x = Math.max(0.1, Math.min(1.2, desk.hands[desk.selected].x - e.deltaY * 0.0005)); });
+
+function deskStep(dt: number) {
+  const walk = 0.8 * dt, turn = 1.2 * dt, move = 0.3 * dt;
+  const fwd = (keys.has('KeyW') ? 1 : 0) - (keys.has('KeyS') ? 1 : 0);
+  const side = (keys.has('KeyA') ? 1 : 0) - (keys.has('KeyD') ? 1 : 0);
+  desk.x += walk * (fwd * Math.cos(desk.yaw) - side * Math.sin(desk.yaw));
+  desk.y += walk * (fwd * Math.sin(desk.yaw) + side * Math.cos(desk.yaw));
+  desk.yaw += turn * ((keys.has('KeyQ') ? 1 : 0) - (keys.has('KeyE') ? 1 : 0));
+  desk.eye = Math.max(0.9, Math.min(1.9, desk.eye + move * ((keys.has('PageUp') ? 1 : 0) - (keys.has('PageDown') ? 1 : 0))));
+  const h = desk.hands[desk.selected];  // the selected hand, in the body frame
+  h.x += move * ((keys.has('KeyI') ? 1 : 0) - (keys.has('KeyK') ? 1 : 0));
+  h.y += move * ((keys.has('KeyJ') ? 1 : 0) - (keys.has('KeyL') ? 1 : 0));
+  h.z += move * ((keys.has('KeyU') ? 1 : 0) - (keys.has('KeyO') ? 1 : 0));
+  if (keys.has('Space')) h.trigger = 1;
+  if (keys.has('KeyF')) h.trigger = 0;
+  const c = Math.cos(desk.yaw), s = Math.sin(desk.yaw);
+  const hands = desk.hands.map((hh) => stagePose(desk.x + c * hh.x - s * hh.y, desk.y + s * hh.x + c * hh.y, hh.z, desk.yaw));
+  const message = {
+    type: 'input', t: performance.now() / 1000,
+    head: stagePose(desk.x, desk.y, desk.eye, desk.yaw, desk.pitch),
+    hands: hands.map((p, i) => ({ ...p, trigger: desk.hands[i].trigger })),
+    reset_arms: desk.reset, calibrate: desk.calibrate,
+  };
+  desk.reset = desk.calibrate = false;
+  return message;
+}
+
+// --- The person in a headset. ---------------------------------------------------------------
+function xrInput(frame: XRFrame) {
+  const space = renderer.xr.getReferenceSpace();
+  const session = renderer.xr.getSession();
+  if (!space || !session) return null;
+  const viewer = frame.getViewerPose(space);
+  if (!viewer) return null;
+  const hands: (Record<string, unknown> | null)[] = [null, null];
+  for (const source of session.inputSources) {
+    if (!source.gripSpace || (source.handedness !== 'left' && source.handedness !== 'right')) continue;
+    const pose = frame.getPose(source.gripSpace, space);
+    if (!pose) continue;
+    const b = source.gamepad?.buttons ?? [];
+    const axes = source.gamepad?.axes ?? [];
+    hands[source.handedness === 'left' ? 0 : 1] = {
+      ...xrToStage(pose.transform.position, pose.transform.orientation),
+      trigger: b[0]?.value ?? 0, grip: b[1]?.value ?? 0,
+      stick: [Math.max(-1, Math.min(1, axes[2] ?? 0)), Math.max(-1, Math.min(1, -(axes[3] ?? 0)))],
+      a: b[4]?.pressed ?? false, b: b[5]?.pressed ?? false, stick_press: b[3]?.pressed ?? false,
+    };
+  }
+  const t = viewer.transform;
+  return { type: 'input', t: performance.now() / 1000, head: xrToStage(t.position, t.orientation), hands };
+}
+
+// --- The enter-VR button (the page's own). ---------------------------------------------------------
+const vrButton = document.getElementById('enter-vr') as HTMLButtonElement;
+void navigator.xr?.isSessionSupported('immersive-vr').then((ok) => { vrButton.hidden = !ok || role !== 'operator'; });
+vrButton.addEventListener('click', async () => {
+  const session = await navigator.xr!.requestSession('immersive-vr', { requiredFeatures: ['local-floor'] });
+  await renderer.xr.setSession(session);
+  status.inXR = true;
+  session.addEventListener('end', () => { status.inXR = false; });
+});
+
+// --- The heads-up display. ---------------------------------------------------------------------------
+const hud = document.getElementById('hud') as HTMLDivElement;
+function hudText(): string {
+  const w = status.welcome, st = status.state;
+  const lines = [`${status.connected ? 'connected' : 'connecting…'} · ${role} · ${isNaN(status.latencyMs) ? '–' : status.latencyMs.toFixed(0)} ms · ${status.fps.toFixed(0)} fps`];
+  if (w && st) {
+    st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${a.attached ? 'attached' : 'DETACHED'} · ${(a.error * 100).toFixed(1)} cm` +
+      `${a.holding ? ' · holding ' + a.holding : ''} · gripper ${(a.gripper * 100).toFixed(0)}%`));
+    const near = w.robot.dofs.filter((d, i) => d.lower !== undefined && d.upper !== undefined &&
+      (st.q[i] - d.lower! < 0.03 * (d.upper! - d.lower!) || d.upper! - st.q[i] < 0.03 * (d.upper! - d.lower!))).length;
+    lines.push(`joints near a limit: ${near}${status.collisions.size ? ' · COLLISION: ' + [...status.collisions].join(', ') : ''}`);
+    if (!st.operator) lines.push('no operator: the robot is frozen');
+  }
+  if (role === 'operator' && !status.inXR) lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO move it · Space/F squeeze/open · R reset · T view');
+  return lines.join('\n');
+}
+
+// --- The loop. ------------------------------------------------------------------------------------
+let last = performance.now(), frames = 0, fpsSince = last;
+renderer.setAnimationLoop((time, frame) => {
+  const now = performance.now();
+  const dt = Math.min(0.1, (now - last) / 1000);
+  last = now;
+  if (role === 'operator') {
+    const message = frame ? xrInput(frame) : deskStep(dt);
+    if (message) worker.postMessage({ kind: 'input', message });
+  }
+  if (status.state) applyState(status.state);
+  if (!status.inXR && robot && status.welcome) placeDeskCamera();
+  renderer.render(scene, camera);
+  frames += 1;
+  if (now - fpsSince > 500) {
+    status.fps = (frames * 1000) / (now - fpsSince);
+    frames = 0;
+    fpsSince = now;
+    hud.textContent = hudText();
+  }
+  void time;
+});
+
+const eyePosition = new THREE.Vector3();
+function placeDeskCamera() {
+  if (role === 'spectator') {
+    orbit.update();
+    return;
+  }
+  const eye = robot!.linkMatrix(status.welcome!.robot.eye_link);
+  if (!eye) return;
+  // xrRig carries the stage placement for XR; at the desk the camera is set in world terms.
+  xrRig.matrix.identity();
+  xrRig.matrixWorldNeedsUpdate = true;
+  eyePosition.setFromMatrixPosition(eye);
+  const s = status.welcome!.stage;
+  const yaw = desk.yaw + s.yaw, pitch = desk.pitch;
+  const dir = rosToThree(Math.cos(pitch) * Math.cos(yaw), Math.cos(pitch) * Math.sin(yaw), -Math.sin(pitch));
+  if (status.view === 'first') {
+    // Just ahead of the camera link, outside the head's own (simplified, boxy) sensor housing.
+    camera.position.copy(eyePosition).addScaledVector(dir, 0.1);
+    camera.lookAt(eyePosition.clone().add(dir));
+  } else {
+    camera.position.copy(eyePosition).addScaledVector(dir, -2.2).add(new THREE.Vector3(0, 0.6, 0));
+    camera.lookAt(eyePosition);
+  }
+}
+
+if (role === 'spectator') {
+  camera.position.copy(rosToThree(-1.6, -2.4, 2.4));
+  orbit.target.copy(rosToThree(0.6, 0, 0.8));
+  orbit.update();
+}
