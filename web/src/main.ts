@@ -39,6 +39,7 @@ const status = {
   collisions: new Set<string>(),
   inXR: false,
   view: 'first' as 'first' | 'third',
+  xrGrip: {} as Record<string, { p: number[]; q: number[] }>,  // the last grip poses (local-floor), for tests
 };
 (window as unknown as { deimos: typeof status }).deimos = status;  // for tests and the console
 
@@ -59,6 +60,7 @@ const camera = new THREE.PerspectiveCamera(75, window.innerWidth / window.innerH
 // The XR rig: local-floor (y up, -z forward) placed at the person's stage in the world.
 const xrRig = new THREE.Group();
 xrRig.matrixAutoUpdate = false;
+const xrRigMatrix = new THREE.Matrix4();  // the stage in the world, local-floor's -z along the stage's x
 xrRig.add(camera);
 scene.add(xrRig);
 const orbit = new OrbitControls(camera, canvas);
@@ -80,6 +82,7 @@ async function load(welcome: Welcome) {
   const url = (path: string) => path + (token ? `?token=${encodeURIComponent(token)}` : '');
   robot = await Rig.load(url(welcome.robot.glb));
   robot.bind(welcome.robot.dofs.map((d) => d.name));
+  robot.hidePartOf(welcome.robot.eye_link);  // the operator looks out of the head, not at its inside
   scene.add(robot.root);
   world = await Rig.load(url(welcome.world.glb));
   world.bind(welcome.world.dofs);
@@ -107,13 +110,15 @@ async function load(welcome: Welcome) {
   // The stage in the world; local-floor's -z (forward) along the stage's x.
   const s = welcome.stage;
   const X_WS = rosPoseToThree([s.p[0], s.p[1], s.p[2], 0, 0, Math.sin(s.yaw / 2), Math.cos(s.yaw / 2)]);
-  xrRig.matrix.copy(X_WS).multiply(new THREE.Matrix4().makeRotationY(-Math.PI / 2));
+  xrRigMatrix.copy(X_WS).multiply(new THREE.Matrix4().makeRotationY(-Math.PI / 2));
+  xrRig.matrix.copy(xrRigMatrix);
   xrRig.matrixWorldNeedsUpdate = true;
   status.ready = true;
 }
 
 function applyState(st: State) {
   if (!robot || !world) return;
+  robot.hide = role === 'operator' && (status.inXR || status.view === 'first');
   robot.setBase(st.base);
   robot.setConfiguration(st.q);
   world.setConfiguration(st.furniture_q);
@@ -238,6 +243,8 @@ function xrInput(frame: XRFrame) {
     if (!source.gripSpace || (source.handedness !== 'left' && source.handedness !== 'right')) continue;
     const pose = frame.getPose(source.gripSpace, space);
     if (!pose) continue;
+    const { position: gp, orientation: go } = pose.transform;
+    status.xrGrip[source.handedness] = { p: [gp.x, gp.y, gp.z], q: [go.x, go.y, go.z, go.w] };
     const b = source.gamepad?.buttons ?? [];
     const axes = source.gamepad?.axes ?? [];
     hands[source.handedness === 'left' ? 0 : 1] = {
@@ -289,7 +296,12 @@ renderer.setAnimationLoop((time, frame) => {
     if (message) worker.postMessage({ kind: 'input', message });
   }
   if (status.state) applyState(status.state);
-  if (!status.inXR && robot && status.welcome) placeDeskCamera();
+  if (status.inXR) {
+    xrRig.matrix.copy(xrRigMatrix);  // the headset's local-floor is the person's stage
+    xrRig.matrixWorldNeedsUpdate = true;
+  } else if (robot && status.welcome) {
+    placeDeskCamera();
+  }
   renderer.render(scene, camera);
   frames += 1;
   if (now - fpsSince > 500) {
@@ -317,8 +329,7 @@ function placeDeskCamera() {
   const yaw = desk.yaw + s.yaw, pitch = desk.pitch;
   const dir = rosToThree(Math.cos(pitch) * Math.cos(yaw), Math.cos(pitch) * Math.sin(yaw), -Math.sin(pitch));
   if (status.view === 'first') {
-    // Just ahead of the camera link, outside the head's own (simplified, boxy) sensor housing.
-    camera.position.copy(eyePosition).addScaledVector(dir, 0.1);
+    camera.position.copy(eyePosition);
     camera.lookAt(eyePosition.clone().add(dir));
   } else {
     camera.position.copy(eyePosition).addScaledVector(dir, -2.2).add(new THREE.Vector3(0, 0.6, 0));

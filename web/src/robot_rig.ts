@@ -18,6 +18,8 @@ export class Rig {
   readonly root = new THREE.Group();
   readonly links = new Map<string, THREE.Object3D>();
   private joints: { node: THREE.Object3D; joint: JointExtras; origin: THREE.Matrix4; axis: THREE.Vector3; dof: number; leader: number }[] = [];
+  private hidden: THREE.Object3D | null = null;
+  hide = false;
 
   private constructor(readonly scene: THREE.Object3D) {
     this.root.add(scene);
@@ -72,6 +74,20 @@ export class Rig {
       local.copy(j.origin).multiply(motion);
       local.decompose(j.node.position, j.node.quaternion, j.node.scale);
     }
+    // The hidden part collapses (its bones scaled to nothing, so the skin follows).
+    if (this.hidden) this.hidden.scale.setScalar(this.hide ? 1e-6 : 1);
+  }
+
+  /** Marks the part that moves with `link` (from its nearest moving joint down) for hiding:
+   *  the robot's own head, seen from inside it. Toggle with `hide`. */
+  hidePartOf(link: string) {
+    let o: THREE.Object3D | null = this.links.get(link) ?? null;
+    while (o) {
+      const j = o.userData?.joint as JointExtras | undefined;
+      if (j && j.type !== 'fixed') break;
+      o = o.parent;
+    }
+    this.hidden = o;
   }
 
   /** Places the model's base at a ROS-frame pose. */

@@ -8,3 +8,5 @@ deimos_add_library(server
 
 deimos_add_test(session_test DEPS deimos::server)
 deimos_add_test(server_test DEPS deimos::server Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
+deimos_add_test(browser_test DEPS deimos::server nlohmann_json::nlohmann_json)
+target_compile_definitions(browser_test PRIVATE DEIMOS_BINARY_DIR="${CMAKE_BINARY_DIR}")

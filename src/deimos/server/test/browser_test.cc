@@ -1,0 +1,102 @@
+// The web client in a real browser: headless Chromium (playwright-core) with an emulated Quest 3
+// (iwer), against the real server in this process. web/test/browser.mjs drives the pages and
+// measures; this test judges. It also makes the README's pictures (build/screenshots/, and
+// docs/images/ with DEIMOS_UPDATE_SCREENSHOTS=1).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "deimos/common/testing.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/server/http_server.h"
+
+namespace deimos::server {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
+  const fs::path web = deimos::testing::SourceDir() / "web";
+  ASSERT_TRUE(fs::is_regular_file(web / "dist/index.html")) << "build the client first: node web/build.mjs (scripts/setup does)";
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
+  auto profile = embody::LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **robot);
+  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
+  auto session = Session::Create(*robot, *profile, *world);
+  ASSERT_TRUE(session.ok());
+  ServerOptions server_options;
+  server_options.port = 0;
+  server_options.web_root = web / "dist";
+  auto server = Server::Create(std::move(session).value(), server_options);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  (*server)->Start();
+  const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
+  const std::string url = "http://127.0.0.1:" + std::to_string((*server)->port());
+  const auto run = deimos::testing::RunCommand("cd " + web.string() + " && node test/browser.mjs " + url + " " + shots.string());
+  (*server)->Stop();
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  // The script's last line is its measurements.
+  std::string out = run.out;
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  const size_t line = out.find_last_of('\n');
+  json r;
+  ASSERT_NO_THROW(r = json::parse(line == std::string::npos ? out : out.substr(line + 1))) << run.out << run.err;
+  ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
+
+  // Desktop: W walked the base forward (it starts at x = 0.4 facing +x), U raised the right hand.
+  const json& desk = r["desktop"];
+  EXPECT_GT(desk["base_after"][0].get<double>() - desk["base_before"][0].get<double>(), 0.2);
+  EXPECT_NEAR(desk["base_after"][1].get<double>(), 0.0, 0.02);
+  EXPECT_GT(desk["right_target_after"][2].get<double>() - desk["right_target_before"][2].get<double>(), 0.1);
+  EXPECT_TRUE(desk["right_attached"].get<bool>());
+  EXPECT_LT(desk["right_error"].get<double>(), 0.02);
+
+  // Headset: entered VR through the page's button; the right controller at a reachable point
+  // (0.6 m ahead, 0.25 m right, 1 m up from where the person stands, the stage at the robot's
+  // start): the arm converged, the palm within 1 cm.
+  EXPECT_TRUE(r["entered_vr"].get<bool>());
+  const json& reach = r["reach"];
+  EXPECT_TRUE(reach["attached"].get<bool>());
+  EXPECT_LT(reach["error"].get<double>(), 0.01);
+  EXPECT_NEAR(reach["target"][0].get<double>(), 1.0, 0.005);
+  EXPECT_NEAR(reach["target"][1].get<double>(), -0.25, 0.005);
+  EXPECT_NEAR(reach["target"][2].get<double>(), 1.0, 0.005);
+  // The trigger closes the gripper and opens it again.
+  EXPECT_GT(r["squeeze"]["gripper"].get<double>(), 0.95);
+  EXPECT_LT(r["open"]["gripper"].get<double>(), 0.05);
+  // To the counter, the cup by its rim, up: the cup rose with the hand, the spectator saw it.
+  const json& grasp = r["grasp"];
+  EXPECT_EQ(grasp["holding"], "cup");
+  EXPECT_GT(grasp["cup_after"][2].get<double>() - grasp["cup_before"][2].get<double>(), 0.1);
+  EXPECT_EQ(r["spectator"]["holding"], "cup");
+  EXPECT_NEAR(r["spectator"]["cup"][2].get<double>(), grasp["cup_after"][2].get<double>(), 0.01);
+  // The pictures show what they should: the cup in the person's view, the robot from outside.
+  EXPECT_GT(r["pixels"]["first_person_cup_red"].get<int>(), 200) << "first person: the red cup in view";
+  EXPECT_GT(r["pixels"]["spectator_robot_blue"].get<int>(), 500) << "spectator: the PR2's blue shoulders";
+  EXPECT_NE(r["hud"].get<std::string>().find("holding cup"), std::string::npos) << r["hud"];
+  if (const char* update = std::getenv("DEIMOS_UPDATE_SCREENSHOTS"); update && std::string(update) == "1") {
+    const fs::path images = deimos::testing::SourceDir() / "docs/images";
+    fs::create_directories(images);
+    for (const char* f : {"first_person.png", "spectator.png"}) {
+      fs::copy_file(shots / f, images / f, fs::copy_options::overwrite_existing);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace deimos::server
+
+namespace deimos::server {
+namespace {
+
+TEST(WebClientTest, TypeChecks) {
+  const auto run = deimos::testing::RunCommand("cd " + (deimos::testing::SourceDir() / "web").string() +
+                                               " && node node_modules/typescript/bin/tsc -p tsconfig.json");
+  EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
+}
+
+}  // namespace
+}  // namespace deimos::server

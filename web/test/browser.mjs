@@ -1,0 +1,185 @@
+// The web client in a real browser (headless Chromium through playwright-core) against a running
+// `deimos serve`: desktop keyboard and mouse, a headset emulated by IWER (entering VR through
+// the page's own button, controllers driving the arms and grippers, grasping the cup), and a
+// spectator. Prints one JSON object of measurements; the C++ test (browser_test) judges them.
+// Usage: node browser.mjs BASE_URL OUT_DIR
+import { chromium } from 'playwright-core';
+import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import * as THREE from 'three';
+
+const [base, out] = process.argv.slice(2);
+mkdirSync(out, { recursive: true });
+const profile = mkdtempSync(join(tmpdir(), 'deimos-chromium-'));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: process.env.DEIMOS_CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: ['--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync',
+         '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+  viewport: { width: 960, height: 600 },
+});
+const result = { errors: [] };
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+async function open(query) {
+  const page = await context.newPage();
+  page.on('pageerror', (e) => result.errors.push(`${query}: ${e.message}`));
+  await page.goto(`${base}/${query}`);
+  await page.waitForFunction(() => window.deimos?.ready && window.deimos.states > 20, null, { timeout: 60000 });
+  return page;
+}
+const state = (page) => page.evaluate(() => window.deimos.state);
+// Pixels of the rendered canvas matching a colour test, counted in the page.
+const count = (page, test) => page.evaluate((test) => {
+  const src = document.getElementById('view');
+  const c = document.createElement('canvas');
+  c.width = src.width; c.height = src.height;
+  const g = c.getContext('2d');
+  g.drawImage(src, 0, 0);
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  const f = new Function('r', 'g', 'b', `return ${test};`);
+  let n = 0;
+  for (let i = 0; i < d.length; i += 4) if (f(d[i], d[i + 1], d[i + 2])) n += 1;
+  return n;
+}, test);
+const ROBOT_BLUE = 'b > 120 && r < 60 && g < 60';  // the PR2's shoulders and upper arms
+const CUP_RED = 'r > 100 && r > 1.7 * g && r > 1.7 * b';  // the cup (0.80, 0.25, 0.20), lit or shaded
+
+try {
+  // --- Desktop: keyboard walks the base, the keyboard-driven hand moves the arm. -------------
+  {
+    const page = await open('');
+    await sleep(1500);
+    const before = await state(page);
+    await page.keyboard.down('KeyW');
+    await sleep(500);
+    await page.keyboard.up('KeyW');
+    await sleep(1200);
+    const walked = await state(page);
+    await page.keyboard.press('Digit2');  // the right hand
+    await page.keyboard.down('KeyU');     // up
+    await sleep(600);
+    await page.keyboard.up('KeyU');
+    await sleep(1500);
+    const raised = await state(page);
+    result.desktop = {
+      base_before: before.base, base_after: walked.base,
+      right_target_before: walked.arms[0].target, right_target_after: raised.arms[0].target,
+      right_attached: raised.arms[0].attached, right_error: raised.arms[0].error,
+    };
+    await page.close();
+    await sleep(500);
+  }
+
+  // --- A headset (IWER's Quest 3) and a spectator. ---------------------------------------------
+  const spectator = await open('?role=spectator');
+  const page = await open('?emulate');
+  await page.waitForSelector('#enter-vr:not([hidden])', { timeout: 20000 });
+  await page.click('#enter-vr');
+  await page.waitForFunction(() => window.deimos.inXR, null, { timeout: 20000 });
+  result.entered_vr = true;
+
+  // Stage (ROS: x forward, y left, z up) to local-floor (x right, y up, z back).
+  const C = new THREE.Matrix4().set(0, 0, -1, 0, -1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1);
+  const toXr = (p, rpy = [0, 0, 0]) => {
+    const m = new THREE.Matrix4().compose(new THREE.Vector3(...p),
+      new THREE.Quaternion().setFromEuler(new THREE.Euler(rpy[0], rpy[1], rpy[2], 'ZYX')), new THREE.Vector3(1, 1, 1));
+    const x = new THREE.Matrix4().copy(C).transpose().multiply(m).multiply(C);
+    const pos = new THREE.Vector3(), q = new THREE.Quaternion();
+    x.decompose(pos, q, new THREE.Vector3());
+    return { p: pos.toArray(), q: q.toArray() };
+  };
+  // The grip (what the client follows) sits at an offset G from the emulated controller's own
+  // pose: measure it, then place controllers so that their grips are where we want them.
+  const G = {};
+  for (const hand of ['left', 'right']) {
+    await page.evaluate((hand) => {
+      window.deimosXR.controllers[hand].position.set(0, 1, 0);
+      window.deimosXR.controllers[hand].quaternion.set(0, 0, 0, 1);
+    }, hand);
+    await sleep(300);
+    const g = await page.evaluate((hand) => window.deimos.xrGrip[hand], hand);
+    const grip = new THREE.Matrix4().compose(new THREE.Vector3(...g.p), new THREE.Quaternion(...g.q), new THREE.Vector3(1, 1, 1));
+    G[hand] = new THREE.Matrix4().makeTranslation(0, -1, 0).multiply(grip);  // controller^-1 * grip
+  }
+  const setPose = (who, p, rpy) => page.evaluate(({ who, pose }) => {
+    const d = window.deimosXR;
+    const target = who === 'head' ? d : d.controllers[who];
+    target.position.set(...pose.p);
+    target.quaternion.set(...pose.q);
+  }, { who, pose: controllerFor(who, toXr(p, rpy)) });
+  function controllerFor(who, grip) {
+    if (who === 'head') return grip;
+    const X = new THREE.Matrix4().compose(new THREE.Vector3(...grip.p), new THREE.Quaternion(...grip.q), new THREE.Vector3(1, 1, 1));
+    X.multiply(G[who].clone().invert());
+    const pos = new THREE.Vector3(), q = new THREE.Quaternion();
+    X.decompose(pos, q, new THREE.Vector3());
+    return { p: pos.toArray(), q: q.toArray() };
+  }
+  // Moves smoothly (as a person would), 30 steps per second.
+  const move = async (who, from, to, rpy, seconds) => {
+    const n = Math.max(1, Math.round(seconds * 30));
+    for (let i = 1; i <= n; ++i) {
+      const s = i / n, m = s * s * (3 - 2 * s);
+      await setPose(who, from.map((v, k) => v + m * (to[k] - v)), rpy);
+      await sleep(33);
+    }
+  };
+  const trigger = async (hand, from, to, seconds) => {
+    const n = Math.max(1, Math.round(seconds * 30));
+    for (let i = 1; i <= n; ++i) {
+      await page.evaluate(({ hand, v }) => window.deimosXR.controllers[hand].updateButtonValue('trigger', v),
+        { hand, v: from + (i / n) * (to - from) });
+      await sleep(33);
+    }
+  };
+
+  // The right controller to a reachable point (stage: 0.6 ahead, 0.25 right, 1.0 up).
+  await setPose('head', [0, 0, 1.64]);
+  await setPose('left', [0.6, 0.25, 1.0]);
+  await move('right', [0.6, -0.25, 1.0], [0.6, -0.25, 1.0], [0, 0, 0], 0.1);
+  await sleep(2500);
+  let s = await state(page);
+  result.reach = { attached: s.arms[0].attached, error: s.arms[0].error, target: s.arms[0].target };
+  // Squeeze: the gripper closes (nothing in it).
+  await trigger('right', 0, 1, 0.5);
+  await sleep(800);
+  result.squeeze = { gripper: (await state(page)).arms[0].gripper };
+  await trigger('right', 1, 0, 0.3);
+  await sleep(800);
+  result.open = { gripper: (await state(page)).arms[0].gripper };
+
+  // To the sink area, the cup by its rim, lift.
+  await move('head', [0, 0, 1.64], [0.3, -0.45, 1.64], [0, 0, 0], 1.5);
+  await move('right', [0.6, -0.25, 1.0], [0.958, -0.45, 1.10], [Math.PI / 2, Math.PI / 2, 0], 1.5);
+  await sleep(800);
+  await move('right', [0.958, -0.45, 1.10], [0.958, -0.45, 0.985], [Math.PI / 2, Math.PI / 2, 0], 1.0);
+  await sleep(800);
+  const cupBefore = (await state(page)).objects[0];
+  await trigger('right', 0, 1, 0.5);
+  await sleep(500);
+  await move('right', [0.958, -0.45, 0.985], [0.90, -0.45, 1.15], [Math.PI / 2, Math.PI / 2, 0], 1.0);
+  await sleep(800);
+  s = await state(page);
+  result.grasp = { holding: s.arms[0].holding, cup_before: cupBefore, cup_after: s.objects[0], attached: s.arms[0].attached };
+  const seen = await state(spectator);
+  result.spectator = { cup: seen.objects[0], holding: seen.arms[0].holding, tick_gap: Math.abs(seen.tick - s.tick) };
+
+  // Pictures: first person (in the headset) and from outside, checked by pixels.
+  await page.screenshot({ path: join(out, 'first_person.png') });
+  await spectator.screenshot({ path: join(out, 'spectator.png') });
+  result.pixels = {
+    first_person_cup_red: await count(page, CUP_RED),
+    spectator_robot_blue: await count(spectator, ROBOT_BLUE),
+    spectator_cup_red: await count(spectator, CUP_RED),
+    width: 960, height: 600,
+  };
+  result.hud = await page.evaluate(() => document.getElementById('hud').textContent);
+} catch (e) {
+  result.errors.push(String(e?.stack || e));
+} finally {
+  await context.close();
+  rmSync(profile, { recursive: true, force: true });
+}
+console.log(JSON.stringify(result));
