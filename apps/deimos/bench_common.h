@@ -47,5 +47,6 @@ int BenchIk(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchExport(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchEmbody(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchSim(const BenchArgs& args, const std::filesystem::path& shared);
+int BenchServe(const BenchArgs& args, const std::filesystem::path& shared);
 
 }  // namespace deimos::app

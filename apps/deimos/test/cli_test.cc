@@ -244,3 +244,24 @@ TEST(CliSimTest, BenchSimPrintsTheDocumentedFields) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliServeTest, BenchServePrintsTheDocumentedFields) {
+  CliRun r = Deimos("bench serve --json --seconds 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto objects = JsonLines(r.out, {"area", "seconds", "inputs", "inputs_applied", "latency_p50_ms", "latency_p99_ms",
+                                         "tick_p50_ms", "tick_p99_ms", "spectators", "kB_per_s_per_spectator",
+                                         "kB_per_s_operator"});
+  ASSERT_EQ(objects.size(), 1u);
+  EXPECT_GT(objects[0]["inputs_applied"].get<int>(), 100);
+  EXPECT_GT(objects[0]["kB_per_s_per_spectator"].get<double>(), 10);
+}
+
+TEST(CliServeTest, ServeRefusesToBindBeyondLoopback) {
+  CliRun r = Deimos("serve --bind 0.0.0.0 --port 0");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("serving beyond this machine needs TLS and a token"), std::string::npos) << r.err;
+}
+
+}  // namespace

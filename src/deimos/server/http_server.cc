@@ -93,6 +93,9 @@ struct Server::Impl {
   ClientMessage latest;       // the operator's latest input
   bool have_input = false;    // since the operator connected
   bool reset_requested = false;
+  mutable std::mutex times_mu;
+  std::vector<double> tick_ms;  // ring of the last kTickTimes
+  static constexpr size_t kTickTimes = 100000;
 
   void Accept();
   void TickLoop();
@@ -408,6 +411,10 @@ void Server::Impl::TickLoop() {
   std::uint64_t tick = 0, input_seq = 0;
   std::string state;
   state.reserve(4096);
+  {
+    std::lock_guard lock(times_mu);
+    tick_ms.reserve(kTickTimes);
+  }
   embody::OperatorInput input;
   while (running) {
     next += period;
@@ -436,7 +443,16 @@ void Server::Impl::TickLoop() {
     }
     ++tick;
     StateJson(*session, tick, input_seq, op, state);
-    stats.last_tick_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    stats.last_tick_ms = ms;
+    {
+      std::lock_guard lock(times_mu);
+      if (tick_ms.size() < kTickTimes) {
+        tick_ms.push_back(ms);
+      } else {
+        tick_ms[tick % kTickTimes] = ms;
+      }
+    }
     stats.ticks = tick;
     Broadcast(std::make_shared<const std::string>(state));
   }
@@ -525,5 +541,10 @@ unsigned short Server::port() const {
 }
 
 const ServerStats& Server::stats() const { return impl_->stats; }
+
+std::vector<double> Server::TickTimes() const {
+  std::lock_guard lock(impl_->times_mu);
+  return impl_->tick_ms;
+}
 
 }  // namespace deimos::server

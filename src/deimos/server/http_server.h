@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "deimos/common/result.h"
 #include "deimos/server/session.h"
@@ -53,6 +54,9 @@ class Server {
 
   unsigned short port() const;
   const ServerStats& stats() const;
+  /// The durations of the ticks so far (ms: mapping, world, state message), at most the last
+  /// 100,000. Allocates.
+  std::vector<double> TickTimes() const;
 
   struct Impl;
 
