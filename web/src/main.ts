@@ -196,13 +196,28 @@ window.addEventListener('keydown', (e) => {
 });
 window.addEventListener('keyup', (e) => keys.delete(e.code));
 canvas.addEventListener('click', () => { if (role === 'operator' && !status.inXR) canvas.requestPointerLock?.(); });
+let handDrag = false;  // right button held: the mouse moves the selected hand instead of the view
 window.addEventListener('mousemove', (e) => {
   if (document.pointerLockElement !== canvas) return;
+  if (handDrag) {
+    const h = desk.hands[desk.selected];
+    h.y = Math.max(-0.8, Math.min(0.8, h.y - e.movementX * 0.002));
+    h.z = Math.max(0.3, Math.min(1.9, h.z - e.movementY * 0.002));
+    return;
+  }
   desk.yaw -= e.movementX * 0.003;
   desk.pitch = Math.max(-1.2, Math.min(1.2, desk.pitch + e.movementY * 0.003));
 });
-window.addEventListener('mousedown', (e) => { if (e.button === 0 && document.pointerLockElement === canvas) desk.hands[desk.selected].trigger = 1; });
-window.addEventListener('mouseup', (e) => { if (e.button === 0) desk.hands[desk.selected].trigger = 0; });
+window.addEventListener('mousedown', (e) => {
+  if (document.pointerLockElement !== canvas) return;
+  if (e.button === 0) desk.hands[desk.selected].trigger = 1;
+  if (e.button === 2) handDrag = true;
+});
+window.addEventListener('mouseup', (e) => {
+  if (e.button === 0) desk.hands[desk.selected].trigger = 0;
+  if (e.button === 2) handDrag = false;
+});
+window.addEventListener('contextmenu', (e) => e.preventDefault());
 window.addEventListener('wheel', (e) => { desk.hands[desk.selected].x = Math.max(0.1, Math.min(1.2, desk.hands[desk.selected].x - e.deltaY * 0.0005)); });
 
 function deskStep(dt: number) {
@@ -232,6 +247,7 @@ function deskStep(dt: number) {
 }
 
 // --- The person in a headset. ---------------------------------------------------------------
+const stickWasPressed = { left: false, right: false };
 function xrInput(frame: XRFrame) {
   const space = renderer.xr.getReferenceSpace();
   const session = renderer.xr.getSession();
@@ -254,8 +270,14 @@ function xrInput(frame: XRFrame) {
       a: b[4]?.pressed ?? false, b: b[5]?.pressed ?? false, stick_press: b[3]?.pressed ?? false,
     };
   }
+  // Right thumbstick press: arms back to rest; left: recalibrate (stand upright, arms forward).
+  const pressed = (i: number) => (hands[i]?.stick_press as boolean | undefined) ?? false;
+  const reset = pressed(1) && !stickWasPressed.right, calibrate = pressed(0) && !stickWasPressed.left;
+  stickWasPressed.right = pressed(1);
+  stickWasPressed.left = pressed(0);
   const t = viewer.transform;
-  return { type: 'input', t: performance.now() / 1000, head: xrToStage(t.position, t.orientation), hands };
+  return { type: 'input', t: performance.now() / 1000, head: xrToStage(t.position, t.orientation), hands,
+           reset_arms: reset, calibrate };
 }
 
 // --- The enter-VR button (the page's own). ---------------------------------------------------------
@@ -281,8 +303,33 @@ function hudText(): string {
     lines.push(`joints near a limit: ${near}${status.collisions.size ? ' · COLLISION: ' + [...status.collisions].join(', ') : ''}`);
     if (!st.operator) lines.push('no operator: the robot is frozen');
   }
-  if (role === 'operator' && !status.inXR) lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO move it · Space/F squeeze/open · R reset · T view');
+  if (role === 'operator' && !status.inXR) {
+    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view');
+  }
   return lines.join('\n');
+}
+
+// In the headset the page is not visible: the same text on a panel below the line of sight.
+const hudCanvas = document.createElement('canvas');
+hudCanvas.width = 1024;
+hudCanvas.height = 256;
+const hudTexture = new THREE.CanvasTexture(hudCanvas);
+const hudPanel = new THREE.Mesh(new THREE.PlaneGeometry(0.5, 0.125),
+  new THREE.MeshBasicMaterial({ map: hudTexture, transparent: true, depthTest: false }));
+hudPanel.position.set(0, -0.22, -0.7);
+hudPanel.rotation.x = -0.3;
+hudPanel.renderOrder = 10;
+hudPanel.visible = false;
+camera.add(hudPanel);
+function drawVrHud(text: string) {
+  const g = hudCanvas.getContext('2d')!;
+  g.clearRect(0, 0, hudCanvas.width, hudCanvas.height);
+  g.fillStyle = 'rgba(20, 24, 30, 0.75)';
+  g.fillRect(0, 0, hudCanvas.width, hudCanvas.height);
+  g.fillStyle = '#f4f6f8';
+  g.font = '30px system-ui, sans-serif';
+  text.split('\n').slice(0, 6).forEach((line, i) => g.fillText(line, 20, 44 + i * 40));
+  hudTexture.needsUpdate = true;
 }
 
 // --- The loop. ------------------------------------------------------------------------------------
@@ -308,7 +355,10 @@ renderer.setAnimationLoop((time, frame) => {
     status.fps = (frames * 1000) / (now - fpsSince);
     frames = 0;
     fpsSince = now;
-    hud.textContent = hudText();
+    const text = hudText();
+    hud.textContent = text;
+    hudPanel.visible = status.inXR;
+    if (status.inXR) drawVrHud(text);
   }
   void time;
 });

@@ -63,6 +63,23 @@ try {
     await page.keyboard.up('KeyU');
     await sleep(1500);
     const raised = await state(page);
+    // The mouse: click to take it (pointer lock), right-drag up moves the hand up, left button squeezes.
+    await page.mouse.click(480, 300);
+    await sleep(300);
+    result.pointer_locked = await page.evaluate(() => document.pointerLockElement?.id === 'view');
+    await page.mouse.move(480, 300);
+    await page.mouse.down({ button: 'right' });
+    for (let i = 1; i <= 10; ++i) {
+      await page.mouse.move(480 - 6 * i, 300 - 6 * i);  // left and up
+      await sleep(30);
+    }
+    await page.mouse.up({ button: 'right' });
+    await page.mouse.down({ button: 'left' });
+    await sleep(1500);
+    const dragged = await state(page);
+    await page.mouse.up({ button: 'left' });
+    result.mouse = { target_before: raised.arms[0].target, target_after: dragged.arms[0].target,
+                     attached: dragged.arms[0].attached, error: dragged.arms[0].error, gripper: dragged.arms[0].gripper };
     result.desktop = {
       base_before: before.base, base_after: walked.base,
       right_target_before: walked.arms[0].target, right_target_after: raised.arms[0].target,

@@ -53,6 +53,15 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_GT(desk["right_target_after"][2].get<double>() - desk["right_target_before"][2].get<double>(), 0.1);
   EXPECT_TRUE(desk["right_attached"].get<bool>());
   EXPECT_LT(desk["right_error"].get<double>(), 0.02);
+  // The mouse: pointer lock on click, a right-drag left and up moved the hand left and up, the
+  // arm followed, the left button closed the gripper.
+  EXPECT_TRUE(r["pointer_locked"].get<bool>());
+  const json& mouse = r["mouse"];
+  EXPECT_GT(mouse["target_after"][1].get<double>() - mouse["target_before"][1].get<double>(), 0.05);
+  EXPECT_GT(mouse["target_after"][2].get<double>() - mouse["target_before"][2].get<double>(), 0.05);
+  EXPECT_TRUE(mouse["attached"].get<bool>());
+  EXPECT_LT(mouse["error"].get<double>(), 0.02);
+  EXPECT_GT(mouse["gripper"].get<double>(), 0.95);
 
   // Headset: entered VR through the page's button; the right controller at a reachable point
   // (0.6 m ahead, 0.25 m right, 1 m up from where the person stands, the stage at the robot's
