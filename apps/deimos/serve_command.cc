@@ -19,6 +19,8 @@ struct ServeArgs {
   std::string bind = "127.0.0.1";
   int port = 8080;
   std::string token;
+  fs::path tls_cert, tls_key;
+  bool tls_self_signed = false;
   bool locomotion = false;
 };
 
@@ -72,6 +74,9 @@ int Run(const ServeArgs& args) {
   server_options.port = static_cast<unsigned short>(args.port);
   server_options.web_root = fs::is_regular_file(web / "index.html") ? web : fs::path();
   server_options.token = args.token;
+  server_options.tls_cert = args.tls_cert;
+  server_options.tls_key = args.tls_key;
+  server_options.tls_self_signed = args.tls_self_signed;
   auto server = server::Server::Create(std::move(session).value(), server_options);
   if (!server.ok()) {
     std::cerr << "deimos serve: " << server.error().message << "\n";
@@ -81,15 +86,21 @@ int Run(const ServeArgs& args) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   (*server)->Start();
-  const std::string host = args.bind == "127.0.0.1" || args.bind == "::1" ? "localhost" : args.bind;
+  const std::string host = args.bind == "127.0.0.1" || args.bind == "::1" ? "localhost"
+                           : args.bind == "0.0.0.0" || args.bind == "::" ? "THIS-MACHINE'S-ADDRESS"
+                                                                         : args.bind;
   const std::string token = args.token.empty() ? "" : "?token=" + args.token;
+  const std::string scheme = (*server)->tls() ? "https" : "http";
   std::cout << "deimos serve: " << (*robot)->name() << " in " << world->name << ", " << session_options.rate << " Hz\n"
-            << "  open http://" << host << ":" << (*server)->port() << "/" << token
+            << "  open " << scheme << "://" << host << ":" << (*server)->port() << "/" << token
             << "  (a headset browser: Enter VR; a desktop browser: keyboard and mouse)\n"
-            << "  spectators: http://" << host << ":" << (*server)->port() << "/" << (token.empty() ? "?" : token + "&")
-            << "role=spectator\n"
-            << "  Ctrl+C stops\n"
-            << std::flush;
+            << "  spectators: " << scheme << "://" << host << ":" << (*server)->port() << "/"
+            << (token.empty() ? "?" : token + "&") << "role=spectator\n";
+  if (!(*server)->tls_fingerprint().empty()) {
+    std::cout << "  self-signed certificate, SHA-256 " << (*server)->tls_fingerprint()
+              << "\n  (the browser warns once; check this fingerprint in its certificate details, then proceed)\n";
+  }
+  std::cout << "  Ctrl+C stops\n" << std::flush;
   for (const auto& d : diagnostics.entries()) std::cerr << "warning: " << d.message << "\n";
   (*server)->Wait();
   g_server = nullptr;
@@ -106,7 +117,10 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--robot", args->robot, "robot URDF (default: the project's PR2)");
   cmd->add_option("--profile", args->profile, "robot profile (default: profiles/pr2.json)");
   cmd->add_option("--package-path", args->package_path, "folders holding ROS packages, for package:// URIs (repeatable)");
-  cmd->add_option("--bind", args->bind, "address to listen on (default 127.0.0.1; others need TLS, see README)");
+  cmd->add_option("--bind", args->bind, "address to listen on (default 127.0.0.1; others need TLS and --token, see README)");
+  cmd->add_option("--tls-cert", args->tls_cert, "serve HTTPS/WSS with this PEM certificate chain (with --tls-key)");
+  cmd->add_option("--tls-key", args->tls_key, "the PEM private key of --tls-cert");
+  cmd->add_flag("--tls-self-signed", args->tls_self_signed, "serve HTTPS/WSS with a certificate made at start-up");
   cmd->add_option("--port", args->port, "port (default 8080; 0: any free one)");
   cmd->add_option("--token", args->token, "a token clients must give (?token=...) to connect");
   cmd->add_option("--web", args->web, "the built web client (default: web/dist beside the binary's repository)");

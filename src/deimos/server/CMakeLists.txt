@@ -1,12 +1,13 @@
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)
 
 deimos_add_library(server
   SOURCES session.cc protocol.cc http_server.cc
   DEPS deimos::embody deimos::sim deimos::rig
-  PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
 
 deimos_add_test(session_test DEPS deimos::server)
-deimos_add_test(server_test DEPS deimos::server Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
+deimos_add_test(server_test DEPS deimos::server Boost::headers Threads::Threads nlohmann_json::nlohmann_json OpenSSL::SSL)
 deimos_add_test(browser_test DEPS deimos::server nlohmann_json::nlohmann_json)
 target_compile_definitions(browser_test PRIVATE DEIMOS_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -5,8 +5,15 @@
 #include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
+#include <openssl/pem.h>
+#include <openssl/x509v3.h>
+#include <optional>
+#include <type_traits>
 #include <chrono>
+#include <ctime>
 #include <deque>
 #include <fstream>
 #include <map>
@@ -26,6 +33,66 @@ namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
 namespace fs = std::filesystem;
+
+Result<SelfSignedCertificate> MakeSelfSignedCertificate(const std::vector<std::string>& hosts) {
+  auto fail = [](const char* what) { return Error{ErrorCode::kIo, std::string("making a self-signed certificate: ") + what}; };
+  EVP_PKEY* key = EVP_EC_gen("P-256");
+  if (!key) return fail("EC key generation failed");
+  X509* cert = X509_new();
+  SelfSignedCertificate out;
+  std::optional<Error> error;
+  do {
+    if (!cert) { error = fail("X509_new failed"); break; }
+    X509_set_version(cert, 2);
+    ASN1_INTEGER_set(X509_get_serialNumber(cert), static_cast<long>(std::time(nullptr)));
+    X509_gmtime_adj(X509_getm_notBefore(cert), -3600);
+    X509_gmtime_adj(X509_getm_notAfter(cert), 365L * 24 * 3600);
+    X509_set_pubkey(cert, key);
+    X509_NAME* name = X509_get_subject_name(cert);
+    X509_NAME_add_entry_by_txt(name, "O", MBSTRING_ASC, reinterpret_cast<const unsigned char*>("Deimos"), -1, -1, 0);
+    X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC, reinterpret_cast<const unsigned char*>(hosts.empty() ? "localhost" : hosts[0].c_str()), -1, -1, 0);
+    X509_set_issuer_name(cert, name);
+    std::string san;
+    for (const std::string& h : hosts) {
+      boost::system::error_code ec;
+      net::ip::make_address(h, ec);
+      san += (san.empty() ? "" : ",") + std::string(ec ? "DNS:" : "IP:") + h;
+    }
+    if (!san.empty()) {
+      X509V3_CTX ctx;
+      X509V3_set_ctx_nodb(&ctx);
+      X509V3_set_ctx(&ctx, cert, cert, nullptr, nullptr, 0);
+      X509_EXTENSION* ext = X509V3_EXT_conf_nid(nullptr, &ctx, NID_subject_alt_name, san.c_str());
+      if (!ext) { error = fail("bad subject alternative name"); break; }
+      X509_add_ext(cert, ext, -1);
+      X509_EXTENSION_free(ext);
+    }
+    if (!X509_sign(cert, key, EVP_sha256())) { error = fail("signing failed"); break; }
+    auto pem = [](auto write) {
+      BIO* bio = BIO_new(BIO_s_mem());
+      write(bio);
+      char* data = nullptr;
+      const long n = BIO_get_mem_data(bio, &data);
+      std::string text(data, static_cast<size_t>(n));
+      BIO_free(bio);
+      return text;
+    };
+    out.cert_pem = pem([&](BIO* b) { PEM_write_bio_X509(b, cert); });
+    out.key_pem = pem([&](BIO* b) { PEM_write_bio_PrivateKey(b, key, nullptr, nullptr, 0, nullptr, nullptr); });
+    unsigned char md[EVP_MAX_MD_SIZE];
+    unsigned int len = 0;
+    X509_digest(cert, EVP_sha256(), md, &len);
+    char hex[4];
+    for (unsigned i = 0; i < len; ++i) {
+      std::snprintf(hex, sizeof hex, i ? ":%02X" : "%02X", md[i]);
+      out.fingerprint += hex;
+    }
+  } while (false);
+  X509_free(cert);
+  EVP_PKEY_free(key);
+  if (error) return *error;
+  return out;
+}
 
 bool IsLoopback(const std::string& address) {
   if (address == "localhost") return true;
@@ -69,7 +136,13 @@ std::string Query(std::string_view target, std::string_view key) {
 
 std::string_view PathOf(std::string_view target) { return target.substr(0, target.find('?')); }
 
-class WsConnection;
+// What the loop broadcasts to: a WebSocket client over plain TCP or TLS.
+class Client {
+ public:
+  virtual ~Client() = default;
+  virtual void Queue(std::shared_ptr<const std::string> message, bool is_state) = 0;
+  virtual void Close() = 0;
+};
 
 }  // namespace
 
@@ -88,8 +161,10 @@ struct Server::Impl {
 
   // Shared between the network thread and the tick thread.
   std::mutex mu;
-  std::vector<std::weak_ptr<WsConnection>> clients;
-  std::weak_ptr<WsConnection> operator_connection;
+  std::vector<std::weak_ptr<Client>> clients;
+  std::weak_ptr<Client> operator_connection;
+  std::optional<net::ssl::context> tls;  // with --tls-*
+  std::string tls_fingerprint;
   ClientMessage latest;       // the operator's latest input
   bool have_input = false;    // since the operator connected
   bool reset_requested = false;
@@ -111,10 +186,12 @@ namespace {
 
 // One WebSocket client: an operator or a spectator. Writes are queued; a state waiting to be
 // written is replaced by a newer one, so a slow client gets fewer states, never a growing queue.
-class WsConnection : public std::enable_shared_from_this<WsConnection> {
+template <class Stream>
+class WsConnection : public Client, public std::enable_shared_from_this<WsConnection<Stream>> {
  public:
-  WsConnection(tcp::socket&& socket, Server::Impl& server, bool is_operator)
-      : ws_(std::move(socket)), server_(server), operator_(is_operator) {}
+  WsConnection(Stream&& stream, Server::Impl& server, bool is_operator)
+      : ws_(std::move(stream)), server_(server), operator_(is_operator) {}
+  using std::enable_shared_from_this<WsConnection<Stream>>::shared_from_this;
 
   bool is_operator() const { return operator_; }
 
@@ -135,7 +212,7 @@ class WsConnection : public std::enable_shared_from_this<WsConnection> {
   }
 
   // From the network thread only.
-  void Queue(std::shared_ptr<const std::string> message, bool is_state) {
+  void Queue(std::shared_ptr<const std::string> message, bool is_state) override {
     if (is_state) {
       if (writing_) {
         pending_state_ = std::move(message);
@@ -146,7 +223,7 @@ class WsConnection : public std::enable_shared_from_this<WsConnection> {
     if (!writing_) Write();
   }
 
-  void Close() {
+  void Close() override {
     beast::error_code ec;
     beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
     beast::get_lowest_layer(ws_).socket().close(ec);
@@ -231,7 +308,7 @@ class WsConnection : public std::enable_shared_from_this<WsConnection> {
     }
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<Stream> ws_;
   Server::Impl& server_;
   bool operator_;
   beast::flat_buffer buffer_;
@@ -242,14 +319,28 @@ class WsConnection : public std::enable_shared_from_this<WsConnection> {
 };
 
 // One HTTP connection: requests until it upgrades to a WebSocket or closes.
-class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
+template <class Stream>
+class HttpConnection : public std::enable_shared_from_this<HttpConnection<Stream>> {
  public:
-  HttpConnection(tcp::socket&& socket, Server::Impl& server) : stream_(std::move(socket)), server_(server) {}
+  HttpConnection(Stream&& stream, Server::Impl& server) : stream_(std::move(stream)), server_(server) {}
+  using std::enable_shared_from_this<HttpConnection<Stream>>::shared_from_this;
+
+  // TLS first, when the stream has it.
+  void Start() {
+    if constexpr (std::is_same_v<Stream, beast::tcp_stream>) {
+      Read();
+    } else {
+      beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(30));
+      stream_.async_handshake(net::ssl::stream_base::server, [self = shared_from_this()](beast::error_code ec) {
+        if (!ec) self->Read();
+      });
+    }
+  }
 
   void Read() {
     parser_.emplace();
     parser_->body_limit(64 * 1024);
-    stream_.expires_after(std::chrono::seconds(30));
+    beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(30));
     http::async_read(stream_, buffer_, *parser_, [self = shared_from_this()](beast::error_code ec, size_t) {
       if (ec) return;
       self->OnRequest(self->parser_->release());
@@ -269,7 +360,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
                          self->server_.stats.bytes_sent += bytes;
                          if (ec || !keep) {
                            beast::error_code ignored;
-                           self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+                           beast::get_lowest_layer(self->stream_).socket().shutdown(tcp::socket::shutdown_send, ignored);
                            return;
                          }
                          self->Read();
@@ -278,7 +369,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
 
   void Upgrade(http::request<http::string_body> req) {
     const std::string target(req.target());
-    stream_.expires_never();
+    beast::get_lowest_layer(stream_).expires_never();
     const std::string role = Query(target, "role").empty() ? "spectator" : Query(target, "role");
     if (!server_.Authorized(target) || (role != "operator" && role != "spectator")) {
       ++server_.stats.rejected;
@@ -294,7 +385,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
     const bool is_operator = role == "operator";
     bool refuse = false;
     if (is_operator && !server_.operator_connection.expired()) refuse = true;
-    auto ws = std::make_shared<WsConnection>(stream_.release_socket(), server_, is_operator && !refuse);
+    auto ws = std::make_shared<WsConnection<Stream>>(std::move(stream_), server_, is_operator && !refuse);
     std::string first;
     if (refuse) {
       ++server_.stats.rejected;
@@ -313,7 +404,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
     ws->Accept(std::move(req), std::move(first), refuse);
   }
 
-  beast::tcp_stream stream_;
+  Stream stream_;
   Server::Impl& server_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
@@ -385,7 +476,12 @@ void Server::Impl::Accept() {
       if (running) Accept();
       return;
     }
-    std::make_shared<HttpConnection>(std::move(socket), *this)->Read();
+    if (tls) {
+      using TlsStream = beast::ssl_stream<beast::tcp_stream>;
+      std::make_shared<HttpConnection<TlsStream>>(TlsStream(beast::tcp_stream(std::move(socket)), *tls), *this)->Start();
+    } else {
+      std::make_shared<HttpConnection<beast::tcp_stream>>(beast::tcp_stream(std::move(socket)), *this)->Start();
+    }
     Accept();
   });
 }
@@ -459,15 +555,39 @@ void Server::Impl::TickLoop() {
 }
 
 Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<Session> session, ServerOptions options) {
-  if (!IsLoopback(options.bind)) {
+  const bool tls = options.tls_self_signed || !options.tls_cert.empty();
+  if (!IsLoopback(options.bind) && (!tls || options.token.empty())) {
     return InvalidInput("--bind " + options.bind +
-                        ": serving beyond this machine needs TLS and a token (WebXR needs a secure context except on "
-                        "localhost), and TLS is not built into this version; serve on 127.0.0.1 and reach it from a "
-                        "Quest over USB with `adb reverse tcp:" + std::to_string(options.port) + " tcp:" +
+                        ": serving beyond this machine needs TLS (--tls-cert/--tls-key or --tls-self-signed) and a "
+                        "--token (WebXR needs a secure context except on localhost); or serve on 127.0.0.1 and reach it "
+                        "from a Quest over USB with `adb reverse tcp:" + std::to_string(options.port) + " tcp:" +
                         std::to_string(options.port) + "` (see README)");
   }
+  if (options.tls_cert.empty() != options.tls_key.empty()) return InvalidInput("--tls-cert and --tls-key go together");
   auto server = std::unique_ptr<Server>(new Server());
   auto impl = std::make_unique<Impl>();
+  if (tls) {
+    impl->tls.emplace(net::ssl::context::tls_server);
+    net::ssl::context& ctx = *impl->tls;
+    ctx.set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 | net::ssl::context::no_sslv3 |
+                    net::ssl::context::no_tlsv1 | net::ssl::context::no_tlsv1_1);
+    boost::system::error_code ec;
+    if (options.tls_self_signed) {
+      std::vector<std::string> hosts = {"localhost", "127.0.0.1"};
+      if (!IsLoopback(options.bind) && options.bind != "0.0.0.0" && options.bind != "::") hosts.push_back(options.bind);
+      auto cert = MakeSelfSignedCertificate(hosts);
+      if (!cert.ok()) return cert.error();
+      ctx.use_certificate_chain(net::buffer(cert->cert_pem), ec);
+      if (!ec) ctx.use_private_key(net::buffer(cert->key_pem), net::ssl::context::pem, ec);
+      impl->tls_fingerprint = cert->fingerprint;
+    } else {
+      ctx.use_certificate_chain_file(options.tls_cert.string(), ec);
+      if (ec) return InvalidInput("--tls-cert " + options.tls_cert.string() + ": " + ec.message());
+      ctx.use_private_key_file(options.tls_key.string(), net::ssl::context::pem, ec);
+      if (ec) return InvalidInput("--tls-key " + options.tls_key.string() + ": " + ec.message());
+    }
+    if (ec) return Error{ErrorCode::kIo, "TLS: " + ec.message()};
+  }
   impl->options = options;
   impl->session = std::move(session);
   Session& s = *impl->session;
@@ -541,6 +661,8 @@ unsigned short Server::port() const {
 }
 
 const ServerStats& Server::stats() const { return impl_->stats; }
+bool Server::tls() const { return impl_->tls.has_value(); }
+const std::string& Server::tls_fingerprint() const { return impl_->tls_fingerprint; }
 
 std::vector<double> Server::TickTimes() const {
   std::lock_guard lock(impl_->times_mu);

@@ -22,7 +22,18 @@ struct ServerOptions {
   unsigned short port = 8080;  ///< 0: any free port (see Server::port())
   std::filesystem::path web_root;  ///< the built client (index.html, app.js); may be empty
   std::string token;  ///< when set, /ws and /api need ?token=...
+  /// TLS (HTTPS and WSS): a PEM certificate chain and private key, or a self-signed
+  /// certificate made at start-up. Binding beyond loopback needs TLS and a token.
+  std::filesystem::path tls_cert, tls_key;
+  bool tls_self_signed = false;
 };
+
+/// A self-signed certificate (EC P-256, SHA-256, valid for a year) for `hosts` (IP addresses or
+/// names, as subject alternative names): PEM certificate, PEM key and its SHA-256 fingerprint.
+struct SelfSignedCertificate {
+  std::string cert_pem, key_pem, fingerprint;
+};
+Result<SelfSignedCertificate> MakeSelfSignedCertificate(const std::vector<std::string>& hosts);
 
 /// Counters of a running server (read from any thread).
 struct ServerStats {
@@ -54,6 +65,10 @@ class Server {
 
   unsigned short port() const;
   const ServerStats& stats() const;
+  /// True when serving HTTPS/WSS; the certificate's SHA-256 fingerprint (to check in the
+  /// headset's browser) when it is self-signed.
+  bool tls() const;
+  const std::string& tls_fingerprint() const;
   /// The durations of the ticks so far (ms: mapping, world, state message), at most the last
   /// 100,000. Allocates.
   std::vector<double> TickTimes() const;

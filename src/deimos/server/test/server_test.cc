@@ -6,7 +6,9 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -279,6 +281,64 @@ TEST_F(ServerTest, TheOperatorLeavingFreezesTheRobotAndComingBackResumes) {
   EXPECT_EQ(c["operator"], true);
   EXPECT_NEAR(c["arms"][0]["target"][0].get<double>(), 1.0, 1e-3);
   EXPECT_LT(c["arms"][0]["error"].get<double>(), 0.01);
+}
+
+// HTTPS and WSS with a self-signed certificate and a token, beyond loopback.
+TEST(TlsTest, SelfSignedHttpsAndWssWithAToken) {
+  ServerOptions options;
+  options.bind = "0.0.0.0";  // allowed: TLS and a token
+  options.port = 0;
+  options.tls_self_signed = true;
+  options.token = "s3cret";
+  auto server = Server::Create(KitchenSession(), options);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  EXPECT_TRUE((*server)->tls());
+  EXPECT_EQ((*server)->tls_fingerprint().size(), 32u * 3 - 1) << "SHA-256 as AA:BB:...";
+  (*server)->Start();
+  const unsigned short port = (*server)->port();
+  net::io_context ioc;
+  net::ssl::context ctx(net::ssl::context::tls_client);
+  ctx.set_verify_mode(net::ssl::verify_none);  // self-signed: the user checks the fingerprint
+  tcp::resolver resolver(ioc);
+  auto https = [&](const std::string& target) {
+    beast::ssl_stream<beast::tcp_stream> stream(ioc, ctx);
+    beast::get_lowest_layer(stream).connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+    stream.handshake(net::ssl::stream_base::client);
+    http::request<http::empty_body> req{http::verb::get, target, 11};
+    req.set(http::field::host, "localhost");
+    http::write(stream, req);
+    beast::flat_buffer buffer;
+    http::response<http::string_body> res;
+    http::read(stream, buffer, res);
+    return std::make_pair(static_cast<int>(res.result_int()), res.body());
+  };
+  EXPECT_EQ(https("/api/session?token=s3cret").first, 200);
+  EXPECT_EQ(https("/api/session").first, 403);
+  EXPECT_EQ(https("/robot.glb").second.substr(0, 4), "glTF");
+  websocket::stream<beast::ssl_stream<tcp::socket>> ws(ioc, ctx);
+  net::connect(beast::get_lowest_layer(ws), resolver.resolve("127.0.0.1", std::to_string(port)));
+  ws.next_layer().handshake(net::ssl::stream_base::client);
+  ws.handshake("localhost", "/ws?role=operator&token=s3cret");
+  beast::flat_buffer buffer;
+  ws.read(buffer);
+  EXPECT_EQ(json::parse(beast::buffers_to_string(buffer.data()))["type"], "welcome");
+  ws.close(websocket::close_code::normal);
+  // A wrong token is refused at the upgrade.
+  websocket::stream<beast::ssl_stream<tcp::socket>> bad(ioc, ctx);
+  net::connect(beast::get_lowest_layer(bad), resolver.resolve("127.0.0.1", std::to_string(port)));
+  bad.next_layer().handshake(net::ssl::stream_base::client);
+  EXPECT_THROW(bad.handshake("localhost", "/ws?role=operator&token=wrong"), boost::system::system_error);
+  (*server)->Stop();
+}
+
+TEST(TlsTest, ACertificateFileThatIsNotThereIsAClearError) {
+  ServerOptions options;
+  options.port = 0;
+  options.tls_cert = "/nonexistent/cert.pem";
+  options.tls_key = "/nonexistent/key.pem";
+  auto server = Server::Create(KitchenSession(), options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_EQ(server.error().message.rfind("--tls-cert /nonexistent/cert.pem: ", 0), 0u) << server.error().message;
 }
 
 TEST(ServerOptionsTest, BindingBeyondLoopbackIsRefusedWithTheWayToAQuest) {
