@@ -106,6 +106,16 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
         p.footprint.push_back(xy);
       }
     }
+    if (b.contains("mode")) {
+      if (b["mode"] == "follow_headset") {
+        p.locomotion = false;
+      } else if (b["mode"] == "locomotion") {
+        p.locomotion = true;
+      } else {
+        r.Fail("base.mode", "expected \"follow_headset\" or \"locomotion\"");
+        return fail();
+      }
+    }
   }
   if (j.contains("torso") && !r.Dof(j["torso"]["joint"], "torso.joint", p.torso_dof)) return fail();
   if (j.contains("head")) {

@@ -52,6 +52,9 @@ struct RobotProfile {
   std::string robot;  ///< the robot's URDF name it was written for
   std::filesystem::path source;
   std::vector<std::array<double, 2>> footprint;  ///< base outline in the base frame, m
+  /// The base walks with the thumbstick (robots a person should not drag around the room, or
+  /// rooms smaller than the world) instead of following where the person stands.
+  bool locomotion = false;
   int torso_dof = -1;                ///< prismatic torso DOF, or -1
   int head_pan_dof = -1, head_tilt_dof = -1;
   int eye_link = -1;                 ///< the camera the person looks through

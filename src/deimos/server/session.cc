@@ -34,6 +34,7 @@ Result<std::unique_ptr<Session>> Session::Create(std::shared_ptr<const model::Ro
   if (!(options.rate > 0 && options.rate <= 1000)) return InvalidInput("session rate must be in (0, 1000] Hz");
   auto session = std::unique_ptr<Session>(new Session());
   options.mapping.X_WS = world.X_WB_start;
+  if (profile.locomotion) options.mapping.base = embody::BaseMode::kLocomotion;  // the profile asks for it
   std::vector<sim::GripperSpec> grippers = GrippersOf(profile);
   auto mapping = embody::BodyMapping::Create(robot, std::move(profile), options.mapping);
   if (!mapping.ok()) return mapping.error();

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "deimos/common/testing.h"
 #include "deimos/embody/script.h"
@@ -338,6 +339,41 @@ TEST(IaiKitchenTest, ThePr2CollidesWithTheIsland) {
   }
   ASSERT_FALSE(touched.empty());
   EXPECT_NE(std::find(touched.begin(), touched.end(), "base_link/kitchen_island"), touched.end()) << ::testing::PrintToString(touched);
+}
+
+}  // namespace
+}  // namespace deimos::server
+
+namespace deimos::server {
+namespace {
+
+TEST(SessionTest, AProfileCanAskForLocomotion) {
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
+  std::ifstream in(deimos::testing::SourceDir() / "profiles/pr2.json");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.replace(text.find("\"base\": {"), 9, "\"base\": {\"mode\": \"locomotion\", ");
+  auto profile = embody::ParseProfile(text, "pr2_locomotion.json", **robot);
+  ASSERT_TRUE(profile.ok()) << profile.error().message;
+  EXPECT_TRUE(profile->locomotion);
+  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
+  auto session = Session::Create(*robot, *profile, *world);
+  ASSERT_TRUE(session.ok());
+  EXPECT_EQ((*session)->mapping().options().base, embody::BaseMode::kLocomotion);
+  // The person stands still and pushes the left stick forward for a second: the robot walks.
+  embody::OperatorInput input;
+  input.X_SH = MakeTransformRpy(Eigen::Vector3d(0, 0, 1.64), Eigen::Vector3d::Zero());
+  input.hands[0].connected = true;
+  input.hands[0].thumbstick = Eigen::Vector2d(0, 1);
+  input.hands[0].X_SG = MakeTransformRpy(Eigen::Vector3d(0.6, 0.25, 1.0), Eigen::Vector3d::Zero());
+  const double x0 = (*session)->world().X_WB().translation().x();
+  for (int i = 1; i <= 90; ++i) {
+    input.time = i / 90.0;
+    (*session)->Tick(input);
+  }
+  EXPECT_GT((*session)->world().X_WB().translation().x() - x0, 0.3);
 }
 
 }  // namespace
