@@ -261,7 +261,7 @@ TEST(CliServeTest, BenchServePrintsTheDocumentedFields) {
 TEST(CliServeTest, ServeRefusesToBindBeyondLoopback) {
   CliRun r = Deimos("serve --bind 0.0.0.0 --port 0");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("serving beyond this machine needs TLS and a token"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("serving beyond this machine needs TLS (--tls-cert/--tls-key or --tls-self-signed) and a --token"), std::string::npos) << r.err;
 }
 
 }  // namespace
