@@ -58,6 +58,7 @@ add_subdirectory(src/deimos/kinematics)
 add_subdirectory(src/deimos/rig)
 add_subdirectory(src/deimos/embody)
 add_subdirectory(src/deimos/sim)
+add_subdirectory(src/deimos/record)
 add_subdirectory(src/deimos/server)
 add_subdirectory(apps/deimos)
 

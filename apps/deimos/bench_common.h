@@ -48,5 +48,6 @@ int BenchExport(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchEmbody(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchSim(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchServe(const BenchArgs& args, const std::filesystem::path& shared);
+int BenchRecord(const BenchArgs& args, const std::filesystem::path& shared);
 
 }  // namespace deimos::app

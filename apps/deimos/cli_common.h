@@ -58,5 +58,6 @@ void AddBenchCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
 void AddSimCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
+void AddEpisodesCommand(CLI::App& app);
 
 }  // namespace deimos::app

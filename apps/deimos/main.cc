@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   deimos::app::AddExportCommand(app);
   deimos::app::AddServeCommand(app);
   deimos::app::AddSimCommand(app);
+  deimos::app::AddEpisodesCommand(app);
   deimos::app::AddBenchCommand(app);
   try {
     app.parse(argc, argv);

@@ -22,6 +22,8 @@ struct ServeArgs {
   fs::path tls_cert, tls_key;
   bool tls_self_signed = false;
   bool locomotion = false;
+  fs::path db = "episodes.db";
+  bool no_record = false;
 };
 
 server::Server* g_server = nullptr;
@@ -77,6 +79,8 @@ int Run(const ServeArgs& args) {
   server_options.tls_cert = args.tls_cert;
   server_options.tls_key = args.tls_key;
   server_options.tls_self_signed = args.tls_self_signed;
+  if (!args.no_record) server_options.record_db = args.db;
+  server_options.software = std::string("deimos ") + DEIMOS_VERSION;
   auto server = server::Server::Create(std::move(session).value(), server_options);
   if (!server.ok()) {
     std::cerr << "deimos serve: " << server.error().message << "\n";
@@ -100,6 +104,7 @@ int Run(const ServeArgs& args) {
     std::cout << "  self-signed certificate, SHA-256 " << (*server)->tls_fingerprint()
               << "\n  (the browser warns once; check this fingerprint in its certificate details, then proceed)\n";
   }
+  if (!args.no_record) std::cout << "  recording each operator's session into " << fs::absolute(args.db).string() << " (deimos episodes list)\n";
   std::cout << "  Ctrl+C stops\n" << std::flush;
   for (const auto& d : diagnostics.entries()) std::cerr << "warning: " << d.message << "\n";
   (*server)->Wait();
@@ -125,6 +130,8 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--token", args->token, "a token clients must give (?token=...) to connect");
   cmd->add_option("--web", args->web, "the built web client (default: web/dist beside the binary's repository)");
   cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
+  cmd->add_option("--db", args->db, "the episode file each operator session is recorded into (default: episodes.db)");
+  cmd->add_flag("--no-record", args->no_record, "do not record");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }
 

@@ -4,11 +4,14 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <thread>
 
 #include "cli_common.h"
 #include "deimos/embody/profile.h"
 #include "deimos/embody/script.h"
 #include "deimos/model/urdf_loader.h"
+#include "deimos/record/store.h"
+#include "deimos/server/recording.h"
 #include "deimos/server/session.h"
 
 namespace deimos::app {
@@ -18,7 +21,9 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SimArgs {
-  fs::path world, robot, profile, script, mjcf;
+  fs::path world, robot, profile, script, mjcf, record;
+  std::string task;
+  bool realtime = false;
   std::vector<fs::path> package_path;
   bool json = false;
   bool locomotion = false;
@@ -87,10 +92,30 @@ int Run(const SimArgs& args) {
   }
   if (args.duration > 0) op->Wait(args.duration);
   PrintDiagnostics(diagnostics);
+  std::unique_ptr<record::Recorder> recorder;
+  if (!args.record.empty()) {
+    auto store = record::OpenSqliteStore(args.record);
+    if (!store.ok()) {
+      std::cerr << "deimos sim: " << store.error().message << "\n";
+      return 1;
+    }
+    auto r = record::Recorder::Start(std::move(store).value(),
+                                     server::EpisodeInfoOf(s, args.task.empty() ? script_name : args.task,
+                                                           std::string("deimos ") + DEIMOS_VERSION));
+    if (!r.ok()) {
+      std::cerr << "deimos sim: " << r.error().message << "\n";
+      return 1;
+    }
+    recorder = std::move(r).value();
+  }
   if (!args.json) {
     std::cout << "deimos sim: " << (*robot)->name() << " in " << world->name << ", script " << script_name << ", "
-              << args.rate << " Hz\n";
+              << args.rate << " Hz";
+    if (recorder) std::cout << ", recording episode " << recorder->episode() << " into " << args.record.string();
+    std::cout << "\n" << std::flush;
   }
+  const auto tick_period = std::chrono::duration<double>(1.0 / args.rate);
+  auto next_tick = std::chrono::steady_clock::now();
   const auto wall_start = std::chrono::steady_clock::now();
   std::vector<double> tick_ms;
   char time_text[32];
@@ -99,6 +124,11 @@ int Run(const SimArgs& args) {
     const auto t0 = std::chrono::steady_clock::now();
     s.Tick(input);
     tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (recorder) recorder->Add(server::FrameOf(s, input), server::EventsOf(s));
+    if (args.realtime) {
+      next_tick += std::chrono::duration_cast<std::chrono::steady_clock::duration>(tick_period);
+      std::this_thread::sleep_until(next_tick);
+    }
     for (const auto& e : s.body().events) {
       std::snprintf(time_text, sizeof time_text, "%9.3f", e.time);
       if (args.json) {
@@ -117,6 +147,13 @@ int Run(const SimArgs& args) {
     }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (recorder) {
+    const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    if (Status st = recorder->Finish(now); !st.ok()) {
+      std::cerr << "deimos sim: recording: " << st.error().message << "\n";
+      return 1;
+    }
+  }
   std::vector<double> sorted = tick_ms;
   std::sort(sorted.begin(), sorted.end());
   auto percentile = [&](double p) {
@@ -177,6 +214,9 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--rate", args->rate, "ticks per second (default 90)");
   cmd->add_option("--package-path", args->package_path, "folders holding ROS packages, for package:// URIs (repeatable)");
   cmd->add_option("--mjcf", args->mjcf, "also write the generated MuJoCo model (MJCF) to this file");
+  cmd->add_option("--record", args->record, "record the episode into this SQLite file (docs/recording.md)");
+  cmd->add_option("--task", args->task, "the episode's task label (default: the script's name)");
+  cmd->add_flag("--realtime", args->realtime, "tick at the real rate instead of as fast as possible");
   cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
   cmd->add_flag("--json", args->json, "one JSON object per event, then a summary (fields in docs/cli.md)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });

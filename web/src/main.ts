@@ -23,7 +23,7 @@ interface Welcome {
 }
 interface ArmState { attached: boolean; error: number; target: PoseArray; gripper: number; holding: string | null }
 interface State {
-  tick: number; t: number; input_seq: number; operator: boolean; base: PoseArray; q: number[];
+  tick: number; t: number; input_seq: number; operator: boolean; recording: number | null; base: PoseArray; q: number[];
   furniture_q: number[]; objects: PoseArray[]; arms: ArmState[]; events: Record<string, unknown>[];
 }
 
@@ -302,6 +302,7 @@ function hudText(): string {
       (st.q[i] - d.lower! < 0.03 * (d.upper! - d.lower!) || d.upper! - st.q[i] < 0.03 * (d.upper! - d.lower!))).length;
     lines.push(`joints near a limit: ${near}${status.collisions.size ? ' · COLLISION: ' + [...status.collisions].join(', ') : ''}`);
     if (!st.operator) lines.push('no operator: the robot is frozen');
+    lines.push(st.recording ? `● recording episode ${st.recording}` : 'not recording');
   }
   if (role === 'operator' && !status.inXR) {
     lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view');

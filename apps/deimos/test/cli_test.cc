@@ -265,3 +265,60 @@ TEST(CliServeTest, ServeRefusesToBindBeyondLoopback) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliEpisodesTest, RecordListShowExportDelete) {
+  const fs::path dir = deimos::testing::TempDir("cli_episodes");
+  const std::string db = (dir / "e.db").string();
+  CliRun sim = Deimos("sim --record " + db + " --task 'cup to island' --script " + Script("cup_to_island.json"));
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  EXPECT_NE(sim.out.find("recording episode 1 into " + db), std::string::npos) << sim.out;
+  CliRun list = Deimos("episodes --db " + db + " list");
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_NE(list.out.find("cup to island"), std::string::npos) << list.out;
+  EXPECT_NE(list.out.find("1203"), std::string::npos) << "frames: " << list.out;
+  CliRun show = Deimos("episodes --db " + db + " show 1");
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  EXPECT_NE(show.out.find("grasp_begin      cup / right"), std::string::npos) << show.out;
+  EXPECT_NE(show.out.find("complete"), std::string::npos);
+  const std::string jsonl = (dir / "e.jsonl").string();
+  CliRun exp = Deimos("episodes --db " + db + " export 1 --links -o " + jsonl);
+  ASSERT_EQ(exp.exit_code, 0) << exp.err;
+  std::ifstream in(jsonl);
+  std::string line;
+  int frames = 0, events = 0;
+  json first, frame;
+  while (std::getline(in, line)) {
+    json j = json::parse(line);
+    if (j["type"] == "episode") first = j;
+    if (j["type"] == "event") ++events;
+    if (j["type"] == "frame") {
+      ++frames;
+      frame = j;
+    }
+  }
+  EXPECT_EQ(first["task"], "cup to island");
+  EXPECT_EQ(frames, 1203);
+  EXPECT_GT(events, 5);
+  EXPECT_EQ(frame["links"].size(), 99u) << "every link, derived";
+  EXPECT_TRUE(frame["objects"].contains("cup"));
+  EXPECT_EQ(Deimos("episodes --db " + db + " export 1 --format hdf5").exit_code, 2);
+  EXPECT_EQ(Deimos("episodes --db " + db + " delete 1").exit_code, 0);
+  EXPECT_EQ(Deimos("episodes --db " + db + " show 1").exit_code, 1);
+  // Not an episode file.
+  std::ofstream(dir / "notes.txt") << "hello";
+  CliRun bad = Deimos("episodes --db " + (dir / "notes.txt").string() + " list");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("notes.txt: not a Deimos episode database"), std::string::npos) << bad.err;
+}
+
+TEST(CliEpisodesTest, BenchRecordPrintsTheDocumentedFields) {
+  CliRun r = Deimos("bench record --json --seconds 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto objects = JsonLines(r.out, {"area", "store", "frames", "seconds", "frames_per_s", "realtime_factor", "mb_per_episode_minute"});
+  ASSERT_EQ(objects.size(), 1u);
+  EXPECT_GT(objects[0]["realtime_factor"].get<double>(), 1.0);
+}
+
+}  // namespace

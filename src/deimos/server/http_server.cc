@@ -23,7 +23,9 @@
 #include <thread>
 
 #include "deimos/rig/gltf_export.h"
+#include "deimos/record/store.h"
 #include "deimos/server/protocol.h"
+#include "deimos/server/recording.h"
 
 namespace deimos::server {
 
@@ -174,6 +176,15 @@ struct Server::Impl {
 
   void Accept();
   void TickLoop();
+  std::unique_ptr<record::Recorder> recorder;  // tick thread only
+  bool record_error_reported = false;
+  void FinishRecording() {
+    const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    if (Status s = recorder->Finish(now); !s.ok()) std::fprintf(stderr, "deimos serve: recording: %s\n", s.error().message.c_str());
+    recorder.reset();
+    stats.recording = 0;
+    ++stats.episodes_recorded;
+  }
   void Broadcast(std::shared_ptr<const std::string> message);
   // HTTP: the response for one request.
   http::response<http::string_body> Handle(http::request<http::string_body>&& req);
@@ -439,6 +450,8 @@ http::response<http::string_body> Server::Impl::Handle(http::request<http::strin
                           {"spectators", stats.spectators.load()},
                           {"inputs", stats.inputs.load()},
                           {"rejected", stats.rejected.load()},
+                          {"recording", stats.recording.load() > 0 ? nlohmann::json(stats.recording.load()) : nlohmann::json()},
+                          {"episodes_recorded", stats.episodes_recorded.load()},
                           {"last_tick_ms", stats.last_tick_ms.load()}};
       return respond(http::status::ok, "application/json", j.dump());
     }
@@ -529,7 +542,27 @@ void Server::Impl::TickLoop() {
       reset_requested = false;
     }
     const auto t0 = Clock::now();
-    if (reset) session->Reset();
+    // An episode per operator session: from the first input to the disconnect.
+    if (!options.record_db.empty()) {
+      if (drive && !recorder) {
+        auto store = record::OpenSqliteStore(options.record_db);
+        auto r = store.ok() ? record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*session, "", options.software))
+                            : Result<std::unique_ptr<record::Recorder>>(store.error());
+        if (r.ok()) {
+          recorder = std::move(r).value();
+          stats.recording = recorder->episode();
+        } else if (!record_error_reported) {
+          std::fprintf(stderr, "deimos serve: not recording: %s\n", r.error().message.c_str());
+          record_error_reported = true;
+        }
+      } else if (!op && recorder) {
+        FinishRecording();
+      }
+    }
+    if (reset) {
+      if (recorder) FinishRecording();  // a new world, a new episode (the tick count starts again)
+      session->Reset();
+    }
     // The session's clock, not the client's, times the mapping.
     input.time = static_cast<double>(tick + 1) / session->rate();
     if (drive) {
@@ -538,7 +571,8 @@ void Server::Impl::TickLoop() {
       session->Hold();  // no operator (or none sent yet): the robot stays, the world goes on
     }
     ++tick;
-    StateJson(*session, tick, input_seq, op, state);
+    if (recorder && drive) recorder->Add(FrameOf(*session, input), EventsOf(*session));
+    StateJson(*session, tick, input_seq, op, state, stats.recording.load());
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     stats.last_tick_ms = ms;
     {
@@ -634,6 +668,7 @@ void Server::Stop() {
   Impl& s = *impl_;
   s.running = false;
   if (s.tick_thread.joinable()) s.tick_thread.join();
+  if (s.recorder) s.FinishRecording();
   net::post(s.ioc, [&s] {
     boost::system::error_code ec;
     s.acceptor.close(ec);

@@ -26,6 +26,10 @@ struct ServerOptions {
   /// certificate made at start-up. Binding beyond loopback needs TLS and a token.
   std::filesystem::path tls_cert, tls_key;
   bool tls_self_signed = false;
+  /// Record every operator's session as an episode into this SQLite file (empty: do not).
+  /// An episode starts when an operator starts driving and ends when they leave.
+  std::filesystem::path record_db;
+  std::string software = "deimos";  ///< written into each episode
 };
 
 /// A self-signed certificate (EC P-256, SHA-256, valid for a year) for `hosts` (IP addresses or
@@ -43,6 +47,8 @@ struct ServerStats {
   std::atomic<int> operators{0}, spectators{0};
   std::atomic<std::uint64_t> bytes_sent{0};
   std::atomic<double> last_tick_ms{0};
+  std::atomic<std::int64_t> recording{0};  ///< the episode being recorded, 0 when none
+  std::atomic<int> episodes_recorded{0};
 };
 
 class Server {

@@ -187,7 +187,7 @@ std::string WelcomeJson(const Session& session, std::string_view role) {
 }
 
 void StateJson(const Session& session, std::uint64_t tick, std::uint64_t input_seq, bool operator_connected,
-               std::string& out) {
+               std::string& out, std::int64_t recording) {
   const sim::WorldState& w = session.world();
   const embody::BodyOutput& body = session.body();
   out.clear();
@@ -198,6 +198,12 @@ void StateJson(const Session& session, std::uint64_t tick, std::uint64_t input_s
   out += ",\"input_seq\":";
   Append(out, "%.0f", static_cast<double>(input_seq));
   out += operator_connected ? ",\"operator\":true" : ",\"operator\":false";
+  out += ",\"recording\":";
+  if (recording > 0) {
+    Append(out, "%.0f", static_cast<double>(recording));
+  } else {
+    out += "null";
+  }
   out += ",\"base\":";
   AppendPose(out, w.X_WB());
   out += ",\"q\":[";

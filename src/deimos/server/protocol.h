@@ -38,7 +38,7 @@ std::string WelcomeJson(const class Session& session, std::string_view role);
 /// The `state` message of the last tick. `input_seq` is the last operator input applied.
 /// Allocates only for the tick's events (rare) once `out` has grown.
 void StateJson(const Session& session, std::uint64_t tick, std::uint64_t input_seq, bool operator_connected,
-               std::string& out);
+               std::string& out, std::int64_t recording = 0);
 
 /// An `error` message: {"type":"error","message":...}.
 std::string ErrorJson(std::string_view message);

@@ -761,6 +761,11 @@ std::vector<std::string> WorldState::Warnings() const {
 
 double WorldState::time() const { return data_->time; }
 
+RigidTransform WorldState::RobotLinkPose(int l) const {
+  // Every link has its body: the root is the base body, the others mocap bodies.
+  return BodyPose(data_, model_->link_body_.at(l));
+}
+
 RigidTransform WorldState::ObjectPose(int i) const { return BodyPose(data_, model_->object_body_.at(i)); }
 
 double WorldState::ObjectSpeed(int i) const {

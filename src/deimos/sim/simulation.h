@@ -177,6 +177,9 @@ class WorldState {
   /// once `out` has grown.
   void RobotFurnitureContacts(std::vector<RobotContact>& out) const;
 
+  /// World pose of robot link `l` as MuJoCo has it after the last step (for checks: a
+  /// recording derives link poses from the configuration by our own FK).
+  RigidTransform RobotLinkPose(int l) const;
   /// World pose of object `i` (in WorldModel::objects order).
   RigidTransform ObjectPose(int i) const;
   /// Linear speed of object `i`, m/s.

@@ -17,6 +17,7 @@
 #include "deimos/common/testing.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/server/http_server.h"
+#include "deimos/record/store.h"
 #include "deimos/server/protocol.h"
 
 namespace deimos::server {
@@ -339,6 +340,39 @@ TEST(TlsTest, ACertificateFileThatIsNotThereIsAClearError) {
   auto server = Server::Create(KitchenSession(), options);
   ASSERT_FALSE(server.ok());
   EXPECT_EQ(server.error().message.rfind("--tls-cert /nonexistent/cert.pem: ", 0), 0u) << server.error().message;
+}
+
+TEST(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
+  const fs::path db = deimos::testing::TempDir("server_record") / "episodes.db";
+  ServerOptions options;
+  options.port = 0;
+  options.record_db = db;
+  auto server = Server::Create(KitchenSession(), options);
+  ASSERT_TRUE(server.ok());
+  (*server)->Start();
+  {
+    Client op((*server)->port(), "/ws?role=operator");
+    op.ReadType("welcome");
+    for (std::uint64_t seq = 1; seq <= 90; ++seq) {
+      op.Send(Input(seq, Eigen::Vector3d(0.55, -0.25, 1.0)));
+      std::this_thread::sleep_for(std::chrono::milliseconds(11));
+    }
+    const json state = StateAfter(op, 90);
+    EXPECT_EQ(state["recording"], 1) << "the state says it is recording";
+    op.Close();
+  }
+  for (int i = 0; i < 100 && (*server)->stats().episodes_recorded.load() == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ((*server)->stats().episodes_recorded.load(), 1) << "the episode ended when the operator left";
+  (*server)->Stop();
+  auto store = record::OpenSqliteStore(db);
+  ASSERT_TRUE(store.ok());
+  auto list = (*store)->List();
+  ASSERT_EQ(list->size(), 1u);
+  EXPECT_TRUE((*list)[0].complete);
+  EXPECT_GE((*list)[0].frames, 80) << "about a second of driving";
+  EXPECT_LE((*list)[0].frames, 200);
 }
 
 TEST(ServerOptionsTest, BindingBeyondLoopbackIsRefusedWithTheWayToAQuest) {

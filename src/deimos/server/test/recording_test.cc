@@ -1,0 +1,131 @@
+// Episodes recorded from a session: every frame, poses that match the simulation, link poses
+// derived by FK equal to the simulated ones, events in order; and a killed recorder.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <thread>
+
+#include "deimos/common/testing.h"
+#include "deimos/embody/script.h"
+#include "deimos/kinematics/forward_kinematics.h"
+#include "deimos/model/urdf_loader.h"
+#include "deimos/record/store.h"
+#include "deimos/server/recording.h"
+
+namespace deimos::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::unique_ptr<Session> KitchenSession() {
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
+  auto profile = embody::LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **robot);
+  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
+  auto session = Session::Create(*robot, *profile, *world);
+  EXPECT_TRUE(session.ok());
+  return std::move(session).value();
+}
+
+TEST(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
+  auto session = KitchenSession();
+  const fs::path file = deimos::testing::TempDir("recording") / "episodes.db";
+  auto store = record::OpenSqliteStore(file);
+  ASSERT_TRUE(store.ok());
+  auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*session, "cup to island", "test"));
+  ASSERT_TRUE(recorder.ok());
+  auto script = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json",
+                                   session->sim_model().world().X_WB_start);
+  ASSERT_TRUE(script.ok());
+  const model::RobotModel& robot = session->mapping().robot();
+  // What the simulation had, every 50th tick: object poses and every link's pose in MuJoCo.
+  std::map<std::int64_t, std::vector<RigidTransform>> links, objects;
+  std::vector<record::EventRecord> events;
+  while (!script->op->done()) {
+    const embody::OperatorInput& input = script->op->Next();
+    session->Tick(input);
+    auto tick_events = EventsOf(*session);
+    events.insert(events.end(), tick_events.begin(), tick_events.end());
+    (*recorder)->Add(FrameOf(*session, input), std::move(tick_events));
+    if (session->ticks() % 50 == 0) {
+      for (int l = 0; l < robot.num_links(); ++l) links[session->ticks()].push_back(session->world().RobotLinkPose(l));
+      for (int o = 0; o < 3; ++o) objects[session->ticks()].push_back(session->world().ObjectPose(o));
+    }
+  }
+  ASSERT_TRUE((*recorder)->Finish(1).ok());
+  recorder->reset();
+
+  auto reopened = record::OpenSqliteStore(file);
+  ASSERT_TRUE(reopened.ok());
+  auto info = (*reopened)->Get(1);
+  ASSERT_TRUE(info.ok());
+  EXPECT_TRUE(info->complete);
+  EXPECT_EQ(info->frames, session->ticks()) << "every frame";
+  EXPECT_EQ(info->links.size(), static_cast<size_t>(robot.num_links()));
+  auto frames = (*reopened)->Frames(1);
+  ASSERT_TRUE(frames.ok());
+  for (size_t i = 0; i < frames->size(); ++i) ASSERT_EQ((*frames)[i].tick, static_cast<std::int64_t>(i + 1)) << "no gaps";
+  kinematics::KinematicsData fk(robot);
+  double worst_link = 0, worst_object = 0;
+  for (const auto& [tick, simulated] : links) {
+    const record::Frame& f = (*frames)[tick - 1];
+    const auto& b = f.base;
+    kinematics::ForwardKinematics(robot, fk, f.q, MakeTransform(Eigen::Vector3d(b[0], b[1], b[2]), b[3], b[4], b[5], b[6]));
+    for (int l = 0; l < robot.num_links(); ++l) {
+      worst_link = std::max(worst_link, (fk.X_WL(l).translation() - simulated[l].translation()).norm());
+      worst_link = std::max(worst_link, Eigen::AngleAxisd(fk.X_WL(l).linear().transpose() * simulated[l].linear()).angle());
+    }
+    for (int o = 0; o < 3; ++o) {
+      const auto& p = f.objects[o];
+      worst_object = std::max(worst_object, (Eigen::Vector3d(p[0], p[1], p[2]) - objects[tick][o].translation()).norm());
+    }
+  }
+  EXPECT_LT(worst_link, 1e-9) << "link poses derived from the recorded configuration are the simulated ones";
+  EXPECT_LT(worst_object, 1e-12);
+  auto stored = (*reopened)->Events(1);
+  ASSERT_TRUE(stored.ok());
+  ASSERT_EQ(stored->size(), events.size());
+  for (size_t i = 0; i < events.size(); ++i) {
+    EXPECT_EQ((*stored)[i].kind, events[i].kind) << i;
+    EXPECT_EQ((*stored)[i].subject, events[i].subject) << i;
+    EXPECT_DOUBLE_EQ((*stored)[i].t, events[i].t) << i;
+  }
+  // What learning will need is there: who grasped what, and which surface held it.
+  bool grasp = false, on_island = false;
+  for (const auto& e : *stored) {
+    grasp = grasp || (e.kind == "grasp_begin" && e.subject == "cup" && e.other == "right");
+    on_island = on_island || (e.kind == "support_begin" && e.subject == "cup" && e.other == "island");
+  }
+  EXPECT_TRUE(grasp);
+  EXPECT_TRUE(on_island);
+}
+
+TEST(RecordingTest, KillingTheRecorderLosesAtMostTheLastSecond) {
+  const fs::path dir = deimos::testing::TempDir("recording_kill");
+  const fs::path file = dir / "episodes.db", out = dir / "out.txt";
+  const std::string sim = std::string(DEIMOS_BINARY) + " sim --realtime --record " + file.string() + " --script " +
+                          (deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json").string();
+  // Start it, wait until it ticks, let it record 2 s, kill -9.
+  const auto run = deimos::testing::RunCommand(
+      "(" + sim + " > " + out.string() + " 2>&1 & pid=$!; for i in $(seq 100); do grep -q 'recording episode' " + out.string() +
+      " && break; sleep 0.05; done; sleep 2; kill -9 $pid; wait $pid 2>/dev/null; echo killed)");
+  ASSERT_NE(run.out.find("killed"), std::string::npos) << run.out << run.err;
+  auto store = record::OpenSqliteStore(file);
+  ASSERT_TRUE(store.ok()) << store.error().message << " (the file opens cleanly after the kill)";
+  auto list = (*store)->List();
+  ASSERT_TRUE(list.ok());
+  ASSERT_EQ(list->size(), 1u);
+  const record::EpisodeInfo& e = (*list)[0];
+  EXPECT_FALSE(e.complete) << "cut off, and marked so";
+  auto frames = (*store)->Frames(e.id);
+  ASSERT_TRUE(frames.ok());
+  ASSERT_FALSE(frames->empty());
+  EXPECT_GE(frames->back().t, 1.0) << "2 s recorded, at most the last second lost";
+  EXPECT_LT(frames->back().t, 2.5);
+  for (size_t i = 0; i < frames->size(); ++i) ASSERT_EQ((*frames)[i].tick, static_cast<std::int64_t>(i + 1));
+}
+
+}  // namespace
+}  // namespace deimos::server
