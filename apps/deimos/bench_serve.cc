@@ -71,7 +71,9 @@ int BenchServe(const BenchArgs& args, const fs::path&) {
       Client c(port, "/ws?role=spectator");
       beast::flat_buffer buffer;
       while (running) {
-        c.ws.read(buffer);
+        beast::error_code read_error;
+        c.ws.read(buffer, read_error);
+        if (read_error) break;  // the server stopped
         spectator_bytes[i] += buffer.size();
         buffer.consume(buffer.size());
       }
@@ -81,57 +83,55 @@ int BenchServe(const BenchArgs& args, const fs::path&) {
   }
   // The operator: an input every 11 ms (the hand moving), its seq timed until a state applies it.
   Client op(port, "/ws?role=operator");
-  std::mutex mu;
   std::map<std::uint64_t, BenchClock::time_point> sent;
   std::vector<double> latency_ms;
   std::uint64_t operator_bytes = 0;
-  std::thread reader([&] {
+  // One thread writes and reads (a Beast stream takes no concurrent synchronous calls): send an
+  // input every 11.1 ms, read whatever states have come in between.
+  auto read_available = [&] {
     beast::flat_buffer buffer;
-    std::uint64_t last_seq = 0;
-    while (running) {
+    while (beast::get_lowest_layer(op.ws).available() > 0) {
       beast::error_code ec;
       op.ws.read(buffer, ec);
-      if (ec) break;
+      if (ec) return;
       const auto now = BenchClock::now();
       operator_bytes += buffer.size();
       const std::string text = beast::buffers_to_string(buffer.data());
       buffer.consume(buffer.size());
       const size_t at = text.find("\"input_seq\":");
       if (at == std::string::npos) continue;
-      const std::uint64_t seq = std::stoull(text.substr(at + 12));
-      if (seq == 0 || seq == last_seq) continue;
-      std::lock_guard lock(mu);
-      for (auto it = sent.begin(); it != sent.end() && it->first <= seq;) {  // applied: this one and any skipped
-        if (it->first == seq) latency_ms.push_back(std::chrono::duration<double, std::milli>(now - it->second).count());
+      const std::uint64_t applied = std::stoull(text.substr(at + 12));
+      for (auto it = sent.begin(); it != sent.end() && it->first <= applied;) {  // this one and any skipped
+        if (it->first == applied) latency_ms.push_back(std::chrono::duration<double, std::milli>(now - it->second).count());
         it = sent.erase(it);
       }
-      last_seq = seq;
     }
-  });
+  };
   const auto start = BenchClock::now();
   std::uint64_t seq = 0;
+  auto next_input = start;
   while (Seconds(BenchClock::now() - start) < seconds) {
-    ++seq;
-    const double t = Seconds(BenchClock::now() - start);
-    const double y = -0.25 + 0.1 * std::sin(t);
-    char input[512];
-    std::snprintf(input, sizeof input,
-                  "{\"type\":\"input\",\"seq\":%llu,\"t\":%.4f,\"head\":{\"p\":[0,0,1.64],\"q\":[0,0,0,1]},"
-                  "\"hands\":[null,{\"p\":[0.6,%.4f,1.0],\"q\":[0,0,0,1],\"trigger\":0}]}",
-                  static_cast<unsigned long long>(seq), t, y);
-    {
-      std::lock_guard lock(mu);
+    if (BenchClock::now() >= next_input) {
+      ++seq;
+      const double t = Seconds(BenchClock::now() - start);
+      const double y = -0.25 + 0.1 * std::sin(t);
+      char input[512];
+      std::snprintf(input, sizeof input,
+                    "{\"type\":\"input\",\"seq\":%llu,\"t\":%.4f,\"head\":{\"p\":[0,0,1.64],\"q\":[0,0,0,1]},"
+                    "\"hands\":[null,{\"p\":[0.6,%.4f,1.0],\"q\":[0,0,0,1],\"trigger\":0}]}",
+                    static_cast<unsigned long long>(seq), t, y);
       sent[seq] = BenchClock::now();
+      op.ws.text(true);
+      op.ws.write(net::buffer(std::string(input)));
+      next_input += std::chrono::microseconds(11111);
     }
-    op.ws.text(true);
-    op.ws.write(net::buffer(std::string(input)));
-    std::this_thread::sleep_for(std::chrono::microseconds(11111));
+    read_available();
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   const double elapsed = Seconds(BenchClock::now() - start);
   running = false;
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   (*server)->Stop();
-  reader.join();
   for (auto& t : spectators) t.join();
   const std::vector<double> ticks = (*server)->TickTimes();
   std::uint64_t spectator_total = 0;

@@ -137,6 +137,13 @@ std::string Session::ToJson(const sim::Event& e) const {
   if (e.gripper >= 0) j["gripper"] = sim_->gripper(e.gripper).name;
   if (e.type == sim::EventType::kCollisionBegin || e.type == sim::EventType::kCollisionEnd) j["depth"] = e.value;
   if (e.type == sim::EventType::kDropped) j["fall"] = e.value;
+  if (e.type == sim::EventType::kGraspBegin && e.object >= 0 && world_->held_object(e.gripper) == e.object) {
+    // How it is held: the object in the palm link's frame, and the palm link (for learning grasps).
+    const RigidTransform X = world_->HeldPose(e.gripper);
+    const Eigen::Quaterniond q(X.linear());
+    j["palm_link"] = robot_->link(sim_->palm_link(e.gripper)).name;
+    j["object_in_palm"] = {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()};
+  }
   return j.dump();
 }
 

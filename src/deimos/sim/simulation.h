@@ -186,6 +186,8 @@ class WorldState {
   double ObjectSpeed(int i) const;
   /// The object gripper `g` holds, or -1.
   int held_object(int g) const { return held_.at(g).object; }
+  /// The pose of what gripper `g` holds in its palm link's frame (identity when it holds no object).
+  RigidTransform HeldPose(int g) const { return held_.at(g).object >= 0 ? held_.at(g).X_PO : RigidTransform::Identity(); }
   /// The furniture link gripper `g` holds (e.g. a drawer handle), or -1.
   int held_furniture(int g) const { return held_.at(g).furniture_link; }
   /// How gripper `g` holds what it holds, from the contacts of the last step.

@@ -2,7 +2,9 @@
 // derived by FK equal to the simulated ones, events in order; and a killed recorder.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "deimos/common/testing.h"
@@ -95,6 +97,13 @@ TEST(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
   // What learning will need is there: who grasped what, and which surface held it.
   bool grasp = false, on_island = false;
   for (const auto& e : *stored) {
+    if (e.kind == "grasp_begin") {
+      const auto j = nlohmann::json::parse(e.json);
+      EXPECT_EQ(j["palm_link"], "r_gripper_palm_link");
+      ASSERT_EQ(j["object_in_palm"].size(), 7u) << "how it was held, for learning grasps";
+      // The cup's frame (its base centre) is ahead of the palm: the rim was taken from above.
+      EXPECT_GT(j["object_in_palm"][0].get<double>(), 0.1);
+    }
     grasp = grasp || (e.kind == "grasp_begin" && e.subject == "cup" && e.other == "right");
     on_island = on_island || (e.kind == "support_begin" && e.subject == "cup" && e.other == "island");
   }
@@ -108,10 +117,15 @@ TEST(RecordingTest, KillingTheRecorderLosesAtMostTheLastSecond) {
   const std::string sim = std::string(DEIMOS_BINARY) + " sim --realtime --record " + file.string() + " --script " +
                           (deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json").string();
   // Start it, wait until it ticks, let it record 2 s, kill -9.
+  // The shell reports how long it recorded: from the moment the header was seen (ticking has
+  // begun) to the kill.
   const auto run = deimos::testing::RunCommand(
-      "(" + sim + " > " + out.string() + " 2>&1 & pid=$!; for i in $(seq 100); do grep -q 'recording episode' " + out.string() +
-      " && break; sleep 0.05; done; sleep 2; kill -9 $pid; wait $pid 2>/dev/null; echo killed)");
+      "(" + sim + " > " + out.string() + " 2>&1 & pid=$!; for i in $(seq 200); do grep -q 'recording episode' " + out.string() +
+      " && break; sleep 0.02; done; t0=$(date +%s.%N); sleep 2; kill -9 $pid; t1=$(date +%s.%N); wait $pid 2>/dev/null;"
+      " echo killed $t0 $t1)");
   ASSERT_NE(run.out.find("killed"), std::string::npos) << run.out << run.err;
+  double t0 = 0, t1 = 0;
+  ASSERT_EQ(std::sscanf(run.out.c_str() + run.out.find("killed"), "killed %lf %lf", &t0, &t1), 2) << run.out;
   auto store = record::OpenSqliteStore(file);
   ASSERT_TRUE(store.ok()) << store.error().message << " (the file opens cleanly after the kill)";
   auto list = (*store)->List();
@@ -122,8 +136,10 @@ TEST(RecordingTest, KillingTheRecorderLosesAtMostTheLastSecond) {
   auto frames = (*store)->Frames(e.id);
   ASSERT_TRUE(frames.ok());
   ASSERT_FALSE(frames->empty());
-  EXPECT_GE(frames->back().t, 1.0) << "2 s recorded, at most the last second lost";
-  EXPECT_LT(frames->back().t, 2.5);
+  EXPECT_GE(frames->back().t, 1.0);
+  // Ticking began before the header was seen, so the recorded time is at least (t1 - t0) minus
+  // what was lost.
+  EXPECT_LE((t1 - t0) - frames->back().t, 1.0) << "recorded for " << t1 - t0 << " s, the last frame at " << frames->back().t << " s";
   for (size_t i = 0; i < frames->size(); ++i) ASSERT_EQ((*frames)[i].tick, static_cast<std::int64_t>(i + 1));
 }
 
