@@ -213,17 +213,26 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
     ws_.read_message_max(1 << 20);
     ws_.async_accept(req, [self = shared_from_this(), first = std::move(first_message), refuse](beast::error_code ec) {
       if (ec) return;
-      self->Queue(std::make_shared<const std::string>(first), false);
-      if (refuse) {
-        self->closing_ = true;  // close after the message
-        return;
-      }
-      self->Read();
+      // Nothing may be written before the handshake is done: what came meanwhile waits behind
+      // the first message.
+      self->open_ = true;
+      self->queue_.push_front(std::make_shared<const std::string>(first));
+      if (refuse) self->closing_ = true;  // close after the message
+      self->Write();
+      if (!refuse) self->Read();
     });
   }
 
   // From the network thread only.
   void Queue(std::shared_ptr<const std::string> message, bool is_state) override {
+    if (!open_ || closing_) {  // not yet accepted (or being refused): keep only the latest state
+      if (is_state) {
+        pending_state_ = std::move(message);
+      } else if (!closing_) {
+        queue_.push_back(std::move(message));
+      }
+      return;
+    }
     if (is_state) {
       if (writing_) {
         pending_state_ = std::move(message);
@@ -327,6 +336,7 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
   std::shared_ptr<const std::string> pending_state_;
   bool writing_ = false;
   bool closing_ = false;
+  bool open_ = false;  // the WebSocket handshake is done
 };
 
 // One HTTP connection: requests until it upgrades to a WebSocket or closes.
