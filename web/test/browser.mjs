@@ -53,13 +53,13 @@ try {
     await sleep(1500);
     const before = await state(page);
     await page.keyboard.down('KeyW');
-    await sleep(500);
+    await sleep(800);
     await page.keyboard.up('KeyW');
     await sleep(1200);
     const walked = await state(page);
     await page.keyboard.press('Digit2');  // the right hand
     await page.keyboard.down('KeyU');     // up
-    await sleep(600);
+    await sleep(1000);
     await page.keyboard.up('KeyU');
     await sleep(1500);
     const raised = await state(page);

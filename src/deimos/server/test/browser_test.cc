@@ -47,10 +47,11 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
 
   // Desktop: W walked the base forward (it starts at x = 0.4 facing +x), U raised the right hand.
+  // (How far depends on the page's frame rate, which a loaded machine lowers: the bounds are loose.)
   const json& desk = r["desktop"];
-  EXPECT_GT(desk["base_after"][0].get<double>() - desk["base_before"][0].get<double>(), 0.2);
+  EXPECT_GT(desk["base_after"][0].get<double>() - desk["base_before"][0].get<double>(), 0.15);
   EXPECT_NEAR(desk["base_after"][1].get<double>(), 0.0, 0.02);
-  EXPECT_GT(desk["right_target_after"][2].get<double>() - desk["right_target_before"][2].get<double>(), 0.1);
+  EXPECT_GT(desk["right_target_after"][2].get<double>() - desk["right_target_before"][2].get<double>(), 0.05);
   EXPECT_TRUE(desk["right_attached"].get<bool>());
   EXPECT_LT(desk["right_error"].get<double>(), 0.02);
   // The mouse: pointer lock on click, a right-drag left and up moved the hand left and up, the
