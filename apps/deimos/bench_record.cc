@@ -19,19 +19,19 @@ namespace fs = std::filesystem;
 
 int BenchRecord(const BenchArgs& args, const fs::path&) {
   const fs::path data = DataDir();
-  model::UrdfLoadOptions options;
-  options.resolve_resources = false;
   Diagnostics d;
-  auto robot = model::LoadUrdfFile(data / "robots/pr2/pr2.urdf", options, d);
-  auto profile = robot.ok() ? embody::LoadProfile(data / "profiles/pr2.json", **robot) : Result<embody::RobotProfile>(robot.error());
-  auto world = server::LoadWorld(data / "worlds/kitchen/kitchen.json", {}, d);
-  if (!robot.ok() || !profile.ok() || !world.ok()) {
-    std::cerr << "deimos bench record: cannot load the project's PR2 and kitchen\n";
+  auto session = server::Session::Load(data / "robots/pr2/pr2.urdf", data / "profiles/pr2.json",
+                                       data / "worlds/kitchen/kitchen.json", {}, d);
+  if (!session.ok()) {
+    std::cerr << "deimos bench record: " << session.error().message << "\n";
     return 1;
   }
-  auto session = server::Session::Create(*robot, *profile, *world);
-  auto script = embody::LoadScript(data / "worlds/kitchen/scripts/cup_to_island.json", world->X_WB_start);
-  if (!session.ok() || !script.ok()) return 1;
+  auto script = embody::LoadScript(data / "worlds/kitchen/scripts/cup_to_island.json",
+                                   (*session)->sim_model().world().X_WB_start);
+  if (!script.ok()) {
+    std::cerr << "deimos bench record: " << script.error().message << "\n";
+    return 1;
+  }
   // The frames and events of a real episode, made once.
   std::vector<record::Frame> frames;
   std::vector<std::vector<record::EventRecord>> events;

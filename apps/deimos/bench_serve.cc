@@ -41,17 +41,13 @@ struct Client {
 int BenchServe(const BenchArgs& args, const fs::path&) {
   const fs::path data = DataDir();
   const double seconds = args.seconds > 0 ? args.seconds : 20;
-  model::UrdfLoadOptions options;
-  options.resolve_resources = false;
   Diagnostics d;
-  auto robot = model::LoadUrdfFile(data / "robots/pr2/pr2.urdf", options, d);
-  auto profile = robot.ok() ? embody::LoadProfile(data / "profiles/pr2.json", **robot) : Result<embody::RobotProfile>(robot.error());
-  auto world = server::LoadWorld(data / "worlds/kitchen/kitchen.json", {}, d);
-  if (!robot.ok() || !profile.ok() || !world.ok()) {
-    std::cerr << "deimos bench serve: cannot load the project's PR2 and kitchen\n";
+  auto session = server::Session::Load(data / "robots/pr2/pr2.urdf", data / "profiles/pr2.json",
+                                       data / "worlds/kitchen/kitchen.json", {}, d);
+  if (!session.ok()) {
+    std::cerr << "deimos bench serve: " << session.error().message << "\n";
     return 1;
   }
-  auto session = server::Session::Create(*robot, *profile, *world);
   server::ServerOptions server_options;
   server_options.port = 0;
   auto server = server::Server::Create(std::move(session).value(), server_options);

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "deimos/model/urdf_loader.h"
 #include "deimos/rig/collisions.h"
 
 namespace deimos::server {
@@ -46,6 +47,22 @@ Result<std::unique_ptr<Session>> Session::Create(std::shared_ptr<const model::Ro
   session->sim_ = *sim;
   session->Reset();
   return session;
+}
+
+Result<std::unique_ptr<Session>> Session::Load(const std::filesystem::path& robot_urdf, const std::filesystem::path& profile,
+                                               const std::filesystem::path& world,
+                                               const std::vector<std::filesystem::path>& package_path,
+                                               Diagnostics& diagnostics, SessionOptions options) {
+  model::UrdfLoadOptions load;
+  load.resolve_resources = false;
+  load.package_path = package_path;
+  auto r = model::LoadUrdfFile(robot_urdf, load, diagnostics);
+  if (!r.ok()) return r.error();
+  auto p = embody::LoadProfile(profile, **r);
+  if (!p.ok()) return p.error();
+  auto w = LoadWorld(world, package_path, diagnostics);
+  if (!w.ok()) return w.error();
+  return Create(*r, std::move(p).value(), *w, std::move(options));
 }
 
 void Session::Reset() {

@@ -31,6 +31,14 @@ std::vector<sim::GripperSpec> GrippersOf(const embody::RobotProfile& profile);
 
 class Session {
  public:
+  /// Loads a robot URDF (meshes not resolved: the simulation uses collision primitives and
+  /// STL/OBJ files only), its profile and a world (LoadWorld above), then Create()s. Errors name
+  /// the file that failed; warnings go to `diagnostics`.
+  static Result<std::unique_ptr<Session>> Load(const std::filesystem::path& robot_urdf, const std::filesystem::path& profile,
+                                               const std::filesystem::path& world,
+                                               const std::vector<std::filesystem::path>& package_path,
+                                               Diagnostics& diagnostics, SessionOptions options = {});
+
   /// Builds the mapping and the physics world. Errors: a profile that does not fit the robot,
   /// a world MuJoCo rejects, a gripper with fewer than two fingers.
   static Result<std::unique_ptr<Session>> Create(std::shared_ptr<const model::RobotModel> robot, embody::RobotProfile profile,

@@ -7,7 +7,6 @@
 #include <nlohmann/json.hpp>
 
 #include "deimos/common/testing.h"
-#include "deimos/model/urdf_loader.h"
 #include "deimos/server/http_server.h"
 
 namespace deimos::server {
@@ -19,13 +18,9 @@ using nlohmann::json;
 TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   const fs::path web = deimos::testing::SourceDir() / "web";
   ASSERT_TRUE(fs::is_regular_file(web / "dist/index.html")) << "build the client first: node web/build.mjs (scripts/setup does)";
-  model::UrdfLoadOptions options;
-  options.resolve_resources = false;
   Diagnostics d;
-  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
-  auto profile = embody::LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **robot);
-  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
-  auto session = Session::Create(*robot, *profile, *world);
+  const fs::path src = deimos::testing::SourceDir();
+  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
   ASSERT_TRUE(session.ok());
   ServerOptions server_options;
   server_options.port = 0;

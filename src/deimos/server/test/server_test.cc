@@ -32,16 +32,11 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 std::unique_ptr<Session> KitchenSession() {
-  model::UrdfLoadOptions options;
-  options.resolve_resources = false;
   Diagnostics d;
-  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
-  EXPECT_TRUE(robot.ok());
-  auto profile = embody::LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **robot);
-  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
-  auto session = Session::Create(*robot, *profile, *world);
-  EXPECT_TRUE(session.ok());
-  return std::move(session).value();
+  const fs::path src = deimos::testing::SourceDir();
+  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
+  EXPECT_TRUE(session.ok()) << session.error().message;
+  return session.ok() ? std::move(session).value() : nullptr;
 }
 
 struct Http {

@@ -18,17 +18,12 @@ namespace {
 
 using sim::EventType;
 
+namespace fs = std::filesystem;
+
 std::unique_ptr<Session> KitchenSession() {
-  model::UrdfLoadOptions options;
-  options.resolve_resources = false;
   Diagnostics d;
-  auto robot = model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d);
-  EXPECT_TRUE(robot.ok());
-  auto profile = embody::LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **robot);
-  EXPECT_TRUE(profile.ok()) << profile.error().message;
-  auto world = sim::LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.json", {}, d);
-  EXPECT_TRUE(world.ok());
-  auto session = Session::Create(*robot, *profile, *world);
+  const fs::path src = deimos::testing::SourceDir();
+  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
   EXPECT_TRUE(session.ok()) << session.error().message;
   return session.ok() ? std::move(session).value() : nullptr;
 }
