@@ -115,7 +115,9 @@ try {
       window.deimosXR.controllers[hand].position.set(0, 1, 0);
       window.deimosXR.controllers[hand].quaternion.set(0, 0, 0, 1);
     }, hand);
-    await sleep(300);
+    // Wait for a frame with the grip at the new pose (a loaded machine renders slowly).
+    await page.waitForFunction((hand) => Math.abs((window.deimos.xrGrip[hand]?.p[1] ?? 0) - 1) < 0.3, hand, { timeout: 20000 });
+    await sleep(100);
     const g = await page.evaluate((hand) => window.deimos.xrGrip[hand], hand);
     const grip = new THREE.Matrix4().compose(new THREE.Vector3(...g.p), new THREE.Quaternion(...g.q), new THREE.Vector3(1, 1, 1));
     G[hand] = new THREE.Matrix4().makeTranslation(0, -1, 0).multiply(grip);  // controller^-1 * grip
