@@ -8,13 +8,14 @@ function(deimos_add_library name)
   target_compile_options(deimos_${name} PRIVATE -Wall -Wextra -Wpedantic)
 endfunction()
 
-# deimos_add_test(NAME [SOURCES ...] DEPS ...): one GoogleTest binary from test/NAME.cc,
-# registered with CTest. Tests find shared data through DEIMOS_SOURCE_DIR.
+# deimos_add_test(NAME [SOURCES ...] DEPS ... [LOCK name]): one GoogleTest binary from
+# test/NAME.cc, registered with CTest. Tests find shared data through DEIMOS_SOURCE_DIR. LOCK: a
+# CTest resource lock held by each of its tests (tests that stop a shared server).
 function(deimos_add_test name)
   if(NOT DEIMOS_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LOCK" "SOURCES;DEPS" ${ARGN})
   if(NOT ARG_SOURCES)
     set(ARG_SOURCES test/${name}.cc)
   endif()
@@ -23,6 +24,10 @@ function(deimos_add_test name)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   include(GoogleTest)
+  set(lock)
+  if(ARG_LOCK)
+    set(lock RESOURCE_LOCK ${ARG_LOCK})
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "DEIMOS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    PROPERTIES ENVIRONMENT "DEIMOS_SOURCE_DIR=${PROJECT_SOURCE_DIR}" ${lock})
 endfunction()

@@ -17,7 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct EpisodesArgs {
-  fs::path db = "episodes.db";
+  std::string db = "episodes.db";
+  std::string to;
   std::int64_t id = 0;
   std::string format = "jsonl";
   fs::path out;
@@ -33,18 +34,30 @@ std::string Time(double t) {
 
 Json PoseJson(const record::Pose7& p) { return Json::array({p[0], p[1], p[2], p[3], p[4], p[5], p[6]}); }
 
-Result<std::unique_ptr<record::EpisodeStore>> Open(const EpisodesArgs& args) {
-  if (!fs::exists(args.db)) return NotFound(args.db.string() + ": no such episode file");
-  return record::OpenSqliteStore(args.db);
+Result<std::unique_ptr<record::EpisodeStore>> OpenDb(const std::string& where) {
+  if (!record::IsDatabaseUrl(where) && !fs::exists(where)) return NotFound(where + ": no such episode file");
+  return record::OpenStore(where);
+}
+
+// The store, or the error printed (nullptr).
+std::unique_ptr<record::EpisodeStore> Open(const EpisodesArgs& args) {
+  auto store = OpenDb(args.db);
+  if (!store.ok()) {
+    std::cerr << "deimos episodes: " << store.error().message << "\n";
+    return nullptr;
+  }
+  return std::move(store).value();
+}
+
+int Fail(const Error& e) {
+  std::cerr << "deimos episodes: " << e.message << "\n";
+  return 1;
 }
 
 int List(const EpisodesArgs& args) {
   auto store = Open(args);
-  if (!store.ok()) {
-    std::cerr << "deimos episodes: " << store.error().message << "\n";
-    return 1;
-  }
-  auto list = (*store)->List();
+  if (!store) return 1;
+  auto list = store->List();
   if (!list.ok()) {
     std::cerr << "deimos episodes: " << list.error().message << "\n";
     return 1;
@@ -54,20 +67,17 @@ int List(const EpisodesArgs& args) {
   for (const auto& e : *list) {
     std::printf("%4lld  %-19s  %7.1fs  %7lld  %6lld  %7.1fMB  %-10s  %-16s  %s%s\n", static_cast<long long>(e.id), Time(e.started).c_str(),
                 e.frames / std::max(1.0, e.rate), static_cast<long long>(e.frames), static_cast<long long>(e.events),
-                (*store)->Bytes(e.id) / 1e6, e.robot.c_str(), e.world.c_str(), e.task.c_str(), e.complete ? "" : "  (cut off)");
+                store->Bytes(e.id) / 1e6, e.robot.c_str(), e.world.c_str(), e.task.c_str(), e.complete ? "" : "  (cut off)");
   }
   return 0;
 }
 
 int Show(const EpisodesArgs& args) {
   auto store = Open(args);
-  if (!store.ok()) {
-    std::cerr << "deimos episodes: " << store.error().message << "\n";
-    return 1;
-  }
-  auto e = (*store)->Get(args.id);
+  if (!store) return 1;
+  auto e = store->Get(args.id);
   if (!e.ok()) {
-    std::cerr << "deimos episodes: " << args.db.string() << ": " << e.error().message << "\n";
+    std::cerr << "deimos episodes: " << record::Redacted(args.db) << ": " << e.error().message << "\n";
     return 1;
   }
   std::cout << "episode " << e->id << ": " << e->task << "\n  robot " << e->robot << " (" << e->robot_urdf << "), world "
@@ -75,7 +85,7 @@ int Show(const EpisodesArgs& args) {
             << e->frames << " frames (" << e->frames / std::max(1.0, e->rate) << " s), "
             << (e->complete ? "complete" : "cut off (the recording did not end cleanly)") << "\n";
   if (!e->calibration.empty()) std::cout << "  calibration " << e->calibration << "\n";
-  auto events = (*store)->Events(args.id);
+  auto events = store->Events(args.id);
   if (events.ok()) {
     for (const auto& ev : *events) {
       std::printf("  %9.3f  %-16s %s%s%s\n", ev.t, ev.kind.c_str(), ev.subject.c_str(), ev.other.empty() ? "" : " / ",
@@ -91,13 +101,10 @@ int Export(const EpisodesArgs& args) {
     return 2;
   }
   auto store = Open(args);
-  if (!store.ok()) {
-    std::cerr << "deimos episodes: " << store.error().message << "\n";
-    return 1;
-  }
-  auto e = (*store)->Get(args.id);
+  if (!store) return 1;
+  auto e = store->Get(args.id);
   if (!e.ok()) {
-    std::cerr << "deimos episodes: " << args.db.string() << ": " << e.error().message << "\n";
+    std::cerr << "deimos episodes: " << record::Redacted(args.db) << ": " << e.error().message << "\n";
     return 1;
   }
   // Link poses are not stored: they are derived from the configuration by forward kinematics.
@@ -130,7 +137,7 @@ int Export(const EpisodesArgs& args) {
                {"rate", e->rate},   {"started", e->started}, {"complete", e->complete}, {"dofs", e->dofs},
                {"objects", e->objects}, {"arms", e->arms}, {"furniture_dofs", e->furniture_dofs}, {"links", e->links}};
   out << meta.dump() << "\n";
-  auto events = (*store)->Events(args.id);
+  auto events = store->Events(args.id);
   if (!events.ok()) {
     std::cerr << "deimos episodes: " << events.error().message << "\n";
     return 1;
@@ -141,7 +148,7 @@ int Export(const EpisodesArgs& args) {
   }
   std::unique_ptr<kinematics::KinematicsData> fk = robot ? std::make_unique<kinematics::KinematicsData>(*robot) : nullptr;
   for (std::int64_t first = 0;; first += 1000) {  // in chunks: episodes can be long
-    auto frames = (*store)->Frames(args.id, first, first + 999);
+    auto frames = store->Frames(args.id, first, first + 999);
     if (!frames.ok()) {
       std::cerr << "deimos episodes: " << frames.error().message << "\n";
       return 1;
@@ -181,11 +188,8 @@ int Export(const EpisodesArgs& args) {
 
 int Delete(const EpisodesArgs& args) {
   auto store = Open(args);
-  if (!store.ok()) {
-    std::cerr << "deimos episodes: " << store.error().message << "\n";
-    return 1;
-  }
-  if (Status s = (*store)->Delete(args.id); !s.ok()) {
+  if (!store) return 1;
+  if (Status s = store->Delete(args.id); !s.ok()) {
     std::cerr << "deimos episodes: " << s.error().message << "\n";
     return 1;
   }

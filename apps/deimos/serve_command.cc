@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "deimos/record/store.h"
 #include "deimos/embody/profile.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/server/http_server.h"
@@ -22,8 +23,9 @@ struct ServeArgs {
   fs::path tls_cert, tls_key;
   bool tls_self_signed = false;
   bool locomotion = false;
-  fs::path db = "episodes.db";
-  bool no_record = false;
+  std::string db = "episodes.db";
+  bool no_record = false, paused = false;
+  std::string task;
 };
 
 server::Server* g_server = nullptr;
@@ -80,6 +82,8 @@ int Run(const ServeArgs& args) {
   server_options.tls_key = args.tls_key;
   server_options.tls_self_signed = args.tls_self_signed;
   if (!args.no_record) server_options.record_db = args.db;
+  server_options.record = !args.paused;
+  server_options.task = args.task;
   server_options.software = std::string("deimos ") + DEIMOS_VERSION;
   auto server = server::Server::Create(std::move(session).value(), server_options);
   if (!server.ok()) {
@@ -104,7 +108,12 @@ int Run(const ServeArgs& args) {
     std::cout << "  self-signed certificate, SHA-256 " << (*server)->tls_fingerprint()
               << "\n  (the browser warns once; check this fingerprint in its certificate details, then proceed)\n";
   }
-  if (!args.no_record) std::cout << "  recording each operator's session into " << fs::absolute(args.db).string() << " (deimos episodes list)\n";
+  if (!args.no_record) {
+    const std::string where = record::IsDatabaseUrl(args.db) ? record::Redacted(args.db) : fs::absolute(args.db).string();
+    std::cout << "  " << (args.paused ? "ready to record (switched on from the client, R, or POST /api/recording)" : "recording")
+              << " each operator's session into " << where << " (deimos episodes --db " << (record::IsDatabaseUrl(args.db) ? "URL" : args.db)
+              << " list)\n";
+  }
   std::cout << "  Ctrl+C stops\n" << std::flush;
   for (const auto& d : diagnostics.entries()) std::cerr << "warning: " << d.message << "\n";
   (*server)->Wait();
@@ -130,8 +139,11 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--token", args->token, "a token clients must give (?token=...) to connect");
   cmd->add_option("--web", args->web, "the built web client (default: web/dist beside the binary's repository)");
   cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
-  cmd->add_option("--db", args->db, "the episode file each operator session is recorded into (default: episodes.db)");
-  cmd->add_flag("--no-record", args->no_record, "do not record");
+  cmd->add_option("--db", args->db,
+                  "where each operator session is recorded: a SQLite file (default: episodes.db) or postgresql://...");
+  cmd->add_flag("--no-record", args->no_record, "never record");
+  cmd->add_flag("--record-paused", args->paused, "start with recording switched off (the client or the API switches it on)");
+  cmd->add_option("--task", args->task, "the task label of the recorded episodes (the client can change it)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }
 

@@ -21,7 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SimArgs {
-  fs::path world, robot, profile, script, mjcf, record;
+  fs::path world, robot, profile, script, mjcf;
+  std::string record;
   std::string task;
   bool realtime = false;
   std::vector<fs::path> package_path;
@@ -94,7 +95,7 @@ int Run(const SimArgs& args) {
   PrintDiagnostics(diagnostics);
   std::unique_ptr<record::Recorder> recorder;
   if (!args.record.empty()) {
-    auto store = record::OpenSqliteStore(args.record);
+    auto store = record::OpenStore(args.record);
     if (!store.ok()) {
       std::cerr << "deimos sim: " << store.error().message << "\n";
       return 1;
@@ -111,7 +112,7 @@ int Run(const SimArgs& args) {
   if (!args.json) {
     std::cout << "deimos sim: " << (*robot)->name() << " in " << world->name << ", script " << script_name << ", "
               << args.rate << " Hz";
-    if (recorder) std::cout << ", recording episode " << recorder->episode() << " into " << args.record.string();
+    if (recorder) std::cout << ", recording episode " << recorder->episode() << " into " << record::Redacted(args.record);
     std::cout << "\n" << std::flush;
   }
   const auto tick_period = std::chrono::duration<double>(1.0 / args.rate);
@@ -214,7 +215,7 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--rate", args->rate, "ticks per second (default 90)");
   cmd->add_option("--package-path", args->package_path, "folders holding ROS packages, for package:// URIs (repeatable)");
   cmd->add_option("--mjcf", args->mjcf, "also write the generated MuJoCo model (MJCF) to this file");
-  cmd->add_option("--record", args->record, "record the episode into this SQLite file (docs/recording.md)");
+  cmd->add_option("--record", args->record, "record the episode into this SQLite file or postgresql://... database (docs/recording.md)");
   cmd->add_option("--task", args->task, "the episode's task label (default: the script's name)");
   cmd->add_flag("--realtime", args->realtime, "tick at the real rate instead of as fast as possible");
   cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");

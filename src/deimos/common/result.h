@@ -16,6 +16,7 @@ enum class ErrorCode {
   kNotFound,      ///< a file, package, link or joint does not exist
   kIo,            ///< reading or writing failed
   kUnsupported,   ///< valid input that this code cannot handle (e.g. a planar joint in KDL)
+  kUnavailable,   ///< a server (the episode database) cannot be reached now; trying again may work
 };
 
 /// A failure: a code and a message naming the file, line or field, e.g.

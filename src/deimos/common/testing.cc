@@ -54,4 +54,29 @@ CommandResult RunCommand(const std::string& command) {
   return result;
 }
 
+namespace {
+std::string PostgresScript() { return (SourceDir() / "scripts/postgres").string(); }
+}  // namespace
+
+bool StartPostgres(const std::string& cluster) { return RunCommand(PostgresScript() + " start " + cluster).exit_code == 0; }
+bool StopPostgres(const std::string& cluster) { return RunCommand(PostgresScript() + " stop " + cluster).exit_code == 0; }
+
+std::string PostgresDatabase(const std::string& cluster, const std::string& database) {
+  const CommandResult start = RunCommand(PostgresScript() + " start " + cluster);
+  std::string url = start.out;
+  while (!url.empty() && (url.back() == '\n' || url.back() == ' ')) url.pop_back();
+  if (start.exit_code != 0 || url.empty()) {
+    ADD_FAILURE() << "no PostgreSQL server for the test (scripts/postgres start " << cluster << "): " << start.err;
+    return "";
+  }
+  const CommandResult create = RunCommand("psql '" + url + "' -qAt -c 'DROP DATABASE IF EXISTS " + database +
+                                          " WITH (FORCE)' -c 'CREATE DATABASE " + database + "'");
+  if (create.exit_code != 0) {
+    ADD_FAILURE() << "cannot create database " << database << " in " << url << ": " << create.err;
+    return "";
+  }
+  const size_t slash = url.find("/deimos?");
+  return url.substr(0, slash) + "/" + database + url.substr(slash + 7);
+}
+
 }  // namespace deimos::testing

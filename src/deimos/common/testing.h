@@ -27,4 +27,13 @@ struct CommandResult {
 /// Runs `command` with /bin/sh and waits for it.
 CommandResult RunCommand(const std::string& command);
 
+/// A real PostgreSQL server for the store tests: `scripts/postgres start CLUSTER` (a cluster of
+/// its own in /tmp, started if it is not running), then a new empty database `database` in it
+/// (dropped first if it exists). Returns its URL; fails the calling test (and returns "") if
+/// there is no server to start.
+std::string PostgresDatabase(const std::string& cluster, const std::string& database);
+/// Stops or starts a cluster that PostgresDatabase() made (to test outages).
+bool StopPostgres(const std::string& cluster);
+bool StartPostgres(const std::string& cluster);
+
 }  // namespace deimos::testing

@@ -1,9 +1,12 @@
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 
 deimos_add_library(record
-  SOURCES store.cc
+  SOURCES codec.cc store.cc postgres_store.cc recorder.cc
   DEPS deimos::common
-  PRIVATE_DEPS SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE_DEPS SQLite::SQLite3 PkgConfig::LIBPQ nlohmann_json::nlohmann_json Threads::Threads)
 
-deimos_add_test(record_test DEPS deimos::record SQLite::SQLite3)
+# Its tests stop and start the "outage" PostgreSQL cluster: one at a time.
+deimos_add_test(record_test DEPS deimos::record SQLite::SQLite3 LOCK postgres_outage)

@@ -1,5 +1,7 @@
 #include "deimos/record/store.h"
 
+#include "deimos/record/codec.h"
+
 #include <sqlite3.h>
 
 #include <chrono>
@@ -16,27 +18,12 @@ namespace {
 
 using nlohmann::json;
 constexpr int kApplicationId = 0x44454D53;  // "DEMS"
-constexpr int kSchemaVersion = 1;
-
-// --- Blobs: little-endian IEEE-754 doubles, back to back. ---------------------------------------
-void Put(std::vector<double>& out, const Pose7& p) { out.insert(out.end(), p.begin(), p.end()); }
+using codec::kSchemaVersion;
 
 std::vector<double> Blob(const void* data, int bytes) {
   std::vector<double> v(static_cast<size_t>(std::max(0, bytes)) / sizeof(double));
   if (!v.empty()) std::memcpy(v.data(), data, v.size() * sizeof(double));
   return v;
-}
-
-json Names(const std::vector<std::string>& v) { return json(v); }
-std::vector<std::string> Names(const std::string& text) {
-  json j = json::parse(text, nullptr, false);
-  std::vector<std::string> out;
-  if (j.is_array()) {
-    for (const auto& e : j) {
-      if (e.is_string()) out.push_back(e);
-    }
-  }
-  return out;
 }
 
 class Statement {
@@ -116,6 +103,8 @@ class SqliteStore : public EpisodeStore {
     return std::unique_ptr<EpisodeStore>(std::move(store));
   }
 
+  std::string Where() const override { return file_; }
+
   std::int64_t Bytes(std::int64_t episode) override {
     Statement s(db_,
                 "SELECT coalesce(sum(length(input) + length(base) + length(q) + length(objects) + length(furniture_q) +"
@@ -158,7 +147,7 @@ class SqliteStore : public EpisodeStore {
     sqlite3_bind_double(s.get(), k++, info.started);
     text(info.calibration);
     for (const auto* names : {&info.dofs, &info.links, &info.objects, &info.furniture_dofs, &info.arms}) {
-      text(Names(*names).dump());
+      text(codec::NamesJson(*names));
     }
     text(info.robot_urdf);
     if (sqlite3_step(s.get()) != SQLITE_DONE) return Fail("starting an episode");
@@ -183,19 +172,9 @@ class SqliteStore : public EpisodeStore {
       buffer.assign(fr.base.begin(), fr.base.end());
       blob(5, buffer);
       blob(6, fr.q);
-      buffer.clear();
-      for (const Pose7& p : fr.objects) Put(buffer, p);
-      blob(7, buffer);
+      blob(7, codec::PackPoses(fr.objects));
       blob(8, fr.furniture_q);
-      buffer.clear();
-      for (const ArmFrame& a : fr.arms) {
-        buffer.push_back(a.attached ? 1 : 0);
-        buffer.push_back(a.error);
-        Put(buffer, a.target);
-        buffer.push_back(a.gripper);
-        buffer.push_back(a.holding);
-      }
-      blob(9, buffer);
+      blob(9, codec::PackArms(fr.arms));
       if (sqlite3_step(f.get()) != SQLITE_DONE) {
         (void)Exec("ROLLBACK");
         return Fail("writing a frame");
@@ -262,11 +241,11 @@ class SqliteStore : public EpisodeStore {
       i.ended = sqlite3_column_double(s.get(), 8);
       i.complete = sqlite3_column_int(s.get(), 9) != 0;
       i.calibration = text(10);
-      i.dofs = Names(text(11));
-      i.links = Names(text(12));
-      i.objects = Names(text(13));
-      i.furniture_dofs = Names(text(14));
-      i.arms = Names(text(15));
+      i.dofs = codec::ParseNames(text(11));
+      i.links = codec::ParseNames(text(12));
+      i.objects = codec::ParseNames(text(13));
+      i.furniture_dofs = codec::ParseNames(text(14));
+      i.arms = codec::ParseNames(text(15));
       i.robot_urdf = text(16);
       i.frames = sqlite3_column_int64(s.get(), 17);
       i.events = sqlite3_column_int64(s.get(), 18);
@@ -291,28 +270,15 @@ class SqliteStore : public EpisodeStore {
       f.tick = sqlite3_column_int64(s.get(), 0);
       f.t = sqlite3_column_double(s.get(), 1);
       f.input = column(2);
-      const std::vector<double> base = column(3);
-      if (base.size() != 7) return InvalidInput(file_ + ": episode " + std::to_string(episode) + ", tick " +
-                                                std::to_string(f.tick) + ": base: expected 7 numbers");
-      std::copy(base.begin(), base.end(), f.base.begin());
+      if (Status b = codec::UnpackBase(column(3), f.base, file_ + ": episode " + std::to_string(episode) + ", tick " +
+                                                                std::to_string(f.tick));
+          !b.ok()) {
+        return b.error();
+      }
       f.q = column(4);
-      const std::vector<double> objects = column(5);
-      for (size_t k = 0; k + 7 <= objects.size(); k += 7) {
-        Pose7 p;
-        std::copy(objects.begin() + k, objects.begin() + k + 7, p.begin());
-        f.objects.push_back(p);
-      }
+      f.objects = codec::UnpackPoses(column(5));
       f.furniture_q = column(6);
-      const std::vector<double> arms = column(7);
-      for (size_t k = 0; k + 11 <= arms.size(); k += 11) {
-        ArmFrame a;
-        a.attached = arms[k] != 0;
-        a.error = arms[k + 1];
-        std::copy(arms.begin() + k + 2, arms.begin() + k + 9, a.target.begin());
-        a.gripper = arms[k + 9];
-        a.holding = static_cast<int>(arms[k + 10]);
-        f.arms.push_back(a);
-      }
+      f.arms = codec::UnpackArms(column(7));
       out.push_back(std::move(f));
     }
     if (rc != SQLITE_DONE) return Fail("reading frames");
@@ -400,77 +366,13 @@ Status EpisodeStore::Delete(std::int64_t episode) { return DoDelete(episode); }
 
 Result<std::unique_ptr<EpisodeStore>> OpenSqliteStore(const std::filesystem::path& path) { return SqliteStore::Open(path); }
 
-// --- Recorder. ---------------------------------------------------------------------------------
-
-Result<std::unique_ptr<Recorder>> Recorder::Start(std::unique_ptr<EpisodeStore> store, const EpisodeInfo& info,
-                                                  double flush_seconds) {
-  auto id = store->BeginEpisode(info);
-  if (!id.ok()) return id.error();
-  auto r = std::unique_ptr<Recorder>(new Recorder());
-  r->store_ = std::move(store);
-  r->episode_ = *id;
-  r->flush_seconds_ = flush_seconds;
-  r->writer_ = std::thread([p = r.get()] { p->Run(); });
-  return r;
+bool IsDatabaseUrl(const std::string& where) {
+  return where.rfind("postgresql://", 0) == 0 || where.rfind("postgres://", 0) == 0;
 }
 
-void Recorder::Add(Frame frame, std::vector<EventRecord> events) {
-  std::lock_guard lock(mu_);
-  pending_frames_.push_back(std::move(frame));
-  for (EventRecord& e : events) pending_events_.push_back(std::move(e));
-}
-
-void Recorder::Run() {
-  std::vector<Frame> frames;
-  std::vector<EventRecord> events;
-  for (;;) {
-    bool stopping;
-    {
-      std::unique_lock lock(mu_);
-      wake_.wait_for(lock, std::chrono::duration<double>(flush_seconds_), [&] { return stopping_; });
-      std::swap(frames, pending_frames_);
-      std::swap(events, pending_events_);
-      stopping = stopping_;
-    }
-    if (!frames.empty() || !events.empty()) {
-      Status s = store_->Append(episode_, frames, events);
-      std::lock_guard lock(mu_);
-      if (!s.ok() && !error_) error_ = s.error();
-      if (s.ok()) written_ += static_cast<std::int64_t>(frames.size());
-    }
-    frames.clear();
-    events.clear();
-    if (stopping) return;
-  }
-}
-
-std::int64_t Recorder::frames_written() const {
-  std::lock_guard lock(mu_);
-  return written_;
-}
-
-Status Recorder::Finish(double ended) {
-  if (writer_.joinable()) {
-    {
-      std::lock_guard lock(mu_);
-      stopping_ = true;
-    }
-    wake_.notify_all();
-    writer_.join();
-  }
-  if (error_) return *error_;
-  return store_->EndEpisode(episode_, ended);
-}
-
-Recorder::~Recorder() {
-  if (writer_.joinable()) {
-    {
-      std::lock_guard lock(mu_);
-      stopping_ = true;
-    }
-    wake_.notify_all();
-    writer_.join();
-  }
+Result<std::unique_ptr<EpisodeStore>> OpenStore(const std::string& where) {
+  if (IsDatabaseUrl(where)) return OpenPostgresStore(where);
+  return OpenSqliteStore(where);
 }
 
 }  // namespace deimos::record

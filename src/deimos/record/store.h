@@ -8,6 +8,8 @@
 #include <optional>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <string>
 #include <memory>
 #include <mutex>
 #include <span>
@@ -42,6 +44,8 @@ class EpisodeStore {
   Status Delete(std::int64_t episode);
   /// Bytes the store takes for this episode (approximate for SQLite: its share of pages).
   virtual std::int64_t Bytes(std::int64_t episode) = 0;
+  /// The file or database, for messages (a URL without its password).
+  virtual std::string Where() const = 0;
 
  private:
   virtual Result<std::int64_t> DoBegin(const EpisodeInfo& info) = 0;
@@ -63,36 +67,91 @@ class EpisodeStore {
 /// not SQLite, or is SQLite but not a Deimos store, or is of a newer schema.
 Result<std::unique_ptr<EpisodeStore>> OpenSqliteStore(const std::filesystem::path& path);
 
+/// Connects to a PostgreSQL database (`postgresql://user@host:port/db?...`, any libpq URL or
+/// conninfo), creating the schema in an empty database. Many stations may record into one
+/// database at once. Errors: unreachable (kUnavailable), not a Deimos store, a newer schema.
+/// A connection lost later is re-established on the next call; a call that fails because the
+/// server is away returns kUnavailable and may be repeated with the same frames: frames and
+/// events that reached the database before the connection broke are not written twice.
+Result<std::unique_ptr<EpisodeStore>> OpenPostgresStore(const std::string& url);
+
+/// `postgresql://...` or `postgres://...` opens PostgreSQL; anything else is a SQLite file.
+Result<std::unique_ptr<EpisodeStore>> OpenStore(const std::string& where);
+bool IsDatabaseUrl(const std::string& where);
+/// A database URL or conninfo without its password (for messages); a file path as it is.
+std::string Redacted(const std::string& where);
+
+struct RecorderOptions {
+  double flush_seconds = 0.25;  ///< how often the writer commits
+  /// While the database cannot be reached, frames wait in memory up to this much episode time;
+  /// beyond it, the episode goes on in a local SQLite file (`spill`), with a warning.
+  double max_buffer_seconds = 120;
+  /// Where to spill; empty: deimos-spill-<episode>-<time>.db in the current directory.
+  std::filesystem::path spill;
+  /// Told about outages, their end and spills (from the writer thread). Default: standard error.
+  std::function<void(const std::string&)> warn;
+};
+
+/// What the recorder is doing, for the HUD and the API.
+struct RecorderStatus {
+  enum class State { kRecording, kBuffering, kSpilled } state = State::kRecording;
+  std::int64_t episode = 0;   ///< in the store (or in the spill file once spilled); 0 until open
+  std::int64_t written = 0;   ///< frames committed (to the database or the spill file)
+  std::int64_t buffered = 0;  ///< frames waiting in memory
+  std::string message;        ///< the last warning, if any
+};
+
 /// Records one episode from the tick thread: Add() only moves the frame into a buffer; a writer
 /// thread commits what has come every `flush_seconds`, so a killed process loses at most that
 /// much (plus the frame being written).
 class Recorder {
  public:
   static Result<std::unique_ptr<Recorder>> Start(std::unique_ptr<EpisodeStore> store, const EpisodeInfo& info,
-                                                 double flush_seconds = 0.25);
+                                                 RecorderOptions options = {});
+  /// Opens `where` (OpenStore) on the writer thread, so that the caller (the tick thread) never
+  /// waits for a connection. Frames wait while the database cannot be reached, as after an
+  /// outage; a store that refuses the episode (not a Deimos store, say) spills at once.
+  static std::unique_ptr<Recorder> Open(const std::string& where, const EpisodeInfo& info, RecorderOptions options = {});
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
   /// From the tick thread. Never blocks on the database.
   void Add(Frame frame, std::vector<EventRecord> events);
-  /// Writes what is left and marks the episode complete. Returns the first write error, if any.
+  /// Writes what is left and marks the episode complete (in the spill file, if it spilled; if
+  /// the database is still away at the end, what is left is spilled). Returns the first error
+  /// that lost frames, if any.
   Status Finish(double ended);
-  std::int64_t episode() const { return episode_; }
+  /// The episode's id in the store (0 until the store is open).
+  std::int64_t episode() const;
   std::int64_t frames_written() const;
+  RecorderStatus status() const;
 
  private:
   Recorder() = default;
   void Run();
+  /// Writer thread: tries to write `unsent_`; true when it is empty afterwards.
+  bool Flush(bool last);
+  void Spill(const std::string& why);
+  void Warn(const std::string& message);
+  // Opens the store and begins the episode, if not done yet; false while it cannot.
+  Status EnsureOpen();
+  std::string where_;
   std::unique_ptr<EpisodeStore> store_;
-  std::int64_t episode_ = 0;
-  double flush_seconds_ = 0.25;
+  std::unique_ptr<EpisodeStore> spill_;  // once spilled, the rest of the episode goes here
+  EpisodeInfo info_;
+  std::int64_t episode_ = 0, spill_episode_ = 0;
+  RecorderOptions options_;
   mutable std::mutex mu_;
   std::condition_variable wake_;
   std::vector<Frame> pending_frames_;
   std::vector<EventRecord> pending_events_;
+  // The writer thread's own: what it could not write yet.
+  std::vector<Frame> unsent_frames_;
+  std::vector<EventRecord> unsent_events_;
+  double outage_started_ = 0;
   bool stopping_ = false;
-  std::int64_t written_ = 0;
+  RecorderStatus status_;
   std::optional<Error> error_;
   std::thread writer_;
 };

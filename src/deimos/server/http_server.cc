@@ -177,13 +177,42 @@ struct Server::Impl {
   void Accept();
   void TickLoop();
   std::unique_ptr<record::Recorder> recorder;  // tick thread only
-  bool record_error_reported = false;
+  std::string task;                             // under mu
+  // Finishing waits for the last commit (or a database that is away): never on the tick thread.
+  std::vector<std::thread> finishers;           // tick thread; joined when the server stops
   void FinishRecording() {
     const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-    if (Status s = recorder->Finish(now); !s.ok()) std::fprintf(stderr, "deimos serve: recording: %s\n", s.error().message.c_str());
-    recorder.reset();
+    finishers.emplace_back([r = std::move(recorder), now] {
+      if (Status s = r->Finish(now); !s.ok()) std::fprintf(stderr, "deimos serve: recording: %s\n", s.error().message.c_str());
+    });
     stats.recording = 0;
     ++stats.episodes_recorded;
+  }
+  // Under mu: from the operator's `recording` message or POST /api/recording.
+  void SetRecording(bool on, const std::string& label) {
+    if (!label.empty()) task = label;
+    stats.record = on && !options.record_db.empty();
+  }
+  std::string RecordingJson() {
+    std::lock_guard lock(mu);
+    nlohmann::json j = {{"available", !options.record_db.empty()},
+                        {"record", stats.record.load()},
+                        {"episode", stats.recording.load() > 0 ? nlohmann::json(stats.recording.load()) : nlohmann::json()},
+                        {"task", task},
+                        {"episodes_recorded", stats.episodes_recorded.load()},
+                        {"db", record::Redacted(options.record_db)}};
+    return j.dump();
+  }
+  void StartRecording() {
+    record::RecorderOptions o;
+    o.spill = options.spill_dir / ("deimos-spill-" + std::to_string(std::time(nullptr)) + ".db");
+    o.warn = [](const std::string& m) { std::fprintf(stderr, "deimos serve: recording: %s\n", m.c_str()); };
+    std::string label;
+    {
+      std::lock_guard lock(mu);
+      label = task;
+    }
+    recorder = record::Recorder::Open(options.record_db, EpisodeInfoOf(*session, label, options.software), std::move(o));
   }
   void Broadcast(std::shared_ptr<const std::string> message);
   // HTTP: the response for one request.
@@ -311,6 +340,10 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
     std::lock_guard lock(server_.mu);
     if (message->type == ClientMessage::Type::kResetWorld) {
       server_.reset_requested = true;
+      return;
+    }
+    if (message->type == ClientMessage::Type::kRecording) {
+      server_.SetRecording(message->record, message->task);
       return;
     }
     server_.latest = std::move(message).value();
@@ -446,12 +479,29 @@ http::response<http::string_body> Server::Impl::Handle(http::request<http::strin
     res.prepare_payload();
     return res;
   };
+  if (path == "/api/recording" && req.method() == http::verb::post) {
+    if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    nlohmann::json body = nlohmann::json::parse(req.body(), nullptr, false);
+    if (!body.is_object()) return respond(http::status::bad_request, "application/json", ErrorJson("body: expected a JSON object {\"record\": true|false, \"task\": ...}"));
+    body["type"] = "recording";
+    auto m = ParseClientMessage(body.dump());
+    if (!m.ok()) return respond(http::status::bad_request, "application/json", ErrorJson(m.error().message));
+    if (options.record_db.empty() && m->record) {
+      return respond(http::status::conflict, "application/json", ErrorJson("record: this server was started with --no-record"));
+    }
+    {
+      std::lock_guard lock(mu);
+      SetRecording(m->record, m->task);
+    }
+    return respond(http::status::ok, "application/json", RecordingJson());
+  }
   if (req.method() != http::verb::get && req.method() != http::verb::head) {
-    return respond(http::status::method_not_allowed, "text/plain", "only GET\n");
+    return respond(http::status::method_not_allowed, "text/plain", "only GET (and POST /api/recording)\n");
   }
   if (auto it = assets.find(path); it != assets.end()) return respond(http::status::ok, "model/gltf-binary", it->second);
   if (path.rfind("/api/", 0) == 0) {
     if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    if (path == "/api/recording") return respond(http::status::ok, "application/json", RecordingJson());
     if (path == "/api/session") {
       nlohmann::json j = {{"protocol", kProtocolVersion},
                           {"rate", session->rate()},
@@ -552,22 +602,23 @@ void Server::Impl::TickLoop() {
       reset_requested = false;
     }
     const auto t0 = Clock::now();
-    // An episode per operator session: from the first input to the disconnect.
+    // An episode per operator session: from the first input to the disconnect (or until
+    // recording is switched off). The store is opened by the recorder's own thread.
     if (!options.record_db.empty()) {
-      if (drive && !recorder) {
-        auto store = record::OpenSqliteStore(options.record_db);
-        auto r = store.ok() ? record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*session, "", options.software))
-                            : Result<std::unique_ptr<record::Recorder>>(store.error());
-        if (r.ok()) {
-          recorder = std::move(r).value();
-          stats.recording = recorder->episode();
-        } else if (!record_error_reported) {
-          std::fprintf(stderr, "deimos serve: not recording: %s\n", r.error().message.c_str());
-          record_error_reported = true;
-        }
-      } else if (!op && recorder) {
+      const bool want = drive && stats.record.load();
+      if (want && !recorder) {
+        StartRecording();
+      } else if (!want && recorder) {
         FinishRecording();
       }
+    }
+    const char* recording_state = nullptr;
+    if (recorder) {
+      const record::RecorderStatus rs = recorder->status();
+      stats.recording = rs.episode;
+      recording_state = rs.state == record::RecorderStatus::State::kRecording   ? (rs.episode > 0 ? "recording" : "starting")
+                        : rs.state == record::RecorderStatus::State::kBuffering ? "buffering"
+                                                                                : "spilled";
     }
     if (reset) {
       if (recorder) FinishRecording();  // a new world, a new episode (the tick count starts again)
@@ -582,7 +633,7 @@ void Server::Impl::TickLoop() {
     }
     ++tick;
     if (recorder && drive) recorder->Add(FrameOf(*session, input), EventsOf(*session));
-    StateJson(*session, tick, input_seq, op, state, stats.recording.load());
+    StateJson(*session, tick, input_seq, op, state, recorder ? stats.recording.load() : 0, recording_state);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     stats.last_tick_ms = ms;
     {
@@ -633,6 +684,8 @@ Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<Session> session,
     if (ec) return Error{ErrorCode::kIo, "TLS: " + ec.message()};
   }
   impl->options = options;
+  impl->task = options.task;
+  impl->stats.record = options.record && !options.record_db.empty();
   impl->session = std::move(session);
   Session& s = *impl->session;
   // The assets, once.
@@ -679,6 +732,7 @@ void Server::Stop() {
   s.running = false;
   if (s.tick_thread.joinable()) s.tick_thread.join();
   if (s.recorder) s.FinishRecording();
+  for (std::thread& t : s.finishers) t.join();
   net::post(s.ioc, [&s] {
     boost::system::error_code ec;
     s.acceptor.close(ec);

@@ -26,9 +26,14 @@ struct ServerOptions {
   /// certificate made at start-up. Binding beyond loopback needs TLS and a token.
   std::filesystem::path tls_cert, tls_key;
   bool tls_self_signed = false;
-  /// Record every operator's session as an episode into this SQLite file (empty: do not).
-  /// An episode starts when an operator starts driving and ends when they leave.
-  std::filesystem::path record_db;
+  /// Where episodes go: a SQLite file or a `postgresql://` URL (empty: never record). While
+  /// recording is on, an episode starts when an operator starts driving and ends when they
+  /// leave, when the world is reset, or when recording is switched off (from the client's
+  /// `recording` message or POST /api/recording).
+  std::string record_db;
+  bool record = true;        ///< recording is on at start
+  std::string task;          ///< the task label of the episodes (changeable from the client)
+  std::filesystem::path spill_dir = ".";  ///< where an episode goes on if the database is away too long
   std::string software = "deimos";  ///< written into each episode
 };
 
@@ -48,6 +53,7 @@ struct ServerStats {
   std::atomic<std::uint64_t> bytes_sent{0};
   std::atomic<double> last_tick_ms{0};
   std::atomic<std::int64_t> recording{0};  ///< the episode being recorded, 0 when none
+  std::atomic<bool> record{false};          ///< recording is switched on
   std::atomic<int> episodes_recorded{0};
 };
 

@@ -116,7 +116,7 @@ Result<ClientMessage> ParseClientMessage(std::string_view text) {
   json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return InvalidInput("message: not valid JSON");
   if (!j.is_object()) return InvalidInput("message: expected a JSON object");
-  if (!j.contains("type") || !j["type"].is_string()) return Bad("type", "expected \"input\", \"reset_world\" or \"ping\"");
+  if (!j.contains("type") || !j["type"].is_string()) return Bad("type", "expected \"input\", \"reset_world\", \"recording\" or \"ping\"");
   const std::string type = j["type"];
   ClientMessage m;
   if (type == "ping") {
@@ -130,7 +130,19 @@ Result<ClientMessage> ParseClientMessage(std::string_view text) {
     m.type = ClientMessage::Type::kResetWorld;
     return m;
   }
-  if (type != "input") return Bad("type", "expected \"input\", \"reset_world\" or \"ping\", got \"" + type.substr(0, 40) + "\"");
+  if (type == "recording") {
+    m.type = ClientMessage::Type::kRecording;
+    if (!j.contains("record") || !j["record"].is_boolean()) return Bad("record", "expected true (start) or false (stop)");
+    m.record = j["record"];
+    if (j.contains("task")) {
+      if (!j["task"].is_string() || j["task"].get<std::string>().size() > 200) return Bad("task", "expected a label of up to 200 characters");
+      m.task = j["task"];
+    }
+    return m;
+  }
+  if (type != "input") {
+    return Bad("type", "expected \"input\", \"reset_world\", \"recording\" or \"ping\", got \"" + type.substr(0, 40) + "\"");
+  }
   if (j.contains("seq")) {
     if (!j["seq"].is_number_unsigned()) return Bad("seq", "expected a counter (0, 1, 2, ...)");
     m.seq = j["seq"].get<std::uint64_t>();
@@ -187,7 +199,7 @@ std::string WelcomeJson(const Session& session, std::string_view role) {
 }
 
 void StateJson(const Session& session, std::uint64_t tick, std::uint64_t input_seq, bool operator_connected,
-               std::string& out, std::int64_t recording) {
+               std::string& out, std::int64_t recording, const char* recording_state) {
   const sim::WorldState& w = session.world();
   const embody::BodyOutput& body = session.body();
   out.clear();
@@ -201,6 +213,14 @@ void StateJson(const Session& session, std::uint64_t tick, std::uint64_t input_s
   out += ",\"recording\":";
   if (recording > 0) {
     Append(out, "%.0f", static_cast<double>(recording));
+  } else {
+    out += "null";
+  }
+  out += ",\"recording_state\":";
+  if (recording_state) {
+    out += '"';
+    out += recording_state;
+    out += '"';
   } else {
     out += "null";
   }

@@ -20,8 +20,10 @@ inline constexpr size_t kMaxClientMessage = 16 * 1024;
 
 /// What a client can say.
 struct ClientMessage {
-  enum class Type { kInput, kResetWorld, kPing };
+  enum class Type { kInput, kResetWorld, kPing, kRecording };
   Type type = Type::kInput;
+  bool record = true;           ///< recording: start (true) or stop (false) recording
+  std::string task;             ///< recording: the task label of the episodes to come (optional)
   std::uint64_t seq = 0;        ///< input: the client's counter, echoed in the state (latency)
   embody::OperatorInput input;  ///< input: the person (time is the client's clock, s)
   double client_time = 0;       ///< ping: echoed
@@ -37,8 +39,10 @@ std::string WelcomeJson(const class Session& session, std::string_view role);
 
 /// The `state` message of the last tick. `input_seq` is the last operator input applied.
 /// Allocates only for the tick's events (rare) once `out` has grown.
+/// `recording`: the episode being recorded (0: none); `recording_state`: "recording",
+/// "buffering" (the database is away) or "spilled" (going on in a local file), or null.
 void StateJson(const Session& session, std::uint64_t tick, std::uint64_t input_seq, bool operator_connected,
-               std::string& out, std::int64_t recording = 0);
+               std::string& out, std::int64_t recording = 0, const char* recording_state = nullptr);
 
 /// An `error` message: {"type":"error","message":...}.
 std::string ErrorJson(std::string_view message);

@@ -1,10 +1,14 @@
-// The SQLite episode store and the recorder: round trips, order, crash-safe commits, files
-// that are not ours.
+// The episode stores (SQLite and a real PostgreSQL server, the same tests) and the recorder:
+// round trips, order, files and databases that are not ours, a database that goes away.
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <functional>
+#include <mutex>
+#include <numeric>
 #include <sqlite3.h>
 #include <thread>
+#include <unistd.h>
 
 #include "deimos/common/testing.h"
 #include "deimos/record/store.h"
@@ -46,9 +50,22 @@ Frame MakeFrame(int tick) {
   return f;
 }
 
-TEST(StoreTest, AnEpisodeComesBackAsItWasWritten) {
-  const fs::path file = deimos::testing::TempDir("store") / "episodes.db";
-  auto store = OpenSqliteStore(file);
+// One store per test: a SQLite file, or a fresh database in the test cluster.
+class StoreTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::string Where(const std::string& name) {
+    if (GetParam() == "sqlite") return (deimos::testing::TempDir(name) / "episodes.db").string();
+    return deimos::testing::PostgresDatabase("main", "t_" + name + "_" + std::to_string(::getpid()));
+  }
+};
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreTest, ::testing::Values("sqlite", "postgresql"),
+                         [](const auto& info) { return info.param; });
+
+TEST_P(StoreTest, AnEpisodeComesBackAsItWasWritten) {
+  const std::string file = Where("store");
+  ASSERT_FALSE(file.empty());
+  auto store = OpenStore(file);
   ASSERT_TRUE(store.ok()) << store.error().message;
   auto id = (*store)->BeginEpisode(Info());
   ASSERT_TRUE(id.ok());
@@ -59,7 +76,7 @@ TEST(StoreTest, AnEpisodeComesBackAsItWasWritten) {
   ASSERT_TRUE((*store)->EndEpisode(*id, 1013).ok());
   // Reopened from the file.
   store->reset();
-  auto again = OpenSqliteStore(file);
+  auto again = OpenStore(file);
   ASSERT_TRUE(again.ok());
   auto list = (*again)->List();
   ASSERT_TRUE(list.ok());
@@ -97,8 +114,8 @@ TEST(StoreTest, AnEpisodeComesBackAsItWasWritten) {
   EXPECT_EQ((*again)->Delete(*id).error().code, ErrorCode::kNotFound);
 }
 
-TEST(StoreTest, FramesThatDoNotFitTheEpisodeAreRefused) {
-  auto store = OpenSqliteStore(deimos::testing::TempDir("store_bad") / "e.db");
+TEST_P(StoreTest, FramesThatDoNotFitTheEpisodeAreRefused) {
+  auto store = OpenStore(Where("store_bad"));
   ASSERT_TRUE(store.ok());
   auto id = (*store)->BeginEpisode(Info());
   Frame f = MakeFrame(0);
@@ -111,7 +128,7 @@ TEST(StoreTest, FramesThatDoNotFitTheEpisodeAreRefused) {
   EXPECT_FALSE((*store)->BeginEpisode(twice).ok());
 }
 
-TEST(StoreTest, FilesThatAreNotOursGiveAClearError) {
+TEST(SqliteStoreTest, FilesThatAreNotOursGiveAClearError) {
   const fs::path dir = deimos::testing::TempDir("store_foreign");
   std::ofstream(dir / "notes.db") << "these are my notes, not a database\n";
   auto text = OpenSqliteStore(dir / "notes.db");
@@ -128,10 +145,13 @@ TEST(StoreTest, FilesThatAreNotOursGiveAClearError) {
             (dir / "other.db").string() + ": a SQLite database, but not a Deimos episode store (it has 1 tables of something else)");
 }
 
-TEST(RecorderTest, EveryFrameAddedFromTheTickThreadIsWritten) {
-  const fs::path file = deimos::testing::TempDir("recorder") / "e.db";
-  auto store = OpenSqliteStore(file);
-  auto recorder = Recorder::Start(std::move(store).value(), Info(), 0.05);
+TEST_P(StoreTest, RecorderWritesEveryFrameAddedFromTheTickThread) {
+  const std::string file = Where("recorder");
+  auto store = OpenStore(file);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  RecorderOptions options;
+  options.flush_seconds = 0.05;
+  auto recorder = Recorder::Start(std::move(store).value(), Info(), options);
   ASSERT_TRUE(recorder.ok());
   for (int t = 0; t < 2000; ++t) {
     (*recorder)->Add(MakeFrame(t), t % 100 == 0 ? std::vector<EventRecord>{{t / 90.0, "tick100", "", "", 0, "{}"}}
@@ -139,12 +159,203 @@ TEST(RecorderTest, EveryFrameAddedFromTheTickThreadIsWritten) {
     if (t % 200 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_TRUE((*recorder)->Finish(2000).ok());
-  auto reopened = OpenSqliteStore(file);
+  auto reopened = OpenStore(file);
   auto list = (*reopened)->List();
   ASSERT_EQ(list->size(), 1u);
   EXPECT_EQ((*list)[0].frames, 2000);
   EXPECT_EQ((*list)[0].events, 20);
   EXPECT_TRUE((*list)[0].complete);
+}
+
+TEST(PostgresStoreTest, DatabasesThatAreNotOursAndServersThatAreNotThereGiveAClearError) {
+  const std::string url = deimos::testing::PostgresDatabase("main", "t_foreign_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  ASSERT_EQ(deimos::testing::RunCommand("psql '" + url + "' -qc 'CREATE TABLE customers(name TEXT)'").exit_code, 0);
+  auto foreign = OpenStore(url);
+  ASSERT_FALSE(foreign.ok());
+  EXPECT_EQ(foreign.error().message,
+            url + ": a PostgreSQL database, but not a Deimos episode store (it has 1 tables of something else)");
+  // Nothing listens there.
+  const std::string nowhere = "postgresql://deimos@/deimos?host=" + deimos::testing::TempDir("pg_nowhere").string() + "&port=1";
+  auto away = OpenStore(nowhere);
+  ASSERT_FALSE(away.ok());
+  EXPECT_EQ(away.error().code, ErrorCode::kUnavailable);
+  EXPECT_EQ(away.error().message.rfind(nowhere + ": cannot connect: ", 0), 0u) << away.error().message;
+  // A password in the URL never reaches a message.
+  auto secret = OpenStore("postgresql://deimos:hunter2@/deimos?host=/nonexistent&port=1");
+  ASSERT_FALSE(secret.ok());
+  EXPECT_EQ(secret.error().message.find("hunter2"), std::string::npos) << secret.error().message;
+}
+
+TEST(PostgresStoreTest, ALostConnectionIsReestablishedWithoutWritingAFrameTwice) {
+  const std::string url = deimos::testing::PostgresDatabase("main", "t_reconnect_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  auto store = OpenStore(url);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto id = (*store)->BeginEpisode(Info());
+  std::vector<Frame> a, b;
+  for (int t = 0; t < 10; ++t) a.push_back(MakeFrame(t));
+  for (int t = 10; t < 20; ++t) b.push_back(MakeFrame(t));
+  const std::vector<EventRecord> ea = {{0.05, "grasp_begin", "cup", "right", 0, "{}"}};
+  const std::vector<EventRecord> eb = {{0.15, "grasp_end", "cup", "right", 0, "{}"}};
+  ASSERT_TRUE((*store)->Append(*id, a, ea).ok());
+  // The server ends this connection (as a restart or a network cut would).
+  ASSERT_EQ(deimos::testing::RunCommand("psql '" + url + "' -qAt -c \"SELECT pg_terminate_backend(pid) FROM pg_stat_activity"
+                                        " WHERE datname = current_database() AND pid <> pg_backend_pid()\"").exit_code, 0);
+  // Sent again with frames the database already has, as after a commit whose answer was lost:
+  // those are not written twice (the primary key would refuse them).
+  std::vector<Frame> again = a;
+  again.insert(again.end(), b.begin(), b.end());
+  Status first = (*store)->Append(*id, again, eb);
+  if (!first.ok()) {
+    EXPECT_EQ(first.error().code, ErrorCode::kUnavailable) << first.error().message;
+    Status retry = (*store)->Append(*id, again, eb);  // the recorder's retry
+    ASSERT_TRUE(retry.ok()) << retry.error().message;
+  }
+  auto frames = (*store)->Frames(*id);
+  ASSERT_TRUE(frames.ok()) << frames.error().message;
+  ASSERT_EQ(frames->size(), 20u);
+  for (int t = 0; t < 20; ++t) EXPECT_EQ((*frames)[t].tick, t);
+  auto events = (*store)->Events(*id);
+  ASSERT_EQ(events->size(), 2u);
+  EXPECT_EQ((*events)[1].kind, "grasp_end");
+}
+
+// Feeds a recorder as a session does (90 frames per second of episode, faster than real time),
+// calling `during` once after `at` frames.
+void Feed(Recorder& r, int from, int to, int at = -1, const std::function<void()>& during = {}) {
+  for (int t = from; t < to; ++t) {
+    r.Add(MakeFrame(t), t % 30 == 0 ? std::vector<EventRecord>{{t / 90.0, "tick30", "", "", static_cast<double>(t), "{}"}}
+                                    : std::vector<EventRecord>{});
+    if (t == at && during) during();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+std::vector<std::int64_t> Ticks(EpisodeStore& store, std::int64_t episode) {
+  std::vector<std::int64_t> ticks;
+  auto frames = store.Frames(episode);
+  EXPECT_TRUE(frames.ok()) << frames.error().message;
+  if (frames.ok()) {
+    for (const Frame& f : *frames) ticks.push_back(f.tick);
+  }
+  return ticks;
+}
+
+TEST(PostgresStoreTest, AServerStoppedMidEpisodeAndRestartedLosesNoFrame) {
+  const std::string url = deimos::testing::PostgresDatabase("outage", "t_outage_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  auto store = OpenStore(url);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  std::vector<std::string> warnings;
+  std::mutex mu;
+  RecorderOptions options;
+  options.flush_seconds = 0.05;
+  options.warn = [&](const std::string& m) {
+    std::lock_guard lock(mu);
+    warnings.push_back(m);
+  };
+  auto recorder = Recorder::Start(std::move(store).value(), Info(), options);
+  ASSERT_TRUE(recorder.ok());
+  bool buffered = false;
+  Feed(**recorder, 0, 300, 100, [] { ASSERT_TRUE(deimos::testing::StopPostgres("outage")); });
+  buffered = (*recorder)->status().state == RecorderStatus::State::kBuffering && (*recorder)->status().buffered > 0;
+  ASSERT_TRUE(deimos::testing::StartPostgres("outage"));
+  Feed(**recorder, 300, 400);
+  ASSERT_TRUE((*recorder)->Finish(2000).ok());
+  EXPECT_TRUE(buffered) << "the recorder should have been holding frames while the server was down";
+  EXPECT_EQ((*recorder)->status().state, RecorderStatus::State::kRecording);
+  {
+    std::lock_guard lock(mu);
+    ASSERT_GE(warnings.size(), 2u);
+    EXPECT_NE(warnings.front().find("buffering frames until it is back"), std::string::npos) << warnings.front();
+    EXPECT_NE(warnings.back().find("is back after"), std::string::npos) << warnings.back();
+    EXPECT_NE(warnings.back().find("none lost"), std::string::npos) << warnings.back();
+  }
+  auto reopened = OpenStore(url);
+  ASSERT_TRUE(reopened.ok()) << reopened.error().message;
+  auto list = (*reopened)->List().value();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_TRUE(list[0].complete);
+  std::vector<std::int64_t> expected(400);
+  std::iota(expected.begin(), expected.end(), 0);
+  EXPECT_EQ(Ticks(**reopened, list[0].id), expected);
+  const auto events = (*reopened)->Events(list[0].id).value();
+  ASSERT_EQ(events.size(), 14u);  // ticks 0, 30, ..., 390
+  for (size_t k = 0; k < events.size(); ++k) EXPECT_EQ(events[k].value, 30.0 * k);
+}
+
+TEST(PostgresStoreTest, PastTheBoundTheEpisodeGoesOnInALocalFileWithAWarning) {
+  const std::string url = deimos::testing::PostgresDatabase("outage", "t_spill_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  auto store = OpenStore(url);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  const fs::path spill = deimos::testing::TempDir("pg_spill") / "spill.db";
+  std::vector<std::string> warnings;
+  std::mutex mu;
+  RecorderOptions options;
+  options.flush_seconds = 0.05;
+  options.max_buffer_seconds = 0.5;
+  options.spill = spill;
+  options.warn = [&](const std::string& m) {
+    std::lock_guard lock(mu);
+    warnings.push_back(m);
+  };
+  auto recorder = Recorder::Start(std::move(store).value(), Info(), options);
+  ASSERT_TRUE(recorder.ok());
+  Feed(**recorder, 0, 400, 100, [] { ASSERT_TRUE(deimos::testing::StopPostgres("outage")); });
+  ASSERT_TRUE((*recorder)->Finish(2000).ok());
+  ASSERT_TRUE(deimos::testing::StartPostgres("outage"));
+  EXPECT_EQ((*recorder)->status().state, RecorderStatus::State::kSpilled);
+  {
+    std::lock_guard lock(mu);
+    ASSERT_GE(warnings.size(), 2u);
+    EXPECT_NE(warnings[1].find("goes to " + spill.string()), std::string::npos) << warnings[1];
+    EXPECT_NE(warnings[1].find("deimos episodes --db " + spill.string() + " copy 1 --to DATABASE"), std::string::npos)
+        << warnings[1];
+  }
+  // The database has the frames up to the outage (cut off), the file the rest: every frame once.
+  auto db = OpenStore(url);
+  ASSERT_TRUE(db.ok()) << db.error().message;
+  auto local = OpenStore(spill.string());
+  ASSERT_TRUE(local.ok()) << local.error().message;
+  const auto db_list = (*db)->List().value();
+  const auto local_list = (*local)->List().value();
+  ASSERT_EQ(db_list.size(), 1u);
+  ASSERT_EQ(local_list.size(), 1u);
+  EXPECT_FALSE(db_list[0].complete);
+  EXPECT_TRUE(local_list[0].complete);
+  EXPECT_NE(local_list[0].task.find("[continued from " + url + " episode 1]"), std::string::npos) << local_list[0].task;
+  std::vector<std::int64_t> ticks = Ticks(**db, db_list[0].id);
+  EXPECT_GE(ticks.size(), 90u);
+  const std::vector<std::int64_t> rest = Ticks(**local, local_list[0].id);
+  ticks.insert(ticks.end(), rest.begin(), rest.end());
+  std::vector<std::int64_t> expected(400);
+  std::iota(expected.begin(), expected.end(), 0);
+  EXPECT_EQ(ticks, expected);
+  EXPECT_EQ((*db)->Events(1).value().size() + (*local)->Events(1).value().size(), 14u);
+}
+
+TEST(PostgresStoreTest, ARecorderOpenedWhileTheServerIsDownWritesEverythingOnceItIsUp) {
+  const std::string url = deimos::testing::PostgresDatabase("outage", "t_late_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  ASSERT_TRUE(deimos::testing::StopPostgres("outage"));
+  RecorderOptions options;
+  options.flush_seconds = 0.05;
+  options.warn = [](const std::string&) {};
+  auto recorder = Recorder::Open(url, Info(), options);  // returns at once: the writer connects
+  Feed(*recorder, 0, 100);
+  EXPECT_EQ(recorder->episode(), 0);
+  EXPECT_EQ(recorder->status().state, RecorderStatus::State::kBuffering);
+  ASSERT_TRUE(deimos::testing::StartPostgres("outage"));
+  Feed(*recorder, 100, 200);
+  ASSERT_TRUE(recorder->Finish(2000).ok());
+  EXPECT_EQ(recorder->episode(), 1);
+  auto db = OpenStore(url);
+  ASSERT_TRUE(db.ok()) << db.error().message;
+  std::vector<std::int64_t> expected(200);
+  std::iota(expected.begin(), expected.end(), 0);
+  EXPECT_EQ(Ticks(**db, 1), expected);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <unistd.h>
 
 #include "deimos/common/testing.h"
 #include "deimos/embody/script.h"
@@ -27,11 +28,19 @@ std::unique_ptr<Session> KitchenSession() {
   return session.ok() ? std::move(session).value() : nullptr;
 }
 
-TEST(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
+// The same episode into a SQLite file and into a real PostgreSQL database.
+class RecordingTest : public ::testing::TestWithParam<std::string> {};
+INSTANTIATE_TEST_SUITE_P(Backends, RecordingTest, ::testing::Values("sqlite", "postgresql"),
+                         [](const auto& info) { return info.param; });
+
+TEST_P(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
   auto session = KitchenSession();
-  const fs::path file = deimos::testing::TempDir("recording") / "episodes.db";
-  auto store = record::OpenSqliteStore(file);
-  ASSERT_TRUE(store.ok());
+  const std::string file = GetParam() == "sqlite"
+                               ? (deimos::testing::TempDir("recording") / "episodes.db").string()
+                               : deimos::testing::PostgresDatabase("main", "t_recording_" + std::to_string(::getpid()));
+  ASSERT_FALSE(file.empty());
+  auto store = record::OpenStore(file);
+  ASSERT_TRUE(store.ok()) << store.error().message;
   auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*session, "cup to island", "test"));
   ASSERT_TRUE(recorder.ok());
   auto script = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json",
@@ -55,7 +64,7 @@ TEST(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
   ASSERT_TRUE((*recorder)->Finish(1).ok());
   recorder->reset();
 
-  auto reopened = record::OpenSqliteStore(file);
+  auto reopened = record::OpenStore(file);
   ASSERT_TRUE(reopened.ok());
   auto info = (*reopened)->Get(1);
   ASSERT_TRUE(info.ok());
@@ -107,7 +116,7 @@ TEST(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
   EXPECT_TRUE(on_island);
 }
 
-TEST(RecordingTest, KillingTheRecorderLosesAtMostTheLastSecond) {
+TEST(RecordingCrashTest, KillingTheRecorderLosesAtMostTheLastSecond) {
   const fs::path dir = deimos::testing::TempDir("recording_kill");
   const fs::path file = dir / "episodes.db", out = dir / "out.txt";
   const std::string sim = std::string(DEIMOS_BINARY) + " sim --realtime --record " + file.string() + " --script " +

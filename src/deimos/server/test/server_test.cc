@@ -13,6 +13,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <unistd.h>
 
 #include "deimos/common/testing.h"
 #include "deimos/model/urdf_loader.h"
@@ -337,8 +338,45 @@ TEST(TlsTest, ACertificateFileThatIsNotThereIsAClearError) {
   EXPECT_EQ(server.error().message.rfind("--tls-cert /nonexistent/cert.pem: ", 0), 0u) << server.error().message;
 }
 
-TEST(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
-  const fs::path db = deimos::testing::TempDir("server_record") / "episodes.db";
+Http Post(unsigned short port, const std::string& target, const std::string& body) {
+  net::io_context ioc;
+  tcp::resolver resolver(ioc);
+  beast::tcp_stream stream(ioc);
+  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+  http::request<http::string_body> req{http::verb::post, target, 11};
+  req.set(http::field::host, "localhost");
+  req.set(http::field::content_type, "application/json");
+  req.body() = body;
+  req.prepare_payload();
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  return {static_cast<int>(res.result_int()), res.body()};
+}
+
+// Recording into a SQLite file and into a real PostgreSQL database: the same test.
+class ServerRecordingTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::string Db(const std::string& name) {
+    if (GetParam() == "sqlite") return (deimos::testing::TempDir(name) / "episodes.db").string();
+    return deimos::testing::PostgresDatabase("main", "t_" + name + "_" + std::to_string(::getpid()));
+  }
+};
+
+INSTANTIATE_TEST_SUITE_P(Backends, ServerRecordingTest, ::testing::Values("sqlite", "postgresql"),
+                         [](const auto& info) { return info.param; });
+
+void Drive(Client& op, std::uint64_t& seq, int ticks) {
+  for (int k = 0; k < ticks; ++k, ++seq) {
+    op.Send(Input(seq, Eigen::Vector3d(0.55, -0.25, 1.0)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(11));
+  }
+}
+
+TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
+  const std::string db = Db("server_record");
+  ASSERT_FALSE(db.empty());
   ServerOptions options;
   options.port = 0;
   options.record_db = db;
@@ -348,12 +386,11 @@ TEST(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   {
     Client op((*server)->port(), "/ws?role=operator");
     op.ReadType("welcome");
-    for (std::uint64_t seq = 1; seq <= 90; ++seq) {
-      op.Send(Input(seq, Eigen::Vector3d(0.55, -0.25, 1.0)));
-      std::this_thread::sleep_for(std::chrono::milliseconds(11));
-    }
-    const json state = StateAfter(op, 90);
+    std::uint64_t seq = 1;
+    Drive(op, seq, 90);
+    const json state = StateAfter(op, seq - 1);
     EXPECT_EQ(state["recording"], 1) << "the state says it is recording";
+    EXPECT_EQ(state["recording_state"], "recording");
     op.Close();
   }
   for (int i = 0; i < 100 && (*server)->stats().episodes_recorded.load() == 0; ++i) {
@@ -361,13 +398,67 @@ TEST(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   }
   EXPECT_EQ((*server)->stats().episodes_recorded.load(), 1) << "the episode ended when the operator left";
   (*server)->Stop();
-  auto store = record::OpenSqliteStore(db);
-  ASSERT_TRUE(store.ok());
+  auto store = record::OpenStore(db);
+  ASSERT_TRUE(store.ok()) << store.error().message;
   auto list = (*store)->List();
   ASSERT_EQ(list->size(), 1u);
   EXPECT_TRUE((*list)[0].complete);
   EXPECT_GE((*list)[0].frames, 80) << "about a second of driving";
   EXPECT_LE((*list)[0].frames, 200);
+}
+
+TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi) {
+  const std::string db = Db("server_switch");
+  ASSERT_FALSE(db.empty());
+  ServerOptions options;
+  options.port = 0;
+  options.record_db = db;
+  options.task = "warm-up";
+  auto server = Server::Create(KitchenSession(), options);
+  ASSERT_TRUE(server.ok());
+  (*server)->Start();
+  const unsigned short port = (*server)->port();
+  {
+    Client op(port, "/ws?role=operator");
+    op.ReadType("welcome");
+    std::uint64_t seq = 1;
+    Drive(op, seq, 30);  // episode 1, "warm-up"
+    op.Send(R"({"type":"recording","record":false})");
+    Drive(op, seq, 30);  // not recorded
+    EXPECT_TRUE(StateAfter(op, seq - 1)["recording"].is_null());
+    EXPECT_EQ(json::parse(Get(port, "/api/recording").body)["record"], false);
+    op.Send(R"({"type":"recording","record":true,"task":"cup to island"})");
+    Drive(op, seq, 30);  // episode 2
+    EXPECT_EQ(StateAfter(op, seq - 1)["recording"], 2);
+    // The API switches it too, and says what it refuses.
+    const Http off = Post(port, "/api/recording", R"({"record": false})");
+    EXPECT_EQ(off.status, 200) << off.body;
+    EXPECT_EQ(json::parse(off.body)["record"], false);
+    Drive(op, seq, 20);
+    EXPECT_TRUE(StateAfter(op, seq - 1)["recording"].is_null());
+    const Http bad = Post(port, "/api/recording", R"({"record": "yes"})");
+    EXPECT_EQ(bad.status, 400);
+    EXPECT_EQ(json::parse(bad.body)["message"], "record: expected true (start) or false (stop)");
+    EXPECT_EQ(Post(port, "/api/recording", R"({"record": true, "task": "bowl to island"})").status, 200);
+    Drive(op, seq, 30);  // episode 3
+    op.Close();
+  }
+  for (int i = 0; i < 100 && (*server)->stats().episodes_recorded.load() < 3; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  (*server)->Stop();
+  auto store = record::OpenStore(db);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto list = (*store)->List().value();
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[0].task, "warm-up");
+  EXPECT_EQ(list[1].task, "cup to island");
+  EXPECT_EQ(list[2].task, "bowl to island");
+  for (const auto& e : list) {
+    EXPECT_TRUE(e.complete);
+    EXPECT_GE(e.frames, 20);
+    EXPECT_LE(e.frames, 60);
+  }
 }
 
 TEST(ServerOptionsTest, BindingBeyondLoopbackIsRefusedWithTheWayToAQuest) {
