@@ -51,6 +51,7 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--repeat", args->repeat, "repetitions where the area repeats a measurement (sim: runs of each episode, default 3)");
   cmd->add_option("--targets", args->targets, "ik: random targets per chain (default 10000)");
   cmd->add_option("--seconds", args->seconds, "ik: length of the 90 Hz stream test, s (default 60); serve: length of the run (default 20); record: (default 5)");
+  cmd->add_option("--db", args->db, "record: the PostgreSQL database to measure (default: a cluster started by scripts/postgres)");
   cmd->add_option("--chain", args->only, "ik: only these chains (repeatable)");
   cmd->add_option("--trace", args->trace, "ik: write every stream frame to this CSV file (chain, solver, frame, "
                                            "converged, jump, then q and the true q)");

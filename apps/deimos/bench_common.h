@@ -22,6 +22,7 @@ struct BenchArgs {
   std::vector<std::string> only;     ///< ik: restrict to these chains
   std::vector<std::string> solvers;  ///< ik: restrict to these solvers
   std::filesystem::path trace;       ///< ik: write every stream frame here (CSV)
+  std::string db;                    ///< record: a PostgreSQL URL (default: scripts/postgres's "bench" cluster)
 };
 
 using BenchClock = std::chrono::steady_clock;

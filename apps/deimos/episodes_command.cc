@@ -4,10 +4,13 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <unistd.h>
 
 #include "cli_common.h"
 #include "deimos/kinematics/forward_kinematics.h"
+#include "deimos/embody/profile.h"
 #include "deimos/model/urdf_loader.h"
+#include "deimos/record/export.h"
 #include "deimos/record/store.h"
 
 namespace deimos::app {
@@ -23,6 +26,95 @@ struct EpisodesArgs {
   std::string format = "jsonl";
   fs::path out;
   bool links = false;
+  bool all_tf = false;
+  std::vector<std::int64_t> ids;  ///< export hdf5: more episodes into one file
+};
+
+// A progress bar on standard error when it is a terminal (long exports), nothing otherwise.
+class Progress {
+ public:
+  explicit Progress(std::string what) : what_(std::move(what)), tty_(::isatty(2) != 0) {}
+  ~Progress() {
+    if (tty_ && shown_) std::fprintf(stderr, "\n");
+  }
+  void operator()(std::int64_t done, std::int64_t total) {
+    if (!tty_ || total <= 0) return;
+    const int width = 40;
+    const int filled = static_cast<int>(width * std::min<std::int64_t>(done, total) / total);
+    std::fprintf(stderr, "\r%s [%.*s%*s] %3d%%  %lld/%lld frames", what_.c_str(), filled,
+                 "########################################", width - filled, "",
+                 static_cast<int>(100 * std::min<std::int64_t>(done, total) / total), static_cast<long long>(done),
+                 static_cast<long long>(total));
+    shown_ = true;
+  }
+
+ private:
+  std::string what_;
+  bool tty_;
+  bool shown_ = false;
+};
+
+// Link and tool poses of recorded frames by forward kinematics of the episode's robot.
+class Kinematics {
+ public:
+  static Result<std::unique_ptr<Kinematics>> Load(const record::EpisodeInfo& e) {
+    model::UrdfLoadOptions options;
+    options.resolve_resources = false;
+    Diagnostics d;
+    auto r = model::LoadUrdfFile(e.robot_urdf, options, d);
+    if (!r.ok()) return Error{r.error().code, "the robot's link poses need its URDF: " + r.error().message};
+    auto k = std::unique_ptr<Kinematics>(new Kinematics());
+    k->robot_ = *r;
+    if (k->robot_->num_dofs() != static_cast<int>(e.dofs.size()) || k->robot_->num_links() != static_cast<int>(e.links.size())) {
+      return InvalidInput(e.robot_urdf + " has changed since the recording (its DOFs or links differ)");
+    }
+    k->fk_ = std::make_unique<kinematics::KinematicsData>(*k->robot_);
+    for (int l = 0; l < k->robot_->num_links(); ++l) k->parents_.push_back(k->robot_->link(l).parent_link);
+    // The arms' tool centres, from the profile the episode was recorded with (if it is still there).
+    if (!e.profile.empty() && fs::exists(e.profile)) {
+      auto profile = embody::LoadProfile(e.profile, *k->robot_);
+      if (profile.ok() && profile->arms.size() == e.arms.size()) {
+        for (const auto& arm : profile->arms) {
+          if (auto tip = k->robot_->FindLink(arm.tip)) k->tools_.push_back({*tip, arm.X_TC});
+        }
+        if (k->tools_.size() != e.arms.size()) k->tools_.clear();
+      }
+    }
+    return k;
+  }
+  std::vector<record::Pose7> Links(const record::Frame& f) {
+    Solve(f);
+    std::vector<record::Pose7> out;
+    for (int l = 0; l < robot_->num_links(); ++l) out.push_back(Pose(fk_->X_WL(l)));
+    return out;
+  }
+  std::vector<record::Pose7> Tools(const record::Frame& f) {
+    Solve(f);
+    std::vector<record::Pose7> out;
+    for (const auto& [link, X_TC] : tools_) out.push_back(Pose(fk_->X_WL(link) * X_TC));
+    return out;
+  }
+  bool has_tools() const { return !tools_.empty(); }
+  const std::vector<int>& parents() const { return parents_; }
+  const model::RobotModel& robot() const { return *robot_; }
+
+ private:
+  Kinematics() = default;
+  static record::Pose7 Pose(const RigidTransform& X) {
+    const Eigen::Quaterniond q(X.linear());
+    return {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()};
+  }
+  void Solve(const record::Frame& f) {
+    if (solved_ == f.tick) return;
+    const RigidTransform X_WB = MakeTransform(Eigen::Vector3d(f.base[0], f.base[1], f.base[2]), f.base[3], f.base[4], f.base[5], f.base[6]);
+    kinematics::ForwardKinematics(*robot_, *fk_, f.q, X_WB);
+    solved_ = f.tick;
+  }
+  std::shared_ptr<const model::RobotModel> robot_;
+  std::unique_ptr<kinematics::KinematicsData> fk_;
+  std::vector<int> parents_;
+  std::vector<std::pair<int, RigidTransform>> tools_;
+  std::int64_t solved_ = -1;
 };
 
 std::string Time(double t) {
@@ -95,9 +187,48 @@ int Show(const EpisodesArgs& args) {
   return 0;
 }
 
+int ExportNeemOrHdf5(const EpisodesArgs& args) {
+  if (args.out.empty()) {
+    std::cerr << "deimos episodes: --format " << args.format << " needs -o " << (args.format == "neem" ? "FOLDER" : "FILE.hdf5") << "\n";
+    return 2;
+  }
+  auto store = Open(args);
+  if (!store) return 1;
+  std::vector<std::int64_t> ids = {args.id};
+  ids.insert(ids.end(), args.ids.begin(), args.ids.end());
+  auto e = store->Get(args.id);
+  if (!e.ok()) return Fail(e.error());
+  auto kin = Kinematics::Load(*e);
+  if (!kin.ok()) return Fail(kin.error());
+  Kinematics& k = **kin;
+  record::ExportOptions options;
+  options.software = std::string("deimos ") + DEIMOS_VERSION;
+  options.link_poses = [&k](const record::Frame& f) { return k.Links(f); };
+  options.link_parents = k.parents();
+  if (k.has_tools()) options.tool_poses = [&k](const record::Frame& f) { return k.Tools(f); };
+  if (args.all_tf) options.tf_distance = options.tf_angle = 0;
+  if (args.format == "neem") {
+    Progress progress("NEEM " + args.out.string());
+    options.progress = [&progress](std::int64_t d, std::int64_t t) { progress(d, t); };
+    auto summary = record::ExportNeem(*store, args.id, args.out, options);
+    if (!summary.ok()) return Fail(summary.error());
+    std::cout << "wrote the NEEM of episode " << args.id << " to " << args.out.string() << ": " << summary->tf_documents
+              << " tf documents, " << summary->triples << " triples (" << summary->actions << " actions), "
+              << summary->annotations << " annotations (mongorestore --db roslog)\n";
+    return 0;
+  }
+  Progress progress("HDF5 " + args.out.string());
+  options.progress = [&progress](std::int64_t d, std::int64_t t) { progress(d, t); };
+  if (Status s = record::ExportHdf5(*store, ids, args.out, options); !s.ok()) return Fail(s.error());
+  std::cout << "wrote " << ids.size() << " episode" << (ids.size() == 1 ? "" : "s") << " to " << args.out.string()
+            << " (robomimic layout: data/demo_0" << (ids.size() > 1 ? " ..." : "") << ")\n";
+  return 0;
+}
+
 int Export(const EpisodesArgs& args) {
+  if (args.format == "neem" || args.format == "hdf5") return ExportNeemOrHdf5(args);
   if (args.format != "jsonl") {
-    std::cerr << "deimos episodes: --format " << args.format << ": only jsonl is built so far (KnowRob NEEM and HDF5 are not)\n";
+    std::cerr << "deimos episodes: --format " << args.format << ": expected jsonl, neem or hdf5\n";
     return 2;
   }
   auto store = Open(args);
@@ -186,6 +317,38 @@ int Export(const EpisodesArgs& args) {
   return 0;
 }
 
+int Copy(const EpisodesArgs& args) {
+  auto from = Open(args);
+  if (!from) return 1;
+  auto to = record::OpenStore(args.to);
+  if (!to.ok()) return Fail(to.error());
+  auto e = from->Get(args.id);
+  if (!e.ok()) return Fail(e.error());
+  auto id = (*to)->BeginEpisode(*e);
+  if (!id.ok()) return Fail(id.error());
+  auto events = from->Events(args.id);
+  if (!events.ok()) return Fail(events.error());
+  Progress progress("copy");
+  std::int64_t done = 0;
+  bool first = true;
+  for (std::int64_t tick = 0;; tick += 1000) {
+    auto frames = from->Frames(args.id, tick, tick + 999);
+    if (!frames.ok()) return Fail(frames.error());
+    const std::vector<record::EventRecord> none;
+    if (Status s = (*to)->Append(*id, *frames, first ? *events : none); !s.ok()) return Fail(s.error());
+    first = false;
+    done += static_cast<std::int64_t>(frames->size());
+    progress(done, e->frames);
+    if (done >= e->frames || (frames->empty() && tick > e->frames + 1000)) break;
+  }
+  if (e->complete) {
+    if (Status s = (*to)->EndEpisode(*id, e->ended); !s.ok()) return Fail(s.error());
+  }
+  std::cout << "copied episode " << args.id << " (" << done << " frames, " << events->size() << " events) to "
+            << (*to)->Where() << " as episode " << *id << "\n";
+  return 0;
+}
+
 int Delete(const EpisodesArgs& args) {
   auto store = Open(args);
   if (!store) return 1;
@@ -203,7 +366,7 @@ void AddEpisodesCommand(CLI::App& app) {
   auto args = std::make_shared<EpisodesArgs>();
   CLI::App* cmd = app.add_subcommand("episodes", "The recorded episodes of an episode file (docs/recording.md)");
   cmd->require_subcommand(1);
-  cmd->add_option("--db", args->db, "the episode file (default: episodes.db)");
+  cmd->add_option("--db", args->db, "the episode store: a SQLite file (default: episodes.db) or postgresql://...");
   CLI::App* list = cmd->add_subcommand("list", "every episode: when, how long, frames, events, size, task");
   list->callback([args] { throw ExitCode{List(*args)}; });
   CLI::App* show = cmd->add_subcommand("show", "one episode's metadata and events");
@@ -211,10 +374,18 @@ void AddEpisodesCommand(CLI::App& app) {
   show->callback([args] { throw ExitCode{Show(*args)}; });
   CLI::App* exp = cmd->add_subcommand("export", "one episode as JSON lines (episode, events, then frames)");
   exp->add_option("id", args->id, "episode id")->required();
-  exp->add_option("--format", args->format, "jsonl (KnowRob NEEM and HDF5 are not built yet)");
-  exp->add_option("-o,--output", args->out, "file to write (default: standard output)");
-  exp->add_flag("--links", args->links, "add every robot link's world pose to each frame (derived by forward kinematics)");
+  exp->add_option("--format", args->format,
+                  "jsonl (default), neem (a KnowRob NEEM folder: tf, SOMA/DUL triples, annotations, meta.json) or "
+                  "hdf5 (robomimic layout)");
+  exp->add_option("-o,--output", args->out, "file or folder to write (jsonl: default standard output)");
+  exp->add_option("--and", args->ids, "hdf5: more episodes into the same file (demo_1, demo_2, ...)");
+  exp->add_flag("--links", args->links, "jsonl: add every robot link's world pose to each frame (derived by forward kinematics)");
+  exp->add_flag("--every-tf", args->all_tf, "neem: log every link every frame (default: only when it moved 1 mm or 0.001 rad)");
   exp->callback([args] { throw ExitCode{Export(*args)}; });
+  CLI::App* copy = cmd->add_subcommand("copy", "copy one episode into another store (a spill file back into PostgreSQL)");
+  copy->add_option("id", args->id, "episode id")->required();
+  copy->add_option("--to", args->to, "the SQLite file or postgresql://... database to copy into")->required();
+  copy->callback([args] { throw ExitCode{Copy(*args)}; });
   CLI::App* del = cmd->add_subcommand("delete", "remove one episode");
   del->add_option("id", args->id, "episode id")->required();
   del->callback([args] { throw ExitCode{Delete(*args)}; });

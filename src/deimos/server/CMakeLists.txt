@@ -14,3 +14,4 @@ target_compile_definitions(browser_test PRIVATE DEIMOS_BINARY_DIR="${CMAKE_BINAR
 deimos_add_test(recording_test DEPS deimos::server deimos::record nlohmann_json::nlohmann_json)
 target_compile_definitions(recording_test PRIVATE DEIMOS_BINARY="$<TARGET_FILE:deimos>")
 add_dependencies(recording_test deimos)
+deimos_add_test(export_test DEPS deimos::server deimos::record PkgConfig::LIBBSON nlohmann_json::nlohmann_json)
