@@ -1,5 +1,5 @@
 // Builds the client into dist/: app.js (with the emulation chunk split off), sender.worker.js,
-// index.html. `node build.mjs` (scripts/setup runs it); `--check` also type-checks with tsc.
+// index.html, and the replay page (replay.js, replay.html, uPlot's stylesheet). `node build.mjs` (scripts/setup runs it); `--check` also type-checks with tsc.
 import { build } from 'esbuild';
 import { copyFileSync, mkdirSync } from 'node:fs';
 import { execFileSync } from 'node:child_process';
@@ -10,7 +10,7 @@ if (process.argv.includes('--check')) {
   execFileSync(process.execPath, [here + 'node_modules/typescript/bin/tsc', '-p', here + 'tsconfig.json'], { stdio: 'inherit' });
 }
 await build({
-  entryPoints: { app: here + 'src/main.ts', 'sender.worker': here + 'src/sender.worker.ts' },
+  entryPoints: { app: here + 'src/main.ts', 'sender.worker': here + 'src/sender.worker.ts', replay: here + 'src/replay.ts' },
   outdir: here + 'dist',
   bundle: true,
   splitting: true,
@@ -21,4 +21,6 @@ await build({
   logLevel: 'warning',
 });
 copyFileSync(here + 'index.html', here + 'dist/index.html');
+copyFileSync(here + 'replay.html', here + 'dist/replay.html');
+copyFileSync(here + 'node_modules/uplot/dist/uPlot.min.css', here + 'dist/uPlot.min.css');
 console.log('web client built in ' + here + 'dist');

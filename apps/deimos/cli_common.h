@@ -60,4 +60,9 @@ void AddSimCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
 void AddEpisodesCommand(CLI::App& app);
 
+/// deimos serve for `deimos episodes replay`: the episode's robot in `world`, recording paused,
+/// printing the replay page's address (serve_command.cc).
+int ServeReplay(const std::string& db, std::int64_t episode, const std::filesystem::path& robot,
+                const std::filesystem::path& profile, const std::filesystem::path& world, int port);
+
 }  // namespace deimos::app

@@ -1,4 +1,4 @@
-// deimos episodes list|show|export|delete: the recorded episodes of an episode file.
+// deimos episodes list|show|export|copy|replay|delete: the recorded episodes of an episode store.
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -28,6 +28,8 @@ struct EpisodesArgs {
   bool links = false;
   bool all_tf = false;
   std::vector<std::int64_t> ids;  ///< export hdf5: more episodes into one file
+  fs::path world;                 ///< replay: the world it was recorded in (default: the kitchen)
+  int port = 8080;
 };
 
 // A progress bar on standard error when it is a terminal (long exports), nothing otherwise.
@@ -349,6 +351,18 @@ int Copy(const EpisodesArgs& args) {
   return 0;
 }
 
+int Replay(const EpisodesArgs& args) {
+  auto store = Open(args);
+  if (!store) return 1;
+  auto e = store->Get(args.id);
+  if (!e.ok()) return Fail(e.error());
+  // The robot and profile it was recorded with, if they are still there; the world given (or the kitchen).
+  const fs::path robot = fs::exists(e->robot_urdf) ? fs::path(e->robot_urdf) : fs::path();
+  const fs::path profile = fs::exists(e->profile) ? fs::path(e->profile) : fs::path();
+  store.reset();
+  return ServeReplay(args.db, args.id, robot, profile, args.world, args.port);
+}
+
 int Delete(const EpisodesArgs& args) {
   auto store = Open(args);
   if (!store) return 1;
@@ -386,6 +400,11 @@ void AddEpisodesCommand(CLI::App& app) {
   copy->add_option("id", args->id, "episode id")->required();
   copy->add_option("--to", args->to, "the SQLite file or postgresql://... database to copy into")->required();
   copy->callback([args] { throw ExitCode{Copy(*args)}; });
+  CLI::App* rep = cmd->add_subcommand("replay", "serve an episode's replay page (timeline, play, speed, plots) in the browser");
+  rep->add_option("id", args->id, "episode id")->required();
+  rep->add_option("--world", args->world, "the world it was recorded in (default: the project's kitchen)");
+  rep->add_option("--port", args->port, "HTTP port (default 8080)");
+  rep->callback([args] { throw ExitCode{Replay(*args)}; });
   CLI::App* del = cmd->add_subcommand("delete", "remove one episode");
   del->add_option("id", args->id, "episode id")->required();
   del->callback([args] { throw ExitCode{Delete(*args)}; });

@@ -26,6 +26,7 @@ struct ServeArgs {
   std::string db = "episodes.db";
   bool no_record = false, paused = false;
   std::string task;
+  std::int64_t replay = 0;  ///< deimos episodes replay: print this episode's replay page
 };
 
 server::Server* g_server = nullptr;
@@ -110,11 +111,13 @@ int Run(const ServeArgs& args) {
   }
   if (!args.no_record) {
     const std::string where = record::IsDatabaseUrl(args.db) ? record::Redacted(args.db) : fs::absolute(args.db).string();
-    std::cout << "  " << (args.paused ? "ready to record (switched on from the client, R, or POST /api/recording)" : "recording")
+    std::cout << "  " << (args.paused ? "ready to record (switched on from the client, P, or POST /api/recording)" : "recording")
               << " each operator's session into " << where << " (deimos episodes --db " << (record::IsDatabaseUrl(args.db) ? "URL" : args.db)
               << " list)\n";
   }
-  std::cout << "  Ctrl+C stops\n" << std::flush;
+  std::cout << "  replay recorded episodes: " << scheme << "://" << host << ":" << (*server)->port() << "/replay.html"
+            << (args.replay > 0 ? "?episode=" + std::to_string(args.replay) + (token.empty() ? "" : "&" + token.substr(1)) : token)
+            << "\n  Ctrl+C stops\n" << std::flush;
   for (const auto& d : diagnostics.entries()) std::cerr << "warning: " << d.message << "\n";
   (*server)->Wait();
   g_server = nullptr;
@@ -123,6 +126,19 @@ int Run(const ServeArgs& args) {
 }
 
 }  // namespace
+
+int ServeReplay(const std::string& db, std::int64_t episode, const fs::path& robot, const fs::path& profile,
+                const fs::path& world, int port) {
+  ServeArgs args;
+  args.db = db;
+  args.paused = true;  // a replay server records nothing unless asked
+  args.replay = episode;
+  args.robot = robot;
+  args.profile = profile;
+  args.world = world;
+  args.port = port;
+  return Run(args);
+}
 
 void AddServeCommand(CLI::App& app) {
   auto args = std::make_shared<ServeArgs>();

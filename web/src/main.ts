@@ -23,7 +23,8 @@ interface Welcome {
 }
 interface ArmState { attached: boolean; error: number; target: PoseArray; gripper: number; holding: string | null }
 interface State {
-  tick: number; t: number; input_seq: number; operator: boolean; recording: number | null; base: PoseArray; q: number[];
+  tick: number; t: number; input_seq: number; operator: boolean; recording: number | null;
+  recording_state: 'starting' | 'recording' | 'buffering' | 'spilled' | null; base: PoseArray; q: number[];
   furniture_q: number[]; objects: PoseArray[]; arms: ArmState[]; events: Record<string, unknown>[];
 }
 
@@ -40,6 +41,7 @@ const status = {
   inXR: false,
   view: 'first' as 'first' | 'third',
   xrGrip: {} as Record<string, { p: number[]; q: number[] }>,  // the last grip poses (local-floor), for tests
+  record: { available: false, on: false },  // the server's recording switch (P toggles it)
 };
 (window as unknown as { deimos: typeof status }).deimos = status;  // for tests and the console
 
@@ -158,6 +160,13 @@ worker.onmessage = (e: MessageEvent) => {
   }
 };
 setInterval(() => worker.postMessage({ kind: 'send', message: { type: 'ping', t: performance.now() } }), 1000);
+fetch('/api/recording' + (token ? `?token=${encodeURIComponent(token)}` : ''))
+  .then((r) => r.json()).then((j) => { status.record = { available: !!j.available, on: !!j.record }; }).catch(() => {});
+function toggleRecording() {
+  if (role !== 'operator' || !status.record.available) return;
+  status.record.on = !status.record.on;
+  worker.postMessage({ kind: 'send', message: { type: 'recording', record: status.record.on } });
+}
 
 function onEvent(ev: Record<string, unknown>) {
   const hand = (arm: string) => status.welcome?.robot.arms.find((a) => a.name === arm)?.hand;
@@ -191,6 +200,7 @@ window.addEventListener('keydown', (e) => {
   if (e.code === 'Digit1') desk.selected = 0;
   if (e.code === 'Digit2') desk.selected = 1;
   if (e.code === 'KeyR') desk.reset = true;
+  if (e.code === 'KeyP') toggleRecording();
   if (e.code === 'KeyC') desk.calibrate = true;
   if (e.code === 'KeyT') status.view = status.view === 'first' ? 'third' : 'first';
 });
@@ -302,10 +312,14 @@ function hudText(): string {
       (st.q[i] - d.lower! < 0.03 * (d.upper! - d.lower!) || d.upper! - st.q[i] < 0.03 * (d.upper! - d.lower!))).length;
     lines.push(`joints near a limit: ${near}${status.collisions.size ? ' · COLLISION: ' + [...status.collisions].join(', ') : ''}`);
     if (!st.operator) lines.push('no operator: the robot is frozen');
-    lines.push(st.recording ? `● recording episode ${st.recording}` : 'not recording');
+    const rs = st.recording_state;
+    lines.push(st.recording ? `● recording episode ${st.recording}${rs === 'recording' ? '' : ' — ' + (rs === 'buffering'
+      ? 'the database is away, frames are held' : rs === 'spilled' ? 'going on in a local file (see the server)' : rs)}`
+      : !status.record.available ? 'not recording (--no-record)'
+      : status.record.on ? 'recording on: an episode starts when you move' : 'recording paused (P resumes)');
   }
   if (role === 'operator' && !status.inXR) {
-    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view');
+    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view · P recording');
   }
   return lines.join('\n');
 }

@@ -303,7 +303,25 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
   EXPECT_GT(events, 5);
   EXPECT_EQ(frame["links"].size(), 99u) << "every link, derived";
   EXPECT_TRUE(frame["objects"].contains("cup"));
-  EXPECT_EQ(Deimos("episodes --db " + db + " export 1 --format hdf5").exit_code, 2);
+  // NEEM and HDF5 through the command line (their content: export_test).
+  EXPECT_EQ(Deimos("episodes --db " + db + " export 1 --format hdf5").exit_code, 2) << "needs -o";
+  CliRun neem = Deimos("episodes --db " + db + " export 1 --format neem -o " + (dir / "neem").string());
+  ASSERT_EQ(neem.exit_code, 0) << neem.err;
+  EXPECT_NE(neem.out.find("5 actions"), std::string::npos) << neem.out;
+  EXPECT_TRUE(fs::exists(dir / "neem/tf/roslog/tf.bson"));
+  CliRun h5 = Deimos("episodes --db " + db + " export 1 --and 1 --format hdf5 -o " + (dir / "e.hdf5").string());
+  ASSERT_EQ(h5.exit_code, 0) << h5.err;
+  EXPECT_NE(h5.out.find("wrote 2 episodes"), std::string::npos) << h5.out;
+  EXPECT_GT(fs::file_size(dir / "e.hdf5"), 100000u);
+  EXPECT_EQ(Deimos("episodes --db " + db + " export 1 --format owl -o x").exit_code, 2);
+  // copy: into another store, as a spill file is brought back.
+  const std::string other = (dir / "other.db").string();
+  CliRun copy = Deimos("episodes --db " + db + " copy 1 --to " + other);
+  ASSERT_EQ(copy.exit_code, 0) << copy.err;
+  EXPECT_NE(copy.out.find("copied episode 1 (1203 frames"), std::string::npos) << copy.out;
+  CliRun copied = Deimos("episodes --db " + other + " list");
+  EXPECT_NE(copied.out.find("1203"), std::string::npos) << copied.out;
+  EXPECT_EQ(copied.out.find("cut off"), std::string::npos) << "a complete episode stays complete: " << copied.out;
   EXPECT_EQ(Deimos("episodes --db " + db + " delete 1").exit_code, 0);
   EXPECT_EQ(Deimos("episodes --db " + db + " show 1").exit_code, 1);
   // Not an episode file.
@@ -317,8 +335,10 @@ TEST(CliEpisodesTest, BenchRecordPrintsTheDocumentedFields) {
   CliRun r = Deimos("bench record --json --seconds 1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto objects = JsonLines(r.out, {"area", "store", "frames", "seconds", "frames_per_s", "realtime_factor", "mb_per_episode_minute"});
-  ASSERT_EQ(objects.size(), 1u);
-  EXPECT_GT(objects[0]["realtime_factor"].get<double>(), 1.0);
+  ASSERT_EQ(objects.size(), 2u) << "SQLite and PostgreSQL (a server scripts/postgres starts)";
+  EXPECT_EQ(objects[0]["store"], "sqlite");
+  EXPECT_EQ(objects[1]["store"], "postgresql");
+  for (const auto& o : objects) EXPECT_GT(o["realtime_factor"].get<double>(), 1.0) << o.dump();
 }
 
 }  // namespace

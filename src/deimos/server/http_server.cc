@@ -188,6 +188,82 @@ struct Server::Impl {
     stats.recording = 0;
     ++stats.episodes_recorded;
   }
+  // The recorded episodes, for replay: /api/episodes, /api/episodes/N (metadata and events),
+  // /api/episodes/N/frames?from=A&to=B (columns). Each request opens the store for itself.
+  struct EpisodeApi {
+    http::status status;
+    std::string body;
+  };
+  EpisodeApi Episodes(const std::string& path, std::string_view target) {
+    auto fail = [](http::status st, const std::string& m) { return EpisodeApi{st, ErrorJson(m)}; };
+    if (options.record_db.empty()) return fail(http::status::not_found, "episodes: this server keeps none (--no-record)");
+    if (!record::IsDatabaseUrl(options.record_db) && !fs::exists(options.record_db)) {
+      return {http::status::ok, path == "/api/episodes" ? "[]" : ErrorJson("episodes: none recorded yet")};
+    }
+    auto store = record::OpenStore(options.record_db);
+    if (!store.ok()) return fail(http::status::service_unavailable, store.error().message);
+    auto info_json = [](const record::EpisodeInfo& e) {
+      return nlohmann::json{{"id", e.id}, {"task", e.task}, {"robot", e.robot}, {"world", e.world}, {"rate", e.rate},
+                            {"started", e.started}, {"ended", e.ended}, {"complete", e.complete}, {"frames", e.frames},
+                            {"events", e.events}, {"dofs", e.dofs}, {"objects", e.objects}, {"arms", e.arms},
+                            {"furniture_dofs", e.furniture_dofs}};
+    };
+    if (path == "/api/episodes") {
+      auto list = (*store)->List();
+      if (!list.ok()) return fail(http::status::internal_server_error, list.error().message);
+      nlohmann::json out = nlohmann::json::array();
+      for (const auto& e : *list) out.push_back(info_json(e));
+      return {http::status::ok, out.dump()};
+    }
+    const std::string rest = path.substr(std::string("/api/episodes/").size());
+    const size_t slash = rest.find('/');
+    const std::string id_text = rest.substr(0, slash);
+    const std::string what = slash == std::string::npos ? "" : rest.substr(slash + 1);
+    char* end = nullptr;
+    const long long id = std::strtoll(id_text.c_str(), &end, 10);
+    if (id_text.empty() || *end != 0) return fail(http::status::bad_request, "episode: expected a number, got \"" + id_text.substr(0, 40) + "\"");
+    auto info = (*store)->Get(id);
+    if (!info.ok()) return fail(http::status::not_found, info.error().message);
+    if (what.empty()) {
+      auto events = (*store)->Events(id);
+      if (!events.ok()) return fail(http::status::internal_server_error, events.error().message);
+      nlohmann::json j = info_json(*info);
+      nlohmann::json ev = nlohmann::json::array();
+      for (const auto& e : *events) ev.push_back({{"t", e.t}, {"kind", e.kind}, {"subject", e.subject}, {"other", e.other}, {"value", e.value}});
+      j["event_list"] = std::move(ev);
+      return {http::status::ok, j.dump()};
+    }
+    if (what != "frames") return fail(http::status::not_found, "episode " + id_text + ": no \"" + what.substr(0, 40) + "\" (frames?)");
+    auto number = [&](const char* key, long long fallback) {
+      const std::string v(Query(target, key));
+      return v.empty() ? fallback : std::strtoll(v.c_str(), nullptr, 10);
+    };
+    const long long from = number("from", 0), to = std::min(number("to", from + 4999), from + 19999);  // at most 20,000 a request
+    auto frames = (*store)->Frames(id, from, to);
+    if (!frames.ok()) return fail(http::status::internal_server_error, frames.error().message);
+    // Columns, so that plots take them as they are.
+    nlohmann::json tick = nlohmann::json::array(), t = nlohmann::json::array(), base = nlohmann::json::array(),
+                   q = nlohmann::json::array(), objects = nlohmann::json::array(), furniture = nlohmann::json::array(),
+                   arms = nlohmann::json::array();
+    for (const auto& f : *frames) {
+      tick.push_back(f.tick);
+      t.push_back(f.t);
+      base.push_back(f.base);
+      q.push_back(f.q);
+      objects.push_back(f.objects);
+      furniture.push_back(f.furniture_q);
+      nlohmann::json a = nlohmann::json::array();
+      for (const auto& arm : f.arms) {
+        a.push_back({{"attached", arm.attached}, {"error", arm.error}, {"target", arm.target}, {"gripper", arm.gripper},
+                     {"holding", arm.holding}});
+      }
+      arms.push_back(std::move(a));
+    }
+    nlohmann::json j = {{"episode", id}, {"from", from}, {"to", to}, {"tick", tick}, {"t", t}, {"base", base}, {"q", q},
+                        {"objects", objects}, {"furniture_q", furniture}, {"arms", arms}};
+    return {http::status::ok, j.dump()};
+  }
+
   // Under mu: from the operator's `recording` message or POST /api/recording.
   void SetRecording(bool on, const std::string& label) {
     if (!label.empty()) task = label;
@@ -502,6 +578,10 @@ http::response<http::string_body> Server::Impl::Handle(http::request<http::strin
   if (path.rfind("/api/", 0) == 0) {
     if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
     if (path == "/api/recording") return respond(http::status::ok, "application/json", RecordingJson());
+    if (path == "/api/episodes" || path.rfind("/api/episodes/", 0) == 0) {
+      const EpisodeApi r = Episodes(path, target);
+      return respond(r.status, "application/json", r.body);
+    }
     if (path == "/api/session") {
       nlohmann::json j = {{"protocol", kProtocolVersion},
                           {"rate", session->rate()},

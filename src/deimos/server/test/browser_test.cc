@@ -7,7 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "deimos/common/testing.h"
+#include "deimos/embody/script.h"
+#include "deimos/record/store.h"
 #include "deimos/server/http_server.h"
+#include "deimos/server/recording.h"
 
 namespace deimos::server {
 namespace {
@@ -88,6 +91,90 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
     for (const char* f : {"first_person.png", "spectator.png"}) {
       fs::copy_file(shots / f, images / f, fs::copy_options::overwrite_existing);
     }
+  }
+}
+
+// The replay page: an episode recorded from the scripted cup run, served by the real server,
+// scrubbed, played and plotted in Chromium; what it shows is what was recorded.
+TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
+  const fs::path src = deimos::testing::SourceDir();
+  ASSERT_TRUE(fs::is_regular_file(src / "web/dist/replay.html")) << "build the client first: node web/build.mjs";
+  Diagnostics d;
+  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
+  ASSERT_TRUE(session.ok());
+  const fs::path db = deimos::testing::TempDir("replay") / "episodes.db";
+  {
+    auto store = record::OpenSqliteStore(db);
+    ASSERT_TRUE(store.ok());
+    auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(**session, "cup to island", "test"));
+    auto script = embody::LoadScript(src / "worlds/kitchen/scripts/cup_to_island.json", (*session)->sim_model().world().X_WB_start);
+    ASSERT_TRUE(script.ok());
+    while (!script->op->done()) {
+      const embody::OperatorInput& input = script->op->Next();
+      (*session)->Tick(input);
+      (*recorder)->Add(FrameOf(**session, input), EventsOf(**session));
+    }
+    ASSERT_TRUE((*recorder)->Finish(1).ok());
+  }
+  (*session)->Reset();
+  ServerOptions options;
+  options.port = 0;
+  options.web_root = src / "web/dist";
+  options.record_db = db.string();
+  options.record = false;
+  auto server = Server::Create(std::move(session).value(), options);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  (*server)->Start();
+  const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
+  const std::string url = "http://127.0.0.1:" + std::to_string((*server)->port()) + "/replay.html?episode=1";
+  const auto run = deimos::testing::RunCommand("cd " + (src / "web").string() + " && node test/replay.mjs '" + url + "' " + shots.string());
+  (*server)->Stop();
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::string out = run.out;
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  json r;
+  ASSERT_NO_THROW(r = json::parse(out.substr(out.find_last_of('\n') == std::string::npos ? 0 : out.find_last_of('\n') + 1)))
+      << run.out << run.err;
+  ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
+  auto store = record::OpenSqliteStore(db);
+  const auto info = (*store)->Get(1).value();
+  const auto frames = (*store)->Frames(1).value();
+  const json& loaded = r["loaded"];
+  EXPECT_EQ(loaded["error"], "");
+  EXPECT_EQ(loaded["frames"], info.frames) << "every frame, loaded in chunks";
+  EXPECT_EQ(loaded["events"], info.events);
+  EXPECT_EQ(loaded["plots"], 3) << "joints, arms' IK status and gripper, object heights";
+  // Scrubbed to the middle: the robot stands in the recorded configuration of that frame.
+  const json& mid = r["scrubbed"];
+  const size_t i = mid["index"].get<size_t>();
+  EXPECT_EQ(i, static_cast<size_t>(info.frames - 1) / 2);
+  EXPECT_EQ(mid["slider"], i);
+  EXPECT_EQ(mid["tick"], frames[i].tick);
+  EXPECT_EQ(mid["q"].get<std::vector<double>>(), frames[i].q);
+  // The grasp in the event list: the time of the grasp, and the events before it marked.
+  const json& grasp = r["at_grasp"];
+  double grasp_t = 0;
+  int before = 0;
+  for (const auto& e : (*store)->Events(1).value()) {
+    if (e.kind == "grasp_begin" && grasp_t == 0) grasp_t = e.t;
+  }
+  const double shown = grasp["t"].get<double>();  // the first frame at or after the grasp
+  for (const auto& e : (*store)->Events(1).value()) before += e.t <= shown + 1e-9 ? 1 : 0;
+  EXPECT_GE(shown, grasp_t);
+  EXPECT_LT(shown, grasp_t + 1.0 / 90);
+  EXPECT_EQ(grasp["past"], before);
+  EXPECT_NE(grasp["time"].get<std::string>().find("right: attached"), std::string::npos) << grasp["time"];
+  // Play at 2x for 1.5 s: about 3 s of episode (a loaded machine renders fewer frames, and each
+  // frame advances at most 0.1 s of wall clock, so the bound is loose); then paused.
+  const double played = r["play"]["after"].get<double>() - r["play"]["before"].get<double>();
+  EXPECT_GT(played, 0.8);
+  EXPECT_LT(played, 3.5);
+  EXPECT_TRUE(r["play"]["playing"].get<bool>());
+  EXPECT_FALSE(r["paused"]["playing"].get<bool>());
+  EXPECT_EQ(r["end"]["index"], info.frames - 1);
+  EXPECT_NE(r["missing"].get<std::string>().find("no episode 999"), std::string::npos) << r["missing"];
+  if (const char* update = std::getenv("DEIMOS_UPDATE_SCREENSHOTS"); update && std::string(update) == "1") {
+    fs::copy_file(shots / "replay.png", src / "docs/images/replay.png", fs::copy_options::overwrite_existing);
   }
 }
 

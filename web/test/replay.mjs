@@ -1,0 +1,71 @@
+// The replay page in a real browser (headless Chromium through playwright-core) against a running
+// server that holds a recorded episode: it loads, the timeline scrubs, play advances at the chosen
+// speed, the plots are drawn. Prints one JSON object of measurements; browser_test judges them.
+// Usage: node replay.mjs PAGE_URL OUT_DIR
+import { chromium } from 'playwright-core';
+import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+
+const [url, out] = process.argv.slice(2);
+mkdirSync(out, { recursive: true });
+const profile = mkdtempSync(join(tmpdir(), 'deimos-chromium-'));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: process.env.DEIMOS_CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: ['--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync',
+         '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+  viewport: { width: 1280, height: 760 },
+});
+const result = { errors: [] };
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const view = (page) => page.evaluate(() => {
+  const r = window.deimosReplay;
+  return { index: r.index, t: r.frames.t[r.index], tick: r.frames.tick[r.index], q: r.shownQ, playing: r.playing,
+           slider: Number(document.getElementById('timeline').value), plots: r.plots, frames: r.frames.t.length,
+           events: document.querySelectorAll('#events li').length, past: document.querySelectorAll('#events li.past').length,
+           time: document.getElementById('time').textContent, error: r.error };
+});
+
+try {
+  const page = await context.newPage();
+  page.on('pageerror', (e) => result.errors.push(e.message));
+  await page.goto(url);
+  await page.waitForFunction(() => window.deimosReplay?.ready || window.deimosReplay?.error, null, { timeout: 60000 });
+  result.loaded = await view(page);
+  // Scrub: the slider to the middle, as a person drags it.
+  await page.evaluate(() => {
+    const s = document.getElementById('timeline');
+    s.value = String(Math.floor(Number(s.max) / 2));
+    s.dispatchEvent(new Event('input'));
+  });
+  result.scrubbed = await view(page);
+  // Jump to an event by clicking it in the list (the grasp).
+  await page.locator('#events li', { hasText: 'grasp_begin' }).first().click();
+  result.at_grasp = await view(page);
+  // Play at 2x for 1.5 s of wall clock.
+  await page.selectOption('#speed', '2');
+  await page.click('#play');
+  const before = await view(page);
+  await sleep(1500);
+  const after = await view(page);
+  result.play = { before: before.t, after: after.t, playing: after.playing };
+  await page.keyboard.press('Space');  // pause
+  result.paused = await view(page);
+  // The end: the cup on the island, for the picture.
+  await page.evaluate(() => window.deimosReplay.seek(1e9));
+  await sleep(300);
+  result.end = await view(page);
+  await page.screenshot({ path: join(out, 'replay.png') });
+  // An episode that is not there says so.
+  const missing = await context.newPage();
+  await missing.goto(url.replace(/episode=\d+/, 'episode=999'));
+  await missing.waitForFunction(() => window.deimosReplay?.error, null, { timeout: 30000 });
+  result.missing = await missing.evaluate(() => window.deimosReplay.error);
+} catch (e) {
+  result.errors.push(String(e?.stack || e));
+} finally {
+  await context.close();
+  rmSync(profile, { recursive: true, force: true });
+}
+console.log(JSON.stringify(result));
