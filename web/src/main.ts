@@ -5,7 +5,8 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
 import { rosPoseToThree, rosToThree, stagePose, xrToStage, type PoseArray } from './frames';
-import { Rig } from './robot_rig';
+import type { Rig } from './robot_rig';
+import { Models } from './scene';
 
 const params = new URLSearchParams(location.search);
 const role = params.get('role') === 'spectator' ? 'spectator' : 'operator';
@@ -73,35 +74,15 @@ window.addEventListener('resize', () => {
   renderer.setSize(window.innerWidth, window.innerHeight);
 });
 
+// The robot, the world, the objects; a detached gripper is drawn at the hand's target.
+let models: Models | null = null;
 let robot: Rig | null = null;
-let world: Rig | null = null;
-const objects: Rig[] = [];
-// A detached gripper is drawn at the hand's target, apart from the wrist.
-const ghosts: THREE.Mesh[] = [];
-const ghostMaterial = new THREE.MeshStandardMaterial({ color: 0xff5533, transparent: true, opacity: 0.55 });
 
 async function load(welcome: Welcome) {
   const url = (path: string) => path + (token ? `?token=${encodeURIComponent(token)}` : '');
-  robot = await Rig.load(url(welcome.robot.glb));
-  robot.bind(welcome.robot.dofs.map((d) => d.name));
+  models = await Models.load(scene, welcome, welcome.robot.arms.length, url);
+  robot = models.robot;
   robot.hidePartOf(welcome.robot.eye_link);  // the operator looks out of the head, not at its inside
-  scene.add(robot.root);
-  world = await Rig.load(url(welcome.world.glb));
-  world.bind(welcome.world.dofs);
-  scene.add(world.root);
-  for (const o of welcome.world.objects) {
-    const rig = await Rig.load(url(o.glb));
-    rig.bind([]);
-    scene.add(rig.root);
-    objects.push(rig);
-  }
-  for (let a = 0; a < welcome.robot.arms.length; ++a) {
-    const ghost = new THREE.Mesh(new THREE.BoxGeometry(0.16, 0.03, 0.08), ghostMaterial);
-    ghost.matrixAutoUpdate = false;
-    ghost.visible = false;
-    scene.add(ghost);
-    ghosts.push(ghost);
-  }
   // A mirror, so the person can see their robot body.
   const mirror = new Reflector(new THREE.PlaneGeometry(1.0, 2.0), {
     textureWidth: 512, textureHeight: 1024, color: 0xb8bcc0,
@@ -119,19 +100,9 @@ async function load(welcome: Welcome) {
 }
 
 function applyState(st: State) {
-  if (!robot || !world) return;
+  if (!models || !robot) return;
   robot.hide = role === 'operator' && (status.inXR || status.view === 'first');
-  robot.setBase(st.base);
-  robot.setConfiguration(st.q);
-  world.setConfiguration(st.furniture_q);
-  st.objects.forEach((p, i) => objects[i]?.setBase(p));
-  st.arms.forEach((arm, i) => {
-    const g = ghosts[i];
-    if (!g) return;
-    g.visible = !arm.attached;
-    if (g.visible) rosPoseToThree(arm.target, g.matrix);
-    g.matrixWorldNeedsUpdate = true;
-  });
+  models.show(st);
 }
 
 // --- The connection (in a worker). ----------------------------------------------------------------

@@ -4,8 +4,8 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import uPlot from 'uplot';
-import { rosPoseToThree, rosToThree, type PoseArray } from './frames';
-import { Rig } from './robot_rig';
+import { rosToThree, type PoseArray } from './frames';
+import { Models } from './scene';
 
 const params = new URLSearchParams(location.search);
 const token = params.get('token');
@@ -59,11 +59,7 @@ sun.position.set(2, 6, 3);
 scene.add(sun);
 const camera = new THREE.PerspectiveCamera(60, 1, 0.03, 60);
 const orbit = new OrbitControls(camera, canvas);
-let robot: Rig | null = null;
-let world: Rig | null = null;
-const objects: Rig[] = [];
-const ghostMaterial = new THREE.MeshStandardMaterial({ color: 0xff5533, transparent: true, opacity: 0.55 });
-const ghosts: THREE.Mesh[] = [];
+let models: Models | null = null;
 
 function resize() {
   const w = canvas.clientWidth, h = canvas.clientHeight;
@@ -114,24 +110,7 @@ async function load() {
     for (const k of Object.keys(frames) as (keyof Frames)[]) (frames[k] as unknown[]).push(...(chunk[k] as unknown[]));
   }
   replay.frames = frames;
-  robot = await Rig.load(withToken(welcome.robot.glb));
-  robot.bind(served);
-  scene.add(robot.root);
-  world = await Rig.load(withToken(welcome.world.glb));
-  world.bind(welcome.world.dofs);
-  scene.add(world.root);
-  for (const o of welcome.world.objects) {
-    const rig = await Rig.load(withToken(o.glb));
-    rig.bind([]);
-    scene.add(rig.root);
-    objects.push(rig);
-  }
-  for (let a = 0; a < episode.arms.length; ++a) {
-    const ghost = new THREE.Mesh(new THREE.BoxGeometry(0.16, 0.03, 0.08), ghostMaterial);
-    ghost.matrixAutoUpdate = false;
-    scene.add(ghost);
-    ghosts.push(ghost);
-  }
+  models = await Models.load(scene, welcome, episode.arms.length, (p) => withToken(p));
   // Look at where it all happened (the robot's path and the objects) from the side and above.
   const lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
   const grow = (p: PoseArray) => { for (const k of [0, 1]) { lo[k] = Math.min(lo[k], p[k]); hi[k] = Math.max(hi[k], p[k]); } };
@@ -155,21 +134,11 @@ async function load() {
 // --- Showing a moment. ------------------------------------------------------------------------
 function showIndex(i: number) {
   const f = replay.frames;
-  if (!f || !robot || !world || f.t.length === 0) return;
+  if (!f || !models || f.t.length === 0) return;
   i = Math.max(0, Math.min(f.t.length - 1, Math.round(i)));
   replay.index = i;
-  robot.setBase(f.base[i]);
-  robot.setConfiguration(f.q[i]);
+  models.show({ base: f.base[i], q: f.q[i], furniture_q: f.furniture_q[i], objects: f.objects[i], arms: f.arms[i] });
   replay.shownQ = f.q[i];
-  world.setConfiguration(f.furniture_q[i]);
-  f.objects[i].forEach((p, o) => objects[o]?.setBase(p));
-  f.arms[i].forEach((arm, a) => {
-    const g = ghosts[a];
-    if (!g) return;
-    g.visible = !arm.attached;
-    if (g.visible) rosPoseToThree(arm.target, g.matrix);
-    g.matrixWorldNeedsUpdate = true;
-  });
   const slider = $<HTMLInputElement>('timeline');
   slider.value = String(i);
   const e = replay.episode!;

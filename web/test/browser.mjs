@@ -3,22 +3,15 @@
 // the page's own button, controllers driving the arms and grippers, grasping the cup), and a
 // spectator. Prints one JSON object of measurements; the C++ test (browser_test) judges them.
 // Usage: node browser.mjs BASE_URL OUT_DIR
-import { chromium } from 'playwright-core';
-import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
+import { launch } from './chromium.mjs';
 import * as THREE from 'three';
 
 const [base, out] = process.argv.slice(2);
 mkdirSync(out, { recursive: true });
-const profile = mkdtempSync(join(tmpdir(), 'deimos-chromium-'));
-const context = await chromium.launchPersistentContext(profile, {
-  executablePath: process.env.DEIMOS_CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  args: ['--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync',
-         '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-  viewport: { width: 960, height: 600 },
-});
+const browser = await launch({ width: 960, height: 600 });
+const context = browser.context;
 const result = { errors: [] };
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
@@ -198,7 +191,6 @@ try {
 } catch (e) {
   result.errors.push(String(e?.stack || e));
 } finally {
-  await context.close();
-  rmSync(profile, { recursive: true, force: true });
+  await browser.close();
 }
 console.log(JSON.stringify(result));

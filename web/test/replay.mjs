@@ -2,21 +2,14 @@
 // server that holds a recorded episode: it loads, the timeline scrubs, play advances at the chosen
 // speed, the plots are drawn. Prints one JSON object of measurements; browser_test judges them.
 // Usage: node replay.mjs PAGE_URL OUT_DIR
-import { chromium } from 'playwright-core';
-import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
+import { launch } from './chromium.mjs';
 
 const [url, out] = process.argv.slice(2);
 mkdirSync(out, { recursive: true });
-const profile = mkdtempSync(join(tmpdir(), 'deimos-chromium-'));
-const context = await chromium.launchPersistentContext(profile, {
-  executablePath: process.env.DEIMOS_CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  args: ['--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync',
-         '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-  viewport: { width: 1280, height: 760 },
-});
+const browser = await launch({ width: 1280, height: 760 });
+const context = browser.context;
 const result = { errors: [] };
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const view = (page) => page.evaluate(() => {
@@ -65,7 +58,6 @@ try {
 } catch (e) {
   result.errors.push(String(e?.stack || e));
 } finally {
-  await context.close();
-  rmSync(profile, { recursive: true, force: true });
+  await browser.close();
 }
 console.log(JSON.stringify(result));

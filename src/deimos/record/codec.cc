@@ -62,9 +62,18 @@ std::vector<std::string> ParseNames(const std::string& text) {
   return out;
 }
 
-Status UnpackBase(const std::vector<double>& v, Pose7& base, const std::string& where) {
-  if (v.size() != 7) return InvalidInput(where + ": base: expected 7 numbers, found " + std::to_string(v.size()));
-  std::copy(v.begin(), v.end(), base.begin());
+Status UnpackFrame(const std::function<std::vector<double>(int)>& blob, Frame& f, const std::string& where) {
+  f.input = blob(0);
+  const std::vector<double> base = blob(1);
+  if (base.size() != 7) {
+    return InvalidInput(where + ", tick " + std::to_string(f.tick) + ": base: expected 7 numbers, found " +
+                        std::to_string(base.size()));
+  }
+  std::copy(base.begin(), base.end(), f.base.begin());
+  f.q = blob(2);
+  f.objects = UnpackPoses(blob(3));
+  f.furniture_q = blob(4);
+  f.arms = UnpackArms(blob(5));
   return {};
 }
 

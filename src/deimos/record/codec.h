@@ -3,6 +3,7 @@
 /// How frames and name lists are laid out in a store (docs/recording.md), shared by the back
 /// ends so that a SQLite file and a PostgreSQL database hold the same bytes. Internal to record.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,9 @@ std::vector<ArmFrame> UnpackArms(const std::vector<double>& v);
 /// A JSON array of strings, and back (anything else reads as empty).
 std::string NamesJson(const std::vector<std::string>& names);
 std::vector<std::string> ParseNames(const std::string& text);
-/// Fills base from a blob; an error naming where it came from if it is not 7 numbers.
-Status UnpackBase(const std::vector<double>& v, Pose7& base, const std::string& where);
+/// Fills a frame's arrays from its six blobs in schema order (input, base, q, objects,
+/// furniture_q, arms), `blob(k)` giving the k-th; an error naming `where` and the tick if the
+/// base is not 7 numbers.
+Status UnpackFrame(const std::function<std::vector<double>(int)>& blob, Frame& f, const std::string& where);
 
 }  // namespace deimos::record::codec

@@ -387,16 +387,10 @@ class PostgresStore : public EpisodeStore {
       Frame f;
       f.tick = GetInt64(PQgetvalue(res, row, 0));
       f.t = GetDouble(PQgetvalue(res, row, 1));
-      f.input = blob(2);
-      if (Status b = codec::UnpackBase(blob(3), f.base, where_ + ": episode " + std::to_string(episode) + ", tick " +
-                                                            std::to_string(f.tick));
+      if (Status b = codec::UnpackFrame([&](int k) { return blob(2 + k); }, f, where_ + ": episode " + std::to_string(episode));
           !b.ok()) {
         return b.error();
       }
-      f.q = blob(4);
-      f.objects = codec::UnpackPoses(blob(5));
-      f.furniture_q = blob(6);
-      f.arms = codec::UnpackArms(blob(7));
       out.push_back(std::move(f));
     }
     return out;

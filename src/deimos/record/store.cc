@@ -269,16 +269,10 @@ class SqliteStore : public EpisodeStore {
       Frame f;
       f.tick = sqlite3_column_int64(s.get(), 0);
       f.t = sqlite3_column_double(s.get(), 1);
-      f.input = column(2);
-      if (Status b = codec::UnpackBase(column(3), f.base, file_ + ": episode " + std::to_string(episode) + ", tick " +
-                                                                std::to_string(f.tick));
+      if (Status b = codec::UnpackFrame([&](int k) { return column(2 + k); }, f, file_ + ": episode " + std::to_string(episode));
           !b.ok()) {
         return b.error();
       }
-      f.q = column(4);
-      f.objects = codec::UnpackPoses(column(5));
-      f.furniture_q = column(6);
-      f.arms = codec::UnpackArms(column(7));
       out.push_back(std::move(f));
     }
     if (rc != SQLITE_DONE) return Fail("reading frames");

@@ -1,0 +1,60 @@
+// What the live client and the replay page both draw: the robot, the furniture and the objects
+// from the server's glb models, and a ghost gripper per arm at the hand's target when it is
+// detached; and one moment of them (a state, or a recorded frame).
+import * as THREE from 'three';
+import { rosPoseToThree, type PoseArray } from './frames';
+import { Rig } from './robot_rig';
+
+export interface ModelUrls {
+  robot: { glb: string; dofs: { name: string }[] };
+  world: { glb: string; dofs: string[]; objects: { glb: string }[] };
+}
+export interface Moment {
+  base: PoseArray; q: number[]; furniture_q: number[]; objects: PoseArray[]; arms: { attached: boolean; target: PoseArray }[];
+}
+
+export class Models {
+  private constructor(readonly robot: Rig, readonly world: Rig, readonly objects: Rig[], readonly ghosts: THREE.Mesh[]) {}
+
+  /** Loads every model into `scene`; `url` adds what the server needs (its token). */
+  static async load(scene: THREE.Scene, welcome: ModelUrls, arms: number, url: (path: string) => string): Promise<Models> {
+    const robot = await Rig.load(url(welcome.robot.glb));
+    robot.bind(welcome.robot.dofs.map((d) => d.name));
+    scene.add(robot.root);
+    const world = await Rig.load(url(welcome.world.glb));
+    world.bind(welcome.world.dofs);
+    scene.add(world.root);
+    const objects: Rig[] = [];
+    for (const o of welcome.world.objects) {
+      const rig = await Rig.load(url(o.glb));
+      rig.bind([]);
+      scene.add(rig.root);
+      objects.push(rig);
+    }
+    const ghostMaterial = new THREE.MeshStandardMaterial({ color: 0xff5533, transparent: true, opacity: 0.55 });
+    const ghosts: THREE.Mesh[] = [];
+    for (let a = 0; a < arms; ++a) {
+      const ghost = new THREE.Mesh(new THREE.BoxGeometry(0.16, 0.03, 0.08), ghostMaterial);
+      ghost.matrixAutoUpdate = false;
+      ghost.visible = false;
+      scene.add(ghost);
+      ghosts.push(ghost);
+    }
+    return new Models(robot, world, objects, ghosts);
+  }
+
+  /** Puts everything where `m` says. */
+  show(m: Moment) {
+    this.robot.setBase(m.base);
+    this.robot.setConfiguration(m.q);
+    this.world.setConfiguration(m.furniture_q);
+    m.objects.forEach((p, i) => this.objects[i]?.setBase(p));
+    m.arms.forEach((arm, i) => {
+      const g = this.ghosts[i];
+      if (!g) return;
+      g.visible = !arm.attached;
+      if (g.visible) rosPoseToThree(arm.target, g.matrix);
+      g.matrixWorldNeedsUpdate = true;
+    });
+  }
+}
