@@ -150,7 +150,8 @@ int BenchRecord(const BenchArgs& args, const fs::path&) {
       continue;
     }
     std::cout << std::setprecision(0) << fps << " frames/s = " << fps / 90.0 << " x the 90 Hz a session needs;  "
-              << std::setprecision(1) << mb_per_minute << " MB per minute of episode\n";
+              << std::setprecision(1) << mb_per_minute << " MB per minute of episode"
+              << (f.store == "postgresql" ? " (the rows' bytes; indexes and page overhead come on top)" : " (the file)") << "\n";
   }
   return rc;
 }

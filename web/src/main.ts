@@ -172,6 +172,11 @@ window.addEventListener('keydown', (e) => {
   if (e.code === 'Digit2') desk.selected = 1;
   if (e.code === 'KeyR') desk.reset = true;
   if (e.code === 'KeyP') toggleRecording();
+  if (e.code === 'KeyN' && !status.inXR) {  // a note for the episode (an experimenter's remark, a task step)
+    keys.clear();
+    const text = window.prompt('A note for the episode being recorded:');
+    if (text) worker.postMessage({ kind: 'send', message: { type: 'annotate', text: text.slice(0, 500) } });
+  }
   if (e.code === 'KeyC') desk.calibrate = true;
   if (e.code === 'KeyT') status.view = status.view === 'first' ? 'third' : 'first';
 });
@@ -290,7 +295,7 @@ function hudText(): string {
       : status.record.on ? 'recording on: an episode starts when you move' : 'recording paused (P resumes)');
   }
   if (role === 'operator' && !status.inXR) {
-    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view · P recording');
+    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view · P recording · N note');
   }
   return lines.join('\n');
 }

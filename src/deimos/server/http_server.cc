@@ -178,8 +178,10 @@ struct Server::Impl {
   void TickLoop();
   std::unique_ptr<record::Recorder> recorder;  // tick thread only
   std::string task;                             // under mu
+  std::vector<std::string> annotations;         // under mu: notes for the episode, taken by the next tick
   // Finishing waits for the last commit (or a database that is away): never on the tick thread.
   std::vector<std::thread> finishers;           // tick thread; joined when the server stops
+  bool recorder_active = false;                 // under mu: an episode is being recorded
   void FinishRecording() {
     const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     finishers.emplace_back([r = std::move(recorder), now] {
@@ -408,6 +410,11 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
       Queue(std::make_shared<const std::string>(pong), false);
       return;
     }
+    if (message->type == ClientMessage::Type::kAnnotate) {  // anyone watching may note something
+      std::lock_guard lock(server_.mu);
+      server_.annotations.push_back(message->text);
+      return;
+    }
     if (!operator_) {
       ++server_.stats.rejected;
       Queue(std::make_shared<const std::string>(ErrorJson("type: a spectator cannot drive the robot")), false);
@@ -555,6 +562,18 @@ http::response<http::string_body> Server::Impl::Handle(http::request<http::strin
     res.prepare_payload();
     return res;
   };
+  if (path == "/api/annotation" && req.method() == http::verb::post) {
+    if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    nlohmann::json body = nlohmann::json::parse(req.body(), nullptr, false);
+    if (!body.is_object()) return respond(http::status::bad_request, "application/json", ErrorJson("body: expected a JSON object {\"text\": ...}"));
+    body["type"] = "annotate";
+    auto m = ParseClientMessage(body.dump());
+    if (!m.ok()) return respond(http::status::bad_request, "application/json", ErrorJson(m.error().message));
+    std::lock_guard lock(mu);
+    if (!recorder_active) return respond(http::status::conflict, "application/json", ErrorJson("annotation: no episode is being recorded"));
+    annotations.push_back(m->text);
+    return respond(http::status::ok, "application/json", nlohmann::json{{"episode", stats.recording.load()}}.dump());
+  }
   if (path == "/api/recording" && req.method() == http::verb::post) {
     if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
     nlohmann::json body = nlohmann::json::parse(req.body(), nullptr, false);
@@ -712,7 +731,20 @@ void Server::Impl::TickLoop() {
       session->Hold();  // no operator (or none sent yet): the robot stays, the world goes on
     }
     ++tick;
-    if (recorder && drive) recorder->Add(FrameOf(*session, input), EventsOf(*session));
+    std::vector<std::string> notes;
+    {
+      std::lock_guard lock(mu);
+      notes.swap(annotations);
+      recorder_active = recorder != nullptr;
+    }
+    if (recorder && drive) {
+      std::vector<record::EventRecord> events = EventsOf(*session);
+      for (std::string& note : notes) {
+        const double t = session->world().time();
+        events.push_back({t, "annotation", note, "", 0, nlohmann::json{{"time", t}, {"event", "annotation"}, {"text", note}}.dump()});
+      }
+      recorder->Add(FrameOf(*session, input), std::move(events));
+    }
     StateJson(*session, tick, input_seq, op, state, recorder ? stats.recording.load() : 0, recording_state);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     stats.last_tick_ms = ms;

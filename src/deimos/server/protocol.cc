@@ -116,7 +116,7 @@ Result<ClientMessage> ParseClientMessage(std::string_view text) {
   json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return InvalidInput("message: not valid JSON");
   if (!j.is_object()) return InvalidInput("message: expected a JSON object");
-  if (!j.contains("type") || !j["type"].is_string()) return Bad("type", "expected \"input\", \"reset_world\", \"recording\" or \"ping\"");
+  if (!j.contains("type") || !j["type"].is_string()) return Bad("type", "expected \"input\", \"reset_world\", \"recording\", \"annotate\" or \"ping\"");
   const std::string type = j["type"];
   ClientMessage m;
   if (type == "ping") {
@@ -140,8 +140,18 @@ Result<ClientMessage> ParseClientMessage(std::string_view text) {
     }
     return m;
   }
+  if (type == "annotate") {
+    m.type = ClientMessage::Type::kAnnotate;
+    if (!j.contains("text") || !j["text"].is_string() || j["text"].get<std::string>().empty() ||
+        j["text"].get<std::string>().size() > 500) {
+      return Bad("text", "expected a note of 1 to 500 characters");
+    }
+    m.text = j["text"];
+    return m;
+  }
   if (type != "input") {
-    return Bad("type", "expected \"input\", \"reset_world\", \"recording\" or \"ping\", got \"" + type.substr(0, 40) + "\"");
+    return Bad("type", "expected \"input\", \"reset_world\", \"recording\", \"annotate\" or \"ping\", got \"" +
+                           type.substr(0, 40) + "\"");
   }
   if (j.contains("seq")) {
     if (!j["seq"].is_number_unsigned()) return Bad("seq", "expected a counter (0, 1, 2, ...)");

@@ -145,6 +145,38 @@ TEST(SqliteStoreTest, FilesThatAreNotOursGiveAClearError) {
             (dir / "other.db").string() + ": a SQLite database, but not a Deimos episode store (it has 1 tables of something else)");
 }
 
+TEST(SqliteStoreTest, ACorruptFileGivesAClearErrorNotACrash) {
+  const fs::path dir = deimos::testing::TempDir("store_corrupt");
+  const fs::path file = dir / "episodes.db";
+  {
+    auto store = OpenSqliteStore(file);
+    ASSERT_TRUE(store.ok());
+    auto id = (*store)->BeginEpisode(Info());
+    std::vector<Frame> frames;
+    for (int t = 0; t < 2000; ++t) frames.push_back(MakeFrame(t));
+    ASSERT_TRUE((*store)->Append(*id, frames, {}).ok());
+    ASSERT_TRUE((*store)->EndEpisode(*id, 1).ok());
+  }
+  // A disk that garbled pages in the middle of the file (the header and schema page intact).
+  {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(file) / 2));
+    const std::string junk(16384, '\x5a');
+    f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  auto store = OpenSqliteStore(file);
+  std::string message;
+  if (!store.ok()) {
+    message = store.error().message;
+  } else {
+    auto frames = (*store)->Frames(1);
+    if (!frames.ok()) message = frames.error().message;
+  }
+  ASSERT_FALSE(message.empty()) << "reading garbled pages must fail, not return garbage";
+  EXPECT_EQ(message.rfind(file.string() + ": ", 0), 0u) << message;
+  EXPECT_NE(message.find("malformed"), std::string::npos) << message;
+}
+
 TEST_P(StoreTest, RecorderWritesEveryFrameAddedFromTheTickThread) {
   const std::string file = Where("recorder");
   auto store = OpenStore(file);

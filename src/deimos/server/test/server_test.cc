@@ -12,6 +12,8 @@
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <csignal>
 #include <thread>
 #include <unistd.h>
 
@@ -387,10 +389,19 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
     Client op((*server)->port(), "/ws?role=operator");
     op.ReadType("welcome");
     std::uint64_t seq = 1;
-    Drive(op, seq, 90);
+    Drive(op, seq, 45);
+    // Notes for the episode: from the operator, from a spectator (the experimenter), and the API.
+    op.Send(R"({"type":"annotate","text":"the cup wobbled"})");
+    Client spectator((*server)->port(), "/ws?role=spectator");
+    spectator.ReadType("welcome");
+    spectator.Send(R"({"type":"annotate","text":"good grasp"})");
+    EXPECT_EQ(Post((*server)->port(), "/api/annotation", R"({"text": "from the API"})").status, 200);
+    EXPECT_EQ(Post((*server)->port(), "/api/annotation", R"({"text": ""})").status, 400);
+    Drive(op, seq, 45);
     const json state = StateAfter(op, seq - 1);
     EXPECT_EQ(state["recording"], 1) << "the state says it is recording";
     EXPECT_EQ(state["recording_state"], "recording");
+    spectator.Close();
     op.Close();
   }
   for (int i = 0; i < 100 && (*server)->stats().episodes_recorded.load() == 0; ++i) {
@@ -405,6 +416,11 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   EXPECT_TRUE((*list)[0].complete);
   EXPECT_GE((*list)[0].frames, 80) << "about a second of driving";
   EXPECT_LE((*list)[0].frames, 200);
+  std::set<std::string> notes;
+  for (const auto& e : (*store)->Events(1).value()) {
+    if (e.kind == "annotation") notes.insert(e.subject);
+  }
+  EXPECT_EQ(notes, (std::set<std::string>{"the cup wobbled", "good grasp", "from the API"}));
 }
 
 TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi) {
@@ -459,6 +475,48 @@ TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi)
     EXPECT_GE(e.frames, 20);
     EXPECT_LE(e.frames, 60);
   }
+}
+
+// `deimos serve` killed with kill -9 while an operator drives: the episode file opens, the
+// episode is there, cut off, without gaps, up to at most a second before the last state seen.
+TEST(ServerCrashTest, KillingTheServerMidEpisodeLosesAtMostTheLastSecond) {
+  const fs::path dir = deimos::testing::TempDir("serve_kill");
+  const fs::path db = dir / "episodes.db", out = dir / "serve.txt";
+  const auto started = deimos::testing::RunCommand(
+      "(" + std::string(DEIMOS_BINARY) + " serve --port 0 --db " + db.string() + " > " + out.string() + " 2>&1 & echo $!)");
+  const int pid = std::atoi(started.out.c_str());
+  ASSERT_GT(pid, 0) << started.err;
+  // Its address, once it serves.
+  unsigned short port = 0;
+  for (int i = 0; i < 600 && port == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::ifstream in(out);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t at = text.find("open http://localhost:");
+    if (at != std::string::npos) port = static_cast<unsigned short>(std::atoi(text.c_str() + at + 22));
+  }
+  ASSERT_GT(port, 0) << "deimos serve did not start";
+  std::int64_t last_tick = 0;
+  {
+    Client op(port, "/ws?role=operator");
+    op.ReadType("welcome");
+    std::uint64_t seq = 1;
+    Drive(op, seq, 200);  // about 2.4 s
+    last_tick = StateAfter(op, seq - 1, 0)["tick"].get<std::int64_t>();
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  }
+  deimos::testing::RunCommand("while kill -0 " + std::to_string(pid) + " 2>/dev/null; do sleep 0.05; done");
+  auto store = record::OpenSqliteStore(db);
+  ASSERT_TRUE(store.ok()) << store.error().message << " (the file opens cleanly after the kill)";
+  auto list = (*store)->List();
+  ASSERT_TRUE(list.ok()) << list.error().message;
+  ASSERT_EQ(list->size(), 1u);
+  EXPECT_FALSE((*list)[0].complete) << "cut off, and marked so";
+  auto frames = (*store)->Frames((*list)[0].id);
+  ASSERT_TRUE(frames.ok());
+  ASSERT_GT(frames->size(), 90u);
+  for (size_t i = 1; i < frames->size(); ++i) ASSERT_EQ((*frames)[i].tick, (*frames)[i - 1].tick + 1) << "no gaps";
+  EXPECT_GE(frames->back().tick, last_tick - 90) << "at most a second (90 ticks) before the last state the operator saw";
 }
 
 TEST(ServerOptionsTest, BindingBeyondLoopbackIsRefusedWithTheWayToAQuest) {
