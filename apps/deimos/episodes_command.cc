@@ -22,6 +22,7 @@ namespace fs = std::filesystem;
 struct EpisodesArgs {
   std::string db = "episodes.db";
   std::string to;
+  std::int64_t into = 0;
   std::int64_t id = 0;
   std::string format = "jsonl";
   fs::path out;
@@ -326,8 +327,23 @@ int Copy(const EpisodesArgs& args) {
   if (!to.ok()) return Fail(to.error());
   auto e = from->Get(args.id);
   if (!e.ok()) return Fail(e.error());
-  auto id = (*to)->BeginEpisode(*e);
+  // A new episode there, or (--into N) the rest of a cut-off one, as after a spill.
+  Result<std::int64_t> id = args.into > 0 ? Result<std::int64_t>(args.into) : (*to)->BeginEpisode(*e);
   if (!id.ok()) return Fail(id.error());
+  if (args.into > 0) {
+    auto target = (*to)->Get(args.into);
+    if (!target.ok()) return Fail(target.error());
+    if (target->dofs != e->dofs || target->objects != e->objects || target->arms != e->arms) {
+      std::cerr << "deimos episodes: episode " << args.into << " of " << (*to)->Where()
+                << " has other DOFs, objects or arms than episode " << args.id << "\n";
+      return 1;
+    }
+    if (target->complete) {
+      std::cerr << "deimos episodes: episode " << args.into << " of " << (*to)->Where() << " is complete; --into adds to a cut-off one\n";
+      return 1;
+    }
+    if (Status s = (*to)->Resume(args.into); !s.ok()) return Fail(s.error());
+  }
   auto events = from->Events(args.id);
   if (!events.ok()) return Fail(events.error());
   Progress progress("copy");
@@ -399,6 +415,7 @@ void AddEpisodesCommand(CLI::App& app) {
   CLI::App* copy = cmd->add_subcommand("copy", "copy one episode into another store (a spill file back into PostgreSQL)");
   copy->add_option("id", args->id, "episode id")->required();
   copy->add_option("--to", args->to, "the SQLite file or postgresql://... database to copy into")->required();
+  copy->add_option("--into", args->into, "add to this cut-off episode there instead of making a new one (a spill file's rest)");
   copy->callback([args] { throw ExitCode{Copy(*args)}; });
   CLI::App* rep = cmd->add_subcommand("replay", "serve an episode's replay page (timeline, play, speed, plots) in the browser");
   rep->add_option("id", args->id, "episode id")->required();

@@ -331,6 +331,36 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
   EXPECT_NE(bad.err.find("notes.txt: not a Deimos episode database"), std::string::npos) << bad.err;
 }
 
+// A spill file's rest goes back into the cut-off episode in PostgreSQL: the same episode
+// recorded into both, then cut at tick 600 (the database keeps the first part, the file the rest).
+TEST(CliEpisodesTest, CopyIntoACutOffEpisodeInPostgresql) {
+  const fs::path dir = deimos::testing::TempDir("cli_copy_into");
+  const std::string url = deimos::testing::PostgresDatabase("main", "t_cli_into_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  const std::string spill = (dir / "spill.db").string();
+  for (const std::string& where : {url, spill}) {
+    CliRun sim = Deimos("sim --record '" + where + "' --task cup --script " + Script("cup_to_island.json"));
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  }
+  ASSERT_EQ(deimos::testing::RunCommand("psql '" + url + "' -qc 'DELETE FROM frames WHERE tick > 600' -c 'DELETE FROM events"
+                                        " WHERE t > 600 / 90.0' -c 'UPDATE episodes SET complete = false'").exit_code, 0);
+  ASSERT_EQ(deimos::testing::RunCommand("/usr/bin/python3 -c \"import sqlite3; c = sqlite3.connect('" + spill +
+                                        "'); c.execute('DELETE FROM frames WHERE tick <= 600'); c.execute('DELETE FROM events"
+                                        " WHERE t <= 600 / 90.0'); c.commit()\"").exit_code, 0);
+  CliRun cut = Deimos("episodes --db '" + url + "' list");
+  EXPECT_NE(cut.out.find("(cut off)"), std::string::npos) << cut.out;
+  CliRun copy = Deimos("episodes --db " + spill + " copy 1 --to '" + url + "' --into 1");
+  ASSERT_EQ(copy.exit_code, 0) << copy.err;
+  EXPECT_NE(copy.out.find("copied episode 1 (603 frames, "), std::string::npos) << copy.out;
+  CliRun whole = Deimos("episodes --db '" + url + "' list");
+  EXPECT_NE(whole.out.find(" 1203 "), std::string::npos) << whole.out;
+  EXPECT_EQ(whole.out.find("(cut off)"), std::string::npos) << whole.out;
+  CliRun show = Deimos("episodes --db '" + url + "' show 1");
+  EXPECT_NE(show.out.find("grasp_end        cup / right"), std::string::npos) << "the events of both parts: " << show.out;
+  // Once complete it takes no more.
+  EXPECT_EQ(Deimos("episodes --db " + spill + " copy 1 --to '" + url + "' --into 1").exit_code, 1);
+}
+
 TEST(CliEpisodesTest, BenchRecordPrintsTheDocumentedFields) {
   CliRun r = Deimos("bench record --json --seconds 1");
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -258,6 +258,11 @@ class PostgresStore : public EpisodeStore {
       }
       resync_ = false;
     }
+    if (!next_seq_.count(episode)) {  // an episode begun elsewhere (Resume): go on after its events
+      auto r = Query("SELECT coalesce(max(seq) + 1, 0) FROM events WHERE episode = $1", {std::to_string(episode)});
+      if (!r.ok()) return r.error();
+      next_seq_[episode] = std::stoll(PQgetvalue(r->get(), 0, 0));
+    }
     // Frames and events that a commit delivered just before the connection broke are skipped:
     // ticks only grow within an episode, and events are re-sent in their order.
     std::int64_t& seq = next_seq_[episode];

@@ -95,6 +95,7 @@ void Recorder::Spill(const std::string& why) {
   }
   spill_ = std::move(spill).value();
   spill_episode_ = *id;
+
   {
     std::lock_guard lock(mu_);
     status_.state = RecorderStatus::State::kSpilled;
@@ -103,8 +104,7 @@ void Recorder::Spill(const std::string& why) {
   Warn(why + ": " + (episode_ > 0 ? "the rest of episode " + std::to_string(episode_) : std::string("the episode")) + " goes to " + file.string() + " (episode " +
        std::to_string(spill_episode_) + ", from tick " +
        (unsent_frames_.empty() ? std::string("?") : std::to_string(unsent_frames_.front().tick)) +
-       "); bring it back with: deimos episodes --db " + file.string() + " copy " + std::to_string(spill_episode_) +
-       " --to DATABASE");
+       "); it goes back into " + where_ + " by itself if that returns before the episode ends");
 }
 
 bool Recorder::Flush(bool last) {
@@ -124,6 +124,10 @@ bool Recorder::Flush(bool last) {
       status_.buffered = 0;
       recovered = status_.state == RecorderStatus::State::kBuffering;
       if (recovered) status_.state = RecorderStatus::State::kRecording;
+    }
+    if (spill_ && !spill_started_ && !unsent_frames_.empty()) {
+      spill_first_tick_ = unsent_frames_.front().tick;  // where the spilled part begins
+      spill_started_ = true;
     }
     if (recovered) {
       Warn(where_ + " is back after " + std::to_string(static_cast<int>(Now() - outage_started_ + 0.5)) +
@@ -187,6 +191,56 @@ void Recorder::Run() {
   }
 }
 
+Status Recorder::MergeSpill(double ended) {
+  const std::string file = spill_->Where();
+  if (!store_) {  // never reached: perhaps it is there now
+    auto store = OpenStore(where_);
+    auto id = store.ok() ? (*store)->BeginEpisode(info_) : Result<std::int64_t>(store.error());
+    if (!id.ok()) {
+      Warn("the episode stays in " + file + " (" + id.error().message + ")");
+      return {};
+    }
+    store_ = std::move(store).value();
+    std::lock_guard lock(mu_);
+    episode_ = *id;
+  }
+  // What was spilled, back into the database's episode, in chunks; a retry after a lost
+  // connection does not write a frame twice (the store resynchronises).
+  auto events = spill_->Events(spill_episode_);
+  if (!events.ok()) return events.error();
+  auto spilled = spill_->Get(spill_episode_);
+  if (!spilled.ok()) return spilled.error();
+  std::int64_t copied = 0;
+  Status s;
+  for (std::int64_t from = spill_first_tick_; copied < spilled->frames; from += 2000) {
+    auto frames = spill_->Frames(spill_episode_, from, from + 1999);
+    if (!frames.ok()) return frames.error();
+    const std::vector<EventRecord> none;
+    s = store_->Append(episode_, *frames, copied == 0 ? *events : none);
+    if (!s.ok()) break;
+    copied += static_cast<std::int64_t>(frames->size());
+    if (frames->empty() && from > spill_first_tick_ + spilled->frames + 2000) break;  // holes in the ticks
+  }
+  if (s.ok()) s = store_->EndEpisode(episode_, ended);
+  if (!s.ok()) {
+    Warn("the spilled part of episode " + std::to_string(episode_) + " stays in " + file + " (" + s.error().message +
+         "); bring it back with: deimos episodes --db " + file + " copy " + std::to_string(spill_episode_) + " --to " +
+         where_ + " --into " + std::to_string(episode_));
+    return {};
+  }
+  spill_.reset();
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(file + suffix, ec);
+  {
+    std::lock_guard lock(mu_);
+    status_.state = RecorderStatus::State::kRecording;
+    status_.episode = episode_;
+  }
+  Warn(where_ + " is back: the " + std::to_string(copied) + " spilled frames are in episode " + std::to_string(episode_) +
+       " again, which is complete; " + file + " removed");
+  return {};
+}
+
 std::int64_t Recorder::episode() const {
   std::lock_guard lock(mu_);
   return episode_;
@@ -216,7 +270,10 @@ Status Recorder::Finish(double ended) {
                                      " frames could be written neither to " + where_ + " nor to a spill file"};
   }
   if (error_) return *error_;
-  if (spill_) return spill_->EndEpisode(spill_episode_, ended);  // the database's part stays marked cut off
+  if (spill_) {
+    if (Status s = spill_->EndEpisode(spill_episode_, ended); !s.ok()) return s;
+    return MergeSpill(ended);
+  }
   if (!store_) return {};  // never opened, and nothing came
   return store_->EndEpisode(episode_, ended);
 }

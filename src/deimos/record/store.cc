@@ -341,6 +341,15 @@ Status EpisodeStore::Append(std::int64_t episode, std::span<const Frame> frames,
 }
 
 Status EpisodeStore::EndEpisode(std::int64_t episode, double ended) { return DoEnd(episode, ended); }
+
+Status EpisodeStore::Resume(std::int64_t episode) {
+  auto info = Get(episode);
+  if (!info.ok()) return info.error();
+  if (std::none_of(shapes_.begin(), shapes_.end(), [&](const auto& s) { return s.first == episode; })) {
+    shapes_.push_back({episode, {info->dofs.size(), info->objects.size(), info->furniture_dofs.size(), info->arms.size()}});
+  }
+  return {};
+}
 Result<std::vector<EpisodeInfo>> EpisodeStore::List() { return DoList(); }
 
 Result<EpisodeInfo> EpisodeStore::Get(std::int64_t episode) {

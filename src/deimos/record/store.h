@@ -33,6 +33,9 @@ class EpisodeStore {
   Status Append(std::int64_t episode, std::span<const Frame> frames, std::span<const EventRecord> events);
   /// Marks the episode complete at `ended` (s since the epoch).
   Status EndEpisode(std::int64_t episode, double ended);
+  /// Lets Append() go on with an episode begun elsewhere (a cut-off one, to add what was
+  /// spilled): frames must come after its last tick. Errors: no such episode.
+  Status Resume(std::int64_t episode);
 
   Result<std::vector<EpisodeInfo>> List();
   Result<EpisodeInfo> Get(std::int64_t episode);
@@ -118,9 +121,10 @@ class Recorder {
 
   /// From the tick thread. Never blocks on the database.
   void Add(Frame frame, std::vector<EventRecord> events);
-  /// Writes what is left and marks the episode complete (in the spill file, if it spilled; if
-  /// the database is still away at the end, what is left is spilled). Returns the first error
-  /// that lost frames, if any.
+  /// Writes what is left and marks the episode complete. If it spilled and the database is back
+  /// by then, the spilled part is added to the database's episode (which is then complete) and
+  /// the spill file removed; otherwise the spill file keeps it (and says so). Returns the first
+  /// error that lost frames, if any.
   Status Finish(double ended);
   /// The episode's id in the store (0 until the store is open).
   std::int64_t episode() const;
@@ -133,6 +137,7 @@ class Recorder {
   /// Writer thread: tries to write `unsent_`; true when it is empty afterwards.
   bool Flush(bool last);
   void Spill(const std::string& why);
+  Status MergeSpill(double ended);
   void Warn(const std::string& message);
   // Opens the store and begins the episode, if not done yet; false while it cannot.
   Status EnsureOpen();
@@ -140,7 +145,8 @@ class Recorder {
   std::unique_ptr<EpisodeStore> store_;
   std::unique_ptr<EpisodeStore> spill_;  // once spilled, the rest of the episode goes here
   EpisodeInfo info_;
-  std::int64_t episode_ = 0, spill_episode_ = 0;
+  std::int64_t episode_ = 0, spill_episode_ = 0, spill_first_tick_ = 0;
+  bool spill_started_ = false;
   RecorderOptions options_;
   mutable std::mutex mu_;
   std::condition_variable wake_;

@@ -343,8 +343,11 @@ TEST(PostgresStoreTest, PastTheBoundTheEpisodeGoesOnInALocalFileWithAWarning) {
     std::lock_guard lock(mu);
     ASSERT_GE(warnings.size(), 2u);
     EXPECT_NE(warnings[1].find("goes to " + spill.string()), std::string::npos) << warnings[1];
-    EXPECT_NE(warnings[1].find("deimos episodes --db " + spill.string() + " copy 1 --to DATABASE"), std::string::npos)
-        << warnings[1];
+    EXPECT_NE(warnings[1].find("by itself if that returns before the episode ends"), std::string::npos) << warnings[1];
+    // Still away at the end: the command that brings it back into the cut-off episode.
+    EXPECT_NE(warnings.back().find("deimos episodes --db " + spill.string() + " copy 1 --to " + url + " --into 1"),
+              std::string::npos)
+        << warnings.back();
   }
   // The database has the frames up to the outage (cut off), the file the rest: every frame once.
   auto db = OpenStore(url);
@@ -366,6 +369,49 @@ TEST(PostgresStoreTest, PastTheBoundTheEpisodeGoesOnInALocalFileWithAWarning) {
   std::iota(expected.begin(), expected.end(), 0);
   EXPECT_EQ(ticks, expected);
   EXPECT_EQ((*db)->Events(1).value().size() + (*local)->Events(1).value().size(), 14u);
+}
+
+TEST(PostgresStoreTest, ASpilledEpisodeGoesBackIntoTheDatabaseWhenItReturnsBeforeTheEnd) {
+  const std::string url = deimos::testing::PostgresDatabase("outage", "t_merge_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  auto store = OpenStore(url);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  const fs::path spill = deimos::testing::TempDir("pg_merge") / "spill.db";
+  std::vector<std::string> warnings;
+  std::mutex mu;
+  RecorderOptions options;
+  options.flush_seconds = 0.05;
+  options.max_buffer_seconds = 0.5;
+  options.spill = spill;
+  options.warn = [&](const std::string& m) {
+    std::lock_guard lock(mu);
+    warnings.push_back(m);
+  };
+  auto recorder = Recorder::Start(std::move(store).value(), Info(), options);
+  ASSERT_TRUE(recorder.ok());
+  Feed(**recorder, 0, 300, 100, [] { ASSERT_TRUE(deimos::testing::StopPostgres("outage")); });
+  EXPECT_EQ((*recorder)->status().state, RecorderStatus::State::kSpilled);
+  ASSERT_TRUE(deimos::testing::StartPostgres("outage"));
+  Feed(**recorder, 300, 400);
+  ASSERT_TRUE((*recorder)->Finish(2000).ok());
+  {
+    std::lock_guard lock(mu);
+    ASSERT_FALSE(warnings.empty());
+    EXPECT_NE(warnings.back().find("spilled frames are in episode 1 again, which is complete"), std::string::npos)
+        << warnings.back();
+  }
+  EXPECT_FALSE(fs::exists(spill)) << "merged back, the spill file is gone";
+  auto db = OpenStore(url);
+  ASSERT_TRUE(db.ok()) << db.error().message;
+  const auto list = (*db)->List().value();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_TRUE(list[0].complete);
+  std::vector<std::int64_t> expected(400);
+  std::iota(expected.begin(), expected.end(), 0);
+  EXPECT_EQ(Ticks(**db, 1), expected);
+  const auto events = (*db)->Events(1).value();
+  ASSERT_EQ(events.size(), 14u);
+  for (size_t k = 0; k < events.size(); ++k) EXPECT_EQ(events[k].value, 30.0 * k) << "in order";
 }
 
 TEST(PostgresStoreTest, ARecorderOpenedWhileTheServerIsDownWritesEverythingOnceItIsUp) {
