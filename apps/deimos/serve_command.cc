@@ -46,30 +46,14 @@ int Run(const ServeArgs& args) {
     return 2;
   }
   Diagnostics diagnostics;
-  auto world = server::LoadWorld(world_path, args.package_path, diagnostics);
-  if (!world.ok()) {
-    std::cerr << diagnostics.Format() << "deimos serve: " << world.error().message << "\n";
-    return 1;
-  }
-  model::UrdfLoadOptions options;
-  options.package_path = args.package_path;
-  auto robot = model::LoadUrdfFile(robot_path, options, diagnostics);
-  if (!robot.ok()) {
-    std::cerr << diagnostics.Format() << "deimos serve: " << robot.error().message << "\n";
-    return 1;
-  }
-  auto profile = embody::LoadProfile(profile_path, **robot);
-  if (!profile.ok()) {
-    std::cerr << "deimos serve: " << profile.error().message << "\n";
-    return 1;
-  }
   server::SessionOptions session_options;
   session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
-  auto session = server::Session::Create(*robot, *profile, *world, session_options);
+  auto session = server::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
   if (!session.ok()) {
-    std::cerr << "deimos serve: " << session.error().message << "\n";
+    std::cerr << diagnostics.Format() << "deimos serve: " << session.error().message << "\n";
     return 1;
   }
+  const std::string robot_name = (*session)->mapping().robot().name(), world_name = (*session)->sim_model().world().name;
   if (!fs::is_regular_file(web / "index.html")) {
     std::cerr << "deimos serve: warning: no web client in " << web << " (scripts/setup builds it); serving the API and "
               << "the WebSocket only\n";
@@ -100,7 +84,7 @@ int Run(const ServeArgs& args) {
                                                                          : args.bind;
   const std::string token = args.token.empty() ? "" : "?token=" + args.token;
   const std::string scheme = (*server)->tls() ? "https" : "http";
-  std::cout << "deimos serve: " << (*robot)->name() << " in " << world->name << ", " << session_options.rate << " Hz\n"
+  std::cout << "deimos serve: " << robot_name << " in " << world_name << ", " << session_options.rate << " Hz\n"
             << "  open " << scheme << "://" << host << ":" << (*server)->port() << "/" << token
             << "  (a headset browser: Enter VR; a desktop browser: keyboard and mouse)\n"
             << "  spectators: " << scheme << "://" << host << ":" << (*server)->port() << "/"

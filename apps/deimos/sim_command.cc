@@ -42,34 +42,17 @@ int Run(const SimArgs& args) {
   const fs::path robot_path = args.robot.empty() ? data / "robots/pr2/pr2.urdf" : args.robot;
   const fs::path profile_path = args.profile.empty() ? data / "profiles/pr2.json" : args.profile;
   Diagnostics diagnostics;
-  auto world = server::LoadWorld(world_path, args.package_path, diagnostics);
-  if (!world.ok()) {
-    PrintDiagnostics(diagnostics);
-    std::cerr << "deimos sim: " << world.error().message << "\n";
-    return 1;
-  }
-  model::UrdfLoadOptions options;
-  options.package_path = args.package_path;
-  auto robot = model::LoadUrdfFile(robot_path, options, diagnostics);
-  if (!robot.ok()) {
-    PrintDiagnostics(diagnostics);
-    std::cerr << "deimos sim: " << robot.error().message << "\n";
-    return 1;
-  }
-  auto profile = embody::LoadProfile(profile_path, **robot);
-  if (!profile.ok()) {
-    std::cerr << "deimos sim: " << profile.error().message << "\n";
-    return 1;
-  }
   server::SessionOptions session_options;
   session_options.rate = args.rate;
   session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
-  auto session = server::Session::Create(*robot, *profile, *world, session_options);
+  auto session = server::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
   if (!session.ok()) {
+    PrintDiagnostics(diagnostics);
     std::cerr << "deimos sim: " << session.error().message << "\n";
     return 1;
   }
   server::Session& s = **session;
+  const sim::WorldModel* world = &s.sim_model().world();
   if (!args.mjcf.empty()) {
     std::ofstream out(args.mjcf);
     out << s.sim_model().mjcf();
@@ -110,7 +93,7 @@ int Run(const SimArgs& args) {
     recorder = std::move(r).value();
   }
   if (!args.json) {
-    std::cout << "deimos sim: " << (*robot)->name() << " in " << world->name << ", script " << script_name << ", "
+    std::cout << "deimos sim: " << s.mapping().robot().name() << " in " << world->name << ", script " << script_name << ", "
               << args.rate << " Hz";
     if (recorder) std::cout << ", recording episode " << recorder->episode() << " into " << record::Redacted(args.record);
     std::cout << "\n" << std::flush;

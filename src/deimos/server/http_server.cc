@@ -180,13 +180,27 @@ struct Server::Impl {
   std::string task;                             // under mu
   std::vector<std::string> annotations;         // under mu: notes for the episode, taken by the next tick
   // Finishing waits for the last commit (or a database that is away): never on the tick thread.
-  std::vector<std::thread> finishers;           // tick thread; joined when the server stops
+  struct Finisher {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  std::vector<Finisher> finishers;              // tick thread; the finished ones joined as new ones come
   bool recorder_active = false;                 // under mu: an episode is being recorded
   void FinishRecording() {
     const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-    finishers.emplace_back([r = std::move(recorder), now] {
-      if (Status s = r->Finish(now); !s.ok()) std::fprintf(stderr, "deimos serve: recording: %s\n", s.error().message.c_str());
+    std::erase_if(finishers, [](Finisher& f) {
+      if (!f.done->load()) return false;
+      f.thread.join();
+      return true;
     });
+    auto done = std::make_shared<std::atomic<bool>>(false);
+    finishers.push_back({std::thread([r = std::move(recorder), now, done] {
+                           if (Status s = r->Finish(now); !s.ok()) {
+                             std::fprintf(stderr, "deimos serve: recording: %s\n", s.error().message.c_str());
+                           }
+                           *done = true;
+                         }),
+                         done});
     stats.recording = 0;
     ++stats.episodes_recorded;
   }
@@ -844,7 +858,7 @@ void Server::Stop() {
   s.running = false;
   if (s.tick_thread.joinable()) s.tick_thread.join();
   if (s.recorder) s.FinishRecording();
-  for (std::thread& t : s.finishers) t.join();
+  for (Impl::Finisher& f : s.finishers) f.thread.join();
   net::post(s.ioc, [&s] {
     boost::system::error_code ec;
     s.acceptor.close(ec);
