@@ -62,6 +62,31 @@ std::vector<std::string> ParseNames(const std::string& text) {
   return out;
 }
 
+EpisodeInfo UnpackInfo(const std::function<std::string(int)>& text, const std::function<double(int)>& number) {
+  EpisodeInfo i;
+  i.id = static_cast<std::int64_t>(number(0));
+  i.robot = text(1);
+  i.profile = text(2);
+  i.world = text(3);
+  i.task = text(4);
+  i.software = text(5);
+  i.rate = number(6);
+  i.started = number(7);
+  i.ended = number(8);
+  i.complete = number(9) != 0;
+  i.calibration = text(10);
+  i.dofs = ParseNames(text(11));
+  i.links = ParseNames(text(12));
+  i.objects = ParseNames(text(13));
+  i.furniture_dofs = ParseNames(text(14));
+  i.arms = ParseNames(text(15));
+  i.robot_urdf = text(16);
+  i.frames = static_cast<std::int64_t>(number(17));
+  i.events = static_cast<std::int64_t>(number(18));
+  if (!i.complete) i.ended = i.started + number(19);  // as far as it got
+  return i;
+}
+
 Status UnpackFrame(const std::function<std::vector<double>(int)>& blob, Frame& f, const std::string& where) {
   f.input = blob(0);
   const std::vector<double> base = blob(1);

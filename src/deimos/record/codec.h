@@ -24,6 +24,11 @@ std::vector<ArmFrame> UnpackArms(const std::vector<double>& v);
 /// A JSON array of strings, and back (anything else reads as empty).
 std::string NamesJson(const std::vector<std::string>& names);
 std::vector<std::string> ParseNames(const std::string& text);
+/// An episode's metadata from a row of the episodes query both stores run (columns: id, robot,
+/// profile, world, task, software, rate, started, ended, complete, calibration, dofs, links,
+/// objects, furniture_dofs, arms, robot_urdf, frame count, event count, last frame's t).
+EpisodeInfo UnpackInfo(const std::function<std::string(int)>& text, const std::function<double(int)>& number);
+
 /// Fills a frame's arrays from its six blobs in schema order (input, base, q, objects,
 /// furniture_q, arms), `blob(k)` giving the k-th; an error naming `where` and the tick if the
 /// base is not 7 numbers.

@@ -349,27 +349,10 @@ class PostgresStore : public EpisodeStore {
     PGresult* res = r->get();
     for (int row = 0; row < PQntuples(res); ++row) {
       auto text = [&](int c) { return std::string(PQgetvalue(res, row, c)); };
-      EpisodeInfo i;
-      i.id = std::stoll(text(0));
-      i.robot = text(1);
-      i.profile = text(2);
-      i.world = text(3);
-      i.task = text(4);
-      i.software = text(5);
-      i.rate = std::stod(text(6));
-      i.started = std::stod(text(7));
-      i.ended = std::stod(text(8));
-      i.complete = text(9) == "t";
-      i.calibration = text(10);
-      i.dofs = codec::ParseNames(text(11));
-      i.links = codec::ParseNames(text(12));
-      i.objects = codec::ParseNames(text(13));
-      i.furniture_dofs = codec::ParseNames(text(14));
-      i.arms = codec::ParseNames(text(15));
-      i.robot_urdf = text(16);
-      i.frames = std::stoll(text(17));
-      i.events = std::stoll(text(18));
-      if (!i.complete) i.ended = i.started + std::stod(text(19));
+      EpisodeInfo i = codec::UnpackInfo(text, [&](int c) {
+        const std::string v = text(c);
+        return v == "t" ? 1.0 : v == "f" || v.empty() ? 0.0 : std::stod(v);
+      });
       out.push_back(std::move(i));
     }
     return out;

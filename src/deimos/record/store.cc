@@ -229,27 +229,7 @@ class SqliteStore : public EpisodeStore {
     };
     int rc;
     while ((rc = sqlite3_step(s.get())) == SQLITE_ROW) {
-      EpisodeInfo i;
-      i.id = sqlite3_column_int64(s.get(), 0);
-      i.robot = text(1);
-      i.profile = text(2);
-      i.world = text(3);
-      i.task = text(4);
-      i.software = text(5);
-      i.rate = sqlite3_column_double(s.get(), 6);
-      i.started = sqlite3_column_double(s.get(), 7);
-      i.ended = sqlite3_column_double(s.get(), 8);
-      i.complete = sqlite3_column_int(s.get(), 9) != 0;
-      i.calibration = text(10);
-      i.dofs = codec::ParseNames(text(11));
-      i.links = codec::ParseNames(text(12));
-      i.objects = codec::ParseNames(text(13));
-      i.furniture_dofs = codec::ParseNames(text(14));
-      i.arms = codec::ParseNames(text(15));
-      i.robot_urdf = text(16);
-      i.frames = sqlite3_column_int64(s.get(), 17);
-      i.events = sqlite3_column_int64(s.get(), 18);
-      if (!i.complete) i.ended = i.started + sqlite3_column_double(s.get(), 19);  // as far as it got
+      EpisodeInfo i = codec::UnpackInfo(text, [&](int c) { return sqlite3_column_double(s.get(), c); });
       out.push_back(std::move(i));
     }
     if (rc != SQLITE_DONE) return Fail("reading the episodes");

@@ -274,20 +274,35 @@ std::vector<std::int64_t> Ticks(EpisodeStore& store, std::int64_t episode) {
   return ticks;
 }
 
+// What a recorder warned, collected from its writer thread.
+struct Warnings {
+  std::mutex mu;
+  std::vector<std::string> list;
+  // Options for a test: commits every 0.05 s, warnings here.
+  RecorderOptions Options(double max_buffer_seconds = 120, const fs::path& spill = {}) {
+    RecorderOptions o;
+    o.flush_seconds = 0.05;
+    o.max_buffer_seconds = max_buffer_seconds;
+    o.spill = spill;
+    o.warn = [this](const std::string& m) {
+      std::lock_guard lock(mu);
+      list.push_back(m);
+    };
+    return o;
+  }
+  std::vector<std::string> Get() {
+    std::lock_guard lock(mu);
+    return list;
+  }
+};
+
 TEST(PostgresStoreTest, AServerStoppedMidEpisodeAndRestartedLosesNoFrame) {
   const std::string url = deimos::testing::PostgresDatabase("outage", "t_outage_" + std::to_string(::getpid()));
   ASSERT_FALSE(url.empty());
   auto store = OpenStore(url);
   ASSERT_TRUE(store.ok()) << store.error().message;
-  std::vector<std::string> warnings;
-  std::mutex mu;
-  RecorderOptions options;
-  options.flush_seconds = 0.05;
-  options.warn = [&](const std::string& m) {
-    std::lock_guard lock(mu);
-    warnings.push_back(m);
-  };
-  auto recorder = Recorder::Start(std::move(store).value(), Info(), options);
+  Warnings warned;
+  auto recorder = Recorder::Start(std::move(store).value(), Info(), warned.Options());
   ASSERT_TRUE(recorder.ok());
   bool buffered = false;
   Feed(**recorder, 0, 300, 100, [] { ASSERT_TRUE(deimos::testing::StopPostgres("outage")); });
@@ -298,7 +313,7 @@ TEST(PostgresStoreTest, AServerStoppedMidEpisodeAndRestartedLosesNoFrame) {
   EXPECT_TRUE(buffered) << "the recorder should have been holding frames while the server was down";
   EXPECT_EQ((*recorder)->status().state, RecorderStatus::State::kRecording);
   {
-    std::lock_guard lock(mu);
+    const std::vector<std::string> warnings = warned.Get();
     ASSERT_GE(warnings.size(), 2u);
     EXPECT_NE(warnings.front().find("buffering frames until it is back"), std::string::npos) << warnings.front();
     EXPECT_NE(warnings.back().find("is back after"), std::string::npos) << warnings.back();
@@ -323,24 +338,15 @@ TEST(PostgresStoreTest, PastTheBoundTheEpisodeGoesOnInALocalFileWithAWarning) {
   auto store = OpenStore(url);
   ASSERT_TRUE(store.ok()) << store.error().message;
   const fs::path spill = deimos::testing::TempDir("pg_spill") / "spill.db";
-  std::vector<std::string> warnings;
-  std::mutex mu;
-  RecorderOptions options;
-  options.flush_seconds = 0.05;
-  options.max_buffer_seconds = 0.5;
-  options.spill = spill;
-  options.warn = [&](const std::string& m) {
-    std::lock_guard lock(mu);
-    warnings.push_back(m);
-  };
-  auto recorder = Recorder::Start(std::move(store).value(), Info(), options);
+  Warnings warned;
+  auto recorder = Recorder::Start(std::move(store).value(), Info(), warned.Options(0.5, spill));
   ASSERT_TRUE(recorder.ok());
   Feed(**recorder, 0, 400, 100, [] { ASSERT_TRUE(deimos::testing::StopPostgres("outage")); });
   ASSERT_TRUE((*recorder)->Finish(2000).ok());
   ASSERT_TRUE(deimos::testing::StartPostgres("outage"));
   EXPECT_EQ((*recorder)->status().state, RecorderStatus::State::kSpilled);
   {
-    std::lock_guard lock(mu);
+    const std::vector<std::string> warnings = warned.Get();
     ASSERT_GE(warnings.size(), 2u);
     EXPECT_NE(warnings[1].find("goes to " + spill.string()), std::string::npos) << warnings[1];
     EXPECT_NE(warnings[1].find("by itself if that returns before the episode ends"), std::string::npos) << warnings[1];
@@ -377,17 +383,8 @@ TEST(PostgresStoreTest, ASpilledEpisodeGoesBackIntoTheDatabaseWhenItReturnsBefor
   auto store = OpenStore(url);
   ASSERT_TRUE(store.ok()) << store.error().message;
   const fs::path spill = deimos::testing::TempDir("pg_merge") / "spill.db";
-  std::vector<std::string> warnings;
-  std::mutex mu;
-  RecorderOptions options;
-  options.flush_seconds = 0.05;
-  options.max_buffer_seconds = 0.5;
-  options.spill = spill;
-  options.warn = [&](const std::string& m) {
-    std::lock_guard lock(mu);
-    warnings.push_back(m);
-  };
-  auto recorder = Recorder::Start(std::move(store).value(), Info(), options);
+  Warnings warned;
+  auto recorder = Recorder::Start(std::move(store).value(), Info(), warned.Options(0.5, spill));
   ASSERT_TRUE(recorder.ok());
   Feed(**recorder, 0, 300, 100, [] { ASSERT_TRUE(deimos::testing::StopPostgres("outage")); });
   EXPECT_EQ((*recorder)->status().state, RecorderStatus::State::kSpilled);
@@ -395,7 +392,7 @@ TEST(PostgresStoreTest, ASpilledEpisodeGoesBackIntoTheDatabaseWhenItReturnsBefor
   Feed(**recorder, 300, 400);
   ASSERT_TRUE((*recorder)->Finish(2000).ok());
   {
-    std::lock_guard lock(mu);
+    const std::vector<std::string> warnings = warned.Get();
     ASSERT_FALSE(warnings.empty());
     EXPECT_NE(warnings.back().find("spilled frames are in episode 1 again, which is complete"), std::string::npos)
         << warnings.back();
