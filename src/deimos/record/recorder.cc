@@ -20,6 +20,8 @@ std::string DefaultSpill(std::int64_t episode) {
   return "deimos-spill-" + std::to_string(episode) + "-" + stamp + ".db";
 }
 
+void WarnOnStderr(const std::string& m) { std::cerr << "deimos: recording: " << m << "\n"; }
+
 }  // namespace
 
 Result<std::unique_ptr<Recorder>> Recorder::Start(std::unique_ptr<EpisodeStore> store, const EpisodeInfo& info,
@@ -33,7 +35,7 @@ Result<std::unique_ptr<Recorder>> Recorder::Start(std::unique_ptr<EpisodeStore> 
   r->episode_ = *id;
   r->status_.episode = *id;
   r->options_ = std::move(options);
-  if (!r->options_.warn) r->options_.warn = [](const std::string& m) { std::cerr << "deimos: recording: " << m << "\n"; };
+  if (!r->options_.warn) r->options_.warn = WarnOnStderr;
   r->writer_ = std::thread([p = r.get()] { p->Run(); });
   return r;
 }
@@ -43,7 +45,7 @@ std::unique_ptr<Recorder> Recorder::Open(const std::string& where, const Episode
   r->where_ = where;
   r->info_ = info;
   r->options_ = std::move(options);
-  if (!r->options_.warn) r->options_.warn = [](const std::string& m) { std::cerr << "deimos: recording: " << m << "\n"; };
+  if (!r->options_.warn) r->options_.warn = WarnOnStderr;
   r->writer_ = std::thread([p = r.get()] { p->Run(); });
   return r;
 }
@@ -95,14 +97,13 @@ void Recorder::Spill(const std::string& why) {
   }
   spill_ = std::move(spill).value();
   spill_episode_ = *id;
-
   {
     std::lock_guard lock(mu_);
     status_.state = RecorderStatus::State::kSpilled;
     status_.episode = spill_episode_;
   }
-  Warn(why + ": " + (episode_ > 0 ? "the rest of episode " + std::to_string(episode_) : std::string("the episode")) + " goes to " + file.string() + " (episode " +
-       std::to_string(spill_episode_) + ", from tick " +
+  Warn(why + ": " + (episode_ > 0 ? "the rest of episode " + std::to_string(episode_) : std::string("the episode")) +
+       " goes to " + file.string() + " (episode " + std::to_string(spill_episode_) + ", from tick " +
        (unsent_frames_.empty() ? std::string("?") : std::to_string(unsent_frames_.front().tick)) +
        "); it goes back into " + where_ + " by itself if that returns before the episode ends");
 }
