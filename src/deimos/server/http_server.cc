@@ -22,6 +22,7 @@
 #include <sstream>
 #include <thread>
 
+#include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/rig/gltf_export.h"
 #include "deimos/record/store.h"
 #include "deimos/server/protocol.h"
@@ -277,6 +278,31 @@ struct Server::Impl {
     }
     nlohmann::json j = {{"episode", id}, {"from", from}, {"to", to}, {"tick", tick}, {"t", t}, {"base", base}, {"q", q},
                         {"objects", objects}, {"furniture_q", furniture}, {"arms", arms}};
+    if (Query(target, "links") == "1") {
+      // Every link's world pose, by forward kinematics of the served robot (it must be the
+      // episode's: the same DOFs and links).
+      const model::RobotModel& robot = session->mapping().robot();
+      std::vector<std::string> names;
+      for (const model::Link& l : robot.links()) names.push_back(l.name);
+      if (names != info->links || static_cast<size_t>(robot.num_dofs()) != info->dofs.size()) {
+        return fail(http::status::conflict, "links: episode " + id_text + " was recorded with another robot than this server serves");
+      }
+      kinematics::KinematicsData fk(robot);
+      nlohmann::json links = nlohmann::json::array();
+      for (const auto& f : *frames) {
+        const auto& b = f.base;
+        kinematics::ForwardKinematics(robot, fk, f.q, MakeTransform(Eigen::Vector3d(b[0], b[1], b[2]), b[3], b[4], b[5], b[6]));
+        nlohmann::json poses = nlohmann::json::array();
+        for (int l = 0; l < robot.num_links(); ++l) {
+          const RigidTransform& X = fk.X_WL(l);
+          const Eigen::Vector4d qv = QuaternionXyzw(X);
+          poses.push_back({X.translation().x(), X.translation().y(), X.translation().z(), qv[0], qv[1], qv[2], qv[3]});
+        }
+        links.push_back(std::move(poses));
+      }
+      j["link_names"] = names;
+      j["links"] = std::move(links);
+    }
     return {http::status::ok, j.dump()};
   }
 

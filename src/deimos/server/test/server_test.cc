@@ -421,6 +421,28 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
     if (e.kind == "annotation") notes.insert(e.subject);
   }
   EXPECT_EQ(notes, (std::set<std::string>{"the cup wobbled", "good grasp", "from the API"}));
+  // The replay API serves it, link poses materialized by forward kinematics on request.
+  auto replayer = Server::Create(KitchenSession(), options);
+  ASSERT_TRUE(replayer.ok());
+  (*replayer)->Start();
+  const unsigned short port = (*replayer)->port();
+  const json listed = json::parse(Get(port, "/api/episodes").body);
+  ASSERT_EQ(listed.size(), 1u);
+  EXPECT_EQ(listed[0]["frames"], (*list)[0].frames);
+  const json one = json::parse(Get(port, "/api/episodes/1").body);
+  EXPECT_EQ(one["event_list"].size(), static_cast<size_t>((*list)[0].events));
+  const json frames = json::parse(Get(port, "/api/episodes/1/frames?from=0&to=20&links=1").body);
+  const auto stored = (*store)->Frames(1, 0, 20).value();
+  ASSERT_EQ(frames["tick"].size(), stored.size());
+  ASSERT_FALSE(stored.empty());
+  EXPECT_EQ(frames["q"][0].get<std::vector<double>>(), stored[0].q);
+  ASSERT_EQ(frames["links"][0].size(), frames["link_names"].size());
+  EXPECT_EQ(frames["link_names"][0], "base_footprint");
+  const auto& root = frames["links"][0][0];  // the root link is the base
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(root[k].get<double>(), stored[0].base[k], 1e-12);
+  EXPECT_EQ(Get(port, "/api/episodes/7").status, 404);
+  EXPECT_EQ(Get(port, "/api/episodes/abc/frames").status, 400);
+  (*replayer)->Stop();
 }
 
 TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi) {
