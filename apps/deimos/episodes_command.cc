@@ -242,21 +242,11 @@ int Export(const EpisodesArgs& args) {
     return 1;
   }
   // Link poses are not stored: they are derived from the configuration by forward kinematics.
-  std::shared_ptr<const model::RobotModel> robot;
+  std::unique_ptr<Kinematics> kin;
   if (args.links) {
-    model::UrdfLoadOptions options;
-    options.resolve_resources = false;
-    Diagnostics d;
-    auto r = model::LoadUrdfFile(e->robot_urdf, options, d);
-    if (!r.ok()) {
-      std::cerr << "deimos episodes: --links needs the robot: " << r.error().message << "\n";
-      return 1;
-    }
-    robot = *r;
-    if (robot->num_dofs() != static_cast<int>(e->dofs.size())) {
-      std::cerr << "deimos episodes: " << e->robot_urdf << " has changed since the recording (DOFs differ)\n";
-      return 1;
-    }
+    auto k = Kinematics::Load(*e);
+    if (!k.ok()) return Fail(k.error());
+    kin = std::move(k).value();
   }
   std::ofstream file;
   if (!args.out.empty()) {
@@ -280,43 +270,29 @@ int Export(const EpisodesArgs& args) {
     Json j = {{"type", "event"}, {"t", ev.t}, {"kind", ev.kind}, {"subject", ev.subject}, {"other", ev.other}, {"value", ev.value}};
     out << j.dump() << "\n";
   }
-  std::unique_ptr<kinematics::KinematicsData> fk = robot ? std::make_unique<kinematics::KinematicsData>(*robot) : nullptr;
-  for (std::int64_t first = 0;; first += 1000) {  // in chunks: episodes can be long
-    auto frames = store->Frames(args.id, first, first + 999);
-    if (!frames.ok()) {
-      std::cerr << "deimos episodes: " << frames.error().message << "\n";
-      return 1;
+  Progress progress("JSON lines");
+  Status written = record::ForEachFrame(*store, args.id, [&](const record::Frame& f) {
+    Json objects = Json::object();
+    for (size_t o = 0; o < f.objects.size() && o < e->objects.size(); ++o) objects[e->objects[o]] = PoseJson(f.objects[o]);
+    Json arms = Json::object();
+    for (size_t a = 0; a < f.arms.size() && a < e->arms.size(); ++a) {
+      const auto& arm = f.arms[a];
+      arms[e->arms[a]] = {{"attached", arm.attached}, {"error", arm.error}, {"target", PoseJson(arm.target)},
+                          {"gripper", arm.gripper},
+                          {"holding", arm.holding >= 0 && arm.holding < static_cast<int>(e->objects.size()) ? Json(e->objects[arm.holding]) : Json()}};
     }
-    if (frames->empty() && first > e->frames + 1000) break;
-    for (const auto& f : *frames) {
-      Json objects = Json::object();
-      for (size_t o = 0; o < f.objects.size() && o < e->objects.size(); ++o) objects[e->objects[o]] = PoseJson(f.objects[o]);
-      Json arms = Json::object();
-      for (size_t a = 0; a < f.arms.size() && a < e->arms.size(); ++a) {
-        const auto& arm = f.arms[a];
-        arms[e->arms[a]] = {{"attached", arm.attached}, {"error", arm.error}, {"target", PoseJson(arm.target)},
-                            {"gripper", arm.gripper},
-                            {"holding", arm.holding >= 0 && arm.holding < static_cast<int>(e->objects.size()) ? Json(e->objects[arm.holding]) : Json()}};
-      }
-      Json j = {{"type", "frame"}, {"tick", f.tick}, {"t", f.t}, {"base", PoseJson(f.base)}, {"q", f.q},
-                {"objects", objects}, {"furniture_q", f.furniture_q}, {"arms", arms}, {"input", f.input}};
-      if (fk) {
-        const RigidTransform X_WB = MakeTransform(Eigen::Vector3d(f.base[0], f.base[1], f.base[2]), f.base[3], f.base[4], f.base[5], f.base[6]);
-        kinematics::ForwardKinematics(*robot, *fk, f.q, X_WB);
-        Json links = Json::object();
-        for (int l = 0; l < robot->num_links(); ++l) {
-          const RigidTransform& X = fk->X_WL(l);
-          const Eigen::Quaterniond q(X.linear());
-          links[robot->link(l).name] = {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()};
-        }
-        j["links"] = links;
-      }
-      out << j.dump() << "\n";
+    Json j = {{"type", "frame"}, {"tick", f.tick}, {"t", f.t}, {"base", PoseJson(f.base)}, {"q", f.q},
+              {"objects", objects}, {"furniture_q", f.furniture_q}, {"arms", arms}, {"input", f.input}};
+    if (kin) {
+      const std::vector<record::Pose7> poses = kin->Links(f);
+      Json links = Json::object();
+      for (size_t l = 0; l < poses.size(); ++l) links[e->links[l]] = PoseJson(poses[l]);
+      j["links"] = links;
     }
-    if (frames->empty() || static_cast<std::int64_t>(frames->size()) < 1) {
-      if (first > e->frames) break;
-    }
-  }
+    out << j.dump() << "\n";
+    return Status{};
+  }, [&](std::int64_t done) { if (!args.out.empty()) progress(done, e->frames); });
+  if (!written.ok()) return Fail(written.error());
   return 0;
 }
 
@@ -344,25 +320,13 @@ int Copy(const EpisodesArgs& args) {
     }
     if (Status s = (*to)->Resume(args.into); !s.ok()) return Fail(s.error());
   }
-  auto events = from->Events(args.id);
-  if (!events.ok()) return Fail(events.error());
   Progress progress("copy");
-  std::int64_t done = 0;
-  bool first = true;
-  for (std::int64_t tick = 0;; tick += 1000) {
-    auto frames = from->Frames(args.id, tick, tick + 999);
-    if (!frames.ok()) return Fail(frames.error());
-    const std::vector<record::EventRecord> none;
-    if (Status s = (*to)->Append(*id, *frames, first ? *events : none); !s.ok()) return Fail(s.error());
-    first = false;
-    done += static_cast<std::int64_t>(frames->size());
-    progress(done, e->frames);
-    if (done >= e->frames || (frames->empty() && tick > e->frames + 1000)) break;
-  }
+  auto done = record::AppendEpisode(*from, args.id, **to, *id, [&](std::int64_t n) { progress(n, e->frames); });
+  if (!done.ok()) return Fail(done.error());
   if (e->complete) {
     if (Status s = (*to)->EndEpisode(*id, e->ended); !s.ok()) return Fail(s.error());
   }
-  std::cout << "copied episode " << args.id << " (" << done << " frames, " << events->size() << " events) to "
+  std::cout << "copied episode " << args.id << " (" << *done << " frames, " << e->events << " events) to "
             << (*to)->Where() << " as episode " << *id << "\n";
   return 0;
 }

@@ -103,11 +103,12 @@ async function load() {
   }
   // Frames in chunks (long episodes), with progress.
   const frames: Frames = { tick: [], t: [], base: [], q: [], objects: [], furniture_q: [], arms: [] };
-  for (let from = 0; frames.tick.length < episode.frames; from += 5000) {
+  for (let from = 0; ;) {  // pages of 5000, each after the last tick of the one before
     $('status').textContent = `loading episode ${id}: ${frames.tick.length} / ${episode.frames} frames`;
-    const chunk = await getJson<Frames>(`/api/episodes/${id}/frames`, `from=${from}&to=${from + 4999}`);
-    if (chunk.tick.length === 0 && from > episode.frames + 5000) break;
+    const chunk = await getJson<Frames>(`/api/episodes/${id}/frames`, `from=${from}&limit=5000`);
+    if (chunk.tick.length === 0) break;
     for (const k of Object.keys(frames) as (keyof Frames)[]) (frames[k] as unknown[]).push(...(chunk[k] as unknown[]));
+    from = chunk.tick[chunk.tick.length - 1] + 1;
   }
   replay.frames = frames;
   models = await Models.load(scene, welcome, episode.arms.length, (p) => withToken(p));

@@ -21,24 +21,12 @@ using nlohmann::json;
 
 namespace {
 
-constexpr std::int64_t kChunk = 1000;  // frames read at a time: episodes can be long
-
-// Reads an episode's frames chunk by chunk.
-template <typename F>
-Status ForEachFrame(EpisodeStore& store, const EpisodeInfo& info, const ExportOptions& options, F&& f) {
-  std::int64_t done = 0;
-  for (std::int64_t first = 0;; first += kChunk) {
-    auto frames = store.Frames(info.id, first, first + kChunk - 1);
-    if (!frames.ok()) return frames.error();
-    for (const Frame& fr : *frames) {
-      if (Status s = f(fr); !s.ok()) return s;
-    }
-    done += static_cast<std::int64_t>(frames->size());
+// Every frame of the episode, telling `options.progress` how far it got.
+Status EachFrame(EpisodeStore& store, const EpisodeInfo& info, const ExportOptions& options,
+                 const std::function<Status(const Frame&)>& f) {
+  return ForEachFrame(store, info.id, f, [&](std::int64_t done) {
     if (options.progress) options.progress(done, info.frames);
-    if (done >= info.frames) break;
-    if (frames->empty() && first > info.frames + kChunk) break;  // ticks with holes: stop past the end
-  }
-  return {};
+  });
 }
 
 RigidTransform ToTransform(const Pose7& p) {
@@ -291,6 +279,8 @@ Result<NeemSummary> ExportNeem(EpisodeStore& store, std::int64_t episode, const 
   const std::int64_t recorded = Millis(t0);
 
   // tf: the root link in the world, every other link in its parent, every object in the world.
+  // The frames are kept for the activity below (its phases come from the gripper and objects).
+  std::vector<Frame> frames;
   {
     BsonCollection tf(dir / "tf", "roslog", "tf");
     if (!tf.ok()) return Error{ErrorCode::kIo, tf.path().string() + ": cannot write"};
@@ -302,7 +292,8 @@ Result<NeemSummary> ExportNeem(EpisodeStore& store, std::int64_t episode, const 
     std::vector<Pose7> last_link(nl), last_object(info->objects.size());
     std::vector<bool> logged_link(nl, false), logged_object(info->objects.size(), false);
     std::int32_t seq = 0;
-    Status s = ForEachFrame(store, *info, options, [&](const Frame& f) -> Status {
+    Status s = EachFrame(store, *info, options, [&](const Frame& f) -> Status {
+      frames.push_back(f);
       const std::int64_t stamp = Millis(t0 + f.t);
       if (nl) {
         const std::vector<Pose7> world = options.link_poses(f);
@@ -329,14 +320,6 @@ Result<NeemSummary> ExportNeem(EpisodeStore& store, std::int64_t episode, const 
   }
 
   // The activity: the episode, its pick-and-places and their phases, as SOMA/DUL triples.
-  std::vector<Frame> frames;  // the gripper closure only is needed, but a frame is small enough
-  if (Status s = ForEachFrame(store, *info, ExportOptions{}, [&](const Frame& f) {
-        frames.push_back(f);
-        return Status{};
-      });
-      !s.ok()) {
-    return s.error();
-  }
   const std::vector<PickAndPlace> picks = FindPickAndPlaces(*info, *events, frames);
   {
     BsonCollection c(dir / "triples", "roslog", "triples");
@@ -520,7 +503,7 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
     std::vector<double> actions, states, base, q, objects, furniture, eef_pos, eef_quat, gripper, attached, input, targets;
     std::int64_t n = 0;
     size_t input_width = 0;
-    Status s = ForEachFrame(store, *info, options, [&](const Frame& fr) -> Status {
+    Status s = EachFrame(store, *info, options, [&](const Frame& fr) -> Status {
       ++n;
       // actions: per arm the hand's target (7) and the gripper closure, then the base (x, y, yaw).
       for (const ArmFrame& a : fr.arms) {

@@ -358,10 +358,11 @@ class PostgresStore : public EpisodeStore {
     return out;
   }
 
-  Result<std::vector<Frame>> DoFrames(std::int64_t episode, std::int64_t first, std::int64_t last) override {
+  Result<std::vector<Frame>> DoFrames(std::int64_t episode, std::int64_t first, std::int64_t last,
+                                      std::int64_t limit) override {
     auto r = Query("SELECT tick, t, input, base, q, objects, furniture_q, arms FROM frames WHERE episode = $1 AND"
-                   " tick BETWEEN $2 AND $3 ORDER BY tick",
-                   {std::to_string(episode), std::to_string(first), std::to_string(last)}, 1);
+                   " tick BETWEEN $2 AND $3 ORDER BY tick LIMIT $4",
+                   {std::to_string(episode), std::to_string(first), std::to_string(last), std::to_string(limit)}, 1);
     if (!r.ok()) return r.error();
     PGresult* res = r->get();
     std::vector<Frame> out;

@@ -126,10 +126,6 @@ bool Recorder::Flush(bool last) {
       recovered = status_.state == RecorderStatus::State::kBuffering;
       if (recovered) status_.state = RecorderStatus::State::kRecording;
     }
-    if (spill_ && !spill_started_ && !unsent_frames_.empty()) {
-      spill_first_tick_ = unsent_frames_.front().tick;  // where the spilled part begins
-      spill_started_ = true;
-    }
     if (recovered) {
       Warn(where_ + " is back after " + std::to_string(static_cast<int>(Now() - outage_started_ + 0.5)) +
            " s: " + std::to_string(n) + " buffered frames written, none lost");
@@ -205,23 +201,11 @@ Status Recorder::MergeSpill(double ended) {
     std::lock_guard lock(mu_);
     episode_ = *id;
   }
-  // What was spilled, back into the database's episode, in chunks; a retry after a lost
-  // connection does not write a frame twice (the store resynchronises).
-  auto events = spill_->Events(spill_episode_);
-  if (!events.ok()) return events.error();
-  auto spilled = spill_->Get(spill_episode_);
-  if (!spilled.ok()) return spilled.error();
-  std::int64_t copied = 0;
-  Status s;
-  for (std::int64_t from = spill_first_tick_; copied < spilled->frames; from += 2000) {
-    auto frames = spill_->Frames(spill_episode_, from, from + 1999);
-    if (!frames.ok()) return frames.error();
-    const std::vector<EventRecord> none;
-    s = store_->Append(episode_, *frames, copied == 0 ? *events : none);
-    if (!s.ok()) break;
-    copied += static_cast<std::int64_t>(frames->size());
-    if (frames->empty() && from > spill_first_tick_ + spilled->frames + 2000) break;  // holes in the ticks
-  }
+  // What was spilled, back into the database's episode; a retry after a lost connection does
+  // not write a frame twice (the store resynchronises).
+  auto merged = AppendEpisode(*spill_, spill_episode_, *store_, episode_);
+  const std::int64_t copied = merged.ok() ? *merged : 0;
+  Status s = merged.ok() ? Status{} : Status(merged.error());
   if (s.ok()) s = store_->EndEpisode(episode_, ended);
   if (!s.ok()) {
     Warn("the spilled part of episode " + std::to_string(episode_) + " stays in " + file + " (" + s.error().message +

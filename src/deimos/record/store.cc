@@ -236,12 +236,14 @@ class SqliteStore : public EpisodeStore {
     return out;
   }
 
-  Result<std::vector<Frame>> DoFrames(std::int64_t episode, std::int64_t first, std::int64_t last) override {
+  Result<std::vector<Frame>> DoFrames(std::int64_t episode, std::int64_t first, std::int64_t last,
+                                      std::int64_t limit) override {
     Statement s(db_, "SELECT tick, t, input, base, q, objects, furniture_q, arms FROM frames WHERE episode = ? AND"
-                     " tick BETWEEN ? AND ? ORDER BY tick");
+                     " tick BETWEEN ? AND ? ORDER BY tick LIMIT ?");
     sqlite3_bind_int64(s.get(), 1, episode);
     sqlite3_bind_int64(s.get(), 2, first);
     sqlite3_bind_int64(s.get(), 3, last);
+    sqlite3_bind_int64(s.get(), 4, limit);
     std::vector<Frame> out;
     int rc;
     auto column = [&](int c) { return Blob(sqlite3_column_blob(s.get(), c), sqlite3_column_bytes(s.get(), c)); };
@@ -341,13 +343,58 @@ Result<EpisodeInfo> EpisodeStore::Get(std::int64_t episode) {
   return NotFound("no episode " + std::to_string(episode));
 }
 
-Result<std::vector<Frame>> EpisodeStore::Frames(std::int64_t episode, std::int64_t first, std::int64_t last) {
-  return DoFrames(episode, first, last);
+Result<std::vector<Frame>> EpisodeStore::Frames(std::int64_t episode, std::int64_t first, std::int64_t last,
+                                                 std::int64_t limit) {
+  if (limit <= 0) return InvalidInput("frames: the limit must be positive");
+  return DoFrames(episode, first, last, limit);
+}
+
+Status ForEachFrame(EpisodeStore& store, std::int64_t episode, const std::function<Status(const Frame&)>& f,
+                    const std::function<void(std::int64_t)>& progress) {
+  constexpr std::int64_t kChunk = 1000;
+  std::int64_t done = 0;
+  for (std::int64_t next = INT64_MIN;;) {  // keyset paging: after the last tick read
+    auto frames = store.Frames(episode, next, INT64_MAX, kChunk);
+    if (!frames.ok()) return frames.error();
+    if (frames->empty()) return {};
+    for (const Frame& fr : *frames) {
+      if (Status s = f(fr); !s.ok()) return s;
+    }
+    done += static_cast<std::int64_t>(frames->size());
+    if (progress) progress(done);
+    if (frames->back().tick == INT64_MAX) return {};
+    next = frames->back().tick + 1;
+  }
 }
 Result<std::vector<EventRecord>> EpisodeStore::Events(std::int64_t episode) { return DoEvents(episode); }
 Status EpisodeStore::Delete(std::int64_t episode) { return DoDelete(episode); }
 
 Result<std::unique_ptr<EpisodeStore>> OpenSqliteStore(const std::filesystem::path& path) { return SqliteStore::Open(path); }
+
+Result<std::int64_t> AppendEpisode(EpisodeStore& from, std::int64_t from_episode, EpisodeStore& to, std::int64_t to_episode,
+                                   const std::function<void(std::int64_t)>& progress) {
+  auto events = from.Events(from_episode);
+  if (!events.ok()) return events.error();
+  std::vector<Frame> batch;
+  std::int64_t copied = 0;
+  bool events_sent = false;
+  auto flush = [&]() -> Status {
+    const std::vector<EventRecord> none;
+    if (Status s = to.Append(to_episode, batch, events_sent ? none : *events); !s.ok()) return s;
+    events_sent = true;
+    copied += static_cast<std::int64_t>(batch.size());
+    batch.clear();
+    if (progress) progress(copied);
+    return {};
+  };
+  Status s = ForEachFrame(from, from_episode, [&](const Frame& f) -> Status {
+    batch.push_back(f);
+    return batch.size() == 1000 ? flush() : Status{};
+  });
+  if (s.ok() && (!batch.empty() || !events_sent)) s = flush();
+  if (!s.ok()) return s.error();
+  return copied;
+}
 
 bool IsDatabaseUrl(const std::string& where) {
   return where.rfind("postgresql://", 0) == 0 || where.rfind("postgres://", 0) == 0;

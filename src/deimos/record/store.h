@@ -39,9 +39,9 @@ class EpisodeStore {
 
   Result<std::vector<EpisodeInfo>> List();
   Result<EpisodeInfo> Get(std::int64_t episode);
-  /// Frames with first_tick <= tick <= last_tick, in tick order.
+  /// Frames with first_tick <= tick <= last_tick, in tick order, at most `limit` of them.
   Result<std::vector<Frame>> Frames(std::int64_t episode, std::int64_t first_tick = 0,
-                                    std::int64_t last_tick = INT64_MAX);
+                                    std::int64_t last_tick = INT64_MAX, std::int64_t limit = INT64_MAX);
   /// Events in the order they happened.
   Result<std::vector<EventRecord>> Events(std::int64_t episode);
   Status Delete(std::int64_t episode);
@@ -55,7 +55,8 @@ class EpisodeStore {
   virtual Status DoAppend(std::int64_t episode, std::span<const Frame> frames, std::span<const EventRecord> events) = 0;
   virtual Status DoEnd(std::int64_t episode, double ended) = 0;
   virtual Result<std::vector<EpisodeInfo>> DoList() = 0;
-  virtual Result<std::vector<Frame>> DoFrames(std::int64_t episode, std::int64_t first, std::int64_t last) = 0;
+  virtual Result<std::vector<Frame>> DoFrames(std::int64_t episode, std::int64_t first, std::int64_t last,
+                                              std::int64_t limit) = 0;
   virtual Result<std::vector<EventRecord>> DoEvents(std::int64_t episode) = 0;
   virtual Status DoDelete(std::int64_t episode) = 0;
   // Sizes per episode, kept to check Append.
@@ -64,6 +65,18 @@ class EpisodeStore {
   };
   std::vector<std::pair<std::int64_t, Shape>> shapes_;
 };
+
+/// Calls `f` with every frame of an episode in tick order, reading a chunk at a time (episodes
+/// can be long; ticks need not start at 0, a server's count from its start), and
+/// `progress(frames done)` after each chunk. Stops at the first error `f` returns.
+Status ForEachFrame(EpisodeStore& store, std::int64_t episode, const std::function<Status(const Frame&)>& f,
+                    const std::function<void(std::int64_t)>& progress = {});
+
+/// Appends the frames and events of `from_episode` in `from` to `to_episode` in `to` (begun or
+/// resumed there), a thousand frames per commit; returns how many frames it copied.
+/// `progress(frames done)` after each commit.
+Result<std::int64_t> AppendEpisode(EpisodeStore& from, std::int64_t from_episode, EpisodeStore& to, std::int64_t to_episode,
+                                   const std::function<void(std::int64_t)>& progress = {});
 
 /// Opens (or creates) a SQLite episode file: WAL journal, synchronous=NORMAL (a crash of the
 /// process loses nothing committed; a power cut may lose the last commits). Errors: the file is
@@ -145,8 +158,7 @@ class Recorder {
   std::unique_ptr<EpisodeStore> store_;
   std::unique_ptr<EpisodeStore> spill_;  // once spilled, the rest of the episode goes here
   EpisodeInfo info_;
-  std::int64_t episode_ = 0, spill_episode_ = 0, spill_first_tick_ = 0;
-  bool spill_started_ = false;
+  std::int64_t episode_ = 0, spill_episode_ = 0;
   RecorderOptions options_;
   mutable std::mutex mu_;
   std::condition_variable wake_;

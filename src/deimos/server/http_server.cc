@@ -12,6 +12,7 @@
 #include <openssl/x509v3.h>
 #include <optional>
 #include <type_traits>
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <deque>
@@ -255,8 +256,11 @@ struct Server::Impl {
       const std::string v(Query(target, key));
       return v.empty() ? fallback : std::strtoll(v.c_str(), nullptr, 10);
     };
-    const long long from = number("from", 0), to = std::min(number("to", from + 4999), from + 19999);  // at most 20,000 a request
-    auto frames = (*store)->Frames(id, from, to);
+    // Paged: at most `limit` frames (20,000 at the most) from tick `from`; the next page starts
+    // after the last tick returned (ticks count from the server's start, not the episode's).
+    const long long from = number("from", 0), to = number("to", INT64_MAX);
+    const long long limit = std::clamp<long long>(number("limit", 5000), 1, 20000);
+    auto frames = (*store)->Frames(id, from, to, limit);
     if (!frames.ok()) return fail(http::status::internal_server_error, frames.error().message);
     // Columns, so that plots take them as they are.
     nlohmann::json tick = nlohmann::json::array(), t = nlohmann::json::array(), base = nlohmann::json::array(),
@@ -276,7 +280,7 @@ struct Server::Impl {
       }
       arms.push_back(std::move(a));
     }
-    nlohmann::json j = {{"episode", id}, {"from", from}, {"to", to}, {"tick", tick}, {"t", t}, {"base", base}, {"q", q},
+    nlohmann::json j = {{"episode", id}, {"from", from}, {"limit", limit}, {"tick", tick}, {"t", t}, {"base", base}, {"q", q},
                         {"objects", objects}, {"furniture_q", furniture}, {"arms", arms}};
     if (Query(target, "links") == "1") {
       // Every link's world pose, by forward kinematics of the served robot (it must be the

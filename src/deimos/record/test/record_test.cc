@@ -145,6 +145,37 @@ TEST(SqliteStoreTest, FilesThatAreNotOursGiveAClearError) {
             (dir / "other.db").string() + ": a SQLite database, but not a Deimos episode store (it has 1 tables of something else)");
 }
 
+// A server's episode begins at whatever tick the server had reached: reading it in chunks and
+// copying it must not assume ticks from 0.
+TEST_P(StoreTest, EpisodesThatBeginLateAreReadAndCopiedWhole) {
+  auto store = OpenStore(Where("store_late"));
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto id = (*store)->BeginEpisode(Info());
+  std::vector<Frame> frames;
+  for (int t = 100000; t < 102500; ++t) frames.push_back(MakeFrame(t));
+  const std::vector<EventRecord> events = {{1.0, "grasp_begin", "cup", "right", 0, "{}"}};
+  ASSERT_TRUE((*store)->Append(*id, frames, events).ok());
+  EXPECT_EQ((*store)->Frames(*id, 0, INT64_MAX, 10).value().size(), 10u) << "the limit";
+  std::vector<std::int64_t> seen;
+  std::int64_t last_progress = 0;
+  ASSERT_TRUE(ForEachFrame(**store, *id, [&](const Frame& f) {
+                seen.push_back(f.tick);
+                return Status{};
+              }, [&](std::int64_t done) { last_progress = done; }).ok());
+  ASSERT_EQ(seen.size(), 2500u);
+  EXPECT_EQ(seen.front(), 100000);
+  EXPECT_EQ(seen.back(), 102499);
+  EXPECT_EQ(last_progress, 2500);
+  auto copy = OpenSqliteStore(deimos::testing::TempDir("store_late_copy") / "copy.db");
+  ASSERT_TRUE(copy.ok());
+  auto to = (*copy)->BeginEpisode(Info());
+  auto copied = AppendEpisode(**store, *id, **copy, *to);
+  ASSERT_TRUE(copied.ok()) << copied.error().message;
+  EXPECT_EQ(*copied, 2500);
+  EXPECT_EQ((*copy)->Get(*to).value().frames, 2500);
+  EXPECT_EQ((*copy)->Get(*to).value().events, 1);
+}
+
 TEST(SqliteStoreTest, ACorruptFileGivesAClearErrorNotACrash) {
   const fs::path dir = deimos::testing::TempDir("store_corrupt");
   const fs::path file = dir / "episodes.db";

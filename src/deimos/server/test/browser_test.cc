@@ -155,11 +155,12 @@ TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
   const json& grasp = r["at_grasp"];
   double grasp_t = 0;
   int before = 0;
-  for (const auto& e : (*store)->Events(1).value()) {
+  const std::vector<record::EventRecord> events = (*store)->Events(1).value();
+  for (const auto& e : events) {
     if (e.kind == "grasp_begin" && grasp_t == 0) grasp_t = e.t;
   }
   const double shown = grasp["t"].get<double>();  // the first frame at or after the grasp
-  for (const auto& e : (*store)->Events(1).value()) before += e.t <= shown + 1e-9 ? 1 : 0;
+  for (const auto& e : events) before += e.t <= shown + 1e-9 ? 1 : 0;
   EXPECT_GE(shown, grasp_t);
   EXPECT_LT(shown, grasp_t + 1.0 / 90);
   EXPECT_EQ(grasp["past"], before);

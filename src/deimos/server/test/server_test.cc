@@ -440,6 +440,17 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   EXPECT_EQ(frames["link_names"][0], "base_footprint");
   const auto& root = frames["links"][0][0];  // the root link is the base
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(root[k].get<double>(), stored[0].base[k], 1e-12);
+  // Paged by the last tick returned: every frame once, whatever tick the episode began at.
+  std::vector<std::int64_t> ticks;
+  for (std::int64_t from = 0;;) {
+    const json page = json::parse(Get(port, "/api/episodes/1/frames?from=" + std::to_string(from) + "&limit=20").body);
+    if (page["tick"].empty()) break;
+    EXPECT_LE(page["tick"].size(), 20u);
+    for (const auto& t : page["tick"]) ticks.push_back(t);
+    from = ticks.back() + 1;
+  }
+  EXPECT_EQ(static_cast<std::int64_t>(ticks.size()), (*list)[0].frames);
+  EXPECT_TRUE(std::is_sorted(ticks.begin(), ticks.end()));
   EXPECT_EQ(Get(port, "/api/episodes/7").status, 404);
   EXPECT_EQ(Get(port, "/api/episodes/abc/frames").status, 400);
   (*replayer)->Stop();
