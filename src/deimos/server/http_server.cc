@@ -310,6 +310,14 @@ struct Server::Impl {
     return {http::status::ok, j.dump()};
   }
 
+  // A POST body as the WebSocket message of `type` it stands for, checked the same way.
+  static Result<ClientMessage> PostedMessage(const std::string& text, const char* type, const char* shape) {
+    nlohmann::json body = nlohmann::json::parse(text, nullptr, false);
+    if (!body.is_object()) return InvalidInput(std::string("body: expected a JSON object ") + shape);
+    body["type"] = type;
+    return ParseClientMessage(body.dump());
+  }
+
   // Under mu: from the operator's `recording` message or POST /api/recording.
   void SetRecording(bool on, const std::string& label) {
     if (!label.empty()) task = label;
@@ -608,10 +616,7 @@ http::response<http::string_body> Server::Impl::Handle(http::request<http::strin
   };
   if (path == "/api/annotation" && req.method() == http::verb::post) {
     if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
-    nlohmann::json body = nlohmann::json::parse(req.body(), nullptr, false);
-    if (!body.is_object()) return respond(http::status::bad_request, "application/json", ErrorJson("body: expected a JSON object {\"text\": ...}"));
-    body["type"] = "annotate";
-    auto m = ParseClientMessage(body.dump());
+    auto m = PostedMessage(req.body(), "annotate", "{\"text\": ...}");
     if (!m.ok()) return respond(http::status::bad_request, "application/json", ErrorJson(m.error().message));
     std::lock_guard lock(mu);
     if (!recorder_active) return respond(http::status::conflict, "application/json", ErrorJson("annotation: no episode is being recorded"));
@@ -620,10 +625,7 @@ http::response<http::string_body> Server::Impl::Handle(http::request<http::strin
   }
   if (path == "/api/recording" && req.method() == http::verb::post) {
     if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
-    nlohmann::json body = nlohmann::json::parse(req.body(), nullptr, false);
-    if (!body.is_object()) return respond(http::status::bad_request, "application/json", ErrorJson("body: expected a JSON object {\"record\": true|false, \"task\": ...}"));
-    body["type"] = "recording";
-    auto m = ParseClientMessage(body.dump());
+    auto m = PostedMessage(req.body(), "recording", "{\"record\": true|false, \"task\": ...}");
     if (!m.ok()) return respond(http::status::bad_request, "application/json", ErrorJson(m.error().message));
     if (options.record_db.empty() && m->record) {
       return respond(http::status::conflict, "application/json", ErrorJson("record: this server was started with --no-record"));
@@ -635,7 +637,7 @@ http::response<http::string_body> Server::Impl::Handle(http::request<http::strin
     return respond(http::status::ok, "application/json", RecordingJson());
   }
   if (req.method() != http::verb::get && req.method() != http::verb::head) {
-    return respond(http::status::method_not_allowed, "text/plain", "only GET (and POST /api/recording)\n");
+    return respond(http::status::method_not_allowed, "text/plain", "only GET (and POST /api/recording, /api/annotation)\n");
   }
   if (auto it = assets.find(path); it != assets.end()) return respond(http::status::ok, "model/gltf-binary", it->second);
   if (path.rfind("/api/", 0) == 0) {
