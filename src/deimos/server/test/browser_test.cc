@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "deimos/common/testing.h"
+#include "deimos/server/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/record/store.h"
 #include "deimos/server/http_server.h"
@@ -21,14 +22,12 @@ using nlohmann::json;
 TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   const fs::path web = deimos::testing::SourceDir() / "web";
   ASSERT_TRUE(fs::is_regular_file(web / "dist/index.html")) << "build the client first: node web/build.mjs (scripts/setup does)";
-  Diagnostics d;
-  const fs::path src = deimos::testing::SourceDir();
-  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
-  ASSERT_TRUE(session.ok());
+  auto session = testing::KitchenSession();
+  ASSERT_TRUE(session);
   ServerOptions server_options;
   server_options.port = 0;
   server_options.web_root = web / "dist";
-  auto server = Server::Create(std::move(session).value(), server_options);
+  auto server = Server::Create(std::move(session), server_options);
   ASSERT_TRUE(server.ok()) << server.error().message;
   (*server)->Start();
   const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
@@ -99,30 +98,23 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
 TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
   const fs::path src = deimos::testing::SourceDir();
   ASSERT_TRUE(fs::is_regular_file(src / "web/dist/replay.html")) << "build the client first: node web/build.mjs";
-  Diagnostics d;
-  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
-  ASSERT_TRUE(session.ok());
+  auto session = testing::KitchenSession();
+  ASSERT_TRUE(session);
   const fs::path db = deimos::testing::TempDir("replay") / "episodes.db";
   {
     auto store = record::OpenSqliteStore(db);
     ASSERT_TRUE(store.ok());
-    auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(**session, "cup to island", "test"));
-    auto script = embody::LoadScript(src / "worlds/kitchen/scripts/cup_to_island.json", (*session)->sim_model().world().X_WB_start);
-    ASSERT_TRUE(script.ok());
-    while (!script->op->done()) {
-      const embody::OperatorInput& input = script->op->Next();
-      (*session)->Tick(input);
-      (*recorder)->Add(FrameOf(**session, input), EventsOf(**session));
-    }
+    auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*session, "cup to island", "test"));
+    testing::RecordScript(*session, "cup_to_island", **recorder);
     ASSERT_TRUE((*recorder)->Finish(1).ok());
   }
-  (*session)->Reset();
+  session->Reset();
   ServerOptions options;
   options.port = 0;
   options.web_root = src / "web/dist";
   options.record_db = db.string();
   options.record = false;
-  auto server = Server::Create(std::move(session).value(), options);
+  auto server = Server::Create(std::move(session), options);
   ASSERT_TRUE(server.ok()) << server.error().message;
   (*server)->Start();
   const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";

@@ -12,6 +12,7 @@
 #include <set>
 
 #include "deimos/common/testing.h"
+#include "deimos/server/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/record/export.h"
@@ -34,24 +35,16 @@ struct Recorded {
 const Recorded& CupEpisode() {
   static Recorded* r = [] {
     auto* out = new Recorded();
-    Diagnostics d;
-    const fs::path src = deimos::testing::SourceDir();
-    auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
-    EXPECT_TRUE(session.ok());
-    out->session = std::move(session).value();
+    out->session = testing::KitchenSession();
     out->file = deimos::testing::TempDir("export") / "episodes.db";
     auto store = record::OpenSqliteStore(out->file);
     auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*out->session, "cup to island", "test"));
-    auto script = embody::LoadScript(src / "worlds/kitchen/scripts/cup_to_island.json", out->session->sim_model().world().X_WB_start);
     const model::RobotModel& robot = out->session->mapping().robot();
-    while (!script->op->done()) {
-      const embody::OperatorInput& input = script->op->Next();
-      out->session->Tick(input);
-      (*recorder)->Add(FrameOf(*out->session, input), EventsOf(*out->session));
+    testing::RecordScript(*out->session, "cup_to_island", **recorder, [&](const std::vector<record::EventRecord>&) {
       if (out->session->ticks() % 100 == 0) {
         for (int l = 0; l < robot.num_links(); ++l) out->links[out->session->ticks()].push_back(out->session->world().RobotLinkPose(l));
       }
-    }
+    });
     EXPECT_TRUE((*recorder)->Finish(2e9).ok());
     return out;
   }();

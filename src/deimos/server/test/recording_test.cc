@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "deimos/common/testing.h"
+#include "deimos/server/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
@@ -20,13 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::unique_ptr<Session> KitchenSession() {
-  Diagnostics d;
-  const fs::path src = deimos::testing::SourceDir();
-  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
-  EXPECT_TRUE(session.ok()) << session.error().message;
-  return session.ok() ? std::move(session).value() : nullptr;
-}
+using testing::KitchenSession;
 
 // The same episode into a SQLite file and into a real PostgreSQL database.
 class RecordingTest : public ::testing::TestWithParam<std::string> {};
@@ -43,24 +38,17 @@ TEST_P(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
   ASSERT_TRUE(store.ok()) << store.error().message;
   auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*session, "cup to island", "test"));
   ASSERT_TRUE(recorder.ok());
-  auto script = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json",
-                                   session->sim_model().world().X_WB_start);
-  ASSERT_TRUE(script.ok());
   const model::RobotModel& robot = session->mapping().robot();
   // What the simulation had, every 50th tick: object poses and every link's pose in MuJoCo.
   std::map<std::int64_t, std::vector<RigidTransform>> links, objects;
   std::vector<record::EventRecord> events;
-  while (!script->op->done()) {
-    const embody::OperatorInput& input = script->op->Next();
-    session->Tick(input);
-    auto tick_events = EventsOf(*session);
+  testing::RecordScript(*session, "cup_to_island", **recorder, [&](const std::vector<record::EventRecord>& tick_events) {
     events.insert(events.end(), tick_events.begin(), tick_events.end());
-    (*recorder)->Add(FrameOf(*session, input), std::move(tick_events));
     if (session->ticks() % 50 == 0) {
       for (int l = 0; l < robot.num_links(); ++l) links[session->ticks()].push_back(session->world().RobotLinkPose(l));
       for (int o = 0; o < 3; ++o) objects[session->ticks()].push_back(session->world().ObjectPose(o));
     }
-  }
+  });
   ASSERT_TRUE((*recorder)->Finish(1).ok());
   recorder->reset();
 

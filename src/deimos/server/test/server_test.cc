@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "deimos/common/testing.h"
+#include "deimos/server/test/kitchen.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/server/http_server.h"
 #include "deimos/record/store.h"
@@ -34,13 +35,7 @@ using tcp = net::ip::tcp;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-std::unique_ptr<Session> KitchenSession() {
-  Diagnostics d;
-  const fs::path src = deimos::testing::SourceDir();
-  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
-  EXPECT_TRUE(session.ok()) << session.error().message;
-  return session.ok() ? std::move(session).value() : nullptr;
-}
+using testing::KitchenSession;
 
 struct Http {
   int status = 0;
@@ -417,7 +412,8 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   EXPECT_GE((*list)[0].frames, 80) << "about a second of driving";
   EXPECT_LE((*list)[0].frames, 200);
   std::set<std::string> notes;
-  for (const auto& e : (*store)->Events(1).value()) {
+  const std::vector<record::EventRecord> events = (*store)->Events(1).value();
+  for (const auto& e : events) {
     if (e.kind == "annotation") notes.insert(e.subject);
   }
   EXPECT_EQ(notes, (std::set<std::string>{"the cup wobbled", "good grasp", "from the API"}));

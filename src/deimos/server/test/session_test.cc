@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "deimos/common/testing.h"
+#include "deimos/server/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
@@ -20,13 +21,7 @@ using sim::EventType;
 
 namespace fs = std::filesystem;
 
-std::unique_ptr<Session> KitchenSession() {
-  Diagnostics d;
-  const fs::path src = deimos::testing::SourceDir();
-  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
-  EXPECT_TRUE(session.ok()) << session.error().message;
-  return session.ok() ? std::move(session).value() : nullptr;
-}
+using testing::KitchenSession;
 
 // One episode, with what the tests look at recorded every tick.
 struct Episode {

@@ -1,0 +1,45 @@
+#pragma once
+// What the server module's tests share: the project's PR2 in the project's kitchen, and a
+// scripted kitchen episode recorded from it.
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "deimos/common/testing.h"
+#include "deimos/embody/script.h"
+#include "deimos/record/store.h"
+#include "deimos/server/recording.h"
+#include "deimos/server/session.h"
+
+namespace deimos::server::testing {
+
+/// The project's PR2, its profile and the project's kitchen (fails the test if they do not load).
+inline std::unique_ptr<Session> KitchenSession() {
+  Diagnostics d;
+  const std::filesystem::path src = deimos::testing::SourceDir();
+  auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
+  EXPECT_TRUE(session.ok()) << session.error().message;
+  return session.ok() ? std::move(session).value() : nullptr;
+}
+
+/// Runs worlds/kitchen/scripts/SCRIPT.json through `session`, adding every tick's frame and
+/// events to `recorder`; `each(events)` is called after every tick with that tick's events.
+/// Fails the test (and runs nothing) if the script does not load.
+inline void RecordScript(Session& session, const std::string& script, record::Recorder& recorder,
+                         const std::function<void(const std::vector<record::EventRecord>&)>& each = {}) {
+  auto s = embody::LoadScript(deimos::testing::SourceDir() / ("worlds/kitchen/scripts/" + script + ".json"),
+                              session.sim_model().world().X_WB_start);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  while (!s->op->done()) {
+    const embody::OperatorInput& input = s->op->Next();
+    session.Tick(input);
+    std::vector<record::EventRecord> events = EventsOf(session);
+    if (each) each(events);
+    recorder.Add(FrameOf(session, input), std::move(events));
+  }
+}
+
+}  // namespace deimos::server::testing
