@@ -6,7 +6,7 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
 import { rosPoseToThree, rosToThree, stagePose, xrToStage, type PoseArray } from './frames';
 import type { Rig } from './robot_rig';
-import { Models } from './scene';
+import { makeStage, Models } from './scene';
 
 const params = new URLSearchParams(location.search);
 const role = params.get('role') === 'spectator' ? 'spectator' : 'operator';
@@ -48,17 +48,10 @@ const status = {
 
 // --- Rendering. -------------------------------------------------------------------------------
 const canvas = document.getElementById('view') as HTMLCanvasElement;
-const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+const { renderer, scene } = makeStage(canvas);
 renderer.setSize(window.innerWidth, window.innerHeight);
 renderer.xr.enabled = true;
 renderer.xr.setReferenceSpaceType('local-floor');
-const scene = new THREE.Scene();
-scene.background = new THREE.Color(0xdfe6ee);
-scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8070, 2.2));
-const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-sun.position.set(2, 6, 3);
-scene.add(sun);
 const camera = new THREE.PerspectiveCamera(75, window.innerWidth / window.innerHeight, 0.03, 60);
 // The XR rig: local-floor (y up, -z forward) placed at the person's stage in the world.
 const xrRig = new THREE.Group();

@@ -5,7 +5,7 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import uPlot from 'uplot';
 import { rosToThree, type PoseArray } from './frames';
-import { Models } from './scene';
+import { makeStage, Models } from './scene';
 
 const params = new URLSearchParams(location.search);
 const token = params.get('token');
@@ -49,14 +49,7 @@ const fail = (m: string) => {
 
 // --- The scene. -------------------------------------------------------------------------------
 const canvas = $<HTMLCanvasElement>('view');
-const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
-const scene = new THREE.Scene();
-scene.background = new THREE.Color(0xdfe6ee);
-scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8070, 2.2));
-const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-sun.position.set(2, 6, 3);
-scene.add(sun);
+const { renderer, scene } = makeStage(canvas);
 const camera = new THREE.PerspectiveCamera(60, 1, 0.03, 60);
 const orbit = new OrbitControls(camera, canvas);
 let models: Models | null = null;

@@ -13,6 +13,19 @@ export interface Moment {
   base: PoseArray; q: number[]; furniture_q: number[]; objects: PoseArray[]; arms: { attached: boolean; target: PoseArray }[];
 }
 
+/** The renderer on `canvas` and the lit kitchen backdrop both pages draw into. */
+export function makeStage(canvas: HTMLCanvasElement): { renderer: THREE.WebGLRenderer; scene: THREE.Scene } {
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+  renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(0xdfe6ee);
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8070, 2.2));
+  const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+  sun.position.set(2, 6, 3);
+  scene.add(sun);
+  return { renderer, scene };
+}
+
 export class Models {
   private constructor(readonly robot: Rig, readonly world: Rig, readonly objects: Rig[], readonly ghosts: THREE.Mesh[]) {}
 
