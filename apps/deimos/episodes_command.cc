@@ -171,10 +171,7 @@ int Show(const EpisodesArgs& args) {
   auto store = Open(args);
   if (!store) return 1;
   auto e = store->Get(args.id);
-  if (!e.ok()) {
-    std::cerr << "deimos episodes: " << record::Redacted(args.db) << ": " << e.error().message << "\n";
-    return 1;
-  }
+  if (!e.ok()) return Fail(e.error());
   std::cout << "episode " << e->id << ": " << e->task << "\n  robot " << e->robot << " (" << e->robot_urdf << "), world "
             << e->world << ", " << e->rate << " Hz, " << e->software << "\n  started " << Time(e->started) << ", "
             << e->frames << " frames (" << e->frames / std::max(1.0, e->rate) << " s), "
@@ -237,10 +234,7 @@ int Export(const EpisodesArgs& args) {
   auto store = Open(args);
   if (!store) return 1;
   auto e = store->Get(args.id);
-  if (!e.ok()) {
-    std::cerr << "deimos episodes: " << record::Redacted(args.db) << ": " << e.error().message << "\n";
-    return 1;
-  }
+  if (!e.ok()) return Fail(e.error());
   // Link poses are not stored: they are derived from the configuration by forward kinematics.
   std::unique_ptr<Kinematics> kin;
   if (args.links) {

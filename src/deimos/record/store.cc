@@ -340,7 +340,7 @@ Result<EpisodeInfo> EpisodeStore::Get(std::int64_t episode) {
   for (EpisodeInfo& i : *all) {
     if (i.id == episode) return std::move(i);
   }
-  return NotFound("no episode " + std::to_string(episode));
+  return NotFound(Where() + ": no episode " + std::to_string(episode));
 }
 
 Result<std::vector<Frame>> EpisodeStore::Frames(std::int64_t episode, std::int64_t first, std::int64_t last,
