@@ -51,12 +51,15 @@ int BenchRecord(const BenchArgs& args, const fs::path&) {
   if (pg.empty()) {
     const fs::path script = data / "scripts/postgres";
     if (fs::exists(script)) {
-      FILE* p = ::popen((script.string() + " start bench 2>&1").c_str(), "r");
+      // The URL is the script's last line on stdout; its complaints go to our stderr as they are.
+      FILE* p = ::popen((script.string() + " start bench").c_str(), "r");
       char line[512] = {0};
-      if (p && std::fgets(line, sizeof line, p)) pg = line;
-      if (p) pg_note = ::pclose(p) == 0 ? "" : pg;
+      while (p && std::fgets(line, sizeof line, p)) pg = line;
       while (!pg.empty() && (pg.back() == '\n' || pg.back() == ' ')) pg.pop_back();
-      if (!pg_note.empty()) pg.clear();
+      if (!p || ::pclose(p) != 0 || pg.empty()) {
+        pg_note = script.string() + " start bench failed (its messages are above)";
+        pg.clear();
+      }
     } else {
       pg_note = "no server: give --db postgresql://...";
     }
@@ -136,7 +139,10 @@ int BenchRecord(const BenchArgs& args, const fs::path&) {
     const double fps = f.seconds > 0 ? f.frames / f.seconds : 0;
     const double minutes = f.frames / 90.0 / 60.0;
     const double mb_per_minute = minutes > 0 ? f.bytes / 1e6 / minutes : 0;
-    if (!f.error.empty()) rc = 1;
+    if (!f.error.empty()) {
+      rc = 1;
+      std::cerr << "deimos bench record: " << f.store << ": " << f.error << "\n";
+    }
     if (args.json) {
       Json j = {{"area", "record"}, {"store", f.store}, {"frames", f.frames}, {"seconds", f.seconds}, {"frames_per_s", fps},
                 {"realtime_factor", fps / 90.0}, {"mb_per_episode_minute", mb_per_minute}};

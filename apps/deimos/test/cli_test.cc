@@ -363,7 +363,7 @@ TEST(CliEpisodesTest, CopyIntoACutOffEpisodeInPostgresql) {
 
 TEST(CliEpisodesTest, BenchRecordPrintsTheDocumentedFields) {
   CliRun r = Deimos("bench record --json --seconds 1");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const auto objects = JsonLines(r.out, {"area", "store", "frames", "seconds", "frames_per_s", "realtime_factor", "mb_per_episode_minute"});
   ASSERT_EQ(objects.size(), 2u) << "SQLite and PostgreSQL (a server scripts/postgres starts)";
   EXPECT_EQ(objects[0]["store"], "sqlite");
