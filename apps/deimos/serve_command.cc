@@ -24,6 +24,7 @@ struct ServeArgs {
   bool tls_self_signed = false;
   bool locomotion = false;
   std::string db = "episodes.db";
+  fs::path spill_dir = ".";
   bool no_record = false, paused = false;
   std::string task;
   std::int64_t replay = 0;  ///< deimos episodes replay: print this episode's replay page
@@ -69,6 +70,7 @@ int Run(const ServeArgs& args) {
   if (!args.no_record) server_options.record_db = args.db;
   server_options.record = !args.paused;
   server_options.task = args.task;
+  server_options.spill_dir = args.spill_dir;
   server_options.software = std::string("deimos ") + DEIMOS_VERSION;
   auto server = server::Server::Create(std::move(session).value(), server_options);
   if (!server.ok()) {
@@ -95,7 +97,7 @@ int Run(const ServeArgs& args) {
   }
   if (!args.no_record) {
     const std::string where = record::IsDatabaseUrl(args.db) ? record::Redacted(args.db) : fs::absolute(args.db).string();
-    std::cout << "  " << (args.paused ? "ready to record (switched on from the client, P, or POST /api/recording)" : "recording")
+    std::cout << "  " << (args.paused ? "ready to record (switched on from the client: P, or the headset's left grip held; or POST /api/recording)" : "recording")
               << " each operator's session into " << where << " (deimos episodes --db " << (record::IsDatabaseUrl(args.db) ? "URL" : args.db)
               << " list)\n";
   }
@@ -143,6 +145,9 @@ void AddServeCommand(CLI::App& app) {
                   "where each operator session is recorded: a SQLite file (default: episodes.db) or postgresql://...");
   cmd->add_flag("--no-record", args->no_record, "never record");
   cmd->add_flag("--record-paused", args->paused, "start with recording switched off (the client or the API switches it on)");
+  cmd->add_option("--spill-dir", args->spill_dir,
+                  "where an episode goes on when a postgresql:// database is away too long (default: here)")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--task", args->task, "the task label of the recorded episodes (the client can change it)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }

@@ -25,7 +25,7 @@ interface Welcome {
 interface ArmState { attached: boolean; error: number; target: PoseArray; gripper: number; holding: string | null }
 interface State {
   tick: number; t: number; input_seq: number; operator: boolean; recording: number | null;
-  recording_state: 'starting' | 'recording' | 'buffering' | 'spilled' | null; base: PoseArray; q: number[];
+  recording_state: 'paused' | 'ready' | 'starting' | 'recording' | 'buffering' | 'spilled' | null; base: PoseArray; q: number[];
   furniture_q: number[]; objects: PoseArray[]; arms: ArmState[]; events: Record<string, unknown>[];
 }
 
@@ -42,7 +42,8 @@ const status = {
   inXR: false,
   view: 'first' as 'first' | 'third',
   xrGrip: {} as Record<string, { p: number[]; q: number[] }>,  // the last grip poses (local-floor), for tests
-  record: { available: false, on: false },  // the server's recording switch (P toggles it)
+  record: { available: false, on: false },  // the server's recording switch, as its states say (P or a held left grip toggles it)
+  marks: 0,  // "mark" notes sent from the headset (a held right grip)
 };
 (window as unknown as { deimos: typeof status }).deimos = status;  // for tests and the console
 
@@ -115,6 +116,7 @@ worker.onmessage = (e: MessageEvent) => {
   } else if (msg.type === 'state') {
     status.state = msg;
     status.states += 1;
+    if (msg.recording_state) status.record = { available: true, on: msg.recording_state !== 'paused' };
     for (const ev of msg.events as Record<string, unknown>[]) onEvent(ev);
   } else if (msg.type === 'pong') {
     status.latencyMs = performance.now() - (msg.t as number);
@@ -130,6 +132,10 @@ function toggleRecording() {
   if (role !== 'operator' || !status.record.available) return;
   status.record.on = !status.record.on;
   worker.postMessage({ kind: 'send', message: { type: 'recording', record: status.record.on } });
+}
+
+function annotate(text: string) {
+  worker.postMessage({ kind: 'send', message: { type: 'annotate', text: text.slice(0, 500) } });
 }
 
 function onEvent(ev: Record<string, unknown>) {
@@ -168,7 +174,7 @@ window.addEventListener('keydown', (e) => {
   if (e.code === 'KeyN' && !status.inXR) {  // a note for the episode (an experimenter's remark, a task step)
     keys.clear();
     const text = window.prompt('A note for the episode being recorded:');
-    if (text) worker.postMessage({ kind: 'send', message: { type: 'annotate', text: text.slice(0, 500) } });
+    if (text) annotate(text);
   }
   if (e.code === 'KeyC') desk.calibrate = true;
   if (e.code === 'KeyT') status.view = status.view === 'first' ? 'third' : 'first';
@@ -227,6 +233,28 @@ function deskStep(dt: number) {
 
 // --- The person in a headset. ---------------------------------------------------------------
 const stickWasPressed = { left: false, right: false };
+// A grip button held for a second: the left one switches recording on or off, the right one
+// marks the moment in the episode (an annotation "mark"), each confirmed by a pulse. The grips
+// move nothing, so a squeeze while grasping (as people do in VR) does no harm unless held.
+const GRIP_HOLD_MS = 1000;
+const gripHeldSince: Record<string, number | 'done' | null> = { left: null, right: null };
+function gripHold(hand: 'left' | 'right', value: number, now: number) {
+  if (value < 0.8) {
+    gripHeldSince[hand] = null;
+    return;
+  }
+  const since = gripHeldSince[hand];
+  if (since === null) gripHeldSince[hand] = now;
+  if (typeof since !== 'number' || now - since < GRIP_HOLD_MS) return;
+  gripHeldSince[hand] = 'done';  // once per hold
+  if (hand === 'left') {
+    toggleRecording();
+  } else if (role === 'operator') {
+    annotate('mark');
+    status.marks += 1;
+  }
+  vibrate(hand, 0.6, 150);
+}
 function xrInput(frame: XRFrame) {
   const space = renderer.xr.getReferenceSpace();
   const session = renderer.xr.getSession();
@@ -242,6 +270,7 @@ function xrInput(frame: XRFrame) {
     status.xrGrip[source.handedness] = { p: [gp.x, gp.y, gp.z], q: [go.x, go.y, go.z, go.w] };
     const b = source.gamepad?.buttons ?? [];
     const axes = source.gamepad?.axes ?? [];
+    gripHold(source.handedness, b[1]?.value ?? 0, performance.now());
     hands[source.handedness === 'left' ? 0 : 1] = {
       ...xrToStage(pose.transform.position, pose.transform.orientation),
       trigger: b[0]?.value ?? 0, grip: b[1]?.value ?? 0,
@@ -285,7 +314,9 @@ function hudText(): string {
     lines.push(st.recording ? `● recording episode ${st.recording}${rs === 'recording' ? '' : ' — ' + (rs === 'buffering'
       ? 'the database is away, frames are held' : rs === 'spilled' ? 'going on in a local file (see the server)' : rs)}`
       : !status.record.available ? 'not recording (--no-record)'
-      : status.record.on ? 'recording on: an episode starts when you move' : 'recording paused (P resumes)');
+      : status.record.on ? 'recording on: an episode starts when you move'
+      : `recording paused (${status.inXR ? 'hold the left grip' : 'P'} resumes)`);
+    if (status.inXR && status.record.available) lines.push('hold left grip: recording on/off · right grip: mark');
   }
   if (role === 'operator' && !status.inXR) {
     lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view · P recording · N note');

@@ -1,7 +1,7 @@
 // The web client in a real browser (headless Chromium through playwright-core) against a running
 // `deimos serve`: desktop keyboard and mouse, a headset emulated by IWER (entering VR through
-// the page's own button, controllers driving the arms and grippers, grasping the cup), and a
-// spectator. Prints one JSON object of measurements; the C++ test (browser_test) judges them.
+// the page's own button, controllers driving the arms and grippers, grasping the cup, switching
+// recording and marking moments with the grip buttons), and a spectator. Prints one JSON object of measurements; the C++ test (browser_test) judges them.
 // Usage: node browser.mjs BASE_URL OUT_DIR
 import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
@@ -188,6 +188,28 @@ try {
     width: 960, height: 600,
   };
   result.hud = await page.evaluate(() => document.getElementById('hud').textContent);
+
+  // Recording from inside the headset: a brief squeeze of the right grip does nothing, holding
+  // it marks the moment; holding the left grip switches recording off.
+  const hold = async (hand, ms) => {
+    await page.evaluate((hand) => window.deimosXR.controllers[hand].updateButtonValue('squeeze', 1), hand);
+    await sleep(ms);
+    await page.evaluate((hand) => window.deimosXR.controllers[hand].updateButtonValue('squeeze', 0), hand);
+    await sleep(400);
+  };
+  const marks = () => page.evaluate(() => window.deimos.marks);
+  const recordingBefore = (await state(page)).recording;
+  await hold('right', 300);
+  const marksAfterBrief = await marks();
+  await hold('right', 1600);
+  const marksAfterHold = await marks();
+  await hold('left', 1600);
+  await page.waitForFunction(() => window.deimos.state.recording === null, null, { timeout: 10000 }).catch(() => {});
+  await sleep(600);
+  result.vr_recording = {
+    before: recordingBefore, after: (await state(page)).recording, marks_after_brief: marksAfterBrief,
+    marks_after_hold: marksAfterHold, hud: await page.evaluate(() => document.getElementById('hud').textContent),
+  };
 } catch (e) {
   result.errors.push(String(e?.stack || e));
 } finally {

@@ -313,6 +313,13 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
   ASSERT_EQ(h5.exit_code, 0) << h5.err;
   EXPECT_NE(h5.out.find("wrote 2 episodes"), std::string::npos) << h5.out;
   EXPECT_GT(fs::file_size(dir / "e.hdf5"), 100000u);
+  // A progress bar only on a terminal: none into the pipe above, one on script(1)'s pseudo-terminal.
+  EXPECT_EQ(h5.err.find("frames"), std::string::npos) << h5.err;
+  const auto tty = deimos::testing::RunCommand("script -qec \"" + std::string(DEIMOS_BINARY) + " episodes --db " + db +
+                                               " export 1 --format hdf5 -o " + (dir / "tty.hdf5").string() + "\" /dev/null");
+  ASSERT_EQ(tty.exit_code, 0) << tty.out << tty.err;
+  EXPECT_NE(tty.out.find("\rHDF5 " + (dir / "tty.hdf5").string() + " [########################################] 100%  1203/1203 frames"),
+            std::string::npos) << tty.out;
   EXPECT_EQ(Deimos("episodes --db " + db + " export 1 --format owl -o x").exit_code, 2);
   // copy: into another store, as a spill file is brought back.
   const std::string other = (dir / "other.db").string();

@@ -764,6 +764,8 @@ void Server::Impl::TickLoop() {
       recording_state = rs.state == record::RecorderStatus::State::kRecording   ? (rs.episode > 0 ? "recording" : "starting")
                         : rs.state == record::RecorderStatus::State::kBuffering ? "buffering"
                                                                                 : "spilled";
+    } else if (!options.record_db.empty()) {
+      recording_state = stats.record.load() ? "ready" : "paused";  // what a switch in the client shows
     }
     if (reset) {
       if (recorder) FinishRecording();  // a new world, a new episode (the tick count starts again)

@@ -24,9 +24,11 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   ASSERT_TRUE(fs::is_regular_file(web / "dist/index.html")) << "build the client first: node web/build.mjs (scripts/setup does)";
   auto session = testing::KitchenSession();
   ASSERT_TRUE(session);
+  const fs::path db = deimos::testing::TempDir("browser_test") / "episodes.db";
   ServerOptions server_options;
   server_options.port = 0;
   server_options.web_root = web / "dist";
+  server_options.record_db = db.string();
   auto server = Server::Create(std::move(session), server_options);
   ASSERT_TRUE(server.ok()) << server.error().message;
   (*server)->Start();
@@ -84,6 +86,30 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_GT(r["pixels"]["first_person_cup_red"].get<int>(), 200) << "first person: the red cup in view";
   EXPECT_GT(r["pixels"]["spectator_robot_blue"].get<int>(), 500) << "spectator: the PR2's blue shoulders";
   EXPECT_NE(r["hud"].get<std::string>().find("holding cup"), std::string::npos) << r["hud"];
+
+  // Inside the headset: a brief squeeze of the right grip did nothing, holding it put a "mark"
+  // into the episode being recorded, holding the left grip switched recording off.
+  const json& vr = r["vr_recording"];
+  ASSERT_TRUE(vr["before"].is_number()) << "recording while the headset drove: " << vr.dump();
+  EXPECT_EQ(vr["marks_after_brief"], 0);
+  EXPECT_EQ(vr["marks_after_hold"], 1);
+  EXPECT_TRUE(vr["after"].is_null()) << vr.dump();
+  EXPECT_NE(vr["hud"].get<std::string>().find("recording paused (hold the left grip resumes)"), std::string::npos) << vr["hud"];
+  auto store = record::OpenSqliteStore(db);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  const std::int64_t episode = vr["before"].get<std::int64_t>();
+  auto info = (*store)->Get(episode);
+  ASSERT_TRUE(info.ok()) << info.error().message;
+  EXPECT_TRUE(info->complete);
+  const std::vector<record::EventRecord> events = (*store)->Events(episode).value();
+  int marks = 0, grasps = 0;
+  for (const record::EventRecord& e : events) {
+    if (e.kind == "annotation" && e.subject == "mark") ++marks;
+    if (e.kind == "grasp_begin" && e.subject == "cup") ++grasps;
+  }
+  EXPECT_EQ(marks, 1);
+  EXPECT_EQ(grasps, 1) << "the headset's grasp of the cup is in the same episode";
+
   if (const char* update = std::getenv("DEIMOS_UPDATE_SCREENSHOTS"); update && std::string(update) == "1") {
     const fs::path images = deimos::testing::SourceDir() / "docs/images";
     fs::create_directories(images);

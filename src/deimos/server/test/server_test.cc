@@ -470,7 +470,9 @@ TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi)
     Drive(op, seq, 30);  // episode 1, "warm-up"
     op.Send(R"({"type":"recording","record":false})");
     Drive(op, seq, 30);  // not recorded
-    EXPECT_TRUE(StateAfter(op, seq - 1)["recording"].is_null());
+    const json paused = StateAfter(op, seq - 1);
+    EXPECT_TRUE(paused["recording"].is_null());
+    EXPECT_EQ(paused["recording_state"], "paused") << "the client's switch shows what the server does";
     EXPECT_EQ(json::parse(Get(port, "/api/recording").body)["record"], false);
     op.Send(R"({"type":"recording","record":true,"task":"cup to island"})");
     Drive(op, seq, 30);  // episode 2
@@ -480,7 +482,9 @@ TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi)
     EXPECT_EQ(off.status, 200) << off.body;
     EXPECT_EQ(json::parse(off.body)["record"], false);
     Drive(op, seq, 20);
-    EXPECT_TRUE(StateAfter(op, seq - 1)["recording"].is_null());
+    const json off_state = StateAfter(op, seq - 1);
+    EXPECT_TRUE(off_state["recording"].is_null());
+    EXPECT_EQ(off_state["recording_state"], "paused") << "switched off by the API: the client sees it";
     const Http bad = Post(port, "/api/recording", R"({"record": "yes"})");
     EXPECT_EQ(bad.status, 400);
     EXPECT_EQ(json::parse(bad.body)["message"], "record: expected true (start) or false (stop)");
