@@ -264,6 +264,12 @@ TEST(CliServeTest, ServeRefusesToBindBeyondLoopback) {
   EXPECT_NE(r.err.find("serving beyond this machine needs TLS (--tls-cert/--tls-key or --tls-self-signed) and a --token"), std::string::npos) << r.err;
 }
 
+TEST(CliServeTest, ServeRefusesASpillFolderThatIsNotThere) {
+  CliRun r = Deimos("serve --port 0 --spill-dir /nonexistent/spill");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--spill-dir: Directory does not exist: /nonexistent/spill"), std::string::npos) << r.err;
+}
+
 }  // namespace
 
 namespace {
