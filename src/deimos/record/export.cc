@@ -126,6 +126,91 @@ bool Moved(const Pose7& last, const Pose7& p, double distance, double angle) {
   return 2.0 * std::acos(std::min(1.0, dot)) > angle;
 }
 
+// The super-classes and super-properties KnowRob matches on. Its queries ask `o*` (an rdf:type
+// triple's class and every class above it) and `p*` (the property and every one above it); it
+// fills them when it is told a triple, but a NEEM restored from files is queried as stored.
+// Direct parents, from SOMA 1.2.0 (SOMA-ACT.owl) and DUL 3.32. Of the roles only the DUL part
+// is listed (SOMA's role classes between them and dul:Role are left out, not guessed).
+const std::map<std::string, std::vector<std::string>>& Parents() {
+  static const auto* parents = [] {
+    const std::map<std::string, std::vector<std::string>> shortened = {
+        // classes
+        {"dul:Event", {"dul:Entity"}},
+        {"dul:Action", {"dul:Event"}},
+        {"soma:PhysicalAction", {"dul:Action"}},
+        {"dul:Object", {"dul:Entity"}},
+        {"dul:SocialObject", {"dul:Object"}},
+        {"dul:Concept", {"dul:SocialObject"}},
+        {"dul:EventType", {"dul:Concept"}},
+        {"dul:Task", {"dul:EventType"}},
+        {"soma:PhysicalTask", {"dul:Task"}},
+        {"soma:Manipulating", {"soma:PhysicalTask"}},
+        {"soma:Grasping", {"soma:Manipulating"}},
+        {"soma:PickingUp", {"soma:Manipulating"}},
+        {"soma:Releasing", {"soma:Manipulating"}},
+        {"soma:Placing", {"soma:PhysicalTask"}},
+        {"soma:ModifyingPhysicalObject", {"soma:PhysicalTask"}},
+        {"soma:Transporting", {"soma:ModifyingPhysicalObject"}},
+        {"dul:Role", {"dul:Concept"}},
+        {"soma:AgentRole", {"dul:Role"}},
+        {"soma:Patient", {"dul:Role"}},
+        {"soma:Origin", {"dul:Role"}},
+        {"soma:Destination", {"dul:Role"}},
+        {"dul:Situation", {"dul:Entity"}},
+        {"soma:Episode", {"dul:Situation"}},
+        {"dul:Abstract", {"dul:Entity"}},
+        {"dul:Region", {"dul:Abstract"}},
+        {"dul:TimeInterval", {"dul:Region"}},
+        {"dul:PhysicalObject", {"dul:Object"}},
+        {"dul:Agent", {"dul:Object"}},
+        {"dul:PhysicalAgent", {"dul:Agent", "dul:PhysicalObject"}},
+        // properties
+        {"dul:hasParticipant", {"dul:associatedWith"}},
+        {"dul:involvesAgent", {"dul:hasParticipant"}},
+        {"soma:isPerformedBy", {"dul:involvesAgent"}},
+        {"dul:isClassifiedBy", {"dul:associatedWith"}},
+        {"dul:executesTask", {"dul:isClassifiedBy"}},
+        {"dul:hasRole", {"dul:isClassifiedBy"}},
+        {"dul:isRelatedToConcept", {"dul:associatedWith"}},
+        {"dul:isTaskOf", {"dul:isRelatedToConcept"}},
+        {"dul:isSettingFor", {"dul:associatedWith"}},
+        {"dul:includesEvent", {"dul:isSettingFor"}},
+        {"dul:includesAction", {"dul:includesEvent"}},
+        {"dul:hasConstituent", {"dul:associatedWith"}},
+        {"dul:hasRegion", {"dul:associatedWith"}},
+        {"dul:hasTimeInterval", {"dul:hasRegion"}},
+    };
+    auto iri = [](const std::string& q) { return (q.starts_with("dul:") ? kDul : kSoma) + q.substr(q.find(':') + 1); };
+    auto* out = new std::map<std::string, std::vector<std::string>>();
+    for (const auto& [child, ps] : shortened) {
+      auto& list = (*out)[iri(child)];
+      for (const std::string& q : ps) list.push_back(iri(q));
+    }
+    return out;
+  }();
+  return *parents;
+}
+
+// `iri` and everything above it, nearest first, each once.
+std::vector<std::string> WithAncestors(const std::string& iri) {
+  std::vector<std::string> out = {iri};
+  for (size_t k = 0; k < out.size(); ++k) {
+    auto it = Parents().find(out[k]);
+    if (it == Parents().end()) continue;
+    for (const std::string& p : it->second) {
+      if (std::find(out.begin(), out.end(), p) == out.end()) out.push_back(p);
+    }
+  }
+  return out;
+}
+
+void AppendStrings(bson_t* doc, const char* key, const std::vector<std::string>& values) {
+  bson_t array;
+  BSON_APPEND_ARRAY_BEGIN(doc, key, &array);
+  for (size_t k = 0; k < values.size(); ++k) BSON_APPEND_UTF8(&array, std::to_string(k).c_str(), values[k].c_str());
+  bson_append_array_end(doc, &array);
+}
+
 // SOMA/DUL triples in KnowRob's triples collection: {s, p, o, p*, o*, graph, scope}.
 class Triples {
  public:
@@ -135,7 +220,7 @@ class Triples {
 
  private:
   void Write(const std::string& s, const std::string& p, const std::string* o, double value) {
-    bson_t doc, pstar, ostar, scope, time;
+    bson_t doc, ostar, scope, time;
     bson_init(&doc);
     BSON_APPEND_UTF8(&doc, "s", s.c_str());
     BSON_APPEND_UTF8(&doc, "p", p.c_str());
@@ -145,16 +230,14 @@ class Triples {
       BSON_APPEND_DOUBLE(&doc, "o", value);
       BSON_APPEND_UTF8(&doc, "unit", kXsdDouble);
     }
-    BSON_APPEND_ARRAY_BEGIN(&doc, "p*", &pstar);
-    BSON_APPEND_UTF8(&pstar, "0", p.c_str());
-    bson_append_array_end(&doc, &pstar);
-    BSON_APPEND_ARRAY_BEGIN(&doc, "o*", &ostar);
+    AppendStrings(&doc, "p*", WithAncestors(p));
     if (o) {
-      BSON_APPEND_UTF8(&ostar, "0", o->c_str());
+      AppendStrings(&doc, "o*", p == kRdfType ? WithAncestors(*o) : std::vector<std::string>{*o});
     } else {
+      BSON_APPEND_ARRAY_BEGIN(&doc, "o*", &ostar);
       BSON_APPEND_DOUBLE(&ostar, "0", value);
+      bson_append_array_end(&doc, &ostar);
     }
-    bson_append_array_end(&doc, &ostar);
     BSON_APPEND_UTF8(&doc, "graph", "user");
     BSON_APPEND_DOCUMENT_BEGIN(&doc, "scope", &scope);
     BSON_APPEND_DOCUMENT_BEGIN(&scope, "time", &time);
@@ -346,7 +429,7 @@ Result<NeemSummary> ExportNeem(EpisodeStore& store, std::int64_t episode, const 
     auto action = [&](const std::string& task_type, double begin, double end, const std::string& object) {
       const std::string a = n.New("Action");
       const std::string task = n.New(task_type);
-      t.Add(a, kRdfType, Iri(kDul, "Action"));
+      t.Add(a, kRdfType, Iri(kSoma, "PhysicalAction"));  // what SOMA's Manipulating tasks classify
       t.Add(task, kRdfType, Iri(kSoma, task_type));
       t.Add(a, Iri(kDul, "executesTask"), task);
       t.Add(a, Iri(kDul, "hasParticipant"), robot);

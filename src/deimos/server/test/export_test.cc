@@ -274,6 +274,26 @@ TEST(NeemExportTest, TheActivityIsTheCupPickedUpTransportedAndPlacedInSomaAndDul
   EXPECT_TRUE(role_of["Patient"].ends_with("#cup"));
   EXPECT_TRUE(role_of["Origin"].ends_with("#sink_area"));
   EXPECT_TRUE(role_of["Destination"].ends_with("#island"));
+  // Queried as KnowRob queries a restored NEEM, through `o*` and `p*`: the five tasks are
+  // dul:Tasks (SOMA's Grasping a Manipulating), the five actions dul:Actions, and the robot that
+  // performs an action is one of its participants.
+  auto has = [](const json& array, const std::string& v) { return std::find(array.begin(), array.end(), v) != array.end(); };
+  int tasks = 0, actions = 0, manipulating = 0;
+  std::set<std::pair<std::string, std::string>> performed, participant;
+  for (const json& t : triples) {
+    if (has(t["p*"], type) && has(t["o*"], dul + "Task")) ++tasks;
+    if (has(t["p*"], type) && has(t["o*"], dul + "Action")) ++actions;
+    if (has(t["p*"], type) && has(t["o*"], soma + "Manipulating")) ++manipulating;
+    if (!t["o"].is_string()) continue;
+    const auto so = std::make_pair(t["s"].get<std::string>(), t["o"].get<std::string>());
+    if (t["p"] == soma + "isPerformedBy") performed.insert(so);
+    if (has(t["p*"], dul + "hasParticipant")) participant.insert(so);
+  }
+  EXPECT_EQ(tasks, 5);
+  EXPECT_EQ(actions, 5);
+  EXPECT_EQ(manipulating, 3) << "Grasping, PickingUp, Releasing";
+  EXPECT_EQ(performed.size(), 5u);
+  for (const auto& sp : performed) EXPECT_TRUE(participant.count(sp)) << sp.first;
   // Annotations: the events as recorded; meta.json as the NEEM hub lists NEEMs.
   const std::vector<json> annotations = ReadBson(dir / "annotations/roslog/annotations.bson");
   EXPECT_EQ(static_cast<std::int64_t>(annotations.size()), info.events);
