@@ -167,6 +167,44 @@ int List(const EpisodesArgs& args) {
   return 0;
 }
 
+// What FindPickAndPlaces looks at (time, base, objects, grippers): long episodes stay small.
+record::Frame Slim(const record::Frame& f) {
+  record::Frame s;
+  s.tick = f.tick;
+  s.t = f.t;
+  s.base = f.base;
+  s.objects = f.objects;
+  s.arms = f.arms;
+  return s;
+}
+
+double Yaw(const record::Pose7& p) {
+  return std::atan2(2 * (p[6] * p[5] + p[3] * p[4]), 1 - 2 * (p[4] * p[4] + p[5] * p[5]));
+}
+
+Json PickJson(const record::PickAndPlace& p) {
+  Json j = {{"type", "pick_and_place"}, {"object", p.object}, {"gripper", p.gripper}, {"from", p.from}, {"to", p.to},
+            {"grasp_start", p.grasp_start}, {"grasp", p.grasp}, {"lift_off", p.lift_off}, {"place_start", p.place_start},
+            {"set_down", p.set_down}, {"release", p.release}, {"release_end", p.release_end},
+            {"base_at_grasp", PoseJson(p.base_at_grasp)}, {"base_at_release", PoseJson(p.base_at_release)},
+            {"object_at_grasp", PoseJson(p.object_at_grasp)}, {"object_placed", PoseJson(p.object_placed)},
+            {"object_in_base_at_grasp", PoseJson(record::RelativePose(p.base_at_grasp, p.object_at_grasp))},
+            {"object_in_base_at_release", PoseJson(record::RelativePose(p.base_at_release, p.object_placed))}};
+  j["object_in_palm"] = p.held_pose_known ? PoseJson(p.object_in_palm) : Json();
+  return j;
+}
+
+// "at (x, y), facing yaw°: the cup 0.56 m ahead, 0.01 m left, 0.98 m up"
+std::string Stance(const record::Pose7& base, const record::Pose7& object, const std::string& name) {
+  const record::Pose7 r = record::RelativePose(base, object);
+  auto cm = [](double v) { return std::abs(v) < 0.005 ? 0.0 : v; };  // no "-0.00"
+  char line[256];
+  std::snprintf(line, sizeof line, "at (%.2f, %.2f), facing %.0f°: the %s %.2f m ahead, %.2f m %s, %.2f m up", cm(base[0]),
+                cm(base[1]), cm(Yaw(base) * 180 / M_PI), name.c_str(), cm(r[0]), cm(std::abs(r[1])), cm(r[1]) >= 0 ? "left" : "right",
+                cm(r[2]));
+  return line;
+}
+
 int Show(const EpisodesArgs& args) {
   auto store = Open(args);
   if (!store) return 1;
@@ -178,11 +216,28 @@ int Show(const EpisodesArgs& args) {
             << (e->complete ? "complete" : "cut off (the recording did not end cleanly)") << "\n";
   if (!e->calibration.empty()) std::cout << "  calibration " << e->calibration << "\n";
   auto events = store->Events(args.id);
-  if (events.ok()) {
-    for (const auto& ev : *events) {
-      std::printf("  %9.3f  %-16s %s%s%s\n", ev.t, ev.kind.c_str(), ev.subject.c_str(), ev.other.empty() ? "" : " / ",
-                  ev.other.c_str());
-    }
+  if (!events.ok()) return Fail(events.error());
+  for (const auto& ev : *events) {
+    std::printf("  %9.3f  %-16s %s%s%s\n", ev.t, ev.kind.c_str(), ev.subject.c_str(), ev.other.empty() ? "" : " / ",
+                ev.other.c_str());
+  }
+  // The pick-and-places: what was moved where, where the robot stood, how it was held.
+  std::vector<record::Frame> frames;
+  Status read = record::ForEachFrame(*store, args.id, [&](const record::Frame& f) {
+    frames.push_back(Slim(f));
+    return Status{};
+  });
+  if (!read.ok()) return Fail(read.error());
+  const std::vector<record::PickAndPlace> picks = record::FindPickAndPlaces(*e, *events, frames);
+  int k = 0;
+  for (const record::PickAndPlace& p : picks) {
+    std::printf("  pick-and-place %d: %s from %s to %s, %s gripper\n", ++k, p.object.c_str(),
+                p.from.empty() ? "(no surface)" : p.from.c_str(), p.to.empty() ? "(not set down)" : p.to.c_str(), p.gripper.c_str());
+    std::printf("    %.2f s closing, %.2f grasped, %.2f lifted, %.2f lowering, %.2f set down, %.2f released, %.2f open\n",
+                p.grasp_start, p.grasp, p.lift_off, p.place_start, p.set_down, p.release, p.release_end);
+    std::printf("    stood %s\n", Stance(p.base_at_grasp, p.object_at_grasp, p.object).c_str());
+    std::printf("    placed at (%.2f, %.2f, %.2f), the robot %s\n", p.object_placed[0], p.object_placed[1], p.object_placed[2],
+                Stance(p.base_at_release, p.object_placed, p.object).c_str());
   }
   return 0;
 }
@@ -265,7 +320,9 @@ int Export(const EpisodesArgs& args) {
     out << j.dump() << "\n";
   }
   Progress progress("JSON lines");
+  std::vector<record::Frame> slim;  // for the pick-and-places at the end
   Status written = record::ForEachFrame(*store, args.id, [&](const record::Frame& f) {
+    slim.push_back(Slim(f));
     Json objects = Json::object();
     for (size_t o = 0; o < f.objects.size() && o < e->objects.size(); ++o) objects[e->objects[o]] = PoseJson(f.objects[o]);
     Json arms = Json::object();
@@ -287,6 +344,7 @@ int Export(const EpisodesArgs& args) {
     return Status{};
   }, [&](std::int64_t done) { if (!args.out.empty()) progress(done, e->frames); });
   if (!written.ok()) return Fail(written.error());
+  for (const record::PickAndPlace& p : record::FindPickAndPlaces(*e, *events, slim)) out << PickJson(p).dump() << "\n";
   return 0;
 }
 
@@ -360,7 +418,7 @@ void AddEpisodesCommand(CLI::App& app) {
   CLI::App* show = cmd->add_subcommand("show", "one episode's metadata and events");
   show->add_option("id", args->id, "episode id")->required();
   show->callback([args] { throw ExitCode{Show(*args)}; });
-  CLI::App* exp = cmd->add_subcommand("export", "one episode as JSON lines (episode, events, then frames)");
+  CLI::App* exp = cmd->add_subcommand("export", "one episode as JSON lines (episode, events, frames, then its pick-and-places)");
   exp->add_option("id", args->id, "episode id")->required();
   exp->add_option("--format", args->format,
                   "jsonl (default), neem (a KnowRob NEEM folder: tf, SOMA/DUL triples, annotations, meta.json) or "

@@ -288,22 +288,44 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
   ASSERT_EQ(show.exit_code, 0) << show.err;
   EXPECT_NE(show.out.find("grasp_begin      cup / right"), std::string::npos) << show.out;
   EXPECT_NE(show.out.find("complete"), std::string::npos);
+  EXPECT_NE(show.out.find("pick-and-place 1: cup from sink_area to island, right gripper"), std::string::npos) << show.out;
+  EXPECT_NE(show.out.find("    stood at ("), std::string::npos) << show.out;
   const std::string jsonl = (dir / "e.jsonl").string();
   CliRun exp = Deimos("episodes --db " + db + " export 1 --links -o " + jsonl);
   ASSERT_EQ(exp.exit_code, 0) << exp.err;
   std::ifstream in(jsonl);
   std::string line;
   int frames = 0, events = 0;
-  json first, frame;
+  json first, frame, first_frame;
+  std::vector<json> picks;
   while (std::getline(in, line)) {
     json j = json::parse(line);
     if (j["type"] == "episode") first = j;
     if (j["type"] == "event") ++events;
     if (j["type"] == "frame") {
-      ++frames;
+      if (++frames == 1) first_frame = j;
       frame = j;
     }
+    if (j["type"] == "pick_and_place") picks.push_back(j);
   }
+  // The pick-and-place, with what learning it needs: the cup from where it stood at the start
+  // (untouched until grasped), to where it stands at the end; the robot behind it, within reach.
+  ASSERT_EQ(picks.size(), 1u);
+  const json& pick = picks[0];
+  EXPECT_EQ(pick["object"], "cup");
+  EXPECT_EQ(pick["from"], "sink_area");
+  EXPECT_EQ(pick["to"], "island");
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(pick["object_at_grasp"][k].get<double>(), first_frame["objects"]["cup"][k].get<double>(), 0.01) << k;
+    EXPECT_NEAR(pick["object_placed"][k].get<double>(), frame["objects"]["cup"][k].get<double>(), 0.01) << k;
+  }
+  for (const char* at : {"object_in_base_at_grasp", "object_in_base_at_release"}) {
+    EXPECT_GT(pick[at][0].get<double>(), 0.3) << at << ": in front of the robot";
+    EXPECT_LT(std::hypot(pick[at][0].get<double>(), pick[at][1].get<double>()), 1.0) << at << ": within the PR2's reach";
+  }
+  EXPECT_LT(pick["grasp_start"].get<double>(), pick["grasp"].get<double>());
+  EXPECT_LT(pick["grasp"].get<double>(), pick["release"].get<double>());
+  EXPECT_EQ(pick["object_in_palm"].size(), 7u);
   EXPECT_EQ(first["task"], "cup to island");
   EXPECT_EQ(frames, 1203);
   EXPECT_GT(events, 5);

@@ -305,6 +305,11 @@ std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::
       p.object = e.subject;
       p.gripper = e.other;
       p.grasp = e.t;
+      const json j = json::parse(e.json, nullptr, false);
+      if (j.is_object() && j.contains("object_in_palm") && j["object_in_palm"].is_array() && j["object_in_palm"].size() == 7) {
+        for (size_t k = 0; k < 7; ++k) p.object_in_palm[k] = j["object_in_palm"][k].is_number() ? j["object_in_palm"][k].get<double>() : 0.0;
+        p.held_pose_known = true;
+      }
       p.from = support.count(e.subject) ? support[e.subject] : "";
       // The gripper started closing where its closure last stopped rising before the grasp.
       const int arm = arm_of(e.other);
@@ -346,8 +351,22 @@ std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::
     }
     p.place_start = frames[top].t;
   }
+  // Where the robot stood and where the object was: the frames at those moments.
+  for (PickAndPlace& p : out) {
+    const auto o = static_cast<size_t>(std::find(info.objects.begin(), info.objects.end(), p.object) - info.objects.begin());
+    if (frames.empty() || o >= info.objects.size()) continue;
+    const Frame& at_grasp = frames[frame_at(p.grasp)];
+    p.base_at_grasp = at_grasp.base;
+    if (o < at_grasp.objects.size()) p.object_at_grasp = at_grasp.objects[o];
+    const double released = p.release >= 0 ? p.release : frames.back().t;
+    p.base_at_release = frames[frame_at(released)].base;
+    const Frame& resting = frames[frame_at(std::max({p.set_down, p.release_end, released}))];
+    if (o < resting.objects.size()) p.object_placed = resting.objects[o];
+  }
   return out;
 }
+
+Pose7 RelativePose(const Pose7& frame, const Pose7& p) { return ToPose(ToTransform(frame).inverse() * ToTransform(p)); }
 
 Result<NeemSummary> ExportNeem(EpisodeStore& store, std::int64_t episode, const fs::path& dir, const ExportOptions& options) {
   auto info = store.Get(episode);

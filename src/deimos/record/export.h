@@ -60,9 +60,18 @@ struct PickAndPlace {
   double set_down = -1;      ///< support_begin of the object (before, or just after, the release)
   double release = -1;       ///< grasp_end
   double release_end = -1;   ///< the gripper has opened
+  // Where things were, for learning where to stand, how to hold and where to put (world poses):
+  Pose7 base_at_grasp{}, base_at_release{};  ///< the robot's base at the grasp and at the release
+  Pose7 object_at_grasp{};                   ///< the object when grasped
+  Pose7 object_placed{};                     ///< where it came to rest: once set down and let go
+  Pose7 object_in_palm{};                    ///< how it was held: its pose in the gripper's palm
+  bool held_pose_known = false;              ///< object_in_palm was in the grasp event
 };
 /// Finds them in an episode's events and frames (the gripper closure says when it closes).
 std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::vector<EventRecord>& events,
                                             const std::vector<Frame>& frames);
+
+/// `p` in the frame of `frame` (both world poses): frame⁻¹ · p. E.g. the object in the base's frame.
+Pose7 RelativePose(const Pose7& frame, const Pose7& p);
 
 }  // namespace deimos::record
