@@ -324,6 +324,8 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
     EXPECT_LT(std::hypot(pick[at][0].get<double>(), pick[at][1].get<double>()), 1.0) << at << ": within the PR2's reach";
   }
   EXPECT_LT(pick["grasp_start"].get<double>(), pick["grasp"].get<double>());
+  EXPECT_GT(pick["lift_off"].get<double>(), pick["grasp"].get<double>() + 0.1) << "lifted by the arm, not at the grasp";
+  EXPECT_LT(pick["lift_off"].get<double>(), pick["release"].get<double>());
   EXPECT_LT(pick["grasp"].get<double>(), pick["release"].get<double>());
   EXPECT_EQ(pick["object_in_palm"].size(), 7u);
   EXPECT_EQ(first["task"], "cup to island");

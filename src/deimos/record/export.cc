@@ -267,6 +267,8 @@ class Names {
 
 }  // namespace
 
+constexpr double kLiftHeight = 0.01;  // m above where it was grasped: lifted
+
 std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::vector<EventRecord>& events,
                                             const std::vector<Frame>& frames) {
   std::vector<PickAndPlace> out;
@@ -358,6 +360,17 @@ std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::
     const Frame& at_grasp = frames[frame_at(p.grasp)];
     p.base_at_grasp = at_grasp.base;
     if (o < at_grasp.objects.size()) p.object_at_grasp = at_grasp.objects[o];
+    // Lifted: 1 cm above where it was grasped (its support ends at the grasp itself: the world
+    // counts a held object as supported by nothing).
+    if (p.lift_off >= 0 && o < at_grasp.objects.size()) {
+      const double end = p.release >= 0 ? p.release : frames.back().t;
+      for (size_t k = frame_at(p.grasp); k < frames.size() && frames[k].t <= end; ++k) {
+        if (o < frames[k].objects.size() && frames[k].objects[o][2] >= p.object_at_grasp[2] + kLiftHeight) {
+          p.lift_off = frames[k].t;
+          break;
+        }
+      }
+    }
     const double released = p.release >= 0 ? p.release : frames.back().t;
     p.base_at_release = frames[frame_at(released)].base;
     const Frame& resting = frames[frame_at(std::max({p.set_down, p.release_end, released}))];

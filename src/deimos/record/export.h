@@ -55,7 +55,7 @@ struct PickAndPlace {
   std::string object, gripper, from, to;  ///< from/to: the supporting surfaces ("" if none)
   double grasp_start = -1;   ///< the gripper starts closing
   double grasp = -1;         ///< grasp_begin
-  double lift_off = -1;      ///< support_end of the object after the grasp
+  double lift_off = -1;      ///< 1 cm above where it was grasped (-1: it never left a surface)
   double place_start = -1;   ///< the object starts its last descent before it is set down
   double set_down = -1;      ///< support_begin of the object (before, or just after, the release)
   double release = -1;       ///< grasp_end
