@@ -167,31 +167,8 @@ int List(const EpisodesArgs& args) {
   return 0;
 }
 
-// What FindPickAndPlaces looks at (time, base, objects, grippers): long episodes stay small.
-record::Frame Slim(const record::Frame& f) {
-  record::Frame s;
-  s.tick = f.tick;
-  s.t = f.t;
-  s.base = f.base;
-  s.objects = f.objects;
-  s.arms = f.arms;
-  return s;
-}
-
 double Yaw(const record::Pose7& p) {
   return std::atan2(2 * (p[6] * p[5] + p[3] * p[4]), 1 - 2 * (p[4] * p[4] + p[5] * p[5]));
-}
-
-Json PickJson(const record::PickAndPlace& p) {
-  Json j = {{"type", "pick_and_place"}, {"object", p.object}, {"gripper", p.gripper}, {"from", p.from}, {"to", p.to},
-            {"grasp_start", p.grasp_start}, {"grasp", p.grasp}, {"lift_off", p.lift_off}, {"place_start", p.place_start},
-            {"set_down", p.set_down}, {"release", p.release}, {"release_end", p.release_end},
-            {"base_at_grasp", PoseJson(p.base_at_grasp)}, {"base_at_release", PoseJson(p.base_at_release)},
-            {"object_at_grasp", PoseJson(p.object_at_grasp)}, {"object_placed", PoseJson(p.object_placed)},
-            {"object_in_base_at_grasp", PoseJson(record::RelativePose(p.base_at_grasp, p.object_at_grasp))},
-            {"object_in_base_at_release", PoseJson(record::RelativePose(p.base_at_release, p.object_placed))}};
-  j["object_in_palm"] = p.held_pose_known ? PoseJson(p.object_in_palm) : Json();
-  return j;
 }
 
 // "at (x, y), facing yaw°: the cup 0.56 m ahead, 0.01 m left, 0.98 m up"
@@ -224,7 +201,7 @@ int Show(const EpisodesArgs& args) {
   // The pick-and-places: what was moved where, where the robot stood, how it was held.
   std::vector<record::Frame> frames;
   Status read = record::ForEachFrame(*store, args.id, [&](const record::Frame& f) {
-    frames.push_back(Slim(f));
+    frames.push_back(record::PickAndPlaceView(f));
     return Status{};
   });
   if (!read.ok()) return Fail(read.error());
@@ -322,7 +299,7 @@ int Export(const EpisodesArgs& args) {
   Progress progress("JSON lines");
   std::vector<record::Frame> slim;  // for the pick-and-places at the end
   Status written = record::ForEachFrame(*store, args.id, [&](const record::Frame& f) {
-    slim.push_back(Slim(f));
+    slim.push_back(record::PickAndPlaceView(f));
     Json objects = Json::object();
     for (size_t o = 0; o < f.objects.size() && o < e->objects.size(); ++o) objects[e->objects[o]] = PoseJson(f.objects[o]);
     Json arms = Json::object();
@@ -344,7 +321,7 @@ int Export(const EpisodesArgs& args) {
     return Status{};
   }, [&](std::int64_t done) { if (!args.out.empty()) progress(done, e->frames); });
   if (!written.ok()) return Fail(written.error());
-  for (const record::PickAndPlace& p : record::FindPickAndPlaces(*e, *events, slim)) out << PickJson(p).dump() << "\n";
+  for (const record::PickAndPlace& p : record::FindPickAndPlaces(*e, *events, slim)) out << record::PickAndPlaceJson(p) << "\n";
   return 0;
 }
 

@@ -379,7 +379,30 @@ std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::
   return out;
 }
 
+Frame PickAndPlaceView(const Frame& f) {
+  Frame v;
+  v.tick = f.tick;
+  v.t = f.t;
+  v.base = f.base;
+  v.objects = f.objects;
+  v.arms = f.arms;
+  return v;
+}
+
 Pose7 RelativePose(const Pose7& frame, const Pose7& p) { return ToPose(ToTransform(frame).inverse() * ToTransform(p)); }
+
+std::string PickAndPlaceJson(const PickAndPlace& p) {
+  auto pose = [](const Pose7& x) { return json::array({x[0], x[1], x[2], x[3], x[4], x[5], x[6]}); };
+  json j = {{"type", "pick_and_place"}, {"object", p.object}, {"gripper", p.gripper}, {"from", p.from}, {"to", p.to},
+            {"grasp_start", p.grasp_start}, {"grasp", p.grasp}, {"lift_off", p.lift_off}, {"place_start", p.place_start},
+            {"set_down", p.set_down}, {"release", p.release}, {"release_end", p.release_end},
+            {"base_at_grasp", pose(p.base_at_grasp)}, {"base_at_release", pose(p.base_at_release)},
+            {"object_at_grasp", pose(p.object_at_grasp)}, {"object_placed", pose(p.object_placed)},
+            {"object_in_base_at_grasp", pose(RelativePose(p.base_at_grasp, p.object_at_grasp))},
+            {"object_in_base_at_release", pose(RelativePose(p.base_at_release, p.object_placed))}};
+  j["object_in_palm"] = p.held_pose_known ? pose(p.object_in_palm) : json();
+  return j.dump();
+}
 
 Result<NeemSummary> ExportNeem(EpisodeStore& store, std::int64_t episode, const fs::path& dir, const ExportOptions& options) {
   auto info = store.Get(episode);
@@ -618,8 +641,10 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
     std::vector<double> actions, states, base, q, objects, furniture, eef_pos, eef_quat, gripper, attached, input, targets;
     std::int64_t n = 0;
     size_t input_width = 0;
+    std::vector<Frame> slim;  // what FindPickAndPlaces looks at
     Status s = EachFrame(store, *info, options, [&](const Frame& fr) -> Status {
       ++n;
+      slim.push_back(PickAndPlaceView(fr));
       // actions: per arm the hand's target (7) and the gripper closure, then the base (x, y, yaw).
       for (const ArmFrame& a : fr.arms) {
         actions.insert(actions.end(), a.target.begin(), a.target.end());
@@ -662,14 +687,15 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
     IntAttribute(demo, "episode", info->id);
     StringAttribute(demo, "task", info->task);
     StringAttribute(demo, "robot_urdf", info->robot_urdf);
-    StringAttribute(demo, "events", [&] {
-      json ev = json::array();
-      auto events = store.Events(info->id);
-      for (const EventRecord& e : events.ok() ? *events : std::vector<EventRecord>{}) {
-        ev.push_back({{"t", e.t}, {"kind", e.kind}, {"subject", e.subject}, {"other", e.other}, {"value", e.value}});
-      }
-      return ev.dump();
-    }());
+    auto events = store.Events(info->id);
+    if (!events.ok()) return events.error();
+    json ev = json::array(), picks = json::array();
+    for (const EventRecord& e : *events) {
+      ev.push_back({{"t", e.t}, {"kind", e.kind}, {"subject", e.subject}, {"other", e.other}, {"value", e.value}});
+    }
+    for (const PickAndPlace& p : FindPickAndPlaces(*info, *events, slim)) picks.push_back(json::parse(PickAndPlaceJson(p)));
+    StringAttribute(demo, "events", ev.dump());
+    StringAttribute(demo, "pick_and_places", picks.dump());
     const hsize_t rows = static_cast<hsize_t>(n);
     std::vector<double> rewards(static_cast<size_t>(n), 0.0), dones(static_cast<size_t>(n), 0.0);
     if (n > 0) dones.back() = 1;

@@ -67,11 +67,18 @@ struct PickAndPlace {
   Pose7 object_in_palm{};                    ///< how it was held: its pose in the gripper's palm
   bool held_pose_known = false;              ///< object_in_palm was in the grasp event
 };
+/// What FindPickAndPlaces reads of a frame (time, base, objects, arms): long episodes stay small.
+Frame PickAndPlaceView(const Frame& f);
 /// Finds them in an episode's events and frames (the gripper closure says when it closes).
 std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::vector<EventRecord>& events,
                                             const std::vector<Frame>& frames);
 
 /// `p` in the frame of `frame` (both world poses): frame⁻¹ · p. E.g. the object in the base's frame.
 Pose7 RelativePose(const Pose7& frame, const Pose7& p);
+
+/// One pick-and-place as a JSON object (`"type": "pick_and_place"`, its fields, and the object
+/// in the base's frame at the grasp and at the release), as the JSON-lines and HDF5 exports
+/// write it (docs/recording.md).
+std::string PickAndPlaceJson(const PickAndPlace& p);
 
 }  // namespace deimos::record

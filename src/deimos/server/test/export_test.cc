@@ -327,6 +327,7 @@ TEST(Hdf5ExportTest, Robomimic) {
       "out['action_500'] = [float(x) for x in g['actions'][500]]\n"
       "out['dones'] = [float(g['dones'][0]), float(g['dones'][-1])]\n"
       "out['task'] = g.attrs['task']\n"
+      "out['picks'] = json.loads(g.attrs['pick_and_places'])\n"
       "print(json.dumps(out))\n";
   const fs::path py = file.parent_path() / "read.py";
   std::ofstream(py) << script;
@@ -339,6 +340,12 @@ TEST(Hdf5ExportTest, Robomimic) {
   EXPECT_EQ(out["n"], n);
   EXPECT_EQ(out["env"]["env_name"], "deimos/deimos_kitchen");
   EXPECT_EQ(out["task"], "cup to island");
+  // The pick-and-place a learner starts from, beside the demo.
+  ASSERT_EQ(out["picks"].size(), 1u);
+  EXPECT_EQ(out["picks"][0]["object"], "cup");
+  EXPECT_EQ(out["picks"][0]["from"], "sink_area");
+  EXPECT_EQ(out["picks"][0]["to"], "island");
+  EXPECT_EQ(out["picks"][0]["base_at_grasp"].size(), 7u);
   const int nq = robot.num_dofs();
   EXPECT_EQ(out["shapes"]["actions"], json::array({n, 8 * 2 + 3}));
   EXPECT_EQ(out["shapes"]["states"], json::array({n, 7 + nq + 7 * 3 + 1}));
