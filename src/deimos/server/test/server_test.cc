@@ -473,6 +473,8 @@ TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi)
     const json paused = StateAfter(op, seq - 1);
     EXPECT_TRUE(paused["recording"].is_null());
     EXPECT_EQ(paused["recording_state"], "paused") << "the client's switch shows what the server does";
+    op.Send(R"({"type":"annotate","text":"nobody records this"})");
+    EXPECT_EQ(op.ReadType("error")["message"], "annotate: no episode is being recorded, the note is not kept");
     EXPECT_EQ(json::parse(Get(port, "/api/recording").body)["record"], false);
     op.Send(R"({"type":"recording","record":true,"task":"cup to island"})");
     Drive(op, seq, 30);  // episode 2
