@@ -250,6 +250,10 @@ function gripHold(hand: 'left' | 'right', value: number, now: number) {
   if (hand === 'left') {
     toggleRecording();
   } else if (role === 'operator') {
+    if (!status.state?.recording) {  // nothing to mark: a faint tick instead of the pulse
+      vibrate(hand, 0.2, 40);
+      return;
+    }
     annotate('mark');
     status.marks += 1;
   }
