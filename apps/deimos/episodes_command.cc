@@ -176,9 +176,9 @@ std::string Stance(const record::Pose7& base, const record::Pose7& object, const
   const record::Pose7 r = record::RelativePose(base, object);
   auto cm = [](double v) { return std::abs(v) < 0.005 ? 0.0 : v; };  // no "-0.00"
   char line[256];
-  std::snprintf(line, sizeof line, "at (%.2f, %.2f), facing %.0f°: the %s %.2f m ahead, %.2f m %s, %.2f m up", cm(base[0]),
-                cm(base[1]), cm(Yaw(base) * 180 / M_PI), name.c_str(), cm(r[0]), cm(std::abs(r[1])), cm(r[1]) >= 0 ? "left" : "right",
-                cm(r[2]));
+  std::snprintf(line, sizeof line, "at (%.2f, %.2f), facing %.0f°: the %s %.2f m ahead, %.2f m %s, %.2f m up",
+                cm(base[0]), cm(base[1]), cm(Yaw(base) * 180 / M_PI), name.c_str(), cm(r[0]), cm(std::abs(r[1])),
+                cm(r[1]) >= 0 ? "left" : "right", cm(r[2]));
   return line;
 }
 
@@ -209,7 +209,8 @@ int Show(const EpisodesArgs& args) {
   int k = 0;
   for (const record::PickAndPlace& p : picks) {
     std::printf("  pick-and-place %d: %s from %s to %s, %s gripper\n", ++k, p.object.c_str(),
-                p.from.empty() ? "(no surface)" : p.from.c_str(), p.to.empty() ? "(not set down)" : p.to.c_str(), p.gripper.c_str());
+                p.from.empty() ? "(no surface)" : p.from.c_str(), p.to.empty() ? "(not set down)" : p.to.c_str(),
+                p.gripper.c_str());
     std::printf("    %.2f s closing, %.2f grasped, %.2f lifted, %.2f lowering, %.2f set down, %.2f released, %.2f open\n",
                 p.grasp_start, p.grasp, p.lift_off, p.place_start, p.set_down, p.release, p.release_end);
     std::printf("    stood %s\n", Stance(p.base_at_grasp, p.object_at_grasp, p.object).c_str());

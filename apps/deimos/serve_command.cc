@@ -97,7 +97,10 @@ int Run(const ServeArgs& args) {
   }
   if (!args.no_record) {
     const std::string where = record::IsDatabaseUrl(args.db) ? record::Redacted(args.db) : fs::absolute(args.db).string();
-    std::cout << "  " << (args.paused ? "ready to record (switched on from the client: P, or the headset's left grip held; or POST /api/recording)" : "recording")
+    std::cout << "  "
+              << (args.paused ? "ready to record (switched on from the client: P, or the headset's left grip held; "
+                                "or POST /api/recording)"
+                              : "recording")
               << " each operator's session into " << where << " (deimos episodes --db " << (record::IsDatabaseUrl(args.db) ? "URL" : args.db)
               << " list)\n";
   }

@@ -308,8 +308,9 @@ std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::
       p.gripper = e.other;
       p.grasp = e.t;
       const json j = json::parse(e.json, nullptr, false);
-      if (j.is_object() && j.contains("object_in_palm") && j["object_in_palm"].is_array() && j["object_in_palm"].size() == 7) {
-        for (size_t k = 0; k < 7; ++k) p.object_in_palm[k] = j["object_in_palm"][k].is_number() ? j["object_in_palm"][k].get<double>() : 0.0;
+      const json held = j.is_object() && j.contains("object_in_palm") ? j["object_in_palm"] : json();
+      if (held.is_array() && held.size() == 7 && std::all_of(held.begin(), held.end(), [](const json& v) { return v.is_number(); })) {
+        for (size_t k = 0; k < 7; ++k) p.object_in_palm[k] = held[k].get<double>();
         p.held_pose_known = true;
       }
       p.from = support.count(e.subject) ? support[e.subject] : "";

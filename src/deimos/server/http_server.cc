@@ -465,7 +465,8 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
     if (message->type == ClientMessage::Type::kAnnotate) {  // anyone watching may note something
       std::lock_guard lock(server_.mu);
       if (!server_.recorder_active) {  // said, not dropped in silence
-        Queue(std::make_shared<const std::string>(ErrorJson("annotate: no episode is being recorded, the note is not kept")), false);
+        const std::string error = ErrorJson("annotate: no episode is being recorded, the note is not kept");
+        Queue(std::make_shared<const std::string>(error), false);
         return;
       }
       server_.annotations.push_back(message->text);
