@@ -12,9 +12,15 @@ const token = params.get('token');
 const withToken = (path: string, more = '') => path + (token ? `?token=${encodeURIComponent(token)}${more ? '&' + more : ''}` : (more ? '?' + more : ''));
 
 interface EpisodeEvent { t: number; kind: string; subject: string; other: string; value: number }
+// One pick-and-place as the server segments it (s on the episode's clock, -1: no such moment).
+interface PickAndPlace {
+  object: string; gripper: string; from: string; to: string; grasp_start: number; grasp: number; lift_off: number;
+  place_start: number; set_down: number; release: number; release_end: number;
+}
 interface Episode {
   id: number; task: string; robot: string; world: string; rate: number; started: number; frames: number;
   complete: boolean; events: number; dofs: string[]; objects: string[]; arms: string[]; furniture_dofs: string[]; event_list: EpisodeEvent[];
+  pick_and_places: PickAndPlace[];
 }
 interface ArmFrame { attached: boolean; error: number; target: PoseArray; gripper: number; holding: number }
 interface Frames {
@@ -168,6 +174,16 @@ function buildTimeline(e: Episode, f: Frames) {
     if (ev.code === 'ArrowRight') showIndex(replay.index + (ev.shiftKey ? 90 : 1));
     if (ev.code === 'ArrowLeft') showIndex(replay.index - (ev.shiftKey ? 90 : 1));
   });
+  // The pick-and-places: what went where; a click jumps to the gripper starting to close.
+  const picks = $('picks');
+  for (const p of e.pick_and_places) {
+    const li = document.createElement('li');
+    const end = p.release_end >= 0 ? p.release_end : p.release;
+    li.textContent = `${p.object}: ${p.from || '?'} → ${p.to || '(not set down)'}, ${p.gripper} gripper, ` +
+      `${p.grasp_start.toFixed(2)}–${end.toFixed(2)} s`;
+    li.addEventListener('click', () => { replay.playing = false; updatePlayButton(); showTime(p.grasp_start); });
+    picks.appendChild(li);
+  }
   const list = $('events');
   for (const ev of e.event_list) {
     const li = document.createElement('li');
@@ -191,13 +207,29 @@ function updatePlayButton() { $('play').textContent = replay.playing ? '❚❚ p
 const plots: uPlot[] = [];
 const palette = ['#2f7de1', '#e1562f', '#2fa84f', '#a02fe1', '#e1b12f', '#2fc6e1', '#7a7a7a', '#e12f8c', '#5a3d1e', '#1e5a4d'];
 
-// Vertical lines at the events (grasps and collisions stand out).
+// The phases of each pick-and-place, shaded: grasping, picking up, carrying, placing, releasing.
+const phaseColours = ['rgba(225, 86, 47, 0.16)', 'rgba(225, 177, 47, 0.16)', 'rgba(47, 168, 79, 0.10)',
+  'rgba(47, 125, 225, 0.16)', 'rgba(160, 47, 225, 0.16)'];
+function phases(p: PickAndPlace): [number, number][] {
+  return [[p.grasp_start, p.grasp], [p.grasp, p.lift_off], [p.lift_off, p.place_start],
+    [p.place_start, Math.max(p.release, p.set_down)], [p.release, p.release_end]];
+}
+
+// Vertical lines at the events (grasps and collisions stand out), over the shaded phases.
 function eventLines(e: Episode): uPlot.Plugin {
   return {
     hooks: {
       draw: [(u: uPlot) => {
         const ctx = u.ctx;
         ctx.save();
+        for (const p of e.pick_and_places) {
+          phases(p).forEach(([a, b], k) => {
+            if (a < 0 || b <= a) return;
+            const x0 = u.valToPos(a, 'x', true), x1 = u.valToPos(b, 'x', true);
+            ctx.fillStyle = phaseColours[k];
+            ctx.fillRect(x0, u.bbox.top, x1 - x0, u.bbox.height);
+          });
+        }
         for (const ev of e.event_list) {
           const x = u.valToPos(ev.t, 'x', true);
           ctx.strokeStyle = ev.kind.startsWith('grasp') ? '#d12' : ev.kind.startsWith('collision') ? '#e90' : '#9aa';

@@ -36,6 +36,10 @@ try {
   // Jump to an event by clicking it in the list (the grasp).
   await page.locator('#events li', { hasText: 'grasp_begin' }).first().click();
   result.at_grasp = await view(page);
+  // The pick-and-places: listed, and a click goes to the gripper starting to close.
+  result.picks = await page.evaluate(() => [...document.querySelectorAll('#picks li')].map((li) => li.textContent));
+  await page.locator('#picks li').first().click();
+  result.at_pick = await view(page);
   // Play at 2x for 1.5 s of wall clock.
   await page.selectOption('#speed', '2');
   await page.click('#play');

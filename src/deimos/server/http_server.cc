@@ -25,6 +25,7 @@
 
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/rig/gltf_export.h"
+#include "deimos/record/export.h"
 #include "deimos/record/store.h"
 #include "deimos/server/protocol.h"
 #include "deimos/server/recording.h"
@@ -249,6 +250,16 @@ struct Server::Impl {
       nlohmann::json ev = nlohmann::json::array();
       for (const auto& e : *events) ev.push_back({{"t", e.t}, {"kind", e.kind}, {"subject", e.subject}, {"other", e.other}, {"value", e.value}});
       j["event_list"] = std::move(ev);
+      // Its pick-and-places, segmented from the events and frames, as `episodes show` gives them.
+      std::vector<record::Frame> frames;
+      Status read = record::ForEachFrame(**store, id, [&](const record::Frame& f) {
+        frames.push_back(record::PickAndPlaceView(f));
+        return Status{};
+      });
+      if (!read.ok()) return fail(http::status::internal_server_error, read.error().message);
+      nlohmann::json picks = nlohmann::json::array();
+      for (const auto& p : record::FindPickAndPlaces(*info, *events, frames)) picks.push_back(nlohmann::json::parse(record::PickAndPlaceJson(p)));
+      j["pick_and_places"] = std::move(picks);
       return {http::status::ok, j.dump()};
     }
     if (what != "frames") return fail(http::status::not_found, "episode " + id_text + ": no \"" + what.substr(0, 40) + "\" (frames?)");

@@ -9,6 +9,7 @@
 #include "deimos/common/testing.h"
 #include "deimos/server/test/kitchen.h"
 #include "deimos/embody/script.h"
+#include "deimos/record/export.h"
 #include "deimos/record/store.h"
 #include "deimos/server/http_server.h"
 #include "deimos/server/recording.h"
@@ -183,6 +184,15 @@ TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
   EXPECT_LT(shown, grasp_t + 1.0 / 90);
   EXPECT_EQ(grasp["past"], before);
   EXPECT_NE(grasp["time"].get<std::string>().find("right: attached"), std::string::npos) << grasp["time"];
+  // The pick-and-place, listed as the server segments it; a click shows its start.
+  std::vector<record::Frame> views;
+  for (const auto& fr : frames) views.push_back(record::PickAndPlaceView(fr));
+  const auto picks = record::FindPickAndPlaces(info, events, views);
+  ASSERT_EQ(picks.size(), 1u);
+  ASSERT_EQ(r["picks"].size(), 1u);
+  EXPECT_EQ(r["picks"][0].get<std::string>().rfind("cup: sink_area → island, right gripper, ", 0), 0u) << r["picks"][0];
+  EXPECT_GE(r["at_pick"]["t"].get<double>(), picks[0].grasp_start - 1e-9);
+  EXPECT_LT(r["at_pick"]["t"].get<double>(), picks[0].grasp_start + 1.0 / 90);
   // Play at 2x for 1.5 s: about 3 s of episode (a loaded machine renders fewer frames, and each
   // frame advances at most 0.1 s of wall clock, so the bound is loose); then paused.
   const double played = r["play"]["after"].get<double>() - r["play"]["before"].get<double>();

@@ -427,6 +427,7 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   EXPECT_EQ(listed[0]["frames"], (*list)[0].frames);
   const json one = json::parse(Get(port, "/api/episodes/1").body);
   EXPECT_EQ(one["event_list"].size(), static_cast<size_t>((*list)[0].events));
+  EXPECT_EQ(one["pick_and_places"], json::array()) << "driving about, nothing picked up";
   const json frames = json::parse(Get(port, "/api/episodes/1/frames?from=0&to=20&links=1").body);
   const auto stored = (*store)->Frames(1, 0, 20).value();
   ASSERT_EQ(frames["tick"].size(), stored.size());
