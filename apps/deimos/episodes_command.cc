@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "cli_common.h"
+#include "deimos/common/transform.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/embody/profile.h"
 #include "deimos/model/urdf_loader.h"
@@ -168,7 +169,7 @@ int List(const EpisodesArgs& args) {
 }
 
 double Yaw(const record::Pose7& p) {
-  return std::atan2(2 * (p[6] * p[5] + p[3] * p[4]), 1 - 2 * (p[4] * p[4] + p[5] * p[5]));
+  return RpyFromRotation(MakeTransform(Eigen::Vector3d::Zero(), p[3], p[4], p[5], p[6]).linear())[2];
 }
 
 // "at (x, y), facing yaw°: the cup 0.56 m ahead, 0.01 m left, 0.98 m up"
@@ -199,15 +200,10 @@ int Show(const EpisodesArgs& args) {
                 ev.other.c_str());
   }
   // The pick-and-places: what was moved where, where the robot stood, how it was held.
-  std::vector<record::Frame> frames;
-  Status read = record::ForEachFrame(*store, args.id, [&](const record::Frame& f) {
-    frames.push_back(record::PickAndPlaceView(f));
-    return Status{};
-  });
-  if (!read.ok()) return Fail(read.error());
-  const std::vector<record::PickAndPlace> picks = record::FindPickAndPlaces(*e, *events, frames);
+  auto picks = record::ReadPickAndPlaces(*store, *e, *events);
+  if (!picks.ok()) return Fail(picks.error());
   int k = 0;
-  for (const record::PickAndPlace& p : picks) {
+  for (const record::PickAndPlace& p : *picks) {
     std::printf("  pick-and-place %d: %s from %s to %s, %s gripper\n", ++k, p.object.c_str(),
                 p.from.empty() ? "(no surface)" : p.from.c_str(), p.to.empty() ? "(not set down)" : p.to.c_str(),
                 p.gripper.c_str());
@@ -322,7 +318,7 @@ int Export(const EpisodesArgs& args) {
     return Status{};
   }, [&](std::int64_t done) { if (!args.out.empty()) progress(done, e->frames); });
   if (!written.ok()) return Fail(written.error());
-  for (const record::PickAndPlace& p : record::FindPickAndPlaces(*e, *events, slim)) out << record::PickAndPlaceJson(p) << "\n";
+  for (const record::PickAndPlace& p : record::FindPickAndPlaces(*e, *events, slim)) out << record::PickAndPlaceJson(p).dump() << "\n";
   return 0;
 }
 

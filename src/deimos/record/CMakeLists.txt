@@ -7,8 +7,8 @@ pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 
 deimos_add_library(record
   SOURCES codec.cc store.cc postgres_store.cc recorder.cc export.cc
-  DEPS deimos::common
-  PRIVATE_DEPS SQLite::SQLite3 PkgConfig::LIBPQ PkgConfig::LIBBSON PkgConfig::HDF5 nlohmann_json::nlohmann_json Threads::Threads)
+  DEPS deimos::common nlohmann_json::nlohmann_json
+  PRIVATE_DEPS SQLite::SQLite3 PkgConfig::LIBPQ PkgConfig::LIBBSON PkgConfig::HDF5 Threads::Threads)
 
 # Its tests stop and start the "outage" PostgreSQL cluster: one at a time.
 deimos_add_test(record_test DEPS deimos::record SQLite::SQLite3 LOCK postgres_outage)

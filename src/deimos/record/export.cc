@@ -392,7 +392,18 @@ Frame PickAndPlaceView(const Frame& f) {
 
 Pose7 RelativePose(const Pose7& frame, const Pose7& p) { return ToPose(ToTransform(frame).inverse() * ToTransform(p)); }
 
-std::string PickAndPlaceJson(const PickAndPlace& p) {
+Result<std::vector<PickAndPlace>> ReadPickAndPlaces(EpisodeStore& store, const EpisodeInfo& info,
+                                                    const std::vector<EventRecord>& events) {
+  std::vector<Frame> frames;
+  Status read = ForEachFrame(store, info.id, [&](const Frame& f) {
+    frames.push_back(PickAndPlaceView(f));
+    return Status{};
+  });
+  if (!read.ok()) return read.error();
+  return FindPickAndPlaces(info, events, frames);
+}
+
+json PickAndPlaceJson(const PickAndPlace& p) {
   auto pose = [](const Pose7& x) { return json::array({x[0], x[1], x[2], x[3], x[4], x[5], x[6]}); };
   json j = {{"type", "pick_and_place"}, {"object", p.object}, {"gripper", p.gripper}, {"from", p.from}, {"to", p.to},
             {"grasp_start", p.grasp_start}, {"grasp", p.grasp}, {"lift_off", p.lift_off}, {"place_start", p.place_start},
@@ -402,7 +413,7 @@ std::string PickAndPlaceJson(const PickAndPlace& p) {
             {"object_in_base_at_grasp", pose(RelativePose(p.base_at_grasp, p.object_at_grasp))},
             {"object_in_base_at_release", pose(RelativePose(p.base_at_release, p.object_placed))}};
   j["object_in_palm"] = p.held_pose_known ? pose(p.object_in_palm) : json();
-  return j.dump();
+  return j;
 }
 
 Result<NeemSummary> ExportNeem(EpisodeStore& store, std::int64_t episode, const fs::path& dir, const ExportOptions& options) {
@@ -694,7 +705,7 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
     for (const EventRecord& e : *events) {
       ev.push_back({{"t", e.t}, {"kind", e.kind}, {"subject", e.subject}, {"other", e.other}, {"value", e.value}});
     }
-    for (const PickAndPlace& p : FindPickAndPlaces(*info, *events, slim)) picks.push_back(json::parse(PickAndPlaceJson(p)));
+    for (const PickAndPlace& p : FindPickAndPlaces(*info, *events, slim)) picks.push_back(PickAndPlaceJson(p));
     StringAttribute(demo, "events", ev.dump());
     StringAttribute(demo, "pick_and_places", picks.dump());
     const hsize_t rows = static_cast<hsize_t>(n);

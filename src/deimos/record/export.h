@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,10 @@ Frame PickAndPlaceView(const Frame& f);
 /// Finds them in an episode's events and frames (the gripper closure says when it closes).
 std::vector<PickAndPlace> FindPickAndPlaces(const EpisodeInfo& info, const std::vector<EventRecord>& events,
                                             const std::vector<Frame>& frames);
+/// The same, reading the episode's frames from the store (as PickAndPlaceView) for a caller
+/// that has no frames of its own.
+Result<std::vector<PickAndPlace>> ReadPickAndPlaces(EpisodeStore& store, const EpisodeInfo& info,
+                                                    const std::vector<EventRecord>& events);
 
 /// `p` in the frame of `frame` (both world poses): frame⁻¹ · p. E.g. the object in the base's frame.
 Pose7 RelativePose(const Pose7& frame, const Pose7& p);
@@ -79,6 +84,6 @@ Pose7 RelativePose(const Pose7& frame, const Pose7& p);
 /// One pick-and-place as a JSON object (`"type": "pick_and_place"`, its fields, and the object
 /// in the base's frame at the grasp and at the release), as the JSON-lines and HDF5 exports
 /// write it (docs/recording.md).
-std::string PickAndPlaceJson(const PickAndPlace& p);
+nlohmann::json PickAndPlaceJson(const PickAndPlace& p);
 
 }  // namespace deimos::record

@@ -251,14 +251,10 @@ struct Server::Impl {
       for (const auto& e : *events) ev.push_back({{"t", e.t}, {"kind", e.kind}, {"subject", e.subject}, {"other", e.other}, {"value", e.value}});
       j["event_list"] = std::move(ev);
       // Its pick-and-places, segmented from the events and frames, as `episodes show` gives them.
-      std::vector<record::Frame> frames;
-      Status read = record::ForEachFrame(**store, id, [&](const record::Frame& f) {
-        frames.push_back(record::PickAndPlaceView(f));
-        return Status{};
-      });
-      if (!read.ok()) return fail(http::status::internal_server_error, read.error().message);
+      auto found = record::ReadPickAndPlaces(**store, *info, *events);
+      if (!found.ok()) return fail(http::status::internal_server_error, found.error().message);
       nlohmann::json picks = nlohmann::json::array();
-      for (const auto& p : record::FindPickAndPlaces(*info, *events, frames)) picks.push_back(nlohmann::json::parse(record::PickAndPlaceJson(p)));
+      for (const auto& p : *found) picks.push_back(record::PickAndPlaceJson(p));
       j["pick_and_places"] = std::move(picks);
       return {http::status::ok, j.dump()};
     }

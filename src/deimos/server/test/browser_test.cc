@@ -185,9 +185,7 @@ TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
   EXPECT_EQ(grasp["past"], before);
   EXPECT_NE(grasp["time"].get<std::string>().find("right: attached"), std::string::npos) << grasp["time"];
   // The pick-and-place, listed as the server segments it; a click shows its start.
-  std::vector<record::Frame> views;
-  for (const auto& fr : frames) views.push_back(record::PickAndPlaceView(fr));
-  const auto picks = record::FindPickAndPlaces(info, events, views);
+  const auto picks = record::ReadPickAndPlaces(**store, info, events).value();
   ASSERT_EQ(picks.size(), 1u);
   ASSERT_EQ(r["picks"].size(), 1u);
   EXPECT_EQ(r["picks"][0].get<std::string>().rfind("cup: sink_area → island, right gripper, ", 0), 0u) << r["picks"][0];
