@@ -79,4 +79,9 @@ std::string PostgresDatabase(const std::string& cluster, const std::string& data
   return url.substr(0, slash) + "/" + database + url.substr(slash + 7);
 }
 
+std::string StoreFor(const std::string& backend, const std::string& name) {
+  if (backend == "sqlite") return (TempDir(name) / "episodes.db").string();
+  return PostgresDatabase("main", "t_" + name + "_" + std::to_string(::getpid()));
+}
+
 }  // namespace deimos::testing

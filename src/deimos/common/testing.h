@@ -32,6 +32,9 @@ CommandResult RunCommand(const std::string& command);
 /// (dropped first if it exists). Returns its URL; fails the calling test (and returns "") if
 /// there is no server to start.
 std::string PostgresDatabase(const std::string& cluster, const std::string& database);
+/// Where a store test of `backend` ("sqlite" or "postgresql") records: a new SQLite file in
+/// TempDir(name), or a new database t_<name>_<pid> in the "main" cluster ("" if it has none).
+std::string StoreFor(const std::string& backend, const std::string& name);
 /// Stops or starts a cluster that PostgresDatabase() made (to test outages).
 bool StopPostgres(const std::string& cluster);
 bool StartPostgres(const std::string& cluster);

@@ -53,10 +53,7 @@ Frame MakeFrame(int tick) {
 // One store per test: a SQLite file, or a fresh database in the test cluster.
 class StoreTest : public ::testing::TestWithParam<std::string> {
  protected:
-  std::string Where(const std::string& name) {
-    if (GetParam() == "sqlite") return (deimos::testing::TempDir(name) / "episodes.db").string();
-    return deimos::testing::PostgresDatabase("main", "t_" + name + "_" + std::to_string(::getpid()));
-  }
+  std::string Where(const std::string& name) { return deimos::testing::StoreFor(GetParam(), name); }
 };
 
 INSTANTIATE_TEST_SUITE_P(Backends, StoreTest, ::testing::Values("sqlite", "postgresql"),

@@ -30,9 +30,7 @@ INSTANTIATE_TEST_SUITE_P(Backends, RecordingTest, ::testing::Values("sqlite", "p
 
 TEST_P(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
   auto session = KitchenSession();
-  const std::string file = GetParam() == "sqlite"
-                               ? (deimos::testing::TempDir("recording") / "episodes.db").string()
-                               : deimos::testing::PostgresDatabase("main", "t_recording_" + std::to_string(::getpid()));
+  const std::string file = deimos::testing::StoreFor(GetParam(), "recording");
   ASSERT_FALSE(file.empty());
   auto store = record::OpenStore(file);
   ASSERT_TRUE(store.ok()) << store.error().message;

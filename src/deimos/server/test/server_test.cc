@@ -42,19 +42,27 @@ struct Http {
   std::string body;
 };
 
-Http Get(unsigned short port, const std::string& target) {
+// One HTTP/1.1 request on a connection of its own; a body makes it a JSON POST.
+Http Request(unsigned short port, http::verb verb, const std::string& target, const std::string* body = nullptr) {
   net::io_context ioc;
   tcp::resolver resolver(ioc);
   beast::tcp_stream stream(ioc);
   stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-  http::request<http::empty_body> req{http::verb::get, target, 11};
+  http::request<http::string_body> req{verb, target, 11};
   req.set(http::field::host, "localhost");
+  if (body) {
+    req.set(http::field::content_type, "application/json");
+    req.body() = *body;
+    req.prepare_payload();
+  }
   http::write(stream, req);
   beast::flat_buffer buffer;
   http::response<http::string_body> res;
   http::read(stream, buffer, res);
   return {static_cast<int>(res.result_int()), res.body()};
 }
+
+Http Get(unsigned short port, const std::string& target) { return Request(port, http::verb::get, target); }
 
 // A blocking WebSocket client.
 class Client {
@@ -336,29 +344,13 @@ TEST(TlsTest, ACertificateFileThatIsNotThereIsAClearError) {
 }
 
 Http Post(unsigned short port, const std::string& target, const std::string& body) {
-  net::io_context ioc;
-  tcp::resolver resolver(ioc);
-  beast::tcp_stream stream(ioc);
-  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-  http::request<http::string_body> req{http::verb::post, target, 11};
-  req.set(http::field::host, "localhost");
-  req.set(http::field::content_type, "application/json");
-  req.body() = body;
-  req.prepare_payload();
-  http::write(stream, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(stream, buffer, res);
-  return {static_cast<int>(res.result_int()), res.body()};
+  return Request(port, http::verb::post, target, &body);
 }
 
 // Recording into a SQLite file and into a real PostgreSQL database: the same test.
 class ServerRecordingTest : public ::testing::TestWithParam<std::string> {
  protected:
-  std::string Db(const std::string& name) {
-    if (GetParam() == "sqlite") return (deimos::testing::TempDir(name) / "episodes.db").string();
-    return deimos::testing::PostgresDatabase("main", "t_" + name + "_" + std::to_string(::getpid()));
-  }
+  std::string Db(const std::string& name) { return deimos::testing::StoreFor(GetParam(), name); }
 };
 
 INSTANTIATE_TEST_SUITE_P(Backends, ServerRecordingTest, ::testing::Values("sqlite", "postgresql"),
