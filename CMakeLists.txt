@@ -35,8 +35,12 @@ if(DEIMOS_FUZZ_ONLY)
   set(DEIMOS_BUILD_TESTS OFF)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  find_package(nlohmann_json REQUIRED)
   add_subdirectory(src/deimos/common)
   add_subdirectory(src/deimos/model)
+  add_subdirectory(src/deimos/embody)
+  add_subdirectory(src/deimos/sim)
+  add_subdirectory(src/deimos/server)
   return()
 endif()
 
@@ -59,13 +63,21 @@ add_subdirectory(src/deimos/rig)
 add_subdirectory(src/deimos/embody)
 add_subdirectory(src/deimos/sim)
 add_subdirectory(src/deimos/record)
+add_subdirectory(src/deimos/session)
 add_subdirectory(src/deimos/server)
 add_subdirectory(apps/deimos)
 
 # The fuzz targets are built by a separate clang build (scripts/test does it) and run from here.
+# Each runs DEIMOS_FUZZ_SECONDS on a scratch copy of its corpus (scripts/run-fuzz).
 if(DEIMOS_BUILD_TESTS AND DEIMOS_FUZZER_DIR)
-  add_test(NAME fuzz_urdf_loader
-    COMMAND ${PROJECT_SOURCE_DIR}/scripts/run-fuzz ${DEIMOS_FUZZER_DIR}/fuzz_urdf_loader
-            ${PROJECT_SOURCE_DIR}/src/deimos/model/fuzz ${DEIMOS_FUZZ_SECONDS})
-  set_tests_properties(fuzz_urdf_loader PROPERTIES TIMEOUT 600)
+  foreach(target IN ITEMS model/fuzz:fuzz_urdf_loader server/fuzz:fuzz_client_message
+                          embody/fuzz/profile:fuzz_profile embody/fuzz/script:fuzz_script sim/fuzz:fuzz_world)
+    string(REPLACE ":" ";" parts ${target})
+    list(GET parts 0 corpus_dir)
+    list(GET parts 1 binary)
+    add_test(NAME ${binary}
+      COMMAND ${PROJECT_SOURCE_DIR}/scripts/run-fuzz ${DEIMOS_FUZZER_DIR}/${binary}
+              ${PROJECT_SOURCE_DIR}/src/deimos/${corpus_dir} ${DEIMOS_FUZZ_SECONDS})
+    set_tests_properties(${binary} PROPERTIES TIMEOUT 600)
+  endforeach()
 endif()

@@ -31,3 +31,15 @@ function(deimos_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "DEIMOS_SOURCE_DIR=${PROJECT_SOURCE_DIR}" ${lock})
 endfunction()
+
+# deimos_add_fuzzer(NAME SOURCES ... DEPS ...): a libFuzzer binary (only in a DEIMOS_FUZZ_ONLY
+# clang build). The sources may include a module's own files, so that a target links only what
+# the parser it fuzzes needs.
+function(deimos_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  target_compile_definitions(${name} PRIVATE DEIMOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()

@@ -6,6 +6,8 @@ import { execFileSync } from 'node:child_process';
 
 const here = new URL('.', import.meta.url).pathname;
 mkdirSync(here + 'dist', { recursive: true });
+// The protocol's types from its schema (protocol/protocol.schema.json -> src/protocol.ts).
+execFileSync(process.execPath, [here + 'tools/schema-to-ts.mjs'], { stdio: 'inherit' });
 if (process.argv.includes('--check')) {
   execFileSync(process.execPath, [here + 'node_modules/typescript/bin/tsc', '-p', here + 'tsconfig.json'], { stdio: 'inherit' });
 }

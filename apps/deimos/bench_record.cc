@@ -12,7 +12,8 @@
 #include "deimos/embody/script.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/record/store.h"
-#include "deimos/server/recording.h"
+#include "deimos/session/recording.h"
+#include "deimos/session/tick.h"
 
 namespace deimos::app {
 
@@ -21,7 +22,7 @@ namespace fs = std::filesystem;
 int BenchRecord(const BenchArgs& args, const fs::path&) {
   const fs::path data = DataDir();
   Diagnostics d;
-  auto session = server::Session::Load(data / "robots/pr2/pr2.urdf", data / "profiles/pr2.json",
+  auto session = session::Session::Load(data / "robots/pr2/pr2.urdf", data / "profiles/pr2.json",
                                        data / "worlds/kitchen/kitchen.json", {}, d);
   if (!session.ok()) {
     std::cerr << "deimos bench record: " << session.error().message << "\n";
@@ -36,11 +37,13 @@ int BenchRecord(const BenchArgs& args, const fs::path&) {
   // The frames and events of a real episode, made once.
   std::vector<record::Frame> frames;
   std::vector<std::vector<record::EventRecord>> events;
-  while (!script->op->done()) {
-    const embody::OperatorInput& in = script->op->Next();
-    (*session)->Tick(in);
-    frames.push_back(server::FrameOf(**session, in));
-    events.push_back(server::EventsOf(**session));
+  session::ScriptCommander commander(*script->op);
+  session::Command command;
+  while (!commander.done()) {
+    commander.Next(**session, command);
+    session::RunTick(**session, command);
+    frames.push_back(session::FrameOf(**session, command.input));
+    events.push_back(session::EventsOf(**session));
   }
   const fs::path dir = fs::temp_directory_path() / ("deimos_bench_record_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -79,7 +82,7 @@ int BenchRecord(const BenchArgs& args, const fs::path&) {
       f.error = store.error().message;
       return f;
     }
-    auto id = (*store)->BeginEpisode(server::EpisodeInfoOf(**session, "bench", "deimos"));
+    auto id = (*store)->BeginEpisode(session::EpisodeInfoOf(**session, "bench", "deimos"));
     if (!id.ok()) {
       f.error = id.error().message;
       return f;

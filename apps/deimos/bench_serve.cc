@@ -42,7 +42,7 @@ int BenchServe(const BenchArgs& args, const fs::path&) {
   const fs::path data = DataDir();
   const double seconds = args.seconds > 0 ? args.seconds : 20;
   Diagnostics d;
-  auto session = server::Session::Load(data / "robots/pr2/pr2.urdf", data / "profiles/pr2.json",
+  auto session = session::Session::Load(data / "robots/pr2/pr2.urdf", data / "profiles/pr2.json",
                                        data / "worlds/kitchen/kitchen.json", {}, d);
   if (!session.ok()) {
     std::cerr << "deimos bench serve: " << session.error().message << "\n";
@@ -50,7 +50,7 @@ int BenchServe(const BenchArgs& args, const fs::path&) {
   }
   server::ServerOptions server_options;
   server_options.port = 0;
-  auto server = server::Server::Create(std::move(session).value(), server_options);
+  auto server = server::Server::Create(std::move(session).value(), server_options, d);
   if (!server.ok()) {
     std::cerr << "deimos bench serve: " << server.error().message << "\n";
     return 1;

@@ -8,7 +8,8 @@
 #include "deimos/embody/profile.h"
 #include "deimos/embody/script.h"
 #include "deimos/model/urdf_loader.h"
-#include "deimos/server/session.h"
+#include "deimos/session/session.h"
+#include "deimos/session/tick.h"
 
 namespace deimos::app {
 
@@ -56,14 +57,14 @@ int BenchSim(const BenchArgs& args, const fs::path& shared) {
   int failures = 0;
   for (const Scenario& sc : scenarios) {
     Diagnostics wd;
-    auto world = server::LoadWorld(sc.world.empty() ? data / "worlds/kitchen/kitchen.json" : sc.world,
+    auto world = session::LoadWorld(sc.world.empty() ? data / "worlds/kitchen/kitchen.json" : sc.world,
                                    {shared / "worlds"}, wd);
     if (!world.ok()) {
       std::cerr << "deimos bench sim: " << world.error().message << "\n";
       ++failures;
       continue;
     }
-    auto session = server::Session::Create(*robot, *profile, *world);
+    auto session = session::Session::Create(*robot, *profile, *world);
     if (!session.ok()) {
       std::cerr << "deimos bench sim: " << session.error().message << "\n";
       ++failures;
@@ -78,12 +79,12 @@ int BenchSim(const BenchArgs& args, const fs::path& shared) {
         std::cerr << "deimos bench sim: " << script.error().message << "\n";
         return 1;
       }
-      while (!script->op->done()) {
-        (*session)->Tick(script->op->Next());
-        world_us.push_back((*session)->last_world_seconds() * 1e6);
-        total_us.push_back(((*session)->last_world_seconds() + (*session)->last_mapping_seconds()) * 1e6);
-        events += static_cast<int>((*session)->world().events().size());
-      }
+      session::ScriptCommander commander(*script->op);
+      session::Run(**session, commander, nullptr, [&](const session::Session& s) {
+        world_us.push_back(s.last_world_seconds() * 1e6);
+        total_us.push_back((s.last_world_seconds() + s.last_mapping_seconds()) * 1e6);
+        events += static_cast<int>(s.world().events().size());
+      });
     }
     int geoms = 0;
     for (const auto& l : world->furniture->links()) geoms += static_cast<int>(l.collisions.size());

@@ -58,10 +58,9 @@ std::optional<std::string> ApplyPose(const model::RobotModel& robot, const std::
 Json DiagnosticsJson(const Diagnostics& diagnostics) {
   Json out = Json::array();
   for (const Diagnostic& d : diagnostics.entries()) {
-    out.push_back({{"severity", std::string(ToString(d.severity))},
-                   {"message", d.message},
-                   {"file", d.file},
-                   {"line", d.line}});
+    Json j = {{"severity", std::string(ToString(d.severity))}, {"message", d.message}, {"file", d.file}, {"line", d.line}};
+    if (!d.repair.empty()) j["repair"] = d.repair;
+    out.push_back(std::move(j));
   }
   return out;
 }

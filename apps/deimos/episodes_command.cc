@@ -128,8 +128,6 @@ std::string Time(double t) {
   return buf;
 }
 
-Json PoseJson(const record::Pose7& p) { return Json::array({p[0], p[1], p[2], p[3], p[4], p[5], p[6]}); }
-
 Result<std::unique_ptr<record::EpisodeStore>> OpenDb(const std::string& where) {
   if (!record::IsDatabaseUrl(where) && !fs::exists(where)) return NotFound(where + ": no such episode file");
   return record::OpenStore(where);
@@ -280,45 +278,11 @@ int Export(const EpisodesArgs& args) {
     }
   }
   std::ostream& out = args.out.empty() ? std::cout : file;
-  Json meta = {{"type", "episode"}, {"id", e->id},       {"task", e->task},   {"robot", e->robot},     {"world", e->world},
-               {"rate", e->rate},   {"started", e->started}, {"complete", e->complete}, {"dofs", e->dofs},
-               {"objects", e->objects}, {"arms", e->arms}, {"furniture_dofs", e->furniture_dofs}, {"links", e->links}};
-  out << meta.dump() << "\n";
-  auto events = store->Events(args.id);
-  if (!events.ok()) {
-    std::cerr << "deimos episodes: " << events.error().message << "\n";
-    return 1;
-  }
-  for (const auto& ev : *events) {
-    Json j = {{"type", "event"}, {"t", ev.t}, {"kind", ev.kind}, {"subject", ev.subject}, {"other", ev.other}, {"value", ev.value}};
-    out << j.dump() << "\n";
-  }
   Progress progress("JSON lines");
-  std::vector<record::Frame> slim;  // for the pick-and-places at the end
-  Status written = record::ForEachFrame(*store, args.id, [&](const record::Frame& f) {
-    slim.push_back(record::PickAndPlaceView(f));
-    Json objects = Json::object();
-    for (size_t o = 0; o < f.objects.size() && o < e->objects.size(); ++o) objects[e->objects[o]] = PoseJson(f.objects[o]);
-    Json arms = Json::object();
-    for (size_t a = 0; a < f.arms.size() && a < e->arms.size(); ++a) {
-      const auto& arm = f.arms[a];
-      arms[e->arms[a]] = {{"attached", arm.attached}, {"error", arm.error}, {"target", PoseJson(arm.target)},
-                          {"gripper", arm.gripper},
-                          {"holding", arm.holding >= 0 && arm.holding < static_cast<int>(e->objects.size()) ? Json(e->objects[arm.holding]) : Json()}};
-    }
-    Json j = {{"type", "frame"}, {"tick", f.tick}, {"t", f.t}, {"base", PoseJson(f.base)}, {"q", f.q},
-              {"objects", objects}, {"furniture_q", f.furniture_q}, {"arms", arms}, {"input", f.input}};
-    if (kin) {
-      const std::vector<record::Pose7> poses = kin->Links(f);
-      Json links = Json::object();
-      for (size_t l = 0; l < poses.size(); ++l) links[e->links[l]] = PoseJson(poses[l]);
-      j["links"] = links;
-    }
-    out << j.dump() << "\n";
-    return Status{};
-  }, [&](std::int64_t done) { if (!args.out.empty()) progress(done, e->frames); });
-  if (!written.ok()) return Fail(written.error());
-  for (const record::PickAndPlace& p : record::FindPickAndPlaces(*e, *events, slim)) out << record::PickAndPlaceJson(p).dump() << "\n";
+  record::ExportOptions options;
+  if (kin) options.link_poses = [&kin](const record::Frame& f) { return kin->Links(f); };
+  if (!args.out.empty()) options.progress = [&](std::int64_t done, std::int64_t total) { progress(done, total); };
+  if (Status written = record::ExportJsonLines(*store, args.id, out, options); !written.ok()) return Fail(written.error());
   return 0;
 }
 

@@ -107,6 +107,12 @@ int Run(const InspectArgs& args) {
     }
     out["chains"] = jc;
     out["diagnostics"] = DiagnosticsJson(diagnostics);
+    // What was repaired rather than refused (URDFs other tools load), each with its location.
+    Json repairs = Json::array();
+    for (const Json& d : out["diagnostics"]) {
+      if (d.contains("repair")) repairs.push_back(d);
+    }
+    out["repairs"] = std::move(repairs);
     if (args.fk) {
       Json poses = Json::object();
       for (int l = 0; l < robot->num_links(); ++l) {

@@ -47,9 +47,9 @@ int Run(const ServeArgs& args) {
     return 2;
   }
   Diagnostics diagnostics;
-  server::SessionOptions session_options;
+  session::SessionOptions session_options;
   session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
-  auto session = server::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
+  auto session = session::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
   if (!session.ok()) {
     std::cerr << diagnostics.Format() << "deimos serve: " << session.error().message << "\n";
     return 1;
@@ -72,7 +72,7 @@ int Run(const ServeArgs& args) {
   server_options.task = args.task;
   server_options.spill_dir = args.spill_dir;
   server_options.software = std::string("deimos ") + DEIMOS_VERSION;
-  auto server = server::Server::Create(std::move(session).value(), server_options);
+  auto server = server::Server::Create(std::move(session).value(), server_options, diagnostics);
   if (!server.ok()) {
     std::cerr << "deimos serve: " << server.error().message << "\n";
     return 1;

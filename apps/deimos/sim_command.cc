@@ -10,9 +10,11 @@
 #include "deimos/embody/profile.h"
 #include "deimos/embody/script.h"
 #include "deimos/model/urdf_loader.h"
+#include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
-#include "deimos/server/recording.h"
-#include "deimos/server/session.h"
+#include "deimos/session/recording.h"
+#include "deimos/session/session.h"
+#include "deimos/session/tick.h"
 
 namespace deimos::app {
 
@@ -42,16 +44,16 @@ int Run(const SimArgs& args) {
   const fs::path robot_path = args.robot.empty() ? data / "robots/pr2/pr2.urdf" : args.robot;
   const fs::path profile_path = args.profile.empty() ? data / "profiles/pr2.json" : args.profile;
   Diagnostics diagnostics;
-  server::SessionOptions session_options;
+  session::SessionOptions session_options;
   session_options.rate = args.rate;
   session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
-  auto session = server::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
+  auto session = session::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
   if (!session.ok()) {
     PrintDiagnostics(diagnostics);
     std::cerr << "deimos sim: " << session.error().message << "\n";
     return 1;
   }
-  server::Session& s = **session;
+  session::Session& s = **session;
   const sim::WorldModel* world = &s.sim_model().world();
   if (!args.mjcf.empty()) {
     std::ofstream out(args.mjcf);
@@ -84,7 +86,7 @@ int Run(const SimArgs& args) {
       return 1;
     }
     auto r = record::Recorder::Start(std::move(store).value(),
-                                     server::EpisodeInfoOf(s, args.task.empty() ? script_name : args.task,
+                                     session::EpisodeInfoOf(s, args.task.empty() ? script_name : args.task,
                                                            std::string("deimos ") + DEIMOS_VERSION));
     if (!r.ok()) {
       std::cerr << "deimos sim: " << r.error().message << "\n";
@@ -103,33 +105,24 @@ int Run(const SimArgs& args) {
   const auto wall_start = std::chrono::steady_clock::now();
   std::vector<double> tick_ms;
   char time_text[32];
-  while (!op->done()) {
-    const embody::OperatorInput& input = op->Next();
-    const auto t0 = std::chrono::steady_clock::now();
-    s.Tick(input);
-    tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    if (recorder) recorder->Add(server::FrameOf(s, input), server::EventsOf(s));
+  auto print = [&](const auto& e) {
+    std::snprintf(time_text, sizeof time_text, "%9.3f", e.time);
+    if (args.json) {
+      std::cout << s.ToJson(e) << "\n";
+    } else {
+      std::cout << time_text << "  " << s.Describe(e) << "\n";
+    }
+  };
+  session::ScriptCommander commander(*op);
+  session::Run(s, commander, recorder.get(), [&](const session::Session& done) {
+    tick_ms.push_back((done.last_mapping_seconds() + done.last_world_seconds()) * 1e3);
     if (args.realtime) {
       next_tick += std::chrono::duration_cast<std::chrono::steady_clock::duration>(tick_period);
       std::this_thread::sleep_until(next_tick);
     }
-    for (const auto& e : s.body().events) {
-      std::snprintf(time_text, sizeof time_text, "%9.3f", e.time);
-      if (args.json) {
-        std::cout << s.ToJson(e) << "\n";
-      } else {
-        std::cout << time_text << "  " << s.Describe(e) << "\n";
-      }
-    }
-    for (const auto& e : s.world().events()) {
-      std::snprintf(time_text, sizeof time_text, "%9.3f", e.time);
-      if (args.json) {
-        std::cout << s.ToJson(e) << "\n";
-      } else {
-        std::cout << time_text << "  " << s.Describe(e) << "\n";
-      }
-    }
-  }
+    for (const auto& e : done.body().events) print(e);
+    for (const auto& e : done.world().events()) print(e);
+  });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (recorder) {
     const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();

@@ -15,6 +15,7 @@ struct SimplifyArgs {
   std::filesystem::path output;
   std::vector<std::filesystem::path> package_path;
   std::string note;
+  bool repair_inertias = false;
 };
 
 int Run(const SimplifyArgs& args) {
@@ -22,6 +23,7 @@ int Run(const SimplifyArgs& args) {
   rig::SimplifyOptions options;
   options.package_path = model::PackageSearchPath(args.package_path);
   options.note = args.note;
+  options.repair_inertias = args.repair_inertias;
   rig::SimplifyStats stats;
   auto text = rig::SimplifyUrdf(args.input, options, diagnostics, &stats);
   std::cerr << diagnostics.Format(Severity::kWarning);
@@ -37,7 +39,9 @@ int Run(const SimplifyArgs& args) {
   }
   std::cout << "wrote " << args.output.string() << ": " << stats.meshes_replaced << " meshes replaced ("
             << stats.boxes << " boxes, " << stats.cylinders << " cylinders, " << stats.spheres << " spheres), "
-            << stats.meshes_missing << " missing and left out, " << stats.textures_removed << " textures removed\n";
+            << stats.meshes_missing << " missing and left out, " << stats.textures_removed << " textures removed";
+  if (args.repair_inertias) std::cout << ", " << stats.inertias_repaired << " inertias repaired";
+  std::cout << "\n";
   return 0;
 }
 
@@ -50,6 +54,8 @@ void AddSimplifyCommand(CLI::App& app) {
   cmd->add_option("-o,--output", args->output, "URDF file to write")->required();
   cmd->add_option("--package-path", args->package_path, "folder to look up package:// URIs in (repeatable)");
   cmd->add_option("--note", args->note, "a line for the header comment (e.g. source and licence)");
+  cmd->add_flag("--repair-inertias", args->repair_inertias,
+                "make inertias that break the triangle inequality the nearest valid ones (named in the header)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }
 

@@ -5,6 +5,7 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
 import { rosPoseToThree, rosToThree, stagePose, xrToStage, type PoseArray } from './frames';
+import type { Hand, InputMessage, State, Welcome } from './protocol';
 import type { Rig } from './robot_rig';
 import { makeStage, Models } from './scene';
 
@@ -13,22 +14,7 @@ const role = params.get('role') === 'spectator' ? 'spectator' : 'operator';
 const token = params.get('token');
 if (params.has('emulate')) await import('./emulate');
 
-// --- What the server said. -------------------------------------------------------------------
-interface Welcome {
-  protocol: number;
-  role: string;
-  rate: number;
-  robot: { name: string; glb: string; dofs: { name: string; lower?: number; upper?: number }[]; arms: { name: string; hand: string; tip: string }[]; eye_link: string };
-  world: { name: string; glb: string; objects: { name: string; glb: string }[]; dofs: string[] };
-  stage: { p: number[]; yaw: number };
-}
-interface ArmState { attached: boolean; error: number; target: PoseArray; gripper: number; holding: string | null }
-interface State {
-  tick: number; t: number; input_seq: number; operator: boolean; recording: number | null;
-  recording_state: 'paused' | 'ready' | 'starting' | 'recording' | 'buffering' | 'spilled' | null; base: PoseArray; q: number[];
-  furniture_q: number[]; objects: PoseArray[]; arms: ArmState[]; events: Record<string, unknown>[];
-}
-
+// --- What the server said: its messages' types come from the protocol's schema (protocol.ts). ---
 const status = {
   connected: false,
   welcome: null as Welcome | null,
@@ -205,7 +191,7 @@ window.addEventListener('mouseup', (e) => {
 window.addEventListener('contextmenu', (e) => e.preventDefault());
 window.addEventListener('wheel', (e) => { desk.hands[desk.selected].x = Math.max(0.1, Math.min(1.2, desk.hands[desk.selected].x - e.deltaY * 0.0005)); });
 
-function deskStep(dt: number) {
+function deskStep(dt: number): InputMessage {
   const walk = 0.8 * dt, turn = 1.2 * dt, move = 0.3 * dt;
   const fwd = (keys.has('KeyW') ? 1 : 0) - (keys.has('KeyS') ? 1 : 0);
   const side = (keys.has('KeyA') ? 1 : 0) - (keys.has('KeyD') ? 1 : 0);
@@ -220,11 +206,14 @@ function deskStep(dt: number) {
   if (keys.has('Space')) h.trigger = 1;
   if (keys.has('KeyF')) h.trigger = 0;
   const c = Math.cos(desk.yaw), s = Math.sin(desk.yaw);
-  const hands = desk.hands.map((hh) => stagePose(desk.x + c * hh.x - s * hh.y, desk.y + s * hh.x + c * hh.y, hh.z, desk.yaw));
-  const message = {
+  const hand = (i: 0 | 1): Hand => {
+    const hh = desk.hands[i];
+    return { ...stagePose(desk.x + c * hh.x - s * hh.y, desk.y + s * hh.x + c * hh.y, hh.z, desk.yaw), trigger: hh.trigger };
+  };
+  const message: InputMessage = {
     type: 'input', t: performance.now() / 1000,
     head: stagePose(desk.x, desk.y, desk.eye, desk.yaw, desk.pitch),
-    hands: hands.map((p, i) => ({ ...p, trigger: desk.hands[i].trigger })),
+    hands: [hand(0), hand(1)],
     reset_arms: desk.reset, calibrate: desk.calibrate,
   };
   desk.reset = desk.calibrate = false;
@@ -259,13 +248,13 @@ function gripHold(hand: 'left' | 'right', value: number, now: number) {
   }
   vibrate(hand, 0.6, 150);
 }
-function xrInput(frame: XRFrame) {
+function xrInput(frame: XRFrame): InputMessage | null {
   const space = renderer.xr.getReferenceSpace();
   const session = renderer.xr.getSession();
   if (!space || !session) return null;
   const viewer = frame.getViewerPose(space);
   if (!viewer) return null;
-  const hands: (Record<string, unknown> | null)[] = [null, null];
+  const hands: [Hand | null, Hand | null] = [null, null];
   for (const source of session.inputSources) {
     if (!source.gripSpace || (source.handedness !== 'left' && source.handedness !== 'right')) continue;
     const pose = frame.getPose(source.gripSpace, space);
@@ -283,7 +272,7 @@ function xrInput(frame: XRFrame) {
     };
   }
   // Right thumbstick press: arms back to rest; left: recalibrate (stand upright, arms forward).
-  const pressed = (i: number) => (hands[i]?.stick_press as boolean | undefined) ?? false;
+  const pressed = (i: number) => hands[i]?.stick_press ?? false;
   const reset = pressed(1) && !stickWasPressed.right, calibrate = pressed(0) && !stickWasPressed.left;
   stickWasPressed.right = pressed(1);
   stickWasPressed.left = pressed(0);

@@ -5,41 +5,31 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import uPlot from 'uplot';
 import { rosToThree, type PoseArray } from './frames';
+import type { Episode, Frames, PickAndPlace, Welcome } from './protocol';
 import { makeStage, Models } from './scene';
 
 const params = new URLSearchParams(location.search);
 const token = params.get('token');
 const withToken = (path: string, more = '') => path + (token ? `?token=${encodeURIComponent(token)}${more ? '&' + more : ''}` : (more ? '?' + more : ''));
 
-interface EpisodeEvent { t: number; kind: string; subject: string; other: string; value: number }
-// One pick-and-place as the server segments it (s on the episode's clock, -1: no such moment).
-interface PickAndPlace {
-  object: string; gripper: string; from: string; to: string; grasp_start: number; grasp: number; lift_off: number;
-  place_start: number; set_down: number; release: number; release_end: number;
-}
-interface Episode {
-  id: number; task: string; robot: string; world: string; rate: number; started: number; frames: number;
-  complete: boolean; events: number; dofs: string[]; objects: string[]; arms: string[]; furniture_dofs: string[]; event_list: EpisodeEvent[];
-  pick_and_places: PickAndPlace[];
-}
-interface ArmFrame { attached: boolean; error: number; target: PoseArray; gripper: number; holding: number }
-interface Frames {
-  tick: number[]; t: number[]; base: PoseArray[]; q: number[][]; objects: PoseArray[][]; furniture_q: number[][]; arms: ArmFrame[][];
-}
-interface Welcome {
-  robot: { glb: string; dofs: { name: string }[] };
-  world: { name: string; glb: string; objects: { name: string; glb: string }[]; dofs: string[] };
-}
+// The replay API's answers, typed from the protocol's schema (protocol.ts); the frames as the
+// page keeps them: the columns of every page fetched, joined.
+type FrameColumns = Pick<Frames, 'tick' | 't' | 'base' | 'q' | 'objects' | 'furniture_q' | 'arms'>;
 
 // What the page shows, for tests and the console.
 const replay = {
   ready: false,
   error: '',
   episode: null as Episode | null,
-  frames: null as Frames | null,
+  frames: null as FrameColumns | null,
   index: 0,       // the frame shown
   playing: false,
   speed: 1,
+  // Playback runs on the page's own clock: the episode time being played (continuous, not
+  // snapped to frames), and how much page time and how many animation frames it has taken.
+  playTime: 0,
+  playClock: 0,
+  playFrames: 0,
   plots: 0,       // uPlot charts drawn
   shownQ: [] as number[],  // the configuration the robot was last set to
   seek(t: number) { showTime(t); },
@@ -101,12 +91,12 @@ async function load() {
     throw new Error(`episode ${id} was recorded in another world (${episode.world}) than this server serves (${welcome.world.name})`);
   }
   // Frames in chunks (long episodes), with progress.
-  const frames: Frames = { tick: [], t: [], base: [], q: [], objects: [], furniture_q: [], arms: [] };
+  const frames: FrameColumns = { tick: [], t: [], base: [], q: [], objects: [], furniture_q: [], arms: [] };
   for (let from = 0; ;) {  // pages of 5000, each after the last tick of the one before
     $('status').textContent = `loading episode ${id}: ${frames.tick.length} / ${episode.frames} frames`;
     const chunk = await getJson<Frames>(`/api/episodes/${id}/frames`, `from=${from}&limit=5000`);
     if (chunk.tick.length === 0) break;
-    for (const k of Object.keys(frames) as (keyof Frames)[]) (frames[k] as unknown[]).push(...(chunk[k] as unknown[]));
+    for (const k of Object.keys(frames) as (keyof FrameColumns)[]) (frames[k] as unknown[]).push(...(chunk[k] as unknown[]));
     from = chunk.tick[chunk.tick.length - 1] + 1;
   }
   replay.frames = frames;
@@ -163,7 +153,7 @@ function showTime(t: number) {
   showIndex(lo);
 }
 
-function buildTimeline(e: Episode, f: Frames) {
+function buildTimeline(e: Episode, f: FrameColumns) {
   const slider = $<HTMLInputElement>('timeline');
   slider.max = String(Math.max(0, f.t.length - 1));
   slider.addEventListener('input', () => { replay.playing = false; updatePlayButton(); showIndex(Number(slider.value)); });
@@ -199,6 +189,7 @@ function togglePlay() {
   if (!f) return;
   if (!replay.playing && replay.index >= f.t.length - 1) showIndex(0);
   replay.playing = !replay.playing;
+  if (replay.playing) replay.playTime = f.t[replay.index];
   updatePlayButton();
 }
 function updatePlayButton() { $('play').textContent = replay.playing ? '❚❚ pause' : '▶ play'; }
@@ -245,7 +236,7 @@ function eventLines(e: Episode): uPlot.Plugin {
   };
 }
 
-function addPlot(title: string, e: Episode, f: Frames, series: { label: string; values: number[] }[], yLabel: string) {
+function addPlot(title: string, e: Episode, f: FrameColumns, series: { label: string; values: number[] }[], yLabel: string) {
   const holder = document.createElement('div');
   holder.className = 'plot';
   $('plots').appendChild(holder);
@@ -267,7 +258,7 @@ function addPlot(title: string, e: Episode, f: Frames, series: { label: string; 
   replay.plots = plots.length;
 }
 
-function buildPlots(e: Episode, f: Frames) {
+function buildPlots(e: Episode, f: FrameColumns) {
   // Joint trajectories: the DOFs that moved (a person moves a handful of the robot's 39).
   const moved = e.dofs.map((name, d) => {
     let lo = Infinity, hi = -Infinity;
@@ -295,7 +286,10 @@ renderer.setAnimationLoop(() => {
   last = now;
   const f = replay.frames;
   if (replay.playing && f && replay.episode) {
-    const t = f.t[replay.index] + dt * replay.speed;
+    replay.playClock += dt;
+    replay.playFrames += 1;
+    replay.playTime += dt * replay.speed;
+    const t = replay.playTime;
     if (t >= f.t[f.t.length - 1]) {
       showIndex(f.t.length - 1);
       replay.playing = false;

@@ -15,6 +15,7 @@ const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const view = (page) => page.evaluate(() => {
   const r = window.deimosReplay;
   return { index: r.index, t: r.frames.t[r.index], tick: r.frames.tick[r.index], q: r.shownQ, playing: r.playing,
+           play_time: r.playTime, play_clock: r.playClock, play_frames: r.playFrames,
            slider: Number(document.getElementById('timeline').value), plots: r.plots, frames: r.frames.t.length,
            events: document.querySelectorAll('#events li').length, past: document.querySelectorAll('#events li.past').length,
            time: document.getElementById('time').textContent, error: r.error };
@@ -43,10 +44,13 @@ try {
   // Play at 2x for 1.5 s of wall clock.
   await page.selectOption('#speed', '2');
   await page.click('#play');
+  // Judged by the page's own clock and frame count, never by wall time: a busy machine renders
+  // fewer frames, each advancing the episode by what the page's clock says.
+  await page.waitForFunction(() => window.deimosReplay.playFrames >= 5, null, { timeout: 120000 });
   const before = await view(page);
-  await sleep(1500);
+  await page.waitForFunction((n) => window.deimosReplay.playFrames >= n + 30, before.play_frames, { timeout: 120000 });
   const after = await view(page);
-  result.play = { before: before.t, after: after.t, playing: after.playing };
+  result.play = { before, after, playing: after.playing };
   await page.keyboard.press('Space');  // pause
   result.paused = await view(page);
   // The end: the cup on the island, for the picture.

@@ -25,6 +25,11 @@ void Diagnostics::Report(Severity severity, std::string_view file, int line, std
   entries_.push_back({severity, Location(file, line) + std::string(text), std::string(file), line});
 }
 
+void Diagnostics::Repaired(std::string_view file, int line, std::string_view text, std::string_view repair) {
+  entries_.push_back({Severity::kWarning, Location(file, line) + std::string(text) + ": " + std::string(repair),
+                      std::string(file), line, std::string(repair)});
+}
+
 int Diagnostics::Count(Severity severity) const {
   return static_cast<int>(std::count_if(entries_.begin(), entries_.end(),
                                         [&](const Diagnostic& d) { return d.severity == severity; }));

@@ -22,6 +22,9 @@ struct Diagnostic {
   std::string message;
   std::string file;
   int line = 0;
+  /// For a warning about input that other tools accept and that was repaired rather than
+  /// refused: what was done instead (`the mimic is ignored`); empty otherwise.
+  std::string repair;
 };
 
 /// An ordered collection of diagnostics. Not thread-safe; one per operation.
@@ -33,6 +36,9 @@ class Diagnostics {
   void Warning(std::string_view file, int line, std::string_view text) {
     Report(Severity::kWarning, file, line, text);
   }
+  /// A warning about input that was repaired: `text` says what is odd, `repair` what was done
+  /// (the message is `text: repair`).
+  void Repaired(std::string_view file, int line, std::string_view text, std::string_view repair);
   void Error(std::string_view file, int line, std::string_view text) {
     Report(Severity::kError, file, line, text);
   }

@@ -1,3 +1,11 @@
+if(DEIMOS_FUZZ_ONLY)
+  # The JSON loaders alone (they need only the model module): profiles and operator scripts.
+  deimos_add_fuzzer(fuzz_profile SOURCES fuzz/profile/fuzz_profile.cc profile.cc DEPS deimos::model nlohmann_json::nlohmann_json)
+  deimos_add_fuzzer(fuzz_script SOURCES fuzz/script/fuzz_script.cc script.cc scripted_operator.cc
+                    DEPS deimos::model nlohmann_json::nlohmann_json)
+  return()
+endif()
+
 deimos_add_library(embody
   SOURCES profile.cc mapping.cc scripted_operator.cc script.cc
   DEPS deimos::kinematics

@@ -12,6 +12,23 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr int kRecoveryPeriod = 30;     // frames between searches while detached (1/3 s at 90 Hz)
 constexpr double kRecoverySpeed = 1.5;  // rad/s (m/s) of a recovering arm
+constexpr double kMaxFrameTime = 0.1;   // s: a longer gap between inputs counts as this (a stall is no leap)
+// The person's body, estimated from the headset (an adult's proportions; calibration measures
+// the arm itself).
+constexpr double kShoulderHalfWidth = 0.18;  // m, each shoulder beside the head's centre line
+constexpr double kShoulderBelowEyes = 0.25;  // m
+constexpr double kMinCalibratedArm = 0.1;    // m: a shorter calibrated arm is a failed calibration (arms 1:1)
+// Snap turns: the right stick beyond kSnapTurnPress turns once; it must come back within
+// kSnapTurnRelease before it can turn again.
+constexpr double kSnapTurnPress = 0.7, kSnapTurnRelease = 0.3;
+constexpr double kTorsoArrived = 1e-4;  // m: this close to its target the torso is there
+constexpr double kAtLimit = 1e-9;       // rad or m: a joint this close to a limit is at it
+constexpr double kLimitRelease = 0.02;  // rad or m: how far it must leave the limit to report it again
+// Haptic pulses: detaching is felt strong and long, reattaching light and short.
+struct Pulse {
+  double intensity, duration;  // 0 .. 1, s
+};
+constexpr Pulse kDetachPulse{0.8, 0.08}, kReattachPulse{0.3, 0.04};
 
 double Wrap(double a) { return std::remainder(a, 2 * kPi); }
 
@@ -160,6 +177,20 @@ MappingState BodyMapping::MakeState() const {
   return s;
 }
 
+// What one Step() works from: the frame's timing and where the person's head is.
+struct BodyMapping::StepFrame {
+  double time = 0, dt = 0;  // s; dt 0 on the first frame
+  bool first = false;
+  double head_yaw = 0, head_pitch = 0;  // rad, of the headset in the world (pitch: down)
+  RigidTransform X_WH = RigidTransform::Identity();
+  // The person's shoulder (0 left, 1 right), estimated from the headset.
+  Eigen::Vector3d Shoulder(int hand) const {
+    const Eigen::Vector2d lateral = Eigen::Rotation2Dd(head_yaw) * Eigen::Vector2d(0, hand == 0 ? kShoulderHalfWidth : -kShoulderHalfWidth);
+    return Eigen::Vector3d(X_WH.translation().x() + lateral.x(), X_WH.translation().y() + lateral.y(),
+                           X_WH.translation().z() - kShoulderBelowEyes);
+  }
+};
+
 void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
   RequireFinite(in.time, "time");
   RequireFinite(in.X_SH, "headset pose");
@@ -170,27 +201,38 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
     RequireFinite(h.thumbstick.x(), "thumbstick");
     RequireFinite(h.thumbstick.y(), "thumbstick");
   }
-  const ComfortSettings& comfort = profile_.comfort;
   BodyOutput& out = s.out_;
   out.events.clear();
   out.haptics.clear();
-  const double dt = s.started_ ? std::clamp(in.time - s.last_time_, 0.0, 0.1) : 0.0;
-  const bool first = !s.started_;
+  StepFrame f;
+  f.time = in.time;
+  f.dt = s.started_ ? std::clamp(in.time - s.last_time_, 0.0, kMaxFrameTime) : 0.0;
+  f.first = !s.started_;
   s.started_ = true;
   s.last_time_ = in.time;
   out.time = in.time;
 
-  // --- Where the person is. -------------------------------------------------------------------
-  double head_yaw, head_pitch;
-  YawPitch((s.X_WS_ * in.X_SH).linear(), head_yaw, head_pitch);
+  Locomote(s, in, f);    // where the person is (and where the thumbsticks walked them)
+  MapBase(s, f);         // the base under the person, turning after the head
+  MapTorso(s, f);        // the robot's eyes at the person's eyes
+  MapHead(s, f);         // the head turned as the headset
+  Calibrate(s, in, f);   // the person's eye height and arm length, when asked
+  kinematics::ForwardKinematics(*robot_, *s.fk_, out.q, out.X_WB);  // the arms' roots, once
+  for (size_t a = 0; a < profile_.arms.size(); ++a) MapArm(s, in, f, static_cast<int>(a));
+  ReportLimits(s, f);    // every joint within its limits; limits reached become events
+}
+
+void BodyMapping::Locomote(MappingState& s, const OperatorInput& in, StepFrame& f) const {
+  YawPitch((s.X_WS_ * in.X_SH).linear(), f.head_yaw, f.head_pitch);
   if (options_.base == BaseMode::kLocomotion) {
+    const ComfortSettings& comfort = profile_.comfort;
     // Left stick walks (in the direction the person looks), right stick snap-turns about the head.
     const Eigen::Vector2d stick = in.hands[0].connected ? in.hands[0].thumbstick : Eigen::Vector2d::Zero();
-    const Eigen::Rotation2Dd R(head_yaw);
-    const Eigen::Vector2d step = R * Eigen::Vector2d(stick.y(), -stick.x()) * comfort.walk_speed * dt;
+    const Eigen::Rotation2Dd R(f.head_yaw);
+    const Eigen::Vector2d step = R * Eigen::Vector2d(stick.y(), -stick.x()) * comfort.walk_speed * f.dt;
     s.X_WS_.translation().head<2>() += step;
     const double turn = in.hands[1].connected ? in.hands[1].thumbstick.x() : 0.0;
-    if (std::abs(turn) > 0.7 && s.snap_ready_) {
+    if (std::abs(turn) > kSnapTurnPress && s.snap_ready_) {
       const double angle = turn > 0 ? -comfort.snap_turn : comfort.snap_turn;
       const Eigen::Vector3d p_WH = (s.X_WS_ * in.X_SH).translation();
       RigidTransform turn_about_head = RigidTransform::Identity();
@@ -199,204 +241,210 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
       s.X_WS_ = turn_about_head * s.X_WS_;
       s.base_yaw_ = Wrap(s.base_yaw_ + angle);
       s.snap_ready_ = false;
-    } else if (std::abs(turn) < 0.3) {
+    } else if (std::abs(turn) < kSnapTurnRelease) {
       s.snap_ready_ = true;
     }
-    YawPitch((s.X_WS_ * in.X_SH).linear(), head_yaw, head_pitch);
+    YawPitch((s.X_WS_ * in.X_SH).linear(), f.head_yaw, f.head_pitch);
   }
-  const RigidTransform X_WH = s.X_WS_ * in.X_SH;
+  f.X_WH = s.X_WS_ * in.X_SH;
+}
 
-  // --- Base: under the person, turning after the head. ------------------------------------------
+void BodyMapping::MapBase(MappingState& s, const StepFrame& f) const {
   double pan_lo = -kPi, pan_hi = kPi;
   if (profile_.head_pan_dof >= 0) {
     const model::Dof& d = robot_->dofs()[profile_.head_pan_dof];
     if (d.bounded) pan_lo = d.lower, pan_hi = d.upper;
   }
-  if (first) {
-    s.base_yaw_ = head_yaw;
+  if (f.first) {
+    s.base_yaw_ = f.head_yaw;
   } else {
-    s.base_yaw_ = Wrap(s.base_yaw_ + Alpha(dt, comfort.base_yaw_time_constant) * Wrap(head_yaw - s.base_yaw_));
+    s.base_yaw_ = Wrap(s.base_yaw_ + Alpha(f.dt, profile_.comfort.base_yaw_time_constant) * Wrap(f.head_yaw - s.base_yaw_));
   }
   // The head cannot turn further than its limits: then the body turns with it.
-  const double rel = Wrap(head_yaw - s.base_yaw_);
-  if (rel > pan_hi) s.base_yaw_ = Wrap(head_yaw - pan_hi);
-  if (rel < pan_lo) s.base_yaw_ = Wrap(head_yaw - pan_lo);
-  const Eigen::Vector2d p_H = X_WH.translation().head<2>();
+  const double rel = Wrap(f.head_yaw - s.base_yaw_);
+  if (rel > pan_hi) s.base_yaw_ = Wrap(f.head_yaw - pan_hi);
+  if (rel < pan_lo) s.base_yaw_ = Wrap(f.head_yaw - pan_lo);
+  const Eigen::Vector2d p_H = f.X_WH.translation().head<2>();
   const Eigen::Vector2d p_B = p_H - Eigen::Rotation2Dd(s.base_yaw_) * pan_axis_B_;
-  out.X_WB = Planar(p_B.x(), p_B.y(), s.base_yaw_);
+  s.out_.X_WB = Planar(p_B.x(), p_B.y(), s.base_yaw_);
+}
 
-  // --- Torso: the robot's eyes at the person's eyes, as far as the limits allow. -----------------
-  std::vector<double>& q = out.q;
-  if (profile_.torso_dof >= 0 && options_.follow_torso) {
-    const model::Dof& d = robot_->dofs()[profile_.torso_dof];
-    const double rest = rest_q_[profile_.torso_dof];
-    const double unclamped = rest + (X_WH.translation().z() - eye_height0_);
-    const double desired = std::clamp(unclamped, d.lower, d.upper);
-    // Deadband as backlash: the target follows only by what leaves the band, so a trembling
-    // head never moves the torso; at a limit it goes all the way.
-    if (first || desired != unclamped) {
-      s.torso_target_ = desired;
-    } else {
-      s.torso_target_ = std::clamp(s.torso_target_, desired - comfort.torso_deadband, desired + comfort.torso_deadband);
-    }
-    if (first) {
-      s.torso_ = s.torso_target_;
-    } else {
-      double step = Alpha(dt, comfort.torso_time_constant) * (s.torso_target_ - s.torso_);
-      const double max_step = comfort.torso_max_speed * dt;
-      s.torso_ += std::clamp(step, -max_step, max_step);
-      if (std::abs(s.torso_target_ - s.torso_) < 1e-4) s.torso_ = s.torso_target_;  // arrive, not approach
-    }
-    q[profile_.torso_dof] = std::clamp(s.torso_, d.lower, d.upper);
+void BodyMapping::MapTorso(MappingState& s, const StepFrame& f) const {
+  if (profile_.torso_dof < 0 || !options_.follow_torso) return;
+  const ComfortSettings& comfort = profile_.comfort;
+  const model::Dof& d = robot_->dofs()[profile_.torso_dof];
+  const double rest = rest_q_[profile_.torso_dof];
+  const double unclamped = rest + (f.X_WH.translation().z() - eye_height0_);
+  const double desired = std::clamp(unclamped, d.lower, d.upper);
+  // Deadband as backlash: the target follows only by what leaves the band, so a trembling
+  // head never moves the torso; at a limit it goes all the way.
+  if (f.first || desired != unclamped) {
+    s.torso_target_ = desired;
+  } else {
+    s.torso_target_ = std::clamp(s.torso_target_, desired - comfort.torso_deadband, desired + comfort.torso_deadband);
   }
+  if (f.first) {
+    s.torso_ = s.torso_target_;
+  } else {
+    double step = Alpha(f.dt, comfort.torso_time_constant) * (s.torso_target_ - s.torso_);
+    const double max_step = comfort.torso_max_speed * f.dt;
+    s.torso_ += std::clamp(step, -max_step, max_step);
+    if (std::abs(s.torso_target_ - s.torso_) < kTorsoArrived) s.torso_ = s.torso_target_;  // arrive, not approach
+  }
+  s.out_.q[profile_.torso_dof] = std::clamp(s.torso_, d.lower, d.upper);
+}
 
-  // --- Head: the headset's orientation relative to the base. ------------------------------------
+void BodyMapping::MapHead(MappingState& s, const StepFrame& f) const {
+  if (!options_.follow_head) return;
+  std::vector<double>& q = s.out_.q;
   auto set_head = [&](int dof, double target) {
     if (dof < 0) return;
     const model::Dof& d = robot_->dofs()[dof];
     if (d.bounded) target = std::clamp(target, d.lower, d.upper);
-    q[dof] = first ? target : q[dof] + Alpha(dt, comfort.head_time_constant) * (target - q[dof]);
+    q[dof] = f.first ? target : q[dof] + Alpha(f.dt, profile_.comfort.head_time_constant) * (target - q[dof]);
   };
-  if (options_.follow_head) {
-    set_head(profile_.head_pan_dof, pan_sign_ * Wrap(head_yaw - s.base_yaw_));
-    set_head(profile_.head_tilt_dof, tilt_sign_ * head_pitch);
-  }
+  set_head(profile_.head_pan_dof, pan_sign_ * Wrap(f.head_yaw - s.base_yaw_));
+  set_head(profile_.head_tilt_dof, tilt_sign_ * f.head_pitch);
+}
 
-  // --- Calibration: the person stands upright, arms forward. ------------------------------------
-  auto shoulder_of = [&](int hand) {  // the person's shoulder, estimated from the headset
-    const Eigen::Rotation2Dd R(head_yaw);
-    const Eigen::Vector2d lateral = R * Eigen::Vector2d(0, hand == 0 ? 0.18 : -0.18);
-    return Eigen::Vector3d(X_WH.translation().x() + lateral.x(), X_WH.translation().y() + lateral.y(),
-                           X_WH.translation().z() - 0.25);
-  };
-  if (in.calibrate) {
-    double length = 0;
-    int hands = 0;
-    for (int h = 0; h < 2; ++h) {
-      if (!in.hands[h].connected) continue;
-      length += ((s.X_WS_ * in.hands[h].X_SG).translation() - shoulder_of(h)).norm();
-      ++hands;
-    }
-    s.eye_height_ = in.X_SH.translation().z();
-    if (hands) s.arm_length_ = length / hands;
-    out.events.push_back({EventType::kCalibrationDone, in.time, -1, -1, s.eye_height_, s.arm_length_});
+void BodyMapping::Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const {
+  if (!in.calibrate) return;  // the person stands upright, arms forward
+  double length = 0;
+  int hands = 0;
+  for (int h = 0; h < 2; ++h) {
+    if (!in.hands[h].connected) continue;
+    length += ((s.X_WS_ * in.hands[h].X_SG).translation() - f.Shoulder(h)).norm();
+    ++hands;
   }
+  s.eye_height_ = in.X_SH.translation().z();
+  if (hands) s.arm_length_ = length / hands;
+  s.out_.events.push_back({EventType::kCalibrationDone, in.time, -1, -1, s.eye_height_, s.arm_length_});
+}
 
-  // --- Arms. ------------------------------------------------------------------------------------
-  kinematics::ForwardKinematics(*robot_, *s.fk_, q, out.X_WB);
-  for (size_t a = 0; a < profile_.arms.size(); ++a) {
-    const ArmProfile& ap = profile_.arms[a];
-    MappingState::Arm& arm = s.arms_[a];
-    ArmOutput& ao = out.arms[a];
-    const ControllerInput& hand = in.hands[ap.hand];
-    const kinematics::KinematicChain& chain = *chains_[a];
-    if (in.reset_arms) {
-      arm.q = ap.rest;
-      arm.extension = 0;
-      if (!arm.attached) out.events.push_back({EventType::kReattached, in.time, static_cast<int>(a)});
-      arm.attached = true;
-      arm.bad_frames = 0;
-      out.events.push_back({EventType::kArmReset, in.time, static_cast<int>(a)});
-      chain.ToModel(arm.q, q);
-      continue;
-    }
-    // Gripper: the trigger from open (0) to closed (1).
-    auto grip = [&] {
-      ao.gripper = std::clamp(hand.trigger, 0.0, 1.0);
-      for (size_t k = 0; k < ap.gripper.dofs.size(); ++k) {
-        q[ap.gripper.dofs[k]] = ap.gripper.open[k] + ao.gripper * (ap.gripper.closed[k] - ap.gripper.open[k]);
-      }
-    };
-    if (!hand.connected || !options_.follow_arms) {  // the arm holds still where it is
-      chain.ToModel(arm.q, q);
-      if (hand.connected) grip();
-      continue;
-    }
-    // Reach extension along the controller's pointing direction.
-    double push = (hand.button_a ? 1.0 : 0.0) - (hand.button_b ? 1.0 : 0.0);
-    if (options_.base != BaseMode::kLocomotion) push += hand.thumbstick.y();
-    arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * dt, comfort.reach_extension_min,
-                               comfort.reach_extension_max);
-    RigidTransform X_WC = s.X_WS_ * hand.X_SG;
-    if (options_.scaled_arms && s.arm_length_ > 0.1) {
-      const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
-      const Eigen::Vector3d shoulder_robot = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
-      // The horizontal reach scales (the robot's arm is longer or shorter than the person's);
-      // the height stays the hand's, because objects are where they are.
-      const Eigen::Vector3d from_shoulder = X_WC.translation() - shoulder_of(ap.hand);
-      const double z = X_WC.translation().z();
-      X_WC.translation() = shoulder_robot + (arm_reach_[a] / s.arm_length_) * from_shoulder;
-      X_WC.translation().z() = z;
-    }
-    X_WC.translation() += arm.extension * X_WC.linear().col(0);
-    ao.X_WC_target = X_WC;
-    ao.reach_extension = arm.extension;
-    const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
-    const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
-    kinematics::IkResult r;
-    if (arm.recovering) {
-      // On the way back to a configuration that reaches the hand, at a bounded joint speed.
-      bool arrived = true;
-      const double max_step = kRecoverySpeed * dt;
-      for (size_t i = 0; i < arm.q.size(); ++i) {
-        const double d = arm.recover_q[i] - arm.q[i];
-        arm.q[i] += std::clamp(d, -max_step, max_step);
-        arrived = arrived && std::abs(d) <= max_step;
-      }
-      arm.recovering = !arrived;
-      RigidTransform X_RT;
-      chain.ForwardKinematics(arm.q, X_RT);
-      kinematics::PoseError(goal, X_RT, r.position_error, r.orientation_error);
-      r.status = kinematics::IkStatus::kBestEffort;
-    } else {
-      // The first frame may go anywhere (the arm starts at the hand); then the arm tracks.
-      // A detached arm just reaches towards the hand (one start); recovery looks wider.
-      const kinematics::IkOptions& ik = first ? ik_start_[a] : arm.attached ? ik_track_[a] : ik_reach_[a];
-      r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
-      std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
-      // Detached for a while: look for any configuration that reaches the hand, and go there.
-      if (!arm.attached && ++arm.detached_frames % kRecoveryPeriod == 0) {
-        const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, ap.rest, ik_recover_[a]);
-        if (global.status == kinematics::IkStatus::kConverged) {
-          std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
-          arm.recovering = true;
-        }
-      }
-      if (arm.attached) arm.detached_frames = 0;
-    }
+void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int a) const {
+  const ComfortSettings& comfort = profile_.comfort;
+  BodyOutput& out = s.out_;
+  std::vector<double>& q = out.q;
+  const ArmProfile& ap = profile_.arms[a];
+  MappingState::Arm& arm = s.arms_[a];
+  ArmOutput& ao = out.arms[a];
+  const ControllerInput& hand = in.hands[ap.hand];
+  const kinematics::KinematicChain& chain = *chains_[a];
+  if (in.reset_arms) {
+    arm.q = ap.rest;
+    arm.extension = 0;
+    if (!arm.attached) out.events.push_back({EventType::kReattached, in.time, a});
+    arm.attached = true;
+    arm.bad_frames = 0;
+    out.events.push_back({EventType::kArmReset, in.time, a});
     chain.ToModel(arm.q, q);
-    ao.ik_status = r.status;
-    ao.position_error = r.position_error;
-    ao.orientation_error = r.orientation_error;
-    // Detach with hysteresis: far for a few frames in a row detaches, close again reattaches.
-    const bool far = r.position_error > comfort.detach_position || r.orientation_error > comfort.detach_orientation;
-    const bool close = r.position_error < comfort.reattach_position && r.orientation_error < comfort.reattach_orientation;
-    if (arm.attached) {
-      arm.bad_frames = far ? arm.bad_frames + 1 : 0;
-      if (arm.bad_frames >= comfort.detach_frames) {
-        arm.attached = false;
-        out.events.push_back({EventType::kDetached, in.time, static_cast<int>(a)});
-        out.haptics.push_back({ap.hand, 0.8, 0.08});
-      }
-    } else if (close) {
-      arm.attached = true;
-      arm.bad_frames = 0;
-      out.events.push_back({EventType::kReattached, in.time, static_cast<int>(a)});
-      out.haptics.push_back({ap.hand, 0.3, 0.04});
-    }
-    ao.attached = arm.attached;
-    grip();
+    return;
   }
+  // Gripper: the trigger from open (0) to closed (1).
+  auto grip = [&] {
+    ao.gripper = std::clamp(hand.trigger, 0.0, 1.0);
+    for (size_t k = 0; k < ap.gripper.dofs.size(); ++k) {
+      q[ap.gripper.dofs[k]] = ap.gripper.open[k] + ao.gripper * (ap.gripper.closed[k] - ap.gripper.open[k]);
+    }
+  };
+  if (!hand.connected || !options_.follow_arms) {  // the arm holds still where it is
+    chain.ToModel(arm.q, q);
+    if (hand.connected) grip();
+    return;
+  }
+  // Reach extension along the controller's pointing direction.
+  double push = (hand.button_a ? 1.0 : 0.0) - (hand.button_b ? 1.0 : 0.0);
+  if (options_.base != BaseMode::kLocomotion) push += hand.thumbstick.y();
+  arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * f.dt, comfort.reach_extension_min,
+                             comfort.reach_extension_max);
+  RigidTransform X_WC = s.X_WS_ * hand.X_SG;
+  if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
+    const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
+    const Eigen::Vector3d shoulder_robot = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
+    // The horizontal reach scales (the robot's arm is longer or shorter than the person's);
+    // the height stays the hand's, because objects are where they are.
+    const Eigen::Vector3d from_shoulder = X_WC.translation() - f.Shoulder(ap.hand);
+    const double z = X_WC.translation().z();
+    X_WC.translation() = shoulder_robot + (arm_reach_[a] / s.arm_length_) * from_shoulder;
+    X_WC.translation().z() = z;
+  }
+  X_WC.translation() += arm.extension * X_WC.linear().col(0);
+  ao.X_WC_target = X_WC;
+  ao.reach_extension = arm.extension;
+  const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
+  const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
+  const kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(arm, a, goal, f.first);
+  chain.ToModel(arm.q, q);
+  ao.ik_status = r.status;
+  ao.position_error = r.position_error;
+  ao.orientation_error = r.orientation_error;
+  // Detach with hysteresis: far for a few frames in a row detaches, close again reattaches.
+  const bool far = r.position_error > comfort.detach_position || r.orientation_error > comfort.detach_orientation;
+  const bool close = r.position_error < comfort.reattach_position && r.orientation_error < comfort.reattach_orientation;
+  if (arm.attached) {
+    arm.bad_frames = far ? arm.bad_frames + 1 : 0;
+    if (arm.bad_frames >= comfort.detach_frames) {
+      arm.attached = false;
+      out.events.push_back({EventType::kDetached, in.time, a});
+      out.haptics.push_back({ap.hand, kDetachPulse.intensity, kDetachPulse.duration});
+    }
+  } else if (close) {
+    arm.attached = true;
+    arm.bad_frames = 0;
+    out.events.push_back({EventType::kReattached, in.time, a});
+    out.haptics.push_back({ap.hand, kReattachPulse.intensity, kReattachPulse.duration});
+  }
+  ao.attached = arm.attached;
+  grip();
+}
 
-  // --- Joints reaching a limit (rising edge; a joint must leave the limit by kLimitRelease
-  // before it can report it again, so one trembling at its limit reports once). ---------------
-  constexpr double kLimitRelease = 0.02;  // rad or m
+kinematics::IkResult BodyMapping::Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain,
+                                          const RigidTransform& goal, double dt) const {
+  // On the way back to a configuration that reaches the hand, at a bounded joint speed.
+  kinematics::IkResult r;
+  bool arrived = true;
+  const double max_step = kRecoverySpeed * dt;
+  for (size_t i = 0; i < arm.q.size(); ++i) {
+    const double d = arm.recover_q[i] - arm.q[i];
+    arm.q[i] += std::clamp(d, -max_step, max_step);
+    arrived = arrived && std::abs(d) <= max_step;
+  }
+  arm.recovering = !arrived;
+  RigidTransform X_RT;
+  chain.ForwardKinematics(arm.q, X_RT);
+  kinematics::PoseError(goal, X_RT, r.position_error, r.orientation_error);
+  r.status = kinematics::IkStatus::kBestEffort;
+  return r;
+}
+
+kinematics::IkResult BodyMapping::Track(MappingState::Arm& arm, int a, const RigidTransform& goal, bool first) const {
+  // The first frame may go anywhere (the arm starts at the hand); then the arm tracks.
+  // A detached arm just reaches towards the hand (one start); recovery looks wider.
+  const kinematics::IkOptions& ik = first ? ik_start_[a] : arm.attached ? ik_track_[a] : ik_reach_[a];
+  const kinematics::IkResult r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
+  std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
+  // Detached for a while: look for any configuration that reaches the hand, and go there.
+  if (!arm.attached && ++arm.detached_frames % kRecoveryPeriod == 0) {
+    const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, profile_.arms[a].rest, ik_recover_[a]);
+    if (global.status == kinematics::IkStatus::kConverged) {
+      std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
+      arm.recovering = true;
+    }
+  }
+  if (arm.attached) arm.detached_frames = 0;
+  return r;
+}
+
+void BodyMapping::ReportLimits(MappingState& s, const StepFrame& f) const {
+  // Rising edge only: a joint must leave the limit by kLimitRelease before it can report it
+  // again, so one trembling at its limit reports once.
+  std::vector<double>& q = s.out_.q;
   for (int i = 0; i < robot_->num_dofs(); ++i) {
     const model::Dof& d = robot_->dofs()[i];
     if (d.bounded) q[i] = std::clamp(q[i], d.lower, d.upper);
-    const bool at = d.bounded && (q[i] <= d.lower + 1e-9 || q[i] >= d.upper - 1e-9);
-    if (at && !s.at_limit_[i] && !first && !gripper_dof_[i]) {
-      out.events.push_back({EventType::kJointAtLimit, in.time, -1, i, q[i] <= d.lower + 1e-9 ? d.lower : d.upper});
+    const bool at = d.bounded && (q[i] <= d.lower + kAtLimit || q[i] >= d.upper - kAtLimit);
+    if (at && !s.at_limit_[i] && !f.first && !gripper_dof_[i]) {
+      s.out_.events.push_back({EventType::kJointAtLimit, f.time, -1, i, q[i] <= d.lower + kAtLimit ? d.lower : d.upper});
     }
     const bool near = d.bounded && (q[i] < d.lower + kLimitRelease || q[i] > d.upper - kLimitRelease);
     s.at_limit_[i] = at || (s.at_limit_[i] && near);

@@ -159,6 +159,19 @@ class BodyMapping {
 
  private:
   BodyMapping() = default;
+  // Step()'s stages, in order (mapping.cc); StepFrame is what they share of one frame.
+  struct StepFrame;
+  void Locomote(MappingState& s, const OperatorInput& in, StepFrame& f) const;
+  void MapBase(MappingState& s, const StepFrame& f) const;
+  void MapTorso(MappingState& s, const StepFrame& f) const;
+  void MapHead(MappingState& s, const StepFrame& f) const;
+  void Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const;
+  void MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int arm) const;
+  kinematics::IkResult Track(MappingState::Arm& arm, int a, const RigidTransform& goal, bool first) const;
+  kinematics::IkResult Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain, const RigidTransform& goal,
+                               double dt) const;
+  void ReportLimits(MappingState& s, const StepFrame& f) const;
+
   std::shared_ptr<const model::RobotModel> robot_;
   RobotProfile profile_;
   MappingOptions options_;

@@ -71,7 +71,7 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers too large
     return InvalidInput(file + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) return InvalidInput(file + ": expected a JSON object");
@@ -80,7 +80,8 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
   p.source = source;
   auto fail = [&]() -> Result<RobotProfile> { return InvalidInput(r.error); };
   static const char* kKnown[] = {"robot", "base", "torso", "head", "arms", "comfort", "$comment"};
-  for (const auto& [key, value] : j.items()) {
+  for (const auto& item : j.items()) {
+    const std::string& key = item.key();  // not a structured binding: clang 14 cannot capture those
     if (std::find_if(std::begin(kKnown), std::end(kKnown), [&](const char* k) { return key == k; }) == std::end(kKnown)) {
       r.Fail(key, "unknown field (known: robot, base, torso, head, arms, comfort)");
       return fail();
@@ -220,7 +221,9 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
         {"detach_position", &c.detach_position},     {"detach_orientation", &c.detach_orientation},
         {"reattach_position", &c.reattach_position}, {"reattach_orientation", &c.reattach_orientation},
         {"walk_speed", &c.walk_speed},               {"snap_turn", &c.snap_turn}};
-    for (const auto& [key, value] : j["comfort"].items()) {
+    for (const auto& item : j["comfort"].items()) {
+      const std::string& key = item.key();  // not structured bindings: clang 14 cannot capture those
+      const auto& value = item.value();
       if (key == "detach_frames") {
         double v;
         if (!r.Number(value, "comfort.detach_frames", v)) return fail();

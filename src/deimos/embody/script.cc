@@ -88,7 +88,7 @@ Result<OperatorScript> ParseScript(const std::string& text, const std::filesyste
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers too large
     return InvalidInput(source.string() + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) return p.Fail("(top level)", "expected an object");

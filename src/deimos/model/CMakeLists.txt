@@ -5,9 +5,7 @@ deimos_add_library(model
 target_include_directories(deimos_model SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
 
 if(DEIMOS_FUZZ_ONLY)
-  add_executable(fuzz_urdf_loader fuzz/fuzz_urdf_loader.cc)
-  target_link_libraries(fuzz_urdf_loader PRIVATE deimos::model)
-  target_link_options(fuzz_urdf_loader PRIVATE -fsanitize=fuzzer)
+  deimos_add_fuzzer(fuzz_urdf_loader SOURCES fuzz/fuzz_urdf_loader.cc DEPS deimos::model)
   return()
 endif()
 

@@ -109,7 +109,44 @@ std::optional<fs::path> ResourceResolver::FindPackage(const std::string& name) c
   return std::nullopt;
 }
 
-Result<fs::path> ResourceResolver::Resolve(std::string_view uri, const fs::path& base_dir) const {
+std::string NormalizeUri(std::string_view uri, std::string* odd) {
+  std::vector<std::string> what;
+  const size_t first = uri.find_first_not_of(" \t\r\n");
+  const size_t last = uri.find_last_not_of(" \t\r\n");
+  std::string u = first == std::string_view::npos ? std::string() : std::string(uri.substr(first, last - first + 1));
+  if (u.size() != uri.size()) what.push_back("white space around it");
+  const size_t colon = u.find(':');
+  if (colon != std::string::npos && colon > 1) {  // a scheme (not a Windows drive letter)
+    std::string scheme = u.substr(0, colon);
+    std::string lower = scheme;
+    std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if ((lower == "package" || lower == "file") && scheme != lower) {
+      what.push_back("an upper-case scheme");
+      u = lower + u.substr(colon);
+    }
+    if (lower == "package") {
+      size_t slashes = 0;
+      while (colon + 1 + slashes < u.size() && (u[colon + 1 + slashes] == '/' || u[colon + 1 + slashes] == '\\')) ++slashes;
+      if (slashes != 2) {
+        what.push_back(slashes > 2 ? "an empty authority (package:///NAME)" : "a missing slash (package:/NAME)");
+        u = "package://" + u.substr(colon + 1 + slashes);
+      }
+    }
+  }
+  if (u.find('\\') != std::string::npos) {
+    what.push_back("backslashes as separators");
+    std::replace(u.begin(), u.end(), '\\', '/');
+  }
+  if (odd) {
+    odd->clear();
+    for (size_t i = 0; i < what.size(); ++i) *odd += (i ? ", " : "") + what[i];
+  }
+  return u;
+}
+
+Result<fs::path> ResourceResolver::Resolve(std::string_view raw_uri, const fs::path& base_dir) const {
+  const std::string normalized = NormalizeUri(raw_uri);
+  const std::string_view uri = normalized;
   fs::path candidate;
   if (uri.starts_with("package://")) {
     std::string_view rest = uri.substr(10);

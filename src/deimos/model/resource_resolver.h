@@ -19,6 +19,12 @@ namespace deimos::model {
 /// DEIMOS_PACKAGE_PATH, then ROS_PACKAGE_PATH (both colon-separated).
 std::vector<std::filesystem::path> PackageSearchPath(std::span<const std::filesystem::path> extra = {});
 
+/// `uri` as the ROS resolvers read it, tolerating what they tolerate: white space around it, an
+/// upper-case scheme, an empty authority or a missing slash (`package:///NAME/x`,
+/// `package:/NAME/x` read as `package://NAME/x`), backslashes as separators. When anything was
+/// changed, `odd` (if given) says what, for a warning; otherwise it is cleared.
+std::string NormalizeUri(std::string_view uri, std::string* odd = nullptr);
+
 /// Resolves `package://NAME/rest`, `file://path` and plain paths (absolute, or relative to the
 /// referring file's folder). A package NAME is a search-path folder named NAME, a folder NAME
 /// directly inside one, or any folder below one whose package.xml says <name>NAME</name>
@@ -29,6 +35,7 @@ class ResourceResolver {
  public:
   explicit ResourceResolver(std::vector<std::filesystem::path> search_path);
 
+  /// Reads `uri` through NormalizeUri() first.
   /// @param base_dir  folder of the file that contains the URI (for relative paths).
   /// @returns the existing file, or a NotFound error saying what was tried.
   Result<std::filesystem::path> Resolve(std::string_view uri, const std::filesystem::path& base_dir) const;

@@ -269,10 +269,12 @@ Result<std::shared_ptr<const RobotModel>> RobotModelBuilder::Build(Diagnostics& 
     }
     const Eigen::Vector3d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(in.I_CC).eigenvalues();
     const double scale = std::max(1e-12, eig.cwiseAbs().maxCoeff());
+    // Judged relative to the largest moment: principal moments of +-1e-22 beside 1e-6 are
+    // rounding (a thin rod's), not a defect.
     const bool negative = eig.minCoeff() < -1e-9 * scale;
-    const bool singular = in.mass > 0 && eig.minCoeff() <= 0;
+    const bool singular = in.mass > 0 && eig.maxCoeff() <= 0;
     // Principal moments must satisfy the triangle inequality (a physical rigid body).
-    const bool triangle = eig(0) + eig(1) < eig(2) * (1 - 1e-6) - 1e-12;
+    const bool triangle = eig(0) + eig(1) < eig(2) - 1e-6 * scale;
     if (negative || singular || triangle) {
       std::ostringstream s;
       s << "link " << Quote(l.name) << " has an inertia that is not physically valid (principal moments "

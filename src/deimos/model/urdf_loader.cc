@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <unordered_map>
 
@@ -107,6 +108,7 @@ struct PrePass {
   std::vector<TopologyLink> links;
   std::vector<TopologyJoint> joints;
   std::unordered_map<std::string, int> resource_line;  // mesh/texture URI -> first line
+  std::set<std::string> fixed_with_mimic;              // fixed joints whose <mimic> is ignored
 };
 
 void CheckNumbers(const tinyxml2::XMLElement* element, const std::string& file, Diagnostics& d) {
@@ -218,7 +220,14 @@ bool RunPrePass(const std::string& xml, const std::string& file, PrePass& out, D
       }
       if (auto* p = e->FirstChildElement("parent")) j.parent = p->Attribute("link") ? p->Attribute("link") : "";
       if (auto* c = e->FirstChildElement("child")) j.child = c->Attribute("link") ? c->Attribute("link") : "";
-      if (auto* m = e->FirstChildElement("mimic")) {
+      if (auto* m = e->FirstChildElement("mimic"); m && type && std::strcmp(type, "fixed") == 0) {
+        // Reduced models made by fixing joints of a full model keep their <mimic> elements.
+        const char* leader = m->Attribute("joint");
+        d.Repaired(file, m->GetLineNum(),
+                   "joint " + Quote(name) + " is fixed but has a <mimic>" + (leader ? " of " + Quote(leader) : std::string()),
+                   "the mimic is ignored");
+        out.fixed_with_mimic.insert(name);
+      } else if (m) {
         j.mimic = m->Attribute("joint") ? m->Attribute("joint") : "";
         if (j.mimic.empty()) {
           d.Error(file, m->GetLineNum(), "joint " + Quote(name) + ": <mimic> has no joint attribute");
@@ -297,7 +306,16 @@ void ResolveResources(std::vector<LinkSpec>& links, const fs::path& base_dir, co
   std::vector<std::string> missing_order;
   auto resolve = [&](const std::string& uri, const std::string& link, bool& missing) -> fs::path {
     auto it = cache.find(uri);
-    if (it == cache.end()) it = cache.emplace(uri, resolver.Resolve(uri, base_dir)).first;
+    if (it == cache.end()) {
+      std::string odd;
+      const std::string normalized = NormalizeUri(uri, &odd);
+      if (!odd.empty()) {  // what the ROS resolvers tolerate, said once per URI
+        auto line = pre.resource_line.find(uri);
+        d.Repaired(file, line == pre.resource_line.end() ? 0 : line->second,
+                   "link " + Quote(link) + ": resource URI " + Quote(uri) + " has " + odd, "read as " + Quote(normalized));
+      }
+      it = cache.emplace(uri, resolver.Resolve(uri, base_dir)).first;
+    }
     missing = !it->second.ok();
     if (!missing) return it->second.value();
     auto& users = missing_users[uri];
@@ -418,7 +436,7 @@ Result<std::shared_ptr<const RobotModel>> LoadUrdfString(std::string_view xml_vi
       spec.limits.velocity = j->limits->velocity;
     }
     if (j->dynamics) spec.dynamics = {j->dynamics->damping, j->dynamics->friction};
-    if (j->mimic) {
+    if (j->mimic && !pre.fixed_with_mimic.count(j->name)) {
       spec.mimic_joint = j->mimic->joint_name;
       spec.mimic_multiplier = j->mimic->multiplier;
       spec.mimic_offset = j->mimic->offset;

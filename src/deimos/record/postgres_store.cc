@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <memory>
 
@@ -349,11 +350,19 @@ class PostgresStore : public EpisodeStore {
     PGresult* res = r->get();
     for (int row = 0; row < PQntuples(res); ++row) {
       auto text = [&](int c) { return std::string(PQgetvalue(res, row, c)); };
-      EpisodeInfo i = codec::UnpackInfo(text, [&](int c) {
-        const std::string v = text(c);
-        return v == "t" ? 1.0 : v == "f" || v.empty() ? 0.0 : std::stod(v);
-      });
-      out.push_back(std::move(i));
+      auto i = codec::UnpackInfo(
+          text,
+          [&](int c) {
+            const std::string v = text(c);
+            if (v == "t") return 1.0;
+            if (v == "f" || v.empty()) return 0.0;
+            char* end = nullptr;
+            const double d = std::strtod(v.c_str(), &end);
+            return end && *end == 0 ? d : std::numeric_limits<double>::quiet_NaN();
+          },
+          where_);
+      if (!i.ok()) return i.error();
+      out.push_back(std::move(i).value());
     }
     return out;
   }
@@ -369,9 +378,7 @@ class PostgresStore : public EpisodeStore {
     out.reserve(static_cast<size_t>(PQntuples(res)));
     for (int row = 0; row < PQntuples(res); ++row) {
       auto blob = [&](int c) {
-        std::vector<double> v(static_cast<size_t>(PQgetlength(res, row, c)) / sizeof(double));
-        if (!v.empty()) std::memcpy(v.data(), PQgetvalue(res, row, c), v.size() * sizeof(double));
-        return v;
+        return codec::BlobView{PQgetvalue(res, row, c), static_cast<size_t>(std::max(0, PQgetlength(res, row, c)))};
       };
       Frame f;
       f.tick = GetInt64(PQgetvalue(res, row, 0));

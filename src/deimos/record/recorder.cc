@@ -5,6 +5,7 @@
 #include <ctime>
 #include <iostream>
 
+#include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
 
 namespace deimos::record {

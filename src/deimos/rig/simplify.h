@@ -32,6 +32,11 @@ struct SimplifyOptions {
   std::vector<std::filesystem::path> package_path;
   /// Written into the header comment (e.g. the licence of the source description).
   std::string note;
+  /// Inertias that are not physically valid (principal moments that break the triangle
+  /// inequality) become the nearest valid one: the two smaller moments raised by the same amount
+  /// until they add up to the largest, in the same principal axes. Each repair is named in the
+  /// header comment. Mass, centre of mass and kinematics are never changed.
+  bool repair_inertias = false;
 };
 
 struct SimplifyStats {
@@ -39,6 +44,7 @@ struct SimplifyStats {
   int meshes_missing = 0;
   int textures_removed = 0;
   int boxes = 0, cylinders = 0, spheres = 0;
+  int inertias_repaired = 0;
 };
 
 /// Reads `input`, validates it as a robot (the same loader as everywhere), replaces each mesh

@@ -1,9 +1,9 @@
 #pragma once
 /// @file
 /// `deimos serve`: the session served over HTTP and WebSocket (Boost.Beast). One operator
-/// drives the robot, any number of spectators watch; the server runs the fixed-rate loop
-/// (latest operator input -> embody -> sim -> state to every client) on its own thread, the
-/// network on another. Static files come from the built web client, the robot's, world's and
+/// drives the robot, any number of spectators watch; the room (room.h) runs the session's
+/// fixed-rate tick (latest operator input -> embody -> sim -> record -> state to every client)
+/// on its own thread, the network runs on another, the episodes API on a worker. Static files come from the built web client, the robot's, world's and
 /// objects' glb from the `rig` module (made once, kept in memory).
 
 #include <atomic>
@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "deimos/common/result.h"
-#include "deimos/server/session.h"
+#include "deimos/session/session.h"
 
 namespace deimos::server {
 
@@ -59,9 +59,11 @@ struct ServerStats {
 
 class Server {
  public:
-  /// Makes the assets (glb of robot, furniture and objects) and binds. Errors: a bind address
-  /// beyond loopback without a token and TLS, a port in use, an export that fails.
-  static Result<std::unique_ptr<Server>> Create(std::unique_ptr<Session> session, ServerOptions options);
+  /// Makes the assets (glb of robot, furniture and objects; the exporter's warnings go to
+  /// `diagnostics`) and binds. Errors: a bind address beyond loopback without a token and TLS, a
+  /// port in use, an export that fails.
+  static Result<std::unique_ptr<Server>> Create(std::unique_ptr<session::Session> session, ServerOptions options,
+                                                Diagnostics& diagnostics);
   ~Server();
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;

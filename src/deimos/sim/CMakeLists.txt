@@ -1,3 +1,8 @@
+if(DEIMOS_FUZZ_ONLY)
+  deimos_add_fuzzer(fuzz_world SOURCES fuzz/fuzz_world.cc world.cc DEPS deimos::model nlohmann_json::nlohmann_json)
+  return()
+endif()
+
 deimos_add_library(sim
   SOURCES world.cc mjcf.cc simulation.cc
   DEPS deimos::kinematics

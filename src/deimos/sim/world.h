@@ -44,4 +44,10 @@ using FurniturePreparer = std::function<Result<std::shared_ptr<const model::Robo
 Result<WorldModel> LoadWorld(const std::filesystem::path& path, const std::vector<std::filesystem::path>& package_path,
                              Diagnostics& diagnostics, const FurniturePreparer& prepare = nullptr);
 
+/// The same for the text of a JSON world file; `path` names it in errors and anchors its
+/// relative paths (the file itself is not read).
+Result<WorldModel> ParseWorld(const std::string& text, const std::filesystem::path& path,
+                              const std::vector<std::filesystem::path>& package_path, Diagnostics& diagnostics,
+                              const FurniturePreparer& prepare = {});
+
 }  // namespace deimos::sim

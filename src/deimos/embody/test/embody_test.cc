@@ -351,6 +351,8 @@ TEST(ProfileTest, ErrorsNameTheField) {
   EXPECT_EQ(ProfileError("{" + head + R"(, "legs": 2})"), "pr2.json: legs: unknown field (known: robot, base, torso, head, arms, comfort)");
   EXPECT_EQ(ProfileError(R"({"torso": {"joint": "torso_lift_joint"}})"), "pr2.json: head: missing (at least head.eye_link)");
   EXPECT_EQ(ProfileError("{\"head\": ").rfind("pr2.json: not valid JSON: ", 0), 0u);
+  // Found by the fuzzer (fuzz_profile): a number too large for a double used to terminate.
+  EXPECT_EQ(ProfileError(R"({"head": 55E555})").rfind("pr2.json: not valid JSON: ", 0), 0u);
   EXPECT_NE(ProfileError(R"({"robot": "pr2", "base": {"mode": "fly"}})").find("base.mode: expected \"follow_headset\" or \"locomotion\""),
             std::string::npos);
 }

@@ -380,3 +380,85 @@ TEST(UrdfLoaderTest, NameWithMalformedEntity) {
 
 }  // namespace
 }  // namespace deimos::model
+
+// ------------------------------------------------------------------------------------------------
+// What urdfdom-based tools and Pinocchio load must load here: oddities are warnings that say
+// what was repaired, never errors.
+namespace deimos::model {
+namespace {
+
+TEST(PublishedUrdfTest, AFixedJointThatStillCarriesAMimicLoadsAndTheMimicIsIgnored) {
+  // A reduced model: the finger joint was fixed, its <mimic> stayed.
+  const std::string xml =
+      "<robot name=\"r\">\n"
+      "  <link name=\"a\"/>\n"
+      "  <link name=\"b\"/>\n"
+      "  <link name=\"c\"/>\n"
+      "  <joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>\n" + std::string(kLimit) +
+      "  </joint>\n"
+      "  <joint name=\"f\" type=\"fixed\"><parent link=\"b\"/><child link=\"c\"/>\n"
+      "    <mimic joint=\"j\" multiplier=\"2\"/>\n"
+      "  </joint>\n"
+      "</robot>\n";
+  Loaded l = Load(xml);
+  ASSERT_NE(l.model, nullptr) << l.error;
+  EXPECT_EQ(l.model->num_dofs(), 1);
+  ASSERT_EQ(l.diagnostics.entries().size(), 1u) << l.diagnostics.Format();
+  const Diagnostic& d = l.diagnostics.entries()[0];
+  EXPECT_EQ(d.severity, Severity::kWarning);
+  EXPECT_EQ(d.message, "bad.urdf:9: joint 'f' is fixed but has a <mimic> of 'j': the mimic is ignored");
+  EXPECT_EQ(d.repair, "the mimic is ignored");
+}
+
+TEST(PublishedUrdfTest, MalformedPackageUrisResolveWithAWarning) {
+  const fs::path root = deimos::testing::TempDir("uris");
+  fs::create_directories(root / "pkgs/robot_description/meshes");
+  std::ofstream(root / "pkgs/robot_description/meshes/base.stl") << "solid x\nendsolid x\n";
+  for (const auto& [uri, odd] : std::vector<std::pair<std::string, std::string>>{
+           {"package:///robot_description/meshes/base.stl", "an empty authority (package:///NAME)"},
+           {"package:/robot_description/meshes/base.stl", "a missing slash (package:/NAME)"},
+           {"PACKAGE://robot_description/meshes/base.stl", "an upper-case scheme"},
+           {"package://robot_description\\meshes\\base.stl", "backslashes as separators"},
+           {" package://robot_description/meshes/base.stl ", "white space around it"}}) {
+    SCOPED_TRACE(uri);
+    const std::string xml = "<robot name=\"r\">\n  <link name=\"a\">\n    <visual><geometry><mesh filename=\"" + uri +
+                            "\"/></geometry></visual>\n  </link>\n</robot>\n";
+    UrdfLoadOptions options;
+    options.package_path = {root / "pkgs"};
+    Loaded l = Load(xml, options);
+    ASSERT_NE(l.model, nullptr) << l.error;
+    EXPECT_FALSE(l.model->link(0).visuals[0].geometry.missing);
+    EXPECT_EQ(l.model->link(0).visuals[0].geometry.mesh_path, root / "pkgs/robot_description/meshes/base.stl");
+    ASSERT_EQ(l.diagnostics.entries().size(), 1u) << l.diagnostics.Format();
+    EXPECT_EQ(l.diagnostics.entries()[0].message,
+              "bad.urdf:3: link 'a': resource URI '" + uri + "' has " + odd +
+                  ": read as 'package://robot_description/meshes/base.stl'");
+  }
+  // A well-formed one says nothing.
+  std::string odd = "x";
+  EXPECT_EQ(NormalizeUri("package://p/m.stl", &odd), "package://p/m.stl");
+  EXPECT_EQ(odd, "");
+  EXPECT_EQ(NormalizeUri("C:\\meshes\\m.stl", &odd), "C:/meshes/m.stl");  // a drive letter is no scheme
+}
+
+TEST(PublishedUrdfTest, InertiasPositiveDefiniteUpToRoundingAreNotWarnedAbout) {
+  // Principal moments of +-1e-22 next to 1e-6: a thin rod as exported by CAD tools.
+  for (const char* tiny : {"1e-22", "-1e-22", "0"}) {
+    SCOPED_TRACE(tiny);
+    Loaded l = Load(TwoLinks(kLimit, std::string("<inertial><mass value=\"0.1\"/><inertia ixx=\"") + tiny +
+                                         "\" ixy=\"0\" ixz=\"0\" iyy=\"1e-6\" iyz=\"0\" izz=\"1e-6\"/></inertial>"));
+    ASSERT_NE(l.model, nullptr) << l.error;
+    EXPECT_TRUE(l.diagnostics.empty()) << l.diagnostics.Format();
+  }
+  // Relative, not absolute: the same shape a million times smaller is still fine, and a real
+  // defect at that scale is still found.
+  Loaded small = Load(TwoLinks(kLimit, "<inertial><mass value=\"0.1\"/><inertia ixx=\"-1e-28\" ixy=\"0\" ixz=\"0\" "
+                                       "iyy=\"1e-12\" iyz=\"0\" izz=\"1e-12\"/></inertial>"));
+  EXPECT_TRUE(small.diagnostics.empty()) << small.diagnostics.Format();
+  Loaded bad = Load(TwoLinks(kLimit, "<inertial><mass value=\"0.1\"/><inertia ixx=\"1e-13\" ixy=\"0\" ixz=\"0\" "
+                                     "iyy=\"1e-13\" iyz=\"0\" izz=\"1e-12\"/></inertial>"));
+  EXPECT_EQ(bad.diagnostics.entries().size(), 1u) << bad.diagnostics.Format();
+}
+
+}  // namespace
+}  // namespace deimos::model

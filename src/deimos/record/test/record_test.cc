@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "deimos/common/testing.h"
+#include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
 
 namespace deimos::record {
@@ -459,6 +460,94 @@ TEST(PostgresStoreTest, ARecorderOpenedWhileTheServerIsDownWritesEverythingOnceI
   std::vector<std::int64_t> expected(200);
   std::iota(expected.begin(), expected.end(), 0);
   EXPECT_EQ(Ticks(**db, 1), expected);
+}
+
+}  // namespace
+}  // namespace deimos::record
+
+// Store rows are untrusted input: a file edited by another program, a damaged row, a file from a
+// newer Deimos. Each gives an error naming the file, the episode and the column; none crashes.
+namespace deimos::record {
+namespace {
+
+class DamagedRowTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    file_ = deimos::testing::TempDir("store_damaged") / "episodes.db";
+    auto store = OpenSqliteStore(file_);
+    ASSERT_TRUE(store.ok());
+    auto id = (*store)->BeginEpisode(Info());
+    ASSERT_TRUE(id.ok());
+    std::vector<Frame> frames;
+    for (int t = 0; t < 10; ++t) frames.push_back(MakeFrame(t));
+    ASSERT_TRUE((*store)->Append(*id, frames, {}).ok());
+    ASSERT_TRUE((*store)->EndEpisode(*id, 1).ok());
+  }
+  // Runs SQL on the file as another program would.
+  void Sql(const std::string& sql) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(file_.c_str(), &db), SQLITE_OK);
+    char* error = nullptr;
+    EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
+    sqlite3_free(error);
+    sqlite3_close(db);
+  }
+  std::string ListError() {
+    auto store = OpenSqliteStore(file_);
+    if (!store.ok()) return store.error().message;
+    auto list = (*store)->List();
+    return list.ok() ? std::string() : list.error().message;
+  }
+  std::string FramesError() {
+    auto store = OpenSqliteStore(file_);
+    if (!store.ok()) return store.error().message;
+    auto frames = (*store)->Frames(1);
+    return frames.ok() ? std::string() : frames.error().message;
+  }
+  fs::path file_;
+};
+
+TEST_F(DamagedRowTest, TextThatIsNotUtf8) {
+  Sql("UPDATE episodes SET task = CAST(X'6375702074FF6F' AS TEXT)");  // "cup t\xFFo"
+  EXPECT_EQ(ListError(), file_.string() + ": episode 1, column task: not valid UTF-8 (byte 0xFF at offset 5)");
+}
+
+TEST_F(DamagedRowTest, ANumberThatIsNotANumber) {
+  Sql("UPDATE episodes SET rate = NULL");
+  EXPECT_EQ(ListError(), file_.string() + ": episode 1, column rate: not a finite number");
+}
+
+TEST_F(DamagedRowTest, ANameListThatIsNotOne) {
+  Sql("UPDATE episodes SET dofs = '{\"a\": 1}'");
+  EXPECT_EQ(ListError(), file_.string() + ": episode 1, column dofs: expected a JSON array of names");
+}
+
+TEST_F(DamagedRowTest, ATruncatedFrameBlob) {
+  Sql("UPDATE frames SET q = substr(q, 1, 20) WHERE tick = 4");
+  EXPECT_EQ(FramesError(), file_.string() + ": episode 1, tick 4: q: 20 bytes, not a whole number of doubles (truncated?)");
+}
+
+TEST_F(DamagedRowTest, AResizedFrameBlob) {
+  Sql("UPDATE frames SET q = substr(q, 1, 16) WHERE tick = 7");  // two joints where the episode has three
+  EXPECT_EQ(FramesError(), file_.string() + ": episode 1, tick 7: q: 2 entries where the episode has 3");
+}
+
+TEST_F(DamagedRowTest, ANaNInAFrame) {
+  // A NaN double (0x7FF8000000000000, little-endian) in place of the base's x.
+  Sql("UPDATE frames SET base = X'000000000000F87F' || substr(base, 9) WHERE tick = 2");
+  EXPECT_EQ(FramesError(), file_.string() + ": episode 1, tick 2: base[0] is not a finite number");
+}
+
+TEST_F(DamagedRowTest, AMissingColumn) {
+  Sql("ALTER TABLE episodes DROP COLUMN task");
+  const std::string error = ListError();
+  EXPECT_EQ(error.rfind(file_.string() + ": listing the episodes: ", 0), 0u) << error;
+  EXPECT_NE(error.find("no such column: task"), std::string::npos) << error;
+}
+
+TEST_F(DamagedRowTest, AFileFromANewerSchema) {
+  Sql("PRAGMA user_version = 99");
+  EXPECT_EQ(ListError().rfind(file_.string() + ": written by a newer Deimos (schema 99", 0), 0u) << ListError();
 }
 
 }  // namespace

@@ -158,21 +158,29 @@ TEST(SimplifyTest, CommittedPr2IsWhatSimplifyProduces) {
   std::stringstream text;
   text << in.rdbuf();
   const std::string want = text.str();
-  // The note line is the one extra header line scripts/make-robots passes.
-  const std::string marker = "kept unchanged.\n  ";
+  // The note line ("Source: ...") is the one extra header line scripts/make-robots passes.
+  const std::string marker = "\n  Source: ";
   const size_t note_at = want.find(marker);
   ASSERT_NE(note_at, std::string::npos);
   SimplifyOptions options;
   options.package_path = {shared / "robots"};
-  options.note = want.substr(note_at + marker.size(), want.find('\n', note_at + marker.size()) - note_at - marker.size());
+  options.repair_inertias = true;
+  options.note = want.substr(note_at + 3, want.find('\n', note_at + 1) - note_at - 3);
   Diagnostics d;
   SimplifyStats stats;
   auto got = SimplifyUrdf(shared / deimos::testing::kSharedRobots[0].path, options, d, &stats);
   ASSERT_TRUE(got.ok()) << d.Format();
   EXPECT_EQ(stats.meshes_missing, 0);
   EXPECT_EQ(stats.meshes_replaced, 83);
+  EXPECT_EQ(stats.inertias_repaired, 2);  // sensor_mount_link and double_stereo_link
   EXPECT_TRUE(*got == want) << "robots/pr2/pr2.urdf is stale: run scripts/make-robots";
   EXPECT_EQ(want.find("package://"), std::string::npos);
+  // The project's PR2 loads without a single warning.
+  Diagnostics committed_d;
+  model::UrdfLoadOptions load;
+  load.resolve_resources = false;
+  ASSERT_TRUE(model::LoadUrdfFile(committed, load, committed_d).ok());
+  EXPECT_TRUE(committed_d.empty()) << committed_d.Format();
 }
 
 TEST(SimplifyTest, MissingMeshIsLeftOutWithAWarning) {

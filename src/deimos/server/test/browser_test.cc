@@ -7,12 +7,13 @@
 #include <nlohmann/json.hpp>
 
 #include "deimos/common/testing.h"
-#include "deimos/server/test/kitchen.h"
+#include "deimos/server/test/serving.h"
 #include "deimos/embody/script.h"
 #include "deimos/record/export.h"
+#include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
 #include "deimos/server/http_server.h"
-#include "deimos/server/recording.h"
+#include "deimos/session/recording.h"
 
 namespace deimos::server {
 namespace {
@@ -30,7 +31,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   server_options.port = 0;
   server_options.web_root = web / "dist";
   server_options.record_db = db.string();
-  auto server = Server::Create(std::move(session), server_options);
+  auto server = testing::CreateServer(std::move(session), server_options);
   ASSERT_TRUE(server.ok()) << server.error().message;
   (*server)->Start();
   const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
@@ -141,7 +142,7 @@ TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
   options.web_root = src / "web/dist";
   options.record_db = db.string();
   options.record = false;
-  auto server = Server::Create(std::move(session), options);
+  auto server = testing::CreateServer(std::move(session), options);
   ASSERT_TRUE(server.ok()) << server.error().message;
   (*server)->Start();
   const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
@@ -155,6 +156,7 @@ TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
   ASSERT_NO_THROW(r = json::parse(out.substr(out.find_last_of('\n') == std::string::npos ? 0 : out.find_last_of('\n') + 1)))
       << run.out << run.err;
   ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
+  ASSERT_TRUE(r.contains("loaded") && r.contains("play")) << run.out << run.err;
   auto store = record::OpenSqliteStore(db);
   const auto info = (*store)->Get(1).value();
   const auto frames = (*store)->Frames(1).value();
@@ -191,11 +193,17 @@ TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
   EXPECT_EQ(r["picks"][0].get<std::string>().rfind("cup: sink_area → island, right gripper, ", 0), 0u) << r["picks"][0];
   EXPECT_GE(r["at_pick"]["t"].get<double>(), picks[0].grasp_start - 1e-9);
   EXPECT_LT(r["at_pick"]["t"].get<double>(), picks[0].grasp_start + 1.0 / 90);
-  // Play at 2x for 1.5 s: about 3 s of episode (a loaded machine renders fewer frames, and each
-  // frame advances at most 0.1 s of wall clock, so the bound is loose); then paused.
-  const double played = r["play"]["after"].get<double>() - r["play"]["before"].get<double>();
-  EXPECT_GT(played, 0.8);
-  EXPECT_LT(played, 3.5);
+  // Play at 2x for 30 of the page's animation frames: the episode advances by twice the page's
+  // own clock over them (each frame's step capped at 0.1 s), and the frame shown is the one at
+  // that time; judged by the page's clocks, so a busy machine cannot fail it.
+  const json& play_from = r["play"]["before"];
+  const json& play_to = r["play"]["after"];
+  const double clock = play_to["play_clock"].get<double>() - play_from["play_clock"].get<double>();
+  EXPECT_GE(play_to["play_frames"].get<int>() - play_from["play_frames"].get<int>(), 30);
+  EXPECT_GT(clock, 0);
+  EXPECT_NEAR(play_to["play_time"].get<double>() - play_from["play_time"].get<double>(), 2 * clock, 1e-6);
+  EXPECT_NEAR(play_to["t"].get<double>() - play_from["t"].get<double>(), 2 * clock, 2.0 / 90) << "the frame shown follows the play time";
+  EXPECT_GT(play_to["t"].get<double>(), play_from["t"].get<double>());
   EXPECT_TRUE(r["play"]["playing"].get<bool>());
   EXPECT_FALSE(r["paused"]["playing"].get<bool>());
   EXPECT_EQ(r["end"]["index"], info.frames - 1);
@@ -211,9 +219,12 @@ TEST(BrowserTest, TheReplayPageShowsTheRecordedEpisode) {
 namespace deimos::server {
 namespace {
 
-TEST(WebClientTest, TypeChecks) {
-  const auto run = deimos::testing::RunCommand("cd " + (deimos::testing::SourceDir() / "web").string() +
-                                               " && node node_modules/typescript/bin/tsc -p tsconfig.json");
+// The client type-checks, against protocol types that are what the protocol's schema says.
+TEST(WebClientTest, TypeChecksAgainstTheProtocolSchema) {
+  const std::string web = (deimos::testing::SourceDir() / "web").string();
+  const auto stale = deimos::testing::RunCommand("cd " + web + " && node tools/schema-to-ts.mjs --check");
+  EXPECT_EQ(stale.exit_code, 0) << stale.out << stale.err;
+  const auto run = deimos::testing::RunCommand("cd " + web + " && node node_modules/typescript/bin/tsc -p tsconfig.json");
   EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
 }
 

@@ -12,17 +12,22 @@
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
 #include <set>
 #include <csignal>
 #include <thread>
 #include <unistd.h>
 
 #include "deimos/common/testing.h"
-#include "deimos/server/test/kitchen.h"
+#include "deimos/server/test/serving.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/server/http_server.h"
 #include "deimos/record/store.h"
 #include "deimos/server/protocol.h"
+#include "deimos/session/recording.h"
+
+#include <sqlite3.h>
 
 namespace deimos::server {
 namespace {
@@ -113,7 +118,7 @@ class ServerTest : public ::testing::Test {
     ServerOptions options;
     options.port = 0;
     options.web_root = web_;
-    auto server = Server::Create(KitchenSession(), options);
+    auto server = testing::CreateServer(KitchenSession(), options);
     ASSERT_TRUE(server.ok()) << server.error().message;
     server_ = std::move(server).value();
     server_->Start();
@@ -292,7 +297,7 @@ TEST(TlsTest, SelfSignedHttpsAndWssWithAToken) {
   options.port = 0;
   options.tls_self_signed = true;
   options.token = "s3cret";
-  auto server = Server::Create(KitchenSession(), options);
+  auto server = testing::CreateServer(KitchenSession(), options);
   ASSERT_TRUE(server.ok()) << server.error().message;
   EXPECT_TRUE((*server)->tls());
   EXPECT_EQ((*server)->tls_fingerprint().size(), 32u * 3 - 1) << "SHA-256 as AA:BB:...";
@@ -338,7 +343,7 @@ TEST(TlsTest, ACertificateFileThatIsNotThereIsAClearError) {
   options.port = 0;
   options.tls_cert = "/nonexistent/cert.pem";
   options.tls_key = "/nonexistent/key.pem";
-  auto server = Server::Create(KitchenSession(), options);
+  auto server = testing::CreateServer(KitchenSession(), options);
   ASSERT_FALSE(server.ok());
   EXPECT_EQ(server.error().message.rfind("--tls-cert /nonexistent/cert.pem: ", 0), 0u) << server.error().message;
 }
@@ -369,7 +374,7 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   ServerOptions options;
   options.port = 0;
   options.record_db = db;
-  auto server = Server::Create(KitchenSession(), options);
+  auto server = testing::CreateServer(KitchenSession(), options);
   ASSERT_TRUE(server.ok());
   (*server)->Start();
   {
@@ -410,7 +415,7 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   }
   EXPECT_EQ(notes, (std::set<std::string>{"the cup wobbled", "good grasp", "from the API"}));
   // The replay API serves it, link poses materialized by forward kinematics on request.
-  auto replayer = Server::Create(KitchenSession(), options);
+  auto replayer = testing::CreateServer(KitchenSession(), options);
   ASSERT_TRUE(replayer.ok());
   (*replayer)->Start();
   const unsigned short port = (*replayer)->port();
@@ -452,7 +457,7 @@ TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi)
   options.port = 0;
   options.record_db = db;
   options.task = "warm-up";
-  auto server = Server::Create(KitchenSession(), options);
+  auto server = testing::CreateServer(KitchenSession(), options);
   ASSERT_TRUE(server.ok());
   (*server)->Start();
   const unsigned short port = (*server)->port();
@@ -507,13 +512,17 @@ TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi)
 
 // `deimos serve` killed with kill -9 while an operator drives: the episode file opens, the
 // episode is there, cut off, without gaps, up to at most a second before the last state seen.
-TEST(ServerCrashTest, KillingTheServerMidEpisodeLosesAtMostTheLastSecond) {
-  const fs::path dir = deimos::testing::TempDir("serve_kill");
+// KillOnce: one recording server killed with SIGKILL after the operator has seen `ticks` states:
+// the ticks it lost (the last tick the operator saw minus the last recorded frame's; 0 when the
+// server recorded beyond it before the signal landed), or nullopt after a failure the test has
+// reported.
+std::optional<int> KillOnce(const fs::path& dir, int ticks) {
   const fs::path db = dir / "episodes.db", out = dir / "serve.txt";
   const auto started = deimos::testing::RunCommand(
       "(" + std::string(DEIMOS_BINARY) + " serve --port 0 --db " + db.string() + " > " + out.string() + " 2>&1 & echo $!)");
   const int pid = std::atoi(started.out.c_str());
-  ASSERT_GT(pid, 0) << started.err;
+  EXPECT_GT(pid, 0) << started.err;
+  if (pid <= 0) return std::nullopt;
   // Its address, once it serves.
   unsigned short port = 0;
   for (int i = 0; i < 600 && port == 0; ++i) {
@@ -523,41 +532,180 @@ TEST(ServerCrashTest, KillingTheServerMidEpisodeLosesAtMostTheLastSecond) {
     const size_t at = text.find("open http://localhost:");
     if (at != std::string::npos) port = static_cast<unsigned short>(std::atoi(text.c_str() + at + 22));
   }
-  ASSERT_GT(port, 0) << "deimos serve did not start";
+  EXPECT_GT(port, 0) << "deimos serve did not start";
+  if (port == 0) {
+    ::kill(pid, SIGKILL);
+    return std::nullopt;
+  }
   std::int64_t last_tick = 0;
   {
     Client op(port, "/ws?role=operator");
     op.ReadType("welcome");
     std::uint64_t seq = 1;
-    Drive(op, seq, 200);  // about 2.4 s
+    Drive(op, seq, ticks);
     last_tick = StateAfter(op, seq - 1, 0)["tick"].get<std::int64_t>();
-    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+    EXPECT_EQ(::kill(pid, SIGKILL), 0);
   }
   deimos::testing::RunCommand("while kill -0 " + std::to_string(pid) + " 2>/dev/null; do sleep 0.05; done");
   auto store = record::OpenSqliteStore(db);
-  ASSERT_TRUE(store.ok()) << store.error().message << " (the file opens cleanly after the kill)";
+  EXPECT_TRUE(store.ok()) << store.error().message << " (the file opens cleanly after the kill)";
+  if (!store.ok()) return std::nullopt;
   auto list = (*store)->List();
-  ASSERT_TRUE(list.ok()) << list.error().message;
-  ASSERT_EQ(list->size(), 1u);
+  EXPECT_TRUE(list.ok()) << list.error().message;
+  if (!list.ok() || list->size() != 1u) {
+    ADD_FAILURE() << "expected one episode";
+    return std::nullopt;
+  }
   EXPECT_FALSE((*list)[0].complete) << "cut off, and marked so";
   auto frames = (*store)->Frames((*list)[0].id);
-  ASSERT_TRUE(frames.ok());
-  ASSERT_GT(frames->size(), 90u);
-  for (size_t i = 1; i < frames->size(); ++i) ASSERT_EQ((*frames)[i].tick, (*frames)[i - 1].tick + 1) << "no gaps";
-  EXPECT_GE(frames->back().tick, last_tick - 90) << "at most a second (90 ticks) before the last state the operator saw";
+  EXPECT_TRUE(frames.ok());
+  if (!frames.ok() || frames->empty()) {
+    ADD_FAILURE() << "no frame was kept";
+    return std::nullopt;
+  }
+  for (size_t i = 1; i < frames->size(); ++i) {
+    if ((*frames)[i].tick != (*frames)[i - 1].tick + 1) {
+      ADD_FAILURE() << "a gap after tick " << (*frames)[i - 1].tick;
+      return std::nullopt;
+    }
+  }
+  return static_cast<int>(std::max<std::int64_t>(0, last_tick - frames->back().tick));
+}
+
+// Ten kills at seeded random moments of an episode (0.5 to 4 s in): each loses at most a second
+// of frames (90 ticks), judged by the server's own tick numbers; the worst is reported.
+TEST(ServerCrashTest, KillingTheServerAtTenRandomMomentsLosesAtMostTheLastSecondEachTime) {
+  std::mt19937 rng(20261215);
+  std::uniform_int_distribution<int> moment(45, 360);
+  int worst = 0;
+  std::string report;
+  for (int k = 0; k < 10; ++k) {
+    const int ticks = moment(rng);
+    const std::optional<int> kill = KillOnce(deimos::testing::TempDir("server_kill_" + std::to_string(k)), ticks);
+    ASSERT_TRUE(kill) << "kill " << k;
+    const int lost = *kill;
+    EXPECT_LE(lost, 90) << "kill " << k << " after " << ticks << " states lost " << lost << " ticks";
+    worst = std::max(worst, lost);
+    report += " " + std::to_string(ticks) + ":" + std::to_string(lost);
+  }
+  std::printf("kills (states seen:ticks lost):%s; worst %d ticks (%.2f s)\n", report.c_str(), worst, worst / 90.0);
 }
 
 TEST(ServerOptionsTest, BindingBeyondLoopbackIsRefusedWithTheWayToAQuest) {
   ServerOptions options;
   options.bind = "0.0.0.0";
   options.port = 0;
-  auto server = Server::Create(KitchenSession(), options);
+  auto server = testing::CreateServer(KitchenSession(), options);
   ASSERT_FALSE(server.ok());
   EXPECT_NE(server.error().message.find("adb reverse"), std::string::npos) << server.error().message;
   EXPECT_TRUE(IsLoopback("127.0.0.1"));
   EXPECT_TRUE(IsLoopback("::1"));
   EXPECT_TRUE(IsLoopback("localhost"));
   EXPECT_FALSE(IsLoopback("192.168.1.5"));
+}
+
+}  // namespace
+}  // namespace deimos::server
+
+// Store rows are untrusted: an episode whose task is not UTF-8 must give a 5xx naming it, and
+// the server goes on (it used to terminate on a json type_error).
+namespace deimos::server {
+namespace {
+
+// A SQLite file with `frames` frames of one episode of the project's PR2 in its kitchen.
+fs::path EpisodeFile(const std::string& name, int frames) {
+  const fs::path file = deimos::testing::TempDir(name) / "episodes.db";
+  auto session = KitchenSession();
+  auto store = record::OpenSqliteStore(file);
+  EXPECT_TRUE(store.ok());
+  if (!session || !store.ok()) return file;
+  embody::OperatorInput still;
+  session->Tick(still);
+  auto id = (*store)->BeginEpisode(session::EpisodeInfoOf(*session, "cup to island", "test"));
+  EXPECT_TRUE(id.ok());
+  std::vector<record::Frame> batch;
+  record::Frame f = session::FrameOf(*session, still);
+  for (int t = 0; t < frames; ++t) {
+    f.tick = t;
+    f.t = t / 90.0;
+    batch.push_back(f);
+    if (batch.size() == 1000 || t + 1 == frames) {
+      EXPECT_TRUE((*store)->Append(*id, batch, {}).ok());
+      batch.clear();
+    }
+  }
+  EXPECT_TRUE((*store)->EndEpisode(*id, 2).ok());
+  return file;
+}
+
+// A started server of the kitchen that replays `file` and records nothing.
+Result<std::unique_ptr<Server>> ReplayServer(const fs::path& file) {
+  ServerOptions options;
+  options.port = 0;
+  options.record_db = file.string();
+  options.record = false;
+  auto server = testing::CreateServer(KitchenSession(), options);
+  if (server.ok()) (*server)->Start();
+  return server;
+}
+
+TEST(ServerRobustnessTest, AStoreRowThatIsNotUtf8IsAnErrorReplyAndTheServerGoesOn) {
+  const fs::path file = EpisodeFile("api_utf8", 10);
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "UPDATE episodes SET task = CAST(X'FF6375' AS TEXT)", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  auto server = ReplayServer(file);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  const unsigned short port = (*server)->port();
+  for (const char* target : {"/api/episodes", "/api/episodes/1", "/api/episodes/1/frames"}) {
+    SCOPED_TRACE(target);
+    const Http r = Get(port, target);
+    EXPECT_EQ(r.status, 500);
+    const json body = json::parse(r.body, nullptr, false);
+    ASSERT_TRUE(body.is_object()) << r.body;
+    EXPECT_EQ(body["message"], file.string() + ": episode 1, column task: not valid UTF-8 (byte 0xFF at offset 0)");
+  }
+  EXPECT_EQ(Get(port, "/api/session").status, 200) << "the server is still there";
+  (*server)->Stop();
+}
+
+// The episodes API runs off the network thread: while a 20,000-frame replay is being read and
+// sent, the operator's session keeps every tick and every state (judged by the server's own
+// tick numbers in the states the operator receives, not by wall time).
+TEST(ServerRobustnessTest, ALargeReplayQueryDoesNotStallTheSession) {
+  const fs::path file = EpisodeFile("api_large", 20000);
+  auto server = ReplayServer(file);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  const unsigned short port = (*server)->port();
+  Client op(port, "/ws?role=operator");
+  ASSERT_EQ(op.ReadType("welcome")["type"], "welcome");
+  std::atomic<bool> querying{true};
+  std::vector<std::uint64_t> ticks;  // states received while the query ran
+  std::thread reader([&] {
+    std::uint64_t seq = 0;
+    while (querying) {
+      op.Send(Input(++seq, {0.5, -0.2, 1.0}));
+      const json state = op.ReadType("state");
+      ticks.push_back(state["tick"].get<std::uint64_t>());
+    }
+  });
+  const Http replay = Get(port, "/api/episodes/1/frames?limit=20000");
+  querying = false;
+  reader.join();
+  EXPECT_EQ(replay.status, 200);
+  const json frames = json::parse(replay.body, nullptr, false);
+  ASSERT_TRUE(frames.is_object());
+  EXPECT_EQ(frames["tick"].size(), 20000u);
+  ASSERT_GE(ticks.size(), 2u);
+  std::uint64_t worst = 0;
+  for (size_t i = 1; i < ticks.size(); ++i) worst = std::max(worst, ticks[i] - ticks[i - 1]);
+  std::printf("states during the replay query: %zu, largest gap %llu ticks\n", ticks.size(),
+              static_cast<unsigned long long>(worst));
+  EXPECT_LE(worst, 2u) << "the session stalled while the replay was served";
+  (*server)->Stop();
 }
 
 }  // namespace

@@ -70,6 +70,17 @@ TEST(WorldTest, BadWorldFilesGiveClearErrors) {
   EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "cup", "urdf": "cup.urdf"}, {"name": "cup", "urdf": "cup.urdf"}]})"),
             file + ": objects[1].name: 'cup' is used twice");
   EXPECT_EQ(error("{\"furniture\": ").rfind(file + ": not valid JSON: ", 0), 0u);
+  // What the fuzzer (fuzz_world) found: these used to terminate the program.
+  EXPECT_EQ(error("8888888888888"), file + ": expected a JSON object (name, furniture, robot_start, floor, objects)");
+  EXPECT_EQ(error(R"({"name": 7, "furniture": "kitchen.urdf"})"), file + ": name: expected a string");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "robot_start": 3})"),
+            file + ": robot_start: expected {\"xyz\": [x, y, z], \"yaw\": radians}");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "robot_start": {"yaw": "left"}})"),
+            file + ": robot_start.yaw: expected a number (radians)");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [7]})"), file + ": objects[0]: expected {\"name\", \"urdf\", \"spawn\"}");
+  EXPECT_EQ(error(R"({"furniture": "kitchen.urdf", "objects": [{"name": "cup", "urdf": "cup.urdf", "spawn": 1}]})"),
+            file + ": objects[0].spawn: expected {\"xyz\": [x, y, z], \"rpy\": [r, p, y]}");
+  EXPECT_EQ(error("[1e5555]").rfind(file + ": not valid JSON: ", 0), 0u) << "a number too large for a double";
 }
 
 TEST(SimulationTest, MujocoAcceptsTheKitchenAndObjectsRestOnTheCounter) {

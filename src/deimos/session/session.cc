@@ -1,13 +1,16 @@
-#include "deimos/server/session.h"
+#include "deimos/session/session.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <stdexcept>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "deimos/model/urdf_loader.h"
 #include "deimos/rig/collisions.h"
 
-namespace deimos::server {
+namespace deimos::session {
 
 Result<sim::WorldModel> LoadWorld(const std::filesystem::path& path, const std::vector<std::filesystem::path>& package_path,
                                   Diagnostics& diagnostics) {
@@ -69,7 +72,11 @@ void Session::Reset() {
   state_ = mapping_->MakeState();
   world_ = std::make_unique<sim::WorldState>(sim_);
   ticks_ = 0;
-  mapped_ = false;
+  mapped_ = driven_ = false;
+  if (!fk_) fk_ = std::make_unique<kinematics::KinematicsData>(*robot_);
+  driven_out_ = state_.last();
+  driven_out_.events.clear();
+  driven_out_.haptics.clear();
 }
 
 void Session::Tick(const embody::OperatorInput& input) {
@@ -84,6 +91,41 @@ void Session::Tick(const embody::OperatorInput& input) {
   mapping_seconds_ = std::chrono::duration<double>(t1 - t0).count();
   world_seconds_ = std::chrono::duration<double>(t2 - t1).count();
   mapped_ = true;
+  driven_ = false;
+  ++ticks_;
+}
+
+void Session::Drive(const RigidTransform& X_WB, std::span<const double> q) {
+  if (q.size() != static_cast<size_t>(robot_->num_dofs())) {
+    throw std::invalid_argument("Session::Drive(): q has size " + std::to_string(q.size()) + ", expected " +
+                                std::to_string(robot_->num_dofs()));
+  }
+  if (!X_WB.matrix().allFinite() || !std::all_of(q.begin(), q.end(), [](double v) { return std::isfinite(v); })) {
+    throw std::invalid_argument("Session::Drive(): non-finite base pose or configuration");
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  world_->SetRobotTarget(X_WB, q);
+  world_->Step(1.0 / options_.rate);
+  // What the robot did, in the mapping's terms: every arm on its tool centre.
+  const auto q_done = world_->robot_q();
+  kinematics::ForwardKinematics(*robot_, *fk_, q_done, world_->X_WB());
+  driven_out_.time = world_->time();
+  driven_out_.X_WB = world_->X_WB();
+  std::copy(q_done.begin(), q_done.end(), driven_out_.q.begin());
+  const embody::RobotProfile& profile = mapping_->profile();
+  for (size_t a = 0; a < driven_out_.arms.size(); ++a) {
+    embody::ArmOutput& arm = driven_out_.arms[a];
+    arm.attached = true;
+    arm.ik_status = kinematics::IkStatus::kConverged;
+    arm.position_error = arm.orientation_error = 0;
+    arm.X_WC_target = fk_->X_WL(mapping_->chain(static_cast<int>(a)).tip_link()) * profile.arms[a].X_TC;
+    arm.reach_extension = 0;
+    arm.gripper = world_->GripOf(static_cast<int>(a)).closure;
+  }
+  world_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  mapping_seconds_ = 0;
+  mapped_ = false;
+  driven_ = true;
   ++ticks_;
 }
 
@@ -95,7 +137,7 @@ void Session::Hold() {
   world_->Step(1.0 / options_.rate);
   world_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   mapping_seconds_ = 0;
-  mapped_ = false;
+  mapped_ = driven_ = false;
   ++ticks_;
 }
 
@@ -180,4 +222,4 @@ std::string Session::ToJson(const embody::Event& e) const {
   return j.dump();
 }
 
-}  // namespace deimos::server
+}  // namespace deimos::session

@@ -1,9 +1,9 @@
-#include "deimos/server/recording.h"
+#include "deimos/session/recording.h"
 
 #include <chrono>
 #include <nlohmann/json.hpp>
 
-namespace deimos::server {
+namespace deimos::session {
 
 namespace {
 
@@ -109,4 +109,4 @@ std::vector<record::EventRecord> EventsOf(const Session& session) {
   return out;
 }
 
-}  // namespace deimos::server
+}  // namespace deimos::session

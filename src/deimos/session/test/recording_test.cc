@@ -9,14 +9,15 @@
 #include <unistd.h>
 
 #include "deimos/common/testing.h"
-#include "deimos/server/test/kitchen.h"
+#include "deimos/session/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
+#include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
-#include "deimos/server/recording.h"
+#include "deimos/session/recording.h"
 
-namespace deimos::server {
+namespace deimos::session {
 namespace {
 
 namespace fs = std::filesystem;
@@ -135,4 +136,4 @@ TEST(RecordingCrashTest, KillingTheRecorderLosesAtMostTheLastSecond) {
 }
 
 }  // namespace
-}  // namespace deimos::server
+}  // namespace deimos::session

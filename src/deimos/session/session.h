@@ -1,11 +1,12 @@
 #pragma once
 /// @file
-/// A session: one person (a headset, a desktop or a scripted operator) inside one robot in
-/// one world. Each tick the operator's input goes through the body mapping (embody) and the
-/// robot's new pose through the physics world (sim). The server runs one per connected
-/// operator; `deimos sim --script` runs one headless.
+/// A session: one robot in one world, commanded each tick by a person (a headset, a desktop or
+/// a scripted operator, through the body mapping of embody) or by the robot itself (a target
+/// pose and configuration), and stepped through the physics world (sim). `deimos serve`, `deimos
+/// sim`, the benches and the tests all drive it through the one tick of session/tick.h.
 
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -13,7 +14,8 @@
 #include "deimos/embody/mapping.h"
 #include "deimos/sim/simulation.h"
 
-namespace deimos::server {
+namespace deimos::session {
+
 
 struct SessionOptions {
   embody::MappingOptions mapping;  ///< X_WS is replaced by the world's robot start
@@ -47,6 +49,12 @@ class Session {
   /// One tick: maps `input`, moves the robot there and steps the world by 1/rate s.
   /// @throws std::invalid_argument for non-finite input (validate network input first).
   void Tick(const embody::OperatorInput& input);
+  /// One tick commanded by the robot itself (an autonomous executor): the base goes to `X_WB`,
+  /// the joints to `q` (model order, size robot.num_dofs(); the world clamps to the limits), the
+  /// world steps. body() then says every arm is attached with its tool centre where `q` puts it
+  /// (what the robot really did). Never allocates.
+  /// @throws std::invalid_argument for a `q` of the wrong size or non-finite numbers.
+  void Drive(const RigidTransform& X_WB, std::span<const double> q);
   /// One tick without an operator: the robot holds its pose, the world steps on (objects fall
   /// and settle). The mapping is not run.
   void Hold();
@@ -54,11 +62,14 @@ class Session {
   void Reset();
   /// The mapping's events of the last tick (none after Hold()).
   const std::vector<embody::Event>& body_events() const { return mapped_ ? state_.last().events : no_events_; }
+  /// True when the last tick was commanded (Tick() or Drive()), false after Hold() and Reset().
+  bool commanded() const { return mapped_ || driven_; }
 
   const embody::BodyMapping& mapping() const { return *mapping_; }
   const embody::MappingState& mapping_state() const { return state_; }
-  /// The mapping's output of the last tick (the command; world().robot_q() is what was simulated).
-  const embody::BodyOutput& body() const { return state_.last(); }
+  /// The command of the last tick: the mapping's output, or after Drive() the robot's own
+  /// (world().robot_q() is what was simulated).
+  const embody::BodyOutput& body() const { return driven_ ? driven_out_ : state_.last(); }
   const sim::SimModel& sim_model() const { return *sim_; }
   const sim::WorldState& world() const { return *world_; }
   int ticks() const { return ticks_; }
@@ -85,9 +96,11 @@ class Session {
   std::unique_ptr<sim::WorldState> world_;
   int ticks_ = 0;
   double mapping_seconds_ = 0, world_seconds_ = 0;
-  bool mapped_ = false;
+  bool mapped_ = false, driven_ = false;
   std::vector<double> hold_q_;
+  embody::BodyOutput driven_out_;                    // Drive()'s command, sized once
+  std::unique_ptr<kinematics::KinematicsData> fk_;   // for Drive()'s tool poses
   std::vector<embody::Event> no_events_;
 };
 
-}  // namespace deimos::server
+}  // namespace deimos::session

@@ -12,14 +12,15 @@
 #include <set>
 
 #include "deimos/common/testing.h"
-#include "deimos/server/test/kitchen.h"
+#include "deimos/session/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/record/export.h"
+#include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
-#include "deimos/server/recording.h"
+#include "deimos/session/recording.h"
 
-namespace deimos::server {
+namespace deimos::session {
 namespace {
 
 namespace fs = std::filesystem;
@@ -368,4 +369,4 @@ TEST(Hdf5ExportTest, Robomimic) {
 }
 
 }  // namespace
-}  // namespace deimos::server
+}  // namespace deimos::session

@@ -1,5 +1,5 @@
 #pragma once
-// What the server module's tests share: the project's PR2 in the project's kitchen, and a
+// What the session and server tests share: the project's PR2 in the project's kitchen, and a
 // scripted kitchen episode recorded from it.
 #include <gtest/gtest.h>
 
@@ -10,18 +10,22 @@
 
 #include "deimos/common/testing.h"
 #include "deimos/embody/script.h"
+#include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
-#include "deimos/server/recording.h"
-#include "deimos/server/session.h"
+#include "deimos/session/recording.h"
+#include "deimos/session/session.h"
+#include "deimos/session/tick.h"
 
-namespace deimos::server::testing {
+namespace deimos::session::testing {
 
-/// The project's PR2, its profile and the project's kitchen (fails the test if they do not load).
+/// The project's PR2, its profile and the project's kitchen (fails the test if they do not load,
+/// or load with any warning: the project's own models must be clean).
 inline std::unique_ptr<Session> KitchenSession() {
   Diagnostics d;
   const std::filesystem::path src = deimos::testing::SourceDir();
   auto session = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", src / "worlds/kitchen/kitchen.json", {}, d);
   EXPECT_TRUE(session.ok()) << session.error().message;
+  EXPECT_TRUE(d.empty()) << d.Format();
   return session.ok() ? std::move(session).value() : nullptr;
 }
 
@@ -33,13 +37,10 @@ inline void RecordScript(Session& session, const std::string& script, record::Re
   auto s = embody::LoadScript(deimos::testing::SourceDir() / ("worlds/kitchen/scripts/" + script + ".json"),
                               session.sim_model().world().X_WB_start);
   ASSERT_TRUE(s.ok()) << s.error().message;
-  while (!s->op->done()) {
-    const embody::OperatorInput& input = s->op->Next();
-    session.Tick(input);
-    std::vector<record::EventRecord> events = EventsOf(session);
-    if (each) each(events);
-    recorder.Add(FrameOf(session, input), std::move(events));
-  }
+  ScriptCommander commander(*s->op);
+  Run(session, commander, &recorder, [&](const Session& done) {
+    if (each) each(EventsOf(done));
+  });
 }
 
-}  // namespace deimos::server::testing
+}  // namespace deimos::session::testing

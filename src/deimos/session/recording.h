@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "deimos/record/episode.h"
-#include "deimos/server/session.h"
+#include "deimos/session/session.h"
 
-namespace deimos::server {
+namespace deimos::session {
 
 /// The episode's metadata for this session (names in the orders the frames use).
 record::EpisodeInfo EpisodeInfoOf(const Session& session, const std::string& task, const std::string& software);
@@ -23,4 +23,4 @@ std::vector<record::EventRecord> EventsOf(const Session& session);
 /// Flattened OperatorInput (37 numbers; docs/recording.md).
 std::vector<double> FlattenInput(const embody::OperatorInput& input);
 
-}  // namespace deimos::server
+}  // namespace deimos::session

@@ -8,13 +8,15 @@
 #include <fstream>
 
 #include "deimos/common/testing.h"
-#include "deimos/server/test/kitchen.h"
+#include "deimos/session/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
-#include "deimos/server/session.h"
+#include "deimos/session/session.h"
+#include "deimos/common/testing_alloc.h"
+#include "deimos/session/tick.h"
 
-namespace deimos::server {
+namespace deimos::session {
 namespace {
 
 using sim::EventType;
@@ -260,8 +262,8 @@ TEST(ScriptTest, WorldCoordinatesBecomeStageCoordinates) {
 }
 
 }  // namespace
-}  // namespace deimos::server
-namespace deimos::server {
+}  // namespace deimos::session
+namespace deimos::session {
 namespace {
 
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
@@ -332,9 +334,9 @@ TEST(IaiKitchenTest, ThePr2CollidesWithTheIsland) {
 }
 
 }  // namespace
-}  // namespace deimos::server
+}  // namespace deimos::session
 
-namespace deimos::server {
+namespace deimos::session {
 namespace {
 
 TEST(SessionTest, AProfileCanAskForLocomotion) {
@@ -367,4 +369,49 @@ TEST(SessionTest, AProfileCanAskForLocomotion) {
 }
 
 }  // namespace
-}  // namespace deimos::server
+}  // namespace deimos::session
+
+// The per-tick path allocates nothing: a whole scripted episode (walking, grasping, carrying,
+// placing), counted tick by tick after a warm-up second, through the one tick every program uses.
+namespace deimos::session {
+namespace {
+
+TEST(AllocationTest, SessionTickAndWorldStepDoNotAllocate) {
+  auto session = KitchenSession();
+  ASSERT_TRUE(session);
+  auto script = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json",
+                                   session->sim_model().world().X_WB_start);
+  ASSERT_TRUE(script.ok()) << script.error().message;
+  ScriptCommander commander(*script->op);
+  Command command;
+  int ticks = 0, allocating = 0, with_events = 0;
+  std::size_t worst = 0;
+  while (!commander.done()) {
+    commander.Next(*session, command);  // the script's own queue is not the tick's
+    const std::size_t before = deimos::testing::AllocationCount();
+    RunTick(*session, command);
+    const std::size_t n = deimos::testing::AllocationCount() - before;
+    if (++ticks <= 90) continue;  // the first second sizes every buffer
+    const bool events = !session->body_events().empty() || !session->world().events().empty();
+    with_events += events;
+    if (n > 0 && !events) {
+      ++allocating;
+      worst = std::max(worst, n);
+    }
+  }
+  std::printf("%d ticks, %d with events; ticks without events that allocated: %d (worst %zu allocations)\n", ticks,
+              with_events, allocating, worst);
+  EXPECT_GT(ticks, 900);
+  EXPECT_GT(with_events, 0) << "the episode grasps and places: it has events";
+  EXPECT_EQ(allocating, 0) << "a tick without events allocated (worst " << worst << ")";
+
+  // The world alone, held: the robot still, the objects resting (the first Hold() sizes its
+  // copy of the configuration).
+  session->Hold();
+  const std::size_t before = deimos::testing::AllocationCount();
+  for (int i = 0; i < 200; ++i) session->Hold();
+  EXPECT_EQ(deimos::testing::AllocationCount() - before, 0u) << "WorldState::Step allocated";
+}
+
+}  // namespace
+}  // namespace deimos::session

@@ -1,0 +1,203 @@
+#include "deimos/server/room.h"
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <nlohmann/json.hpp>
+
+#include "deimos/record/recorder.h"
+#include "deimos/record/store.h"
+#include "deimos/session/recording.h"
+
+namespace deimos::server::internal {
+
+Room::Room(std::unique_ptr<session::Session> session, const ServerOptions& options, ServerStats& stats)
+    : options_(options), stats_(stats), session_(std::move(session)), task_(options.task) {
+  stats_.record = options.record && !options.record_db.empty();
+}
+
+Room::~Room() { Stop(); }
+
+void Room::Start(Broadcast broadcast) {
+  running_ = true;
+  thread_ = std::thread([this, b = std::move(broadcast)] { Loop(b); });
+}
+
+void Room::Stop() {
+  running_ = false;
+  if (thread_.joinable()) thread_.join();
+  if (recorder_) FinishRecording();
+  for (Finisher& f : finishers_) f.thread.join();
+  finishers_.clear();
+}
+
+void Room::OperatorJoined() {
+  std::lock_guard lock(mu_);
+  operator_ = true;
+  have_input_ = false;  // the robot waits for the new operator's first input
+}
+
+void Room::OperatorLeft() {
+  std::lock_guard lock(mu_);
+  operator_ = false;
+  have_input_ = false;  // the robot freezes until an operator sends again
+}
+
+void Room::Input(ClientMessage message) {
+  std::lock_guard lock(mu_);
+  latest_ = std::move(message);
+  have_input_ = true;
+}
+
+void Room::RequestReset() {
+  std::lock_guard lock(mu_);
+  reset_requested_ = true;
+}
+
+void Room::SetRecording(bool on, const std::string& task) {
+  std::lock_guard lock(mu_);
+  if (!task.empty()) task_ = task;
+  stats_.record = on && !options_.record_db.empty();
+}
+
+bool Room::Annotate(const std::string& text) {
+  std::lock_guard lock(mu_);
+  if (!recorder_active_) return false;
+  annotations_.push_back(text);
+  return true;
+}
+
+std::string Room::RecordingJson() const {
+  std::lock_guard lock(mu_);
+  const std::int64_t episode = stats_.recording.load();
+  return nlohmann::json{{"available", !options_.record_db.empty()},
+                        {"record", stats_.record.load()},
+                        {"episode", episode > 0 ? nlohmann::json(episode) : nlohmann::json()},
+                        {"task", task_},
+                        {"episodes_recorded", stats_.episodes_recorded.load()},
+                        {"db", record::Redacted(options_.record_db)}}
+      .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::vector<double> Room::TickTimes() const {
+  std::lock_guard lock(times_mu_);
+  return tick_ms_;
+}
+
+void Room::StartRecording() {
+  record::RecorderOptions o;
+  o.spill = options_.spill_dir / ("deimos-spill-" + std::to_string(std::time(nullptr)) + ".db");
+  o.warn = [](const std::string& m) { std::fprintf(stderr, "deimos serve: recording: %s\n", m.c_str()); };
+  std::string label;
+  {
+    std::lock_guard lock(mu_);
+    label = task_;
+  }
+  recorder_ = record::Recorder::Open(options_.record_db, session::EpisodeInfoOf(*session_, label, options_.software), std::move(o));
+}
+
+void Room::FinishRecording() {
+  const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  std::erase_if(finishers_, [](Finisher& f) {
+    if (!f.done->load()) return false;
+    f.thread.join();
+    return true;
+  });
+  auto done = std::make_shared<std::atomic<bool>>(false);
+  finishers_.push_back({std::thread([r = std::move(recorder_), now, done] {
+                          if (Status s = r->Finish(now); !s.ok()) {
+                            std::fprintf(stderr, "deimos serve: recording: %s\n", s.error().message.c_str());
+                          }
+                          *done = true;
+                        }),
+                        done});
+  stats_.recording = 0;
+  ++stats_.episodes_recorded;
+}
+
+void Room::Loop(Broadcast broadcast) {
+  using Clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / session_->rate()));
+  auto next = Clock::now();
+  std::uint64_t tick = 0, input_seq = 0;
+  std::string state;
+  state.reserve(4096);
+  {
+    std::lock_guard lock(times_mu_);
+    tick_ms_.reserve(kTickTimes);
+  }
+  session::Command command;
+  std::vector<std::string> notes;
+  while (running_) {
+    next += period;
+    std::this_thread::sleep_until(next);
+    if (Clock::now() - next > 10 * period) next = Clock::now();  // fell far behind (debugger, suspend): do not race
+    bool drive = false, reset = false, op = false;
+    {
+      std::lock_guard lock(mu_);
+      op = operator_;
+      drive = op && have_input_;
+      if (drive) {
+        command.input = latest_.input;
+        input_seq = latest_.seq;
+      }
+      reset = reset_requested_;
+      reset_requested_ = false;
+    }
+    const auto t0 = Clock::now();
+    // An episode per operator session: from the first input to the disconnect (or until
+    // recording is switched off). The store is opened by the recorder's own thread.
+    if (!options_.record_db.empty()) {
+      const bool want = drive && stats_.record.load();
+      if (want && !recorder_) {
+        StartRecording();
+      } else if (!want && recorder_) {
+        FinishRecording();
+      }
+    }
+    const char* recording_state = nullptr;
+    if (recorder_) {
+      const record::RecorderStatus rs = recorder_->status();
+      stats_.recording = rs.episode;
+      recording_state = rs.state == record::RecorderStatus::State::kRecording   ? (rs.episode > 0 ? "recording" : "starting")
+                        : rs.state == record::RecorderStatus::State::kBuffering ? "buffering"
+                                                                                : "spilled";
+    } else if (!options_.record_db.empty()) {
+      recording_state = stats_.record.load() ? "ready" : "paused";  // what a switch in the client shows
+    }
+    if (reset) {
+      if (recorder_) FinishRecording();  // a new world, a new episode (the tick count starts again)
+      session_->Reset();
+    }
+    // The session's clock, not the client's, times the mapping.
+    command.input.time = static_cast<double>(tick + 1) / session_->rate();
+    command.source = drive ? session::Command::Source::kOperator : session::Command::Source::kNone;
+    {
+      std::lock_guard lock(mu_);
+      notes.swap(annotations_);
+    }
+    // No operator (or none sent yet): the robot stays, the world goes on, nothing is recorded.
+    session::RunTick(*session_, command, recorder_.get(), notes);
+    notes.clear();
+    ++tick;
+    {
+      std::lock_guard lock(mu_);
+      recorder_active_ = recorder_ != nullptr;
+    }
+    StateJson(*session_, tick, input_seq, op, state, recorder_ ? stats_.recording.load() : 0, recording_state);
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    stats_.last_tick_ms = ms;
+    {
+      std::lock_guard lock(times_mu_);
+      if (tick_ms_.size() < kTickTimes) {
+        tick_ms_.push_back(ms);
+      } else {
+        tick_ms_[tick % kTickTimes] = ms;
+      }
+    }
+    stats_.ticks = tick;
+    broadcast(std::make_shared<const std::string>(state));
+  }
+}
+
+}  // namespace deimos::server::internal

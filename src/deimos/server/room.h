@@ -1,0 +1,88 @@
+#pragma once
+/// @file
+/// The room: one session ticked at its fixed rate on its own thread, commanded by the
+/// operator's latest network input (or by nobody), recorded while recording is on, its state
+/// handed to a broadcast function every tick. No networking here: the connections (server
+/// internals) call the methods below from the network thread. Internal to the server module.
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "deimos/server/http_server.h"
+#include "deimos/server/protocol.h"
+#include "deimos/session/tick.h"
+
+namespace deimos::record {
+class Recorder;
+}
+
+namespace deimos::server::internal {
+
+class Room {
+ public:
+  using Broadcast = std::function<void(std::shared_ptr<const std::string> state)>;
+  Room(std::unique_ptr<session::Session> session, const ServerOptions& options, ServerStats& stats);
+  ~Room();
+  Room(const Room&) = delete;
+  Room& operator=(const Room&) = delete;
+
+  /// Starts the tick thread; each tick's state message goes to `broadcast` (from that thread).
+  void Start(Broadcast broadcast);
+  /// Stops the tick thread and finishes the episode being recorded (waits for its last commit).
+  void Stop();
+
+  const session::Session& session() const { return *session_; }
+
+  // From the network thread (any thread): what the operator and the API say.
+  void OperatorJoined();
+  void OperatorLeft();
+  /// The operator's input message (type kInput); the next tick applies it.
+  void Input(ClientMessage message);
+  void RequestReset();
+  /// Recording on or off (and the task label of the episodes to come, when not empty).
+  void SetRecording(bool on, const std::string& task);
+  /// A note for the episode being recorded; false (nothing kept) when none is.
+  bool Annotate(const std::string& text);
+  /// {"available", "record", "episode", "task", "episodes_recorded", "db"}.
+  std::string RecordingJson() const;
+  /// The durations of the ticks so far (ms), at most the last 100,000. Allocates.
+  std::vector<double> TickTimes() const;
+
+ private:
+  void Loop(Broadcast broadcast);
+  void StartRecording();
+  void FinishRecording();
+
+  ServerOptions options_;
+  ServerStats& stats_;
+  std::unique_ptr<session::Session> session_;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+
+  mutable std::mutex mu_;  // what the network thread and the tick thread share
+  ClientMessage latest_;   // the operator's latest input
+  bool operator_ = false, have_input_ = false, reset_requested_ = false;
+  std::string task_;
+  std::vector<std::string> annotations_;  // taken by the next tick
+  bool recorder_active_ = false;          // an episode is being recorded
+
+  // The tick thread's.
+  std::unique_ptr<record::Recorder> recorder_;
+  // Finishing waits for the last commit (or a database that is away): never on the tick thread.
+  struct Finisher {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  std::vector<Finisher> finishers_;
+
+  mutable std::mutex times_mu_;
+  std::vector<double> tick_ms_;  // ring of the last kTickTimes
+  static constexpr size_t kTickTimes = 100000;
+};
+
+}  // namespace deimos::server::internal

@@ -1,0 +1,72 @@
+#pragma once
+/// @file
+/// The one tick of every session: command → (body mapping) → physics → record. `deimos serve`,
+/// `deimos sim`, the benches and the tests run it; they differ only in who commands the robot
+/// (a Commander: the network's latest input, an operator script, later the robot itself) and
+/// in what they do with the result (broadcast a state, print events, measure).
+
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "deimos/common/transform.h"
+#include "deimos/embody/mapping.h"
+#include "deimos/embody/scripted_operator.h"
+#include "deimos/session/session.h"
+
+namespace deimos::record {
+class Recorder;
+}
+
+namespace deimos::session {
+
+/// Who commands the robot in one tick, and what they say.
+struct Command {
+  enum class Source {
+    kNone,      ///< nobody: the robot holds its pose, the world goes on (Session::Hold)
+    kOperator,  ///< a person, through the body mapping (Session::Tick)
+    kRobot,     ///< the robot itself: a base pose and a configuration (Session::Drive)
+  };
+  Source source = Source::kNone;
+  embody::OperatorInput input;                       ///< kOperator
+  RigidTransform X_WB = RigidTransform::Identity();  ///< kRobot: the base in the world
+  std::vector<double> q;                             ///< kRobot: model configuration, robot.num_dofs()
+};
+
+/// The seam for "who commands the robot this tick". Implementations: the server's network
+/// input, ScriptCommander below, the autonomous executor.
+class Commander {
+ public:
+  virtual ~Commander() = default;
+  /// Writes the command for the tick about to run (session.ticks() have run so far) into
+  /// `command`, which holds the previous one (reuse its storage; do not allocate per tick).
+  virtual void Next(const Session& session, Command& command) = 0;
+  /// True when there is nothing more to command: Run() stops.
+  virtual bool done() const = 0;
+};
+
+/// An operator script (embody::ScriptedOperator) as a Commander.
+class ScriptCommander final : public Commander {
+ public:
+  explicit ScriptCommander(embody::ScriptedOperator& script) : script_(script) {}
+  void Next(const Session& session, Command& command) override;
+  bool done() const override { return script_.done(); }
+
+ private:
+  embody::ScriptedOperator& script_;
+};
+
+/// One tick of `session` as `command` says. When `recorder` is given and the robot was
+/// commanded (not kNone), the tick's frame and events go to it, with `notes` as `annotation`
+/// events at the tick's time. Throws what Session::Tick and Session::Drive throw.
+void RunTick(Session& session, const Command& command, record::Recorder* recorder = nullptr,
+             std::span<const std::string> notes = {});
+
+/// Ticks `session` until `commander` is done (no wall clock: as fast as the machine goes),
+/// recording into `recorder` when given; `after(session)` runs after every tick. Returns the
+/// number of ticks run.
+int Run(Session& session, Commander& commander, record::Recorder* recorder = nullptr,
+        const std::function<void(const Session&)>& after = {});
+
+}  // namespace deimos::session
