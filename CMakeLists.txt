@@ -68,6 +68,12 @@ add_subdirectory(src/deimos/server)
 add_subdirectory(apps/deimos)
 
 # The fuzz targets are built by a separate clang build (scripts/test does it) and run from here.
+# The web client's unit tests (node's test runner: frame conversions, desktop and headset input).
+if(DEIMOS_BUILD_TESTS)
+  add_test(NAME web_unit_tests COMMAND node ${PROJECT_SOURCE_DIR}/web/test/unit.mjs
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
+endif()
+
 # Each runs DEIMOS_FUZZ_SECONDS on a scratch copy of its corpus (scripts/run-fuzz).
 if(DEIMOS_BUILD_TESTS AND DEIMOS_FUZZER_DIR)
   foreach(target IN ITEMS model/fuzz:fuzz_urdf_loader server/fuzz:fuzz_client_message

@@ -4,10 +4,12 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
-import { rosPoseToThree, rosToThree, stagePose, xrToStage, type PoseArray } from './frames';
+import { rosPoseToThree, rosToThree, xrToStage, type PoseArray } from './frames';
+import { deskStep, newDesk } from './desk_input';
 import type { Hand, InputMessage, State, Welcome } from './protocol';
 import type { Rig } from './robot_rig';
 import { makeStage, Models } from './scene';
+import { Edge, GripHold, handFromController } from './xr_input';
 
 const params = new URLSearchParams(location.search);
 const role = params.get('role') === 'spectator' ? 'spectator' : 'operator';
@@ -143,13 +145,7 @@ function vibrate(hand: string | undefined, intensity: number, ms: number) {
 }
 
 // --- The person at a desk: keyboard and mouse. ------------------------------------------------------
-// The person's feet, heading and eyes in the stage (ROS frame, relative to where the robot starts).
-const desk = {
-  x: 0, y: 0, yaw: 0, pitch: 0.35, eye: 1.64,
-  hands: [{ x: 0.6, y: 0.25, z: 1.0, trigger: 0 }, { x: 0.6, y: -0.25, z: 1.0, trigger: 0 }],  // within the PR2's reach
-  selected: 1,  // 0 left, 1 right
-  reset: false, calibrate: false,
-};
+const desk = newDesk();
 const keys = new Set<string>();
 window.addEventListener('keydown', (e) => {
   keys.add(e.code);
@@ -191,51 +187,14 @@ window.addEventListener('mouseup', (e) => {
 window.addEventListener('contextmenu', (e) => e.preventDefault());
 window.addEventListener('wheel', (e) => { desk.hands[desk.selected].x = Math.max(0.1, Math.min(1.2, desk.hands[desk.selected].x - e.deltaY * 0.0005)); });
 
-function deskStep(dt: number): InputMessage {
-  const walk = 0.8 * dt, turn = 1.2 * dt, move = 0.3 * dt;
-  const fwd = (keys.has('KeyW') ? 1 : 0) - (keys.has('KeyS') ? 1 : 0);
-  const side = (keys.has('KeyA') ? 1 : 0) - (keys.has('KeyD') ? 1 : 0);
-  desk.x += walk * (fwd * Math.cos(desk.yaw) - side * Math.sin(desk.yaw));
-  desk.y += walk * (fwd * Math.sin(desk.yaw) + side * Math.cos(desk.yaw));
-  desk.yaw += turn * ((keys.has('KeyQ') ? 1 : 0) - (keys.has('KeyE') ? 1 : 0));
-  desk.eye = Math.max(0.9, Math.min(1.9, desk.eye + move * ((keys.has('PageUp') ? 1 : 0) - (keys.has('PageDown') ? 1 : 0))));
-  const h = desk.hands[desk.selected];  // the selected hand, in the body frame
-  h.x += move * ((keys.has('KeyI') ? 1 : 0) - (keys.has('KeyK') ? 1 : 0));
-  h.y += move * ((keys.has('KeyJ') ? 1 : 0) - (keys.has('KeyL') ? 1 : 0));
-  h.z += move * ((keys.has('KeyU') ? 1 : 0) - (keys.has('KeyO') ? 1 : 0));
-  if (keys.has('Space')) h.trigger = 1;
-  if (keys.has('KeyF')) h.trigger = 0;
-  const c = Math.cos(desk.yaw), s = Math.sin(desk.yaw);
-  const hand = (i: 0 | 1): Hand => {
-    const hh = desk.hands[i];
-    return { ...stagePose(desk.x + c * hh.x - s * hh.y, desk.y + s * hh.x + c * hh.y, hh.z, desk.yaw), trigger: hh.trigger };
-  };
-  const message: InputMessage = {
-    type: 'input', t: performance.now() / 1000,
-    head: stagePose(desk.x, desk.y, desk.eye, desk.yaw, desk.pitch),
-    hands: [hand(0), hand(1)],
-    reset_arms: desk.reset, calibrate: desk.calibrate,
-  };
-  desk.reset = desk.calibrate = false;
-  return message;
-}
-
 // --- The person in a headset. ---------------------------------------------------------------
-const stickWasPressed = { left: false, right: false };
+const stickPresses = { left: new Edge(), right: new Edge() };
 // A grip button held for a second: the left one switches recording on or off, the right one
 // marks the moment in the episode (an annotation "mark"), each confirmed by a pulse. The grips
 // move nothing, so a squeeze while grasping (as people do in VR) does no harm unless held.
-const GRIP_HOLD_MS = 1000;
-const gripHeldSince: Record<string, number | 'done' | null> = { left: null, right: null };
+const gripHolds = { left: new GripHold(1000), right: new GripHold(1000) };
 function gripHold(hand: 'left' | 'right', value: number, now: number) {
-  if (value < 0.8) {
-    gripHeldSince[hand] = null;
-    return;
-  }
-  const since = gripHeldSince[hand];
-  if (since === null) gripHeldSince[hand] = now;
-  if (typeof since !== 'number' || now - since < GRIP_HOLD_MS) return;
-  gripHeldSince[hand] = 'done';  // once per hold
+  if (!gripHolds[hand].update(value, now)) return;
   if (hand === 'left') {
     toggleRecording();
   } else if (role === 'operator') {
@@ -264,18 +223,11 @@ function xrInput(frame: XRFrame): InputMessage | null {
     const b = source.gamepad?.buttons ?? [];
     const axes = source.gamepad?.axes ?? [];
     gripHold(source.handedness, b[1]?.value ?? 0, performance.now());
-    hands[source.handedness === 'left' ? 0 : 1] = {
-      ...xrToStage(pose.transform.position, pose.transform.orientation),
-      trigger: b[0]?.value ?? 0, grip: b[1]?.value ?? 0,
-      stick: [Math.max(-1, Math.min(1, axes[2] ?? 0)), Math.max(-1, Math.min(1, -(axes[3] ?? 0)))],
-      a: b[4]?.pressed ?? false, b: b[5]?.pressed ?? false, stick_press: b[3]?.pressed ?? false,
-    };
+    hands[source.handedness === 'left' ? 0 : 1] = handFromController(pose.transform.position, pose.transform.orientation, b, axes);
   }
   // Right thumbstick press: arms back to rest; left: recalibrate (stand upright, arms forward).
-  const pressed = (i: number) => hands[i]?.stick_press ?? false;
-  const reset = pressed(1) && !stickWasPressed.right, calibrate = pressed(0) && !stickWasPressed.left;
-  stickWasPressed.right = pressed(1);
-  stickWasPressed.left = pressed(0);
+  const reset = stickPresses.right.rose(hands[1]?.stick_press ?? false);
+  const calibrate = stickPresses.left.rose(hands[0]?.stick_press ?? false);
   const t = viewer.transform;
   return { type: 'input', t: performance.now() / 1000, head: xrToStage(t.position, t.orientation), hands,
            reset_arms: reset, calibrate };
@@ -347,7 +299,7 @@ renderer.setAnimationLoop((time, frame) => {
   const dt = Math.min(0.1, (now - last) / 1000);
   last = now;
   if (role === 'operator') {
-    const message = frame ? xrInput(frame) : deskStep(dt);
+    const message = frame ? xrInput(frame) : deskStep(desk, keys, dt, performance.now() / 1000);
     if (message) worker.postMessage({ kind: 'input', message });
   }
   if (status.state) applyState(status.state);

@@ -105,6 +105,33 @@ TEST(CliTest, BrokenRobotFailsWithTheMessage) {
   EXPECT_EQ(out["diagnostics"][0]["line"], 3);
 }
 
+// What other tools load loads here too; --json names every repair with its place and what was done.
+TEST(CliTest, InspectJsonReportsEveryRepair) {
+  const fs::path dir = deimos::testing::TempDir("cli_repairs");
+  fs::create_directories(dir / "pkgs/arm_description/meshes");
+  std::ofstream(dir / "pkgs/arm_description/meshes/link.stl") << "solid x\nendsolid x\n";
+  std::ofstream(dir / "reduced.urdf")
+      << "<robot name=\"r\">\n"
+         "  <link name=\"a\">\n"
+         "    <visual><geometry><mesh filename=\"package:///arm_description/meshes/link.stl\"/></geometry></visual>\n"
+         "  </link>\n"
+         "  <link name=\"b\"/>\n  <link name=\"c\"/>\n"
+         "  <joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>\n"
+         "    <limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n"
+         "  <joint name=\"f\" type=\"fixed\"><parent link=\"b\"/><child link=\"c\"/>\n"
+         "    <mimic joint=\"j\"/></joint>\n"
+         "</robot>\n";
+  CliRun r = Deimos("inspect " + (dir / "reduced.urdf").string() + " --package-path " + (dir / "pkgs").string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json out = json::parse(r.out);
+  ASSERT_EQ(out["repairs"].size(), 2u) << out["diagnostics"].dump(2);
+  EXPECT_EQ(out["repairs"][0]["line"], 10);  // the joints are read first, the resources after
+  EXPECT_EQ(out["repairs"][0]["repair"], "the mimic is ignored");
+  EXPECT_EQ(out["repairs"][1]["line"], 3);
+  EXPECT_EQ(out["repairs"][1]["repair"], "read as 'package://arm_description/meshes/link.stl'");
+  EXPECT_EQ(out["dofs"].size(), 1u);
+}
+
 TEST(CliTest, UsageErrorsExitWith2) {
   EXPECT_EQ(Deimos("inspect " + Pr2() + " " + PackagePath() + " --fk --pose elbow=1").exit_code, 2);
   CliRun mimic = Deimos("inspect " + Pr2() + " " + PackagePath() + " --fk --pose r_gripper_r_finger_joint=1");

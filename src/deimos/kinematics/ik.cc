@@ -84,259 +84,323 @@ class DeimosIkSolver final : public IkSolver {
            static_cast<int>(data.q().size()) == chain().num_dofs();
   }
 
-  struct Eval {
-    Vec6 e;  // (position error; rotation vector), root frame
-    double position = 0, orientation = 0, cost = 0;
-  };
-
   IkResult DoSolve(IkData& data, const RigidTransform& goal, std::span<const double> seed,
                    const IkOptions& options) const override;
 };
 
-IkResult DeimosIkSolver::DoSolve(IkData& data, const RigidTransform& goal, std::span<const double> seed,
-                                 const IkOptions& options) const {
-  const KinematicChain& c = chain();
-  const int n = c.num_dofs();
-  const auto start = Clock::now();
-  const double w = std::max(0.0, options.orientation_weight);
-  const bool position_only = w == 0.0;
-  const double w2 = w * w;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  constexpr int kMaxIterations = 100;
-  auto& state = static_cast<DeimosIkData&>(data);
+// A configuration's error against the goal.
+struct Eval {
+  Vec6 e;  // (position error; rotation vector), root frame
+  double position = 0, orientation = 0, cost = 0;
+};
 
-  // Bounds: the joint limits, narrowed to seed +- max_joint_step.
-  VecN lo(n), hi(n), q_seed(n);
-  for (int i = 0; i < n; ++i) {
-    const ChainDof& d = c.dofs()[i];
-    lo(i) = d.bounded ? d.lower : -kInf;
-    hi(i) = d.bounded ? d.upper : kInf;
-    q_seed(i) = std::clamp(seed[i], lo(i), hi(i));
-    if (std::isfinite(options.max_joint_step)) {
-      lo(i) = std::max(lo(i), q_seed(i) - options.max_joint_step);
-      hi(i) = std::min(hi(i), q_seed(i) + options.max_joint_step);
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMaxIterations = 100;  // per Levenberg-Marquardt run
+constexpr int kLocalStarts = 8;      // tracking: starts near the seed before searching wider
+constexpr double kNearEnough = 0.2;  // tracking: a solution this close to the seed ends the search
+constexpr double kLocalRadius = 0.15;  // rad or m: how far from the seed the local starts go
+constexpr double kJumpBeforePrediction = 0.2;  // rad or m: a larger step of the stream is a jump, not a motion
+constexpr double kCentreGain = 0.02;  // fraction of the way to mid-range per solve
+constexpr double kCentreStep = 0.03;  // rad or m: the most a joint drifts per solve
+
+// One solve: the chain, the goal, the bounds (the limits narrowed to seed +- max_joint_step) and
+// the scratch its Levenberg-Marquardt runs share (fixed-size, on the stack).
+class Problem {
+ public:
+  Problem(const KinematicChain& chain, const RigidTransform& goal, std::span<const double> seed, const IkOptions& options)
+      : c_(chain), goal_(goal), options_(options), n_(chain.num_dofs()), lo_(n_), hi_(n_), q_seed_(n_), J_(6, n_),
+        dq_(n_), q_try_(n_), g_(n_), gs_(n_), H_(n_, n_), Hs_(n_, n_) {
+    const double w = std::max(0.0, options.orientation_weight);
+    position_only_ = w == 0.0;
+    w2_ = w * w;
+    for (int i = 0; i < n_; ++i) {
+      const ChainDof& d = c_.dofs()[i];
+      lo_(i) = d.bounded ? d.lower : -kInf;
+      hi_(i) = d.bounded ? d.upper : kInf;
+      q_seed_(i) = std::clamp(seed[i], lo_(i), hi_(i));
+      if (std::isfinite(options.max_joint_step)) {
+        lo_(i) = std::max(lo_(i), q_seed_(i) - options.max_joint_step);
+        hi_(i) = std::min(hi_(i), q_seed_(i) + options.max_joint_step);
+      }
     }
   }
-  auto clamp_into = [&](VecN& q) {
-    for (int i = 0; i < n; ++i) q(i) = std::clamp(q(i), lo(i), hi(i));
-  };
 
-  RigidTransform X;
-  ChainJacobian J(6, n);
-  auto evaluate = [&](const VecN& q, ChainJacobian* jac, Eval& out) {
-    c.ForwardKinematics(std::span<const double>(q.data(), n), X, jac);
-    out.e.head<3>() = goal.translation() - X.translation();
-    const Eigen::AngleAxisd aa(Eigen::Matrix3d(goal.linear() * X.linear().transpose()));
+  int n() const { return n_; }
+  bool position_only() const { return position_only_; }
+  double lo(int i) const { return lo_(i); }
+  double hi(int i) const { return hi_(i); }
+  const VecN& q_seed() const { return q_seed_; }
+  int iterations() const { return iterations_; }
+  const KinematicChain& chain() const { return c_; }
+
+  void ClampInto(VecN& q) const {
+    for (int i = 0; i < n_; ++i) q(i) = std::clamp(q(i), lo_(i), hi_(i));
+  }
+
+  void Evaluate(const VecN& q, ChainJacobian* jac, Eval& out) {
+    c_.ForwardKinematics(std::span<const double>(q.data(), n_), X_, jac);
+    out.e.head<3>() = goal_.translation() - X_.translation();
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(goal_.linear() * X_.linear().transpose()));
     out.e.tail<3>() = aa.angle() * aa.axis();
     out.position = out.e.head<3>().norm();
     out.orientation = std::abs(aa.angle());
-    out.cost = 0.5 * (out.position * out.position + (position_only ? 0.0 : w2 * out.orientation * out.orientation));
-  };
-  auto converged = [&](const Eval& e) {
-    return e.position <= options.position_tolerance &&
-           (position_only || e.orientation <= options.orientation_tolerance);
-  };
+    out.cost = 0.5 * (out.position * out.position + (position_only_ ? 0.0 : w2_ * out.orientation * out.orientation));
+  }
 
-  int iterations = 0;
-  VecN dq(n), q_try(n), g(n), gs(n);
-  MatN H(n, n), Hs(n, n);
-  Eval trial;
-  bool locked[kMaxChainDofs];
+  bool Converged(const Eval& e) const {
+    return e.position <= options_.position_tolerance && (position_only_ || e.orientation <= options_.orientation_tolerance);
+  }
+
+  // The largest joint change from the seed (wrap-aware).
+  double Distance(const VecN& a) const {
+    double d = 0;
+    for (int i = 0; i < n_; ++i) d = std::max(d, std::abs(DofDifference(c_.dofs()[i], a(i), q_seed_(i))));
+    return d;
+  }
+
+  // The task Jacobian at q (for the null-space step).
+  const ChainJacobian& JacobianAt(const VecN& q) {
+    c_.ForwardKinematics(std::span<const double>(q.data(), n_), X_, &J_);
+    return J_;
+  }
+
   // One Levenberg-Marquardt run from q (updated in place) with the damping of Sugihara (2011),
   // lambda = E + bias: globally convergent, no solvability test needed (an unreachable goal ends
   // at the closest point); the bias grows when a step fails to reduce the error. Joints at a
   // bound that a step would push further out are held (an active set). Returns converged.
-  auto run = [&](VecN& q, Eval& eval) {
-    evaluate(q, &J, eval);
+  bool Run(VecN& q, Eval& eval) {
+    Evaluate(q, &J_, eval);
     double bias = 1e-3;
     double stall_reference = eval.cost;
     for (int it = 0, since = 0; it < kMaxIterations; ++it) {
-      if (converged(eval)) return true;
-      ++iterations;
-      H.setZero();
-      g.setZero();
-      for (int r = 0; r < 6; ++r) {
-        const double wr = r < 3 ? 1.0 : (position_only ? 0.0 : w2);
-        if (wr == 0.0) continue;
-        for (int i = 0; i < n; ++i) {
-          g(i) += wr * J(r, i) * eval.e(r);
-          for (int k = 0; k <= i; ++k) H(i, k) += wr * J(r, i) * J(r, k);
-        }
-      }
-      for (int i = 0; i < n; ++i) {
-        for (int k = 0; k < i; ++k) H(k, i) = H(i, k);
-      }
-      bool improved = false;
-      while (bias < 1e8) {
-        std::fill(locked, locked + n, false);
-        for (int pass = 0; pass < 3; ++pass) {
-          Hs = H;
-          gs = g;
-          for (int i = 0; i < n; ++i) {
-            Hs(i, i) += eval.cost + bias;
-            if (!locked[i]) continue;
-            Hs.row(i).setZero();
-            Hs.col(i).setZero();
-            Hs(i, i) = 1.0;
-            gs(i) = 0.0;
-          }
-          dq = Hs.ldlt().solve(gs);
-          bool more = false;
-          for (int i = 0; i < n; ++i) {
-            if (locked[i]) continue;
-            if ((q(i) <= lo(i) && dq(i) < 0) || (q(i) >= hi(i) && dq(i) > 0)) locked[i] = more = true;
-          }
-          if (!more) break;
-        }
-        q_try = q + dq;
-        clamp_into(q_try);
-        evaluate(q_try, nullptr, trial);
-        if (trial.cost < eval.cost) {
-          improved = true;
-          bias = std::max(bias * 0.1, 1e-9);
-          break;
-        }
-        bias *= 10;
-      }
-      if (!improved) return false;  // a local minimum for this start
-      q = q_try;
-      evaluate(q, &J, eval);
+      if (Converged(eval)) return true;
+      ++iterations_;
+      NormalEquations(eval);
+      if (!Step(q, eval, bias)) return false;  // a local minimum for this start
+      q = q_try_;
+      Evaluate(q, &J_, eval);
       if (++since == 15) {  // stalled: less than 1 % progress in 15 iterations
-        if (eval.cost > 0.99 * stall_reference) return converged(eval);
+        if (eval.cost > 0.99 * stall_reference) return Converged(eval);
         stall_reference = eval.cost;
         since = 0;
       }
     }
-    return converged(eval);
-  };
+    return Converged(eval);
+  }
 
-  // A stream continues when the seed is the previous solution; then the first start is the
-  // prediction q + (q - q_before): through a singularity the arm keeps going the way it went
-  // instead of folding back onto the other branch.
-  bool predict = false;
-  if (options.teleoperation) {
-    bool continues = state.history > 0;
-    for (int i = 0; i < n && continues; ++i) continues = seed[i] == state.last[i];
-    if (!continues) state.history = 0;
-    predict = continues && state.history >= 2;
-    // No prediction right after a jump: it would extrapolate the jump.
-    for (int i = 0; i < n && predict; ++i) {
-      predict = std::abs(DofDifference(c.dofs()[i], state.last[i], state.before_last[i])) < 0.2;
+ private:
+  // H = Jᵀ W J and g = Jᵀ W e, W weighting the rotation rows by w² (0 when position only).
+  void NormalEquations(const Eval& eval) {
+    H_.setZero();
+    g_.setZero();
+    for (int r = 0; r < 6; ++r) {
+      const double wr = r < 3 ? 1.0 : (position_only_ ? 0.0 : w2_);
+      if (wr == 0.0) continue;
+      for (int i = 0; i < n_; ++i) {
+        g_(i) += wr * J_(r, i) * eval.e(r);
+        for (int k = 0; k <= i; ++k) H_(i, k) += wr * J_(r, i) * J_(r, k);
+      }
+    }
+    for (int i = 0; i < n_; ++i) {
+      for (int k = 0; k < i; ++k) H_(k, i) = H_(i, k);
     }
   }
 
-  // Distance of a configuration from the seed: the largest joint change (wrap-aware).
-  auto distance = [&](const VecN& a) {
-    double d = 0;
-    for (int i = 0; i < n; ++i) d = std::max(d, std::abs(DofDifference(c.dofs()[i], a(i), q_seed(i))));
-    return d;
-  };
-  constexpr int kLocalStarts = 8;      // tracking: starts near the seed before searching wider
-  constexpr double kNearEnough = 0.2;  // tracking: a solution this close ends the search
+  // A damped step from q that lowers the cost into q_try_ (raising the bias until one does);
+  // false when none does before the bias gives up.
+  bool Step(const VecN& q, const Eval& eval, double& bias) {
+    while (bias < 1e8) {
+      std::fill(locked_, locked_ + n_, false);
+      for (int pass = 0; pass < 3; ++pass) {
+        Hs_ = H_;
+        gs_ = g_;
+        for (int i = 0; i < n_; ++i) {
+          Hs_(i, i) += eval.cost + bias;
+          if (!locked_[i]) continue;
+          Hs_.row(i).setZero();
+          Hs_.col(i).setZero();
+          Hs_(i, i) = 1.0;
+          gs_(i) = 0.0;
+        }
+        dq_ = Hs_.ldlt().solve(gs_);
+        bool more = false;
+        for (int i = 0; i < n_; ++i) {
+          if (locked_[i]) continue;
+          if ((q(i) <= lo_(i) && dq_(i) < 0) || (q(i) >= hi_(i) && dq_(i) > 0)) locked_[i] = more = true;
+        }
+        if (!more) break;
+      }
+      q_try_ = q + dq_;
+      ClampInto(q_try_);
+      Evaluate(q_try_, nullptr, trial_);
+      if (trial_.cost < eval.cost) {
+        bias = std::max(bias * 0.1, 1e-9);
+        return true;
+      }
+      bias *= 10;
+    }
+    return false;
+  }
 
-  SplitMix64 rng(options.random_seed);
-  VecN q(n), best_q = q_seed;
-  Eval eval, best;
-  evaluate(q_seed, nullptr, best);
+  const KinematicChain& c_;
+  const RigidTransform& goal_;
+  const IkOptions& options_;
+  const int n_;
+  bool position_only_ = false;
+  double w2_ = 0;
+  VecN lo_, hi_, q_seed_;
+  RigidTransform X_;
+  ChainJacobian J_;
+  VecN dq_, q_try_, g_, gs_;
+  MatN H_, Hs_;
+  Eval trial_;
+  bool locked_[kMaxChainDofs];
+  int iterations_ = 0;
+};
+
+// A stream continues when the seed is the previous solution; then the first start is the
+// prediction q + (q - q_before): through a singularity the arm keeps going the way it went
+// instead of folding back onto the other branch. No prediction right after a jump: it would
+// extrapolate the jump.
+bool PredictsFromHistory(const KinematicChain& c, DeimosIkData& state, std::span<const double> seed,
+                         const IkOptions& options) {
+  if (!options.teleoperation) return false;
+  const int n = c.num_dofs();
+  bool continues = state.history > 0;
+  for (int i = 0; i < n && continues; ++i) continues = seed[i] == state.last[i];
+  if (!continues) state.history = 0;
+  bool predict = continues && state.history >= 2;
+  for (int i = 0; i < n && predict; ++i) {
+    predict = std::abs(DofDifference(c.dofs()[i], state.last[i], state.before_last[i])) < kJumpBeforePrediction;
+  }
+  return predict;
+}
+
+// What the multi-start search found.
+struct Found {
+  VecN q;
+  Eval eval;
   int attempts = 0;
-  bool done = false;            // a converged solution is in best_q
-  double best_distance = kInf;  // tracking: its distance from the seed
+  bool converged = false;  // q is a converged solution
+};
+
+// Starts: the prediction, the seed, then random restarts: near the seed at first when tracking,
+// anywhere in the limits otherwise (and when tracking found nothing near). Tracking keeps the
+// converged solution nearest the seed; otherwise the first one; unconverged, the lowest cost.
+Found Search(Problem& p, const DeimosIkData& state, bool predict, const IkOptions& options, Clock::time_point start) {
+  const int n = p.n();
+  const KinematicChain& c = p.chain();
+  SplitMix64 rng(options.random_seed);
+  VecN q(n);
+  Found best{p.q_seed(), {}, 0, false};
+  p.Evaluate(p.q_seed(), nullptr, best.eval);
+  Eval eval;
+  double best_distance = kInf;  // tracking: the converged solution's distance from the seed
   while (true) {
-    // Starts: the prediction, the seed, then random restarts: near the seed at first when
-    // tracking, anywhere in the limits otherwise (and when tracking found nothing near).
     const int first_random = predict ? 2 : 1;
-    const bool local = options.teleoperation && attempts < first_random + kLocalStarts;
-    if (attempts == 0 && predict) {
-      for (int i = 0; i < n; ++i) q(i) = q_seed(i) + DofDifference(c.dofs()[i], state.last[i], state.before_last[i]);
-      clamp_into(q);
-    } else if (attempts < first_random) {
-      q = q_seed;
+    const bool local = options.teleoperation && best.attempts < first_random + kLocalStarts;
+    if (best.attempts == 0 && predict) {
+      for (int i = 0; i < n; ++i) q(i) = p.q_seed()(i) + DofDifference(c.dofs()[i], state.last[i], state.before_last[i]);
+      p.ClampInto(q);
+    } else if (best.attempts < first_random) {
+      q = p.q_seed();
     } else {
       for (int i = 0; i < n; ++i) {
         if (local) {
-          const double r = std::min(0.15, options.max_joint_step);
-          q(i) = q_seed(i) + rng.Uniform(-r, r);
+          const double r = std::min(kLocalRadius, options.max_joint_step);
+          q(i) = p.q_seed()(i) + rng.Uniform(-r, r);
         } else {
-          const double a = std::isfinite(lo(i)) ? lo(i) : q_seed(i) - std::numbers::pi;
-          const double b = std::isfinite(hi(i)) ? hi(i) : q_seed(i) + std::numbers::pi;
+          const double a = std::isfinite(p.lo(i)) ? p.lo(i) : p.q_seed()(i) - std::numbers::pi;
+          const double b = std::isfinite(p.hi(i)) ? p.hi(i) : p.q_seed()(i) + std::numbers::pi;
           q(i) = rng.Uniform(a, b);
         }
       }
-      clamp_into(q);
+      p.ClampInto(q);
     }
-    ++attempts;
-    const bool ok = run(q, eval);
-    if (ok) {
-      // Tracking keeps the converged solution nearest the seed; otherwise the first one.
-      const double d = options.teleoperation ? distance(q) : 0.0;
-      if (!done || d < best_distance) {
-        best = eval;
-        best_q = q;
+    ++best.attempts;
+    if (p.Run(q, eval)) {
+      const double d = options.teleoperation ? p.Distance(q) : 0.0;
+      if (!best.converged || d < best_distance) {
+        best.eval = eval;
+        best.q = q;
         best_distance = d;
       }
-      done = true;
+      best.converged = true;
       if (!options.teleoperation || local || best_distance <= kNearEnough) break;
-    } else if (!done && eval.cost < best.cost) {
-      best = eval;
-      best_q = q;
+    } else if (!best.converged && eval.cost < best.eval.cost) {
+      best.eval = eval;
+      best.q = q;
     }
-    if (options.max_attempts > 0 && attempts >= options.max_attempts) break;
+    if (options.max_attempts > 0 && best.attempts >= options.max_attempts) break;
     if (std::chrono::duration<double>(Clock::now() - start).count() >= options.time_budget) break;
   }
+  return best;
+}
 
-  // Secondary objective, only on a converged solution so it can never cost convergence: a step
-  // towards the rest posture (or, when tracking a redundant arm, towards mid-range, away from
-  // the limits) projected into the null space of the task Jacobian, then re-converged; kept
-  // only if it converges again.
+// Secondary objective, only on a converged solution so it can never cost convergence: a step
+// towards the rest posture (or, when tracking a redundant arm, towards mid-range, away from the
+// limits) projected into the null space of the task Jacobian, then re-converged; kept only if it
+// converges again.
+void RefineInNullSpace(Problem& p, const IkOptions& options, Found& found) {
+  const int n = p.n();
   const bool rest = !options.rest_posture.empty();
-  const bool redundant = n > (position_only ? 3 : 6);
+  const bool redundant = n > (p.position_only() ? 3 : 6);
   const bool centre = options.teleoperation && !rest && redundant;
-  constexpr double kCentreGain = 0.02;  // fraction of the way to mid-range per solve
-  constexpr double kCentreStep = 0.03;  // rad or m: the most a joint drifts per solve
-  if (done && (rest || centre)) {
-    const int rounds = options.teleoperation ? 1 : 20;
-    VecN step(n), q2(n);
-    Eval e2;
-    for (int round = 0; round < rounds; ++round) {
-      for (int i = 0; i < n; ++i) {
-        const ChainDof& d = c.dofs()[i];
-        if (rest) {
-          step(i) = options.rest_gain * DofDifference(d, options.rest_posture[i], best_q(i));
-        } else {
-          if (!d.bounded) {
-            step(i) = 0.0;
-            continue;
-          }
-          // Towards mid-range, more strongly the nearer the limit (u = 1 at a limit).
-          const double mid = 0.5 * (d.lower + d.upper), half = 0.5 * (d.upper - d.lower);
-          const double u = half > 0 ? (best_q(i) - mid) / half : 0.0;
-          step(i) = std::clamp(-kCentreGain * half * u * (1 + 8 * u * u * u * u), -kCentreStep, kCentreStep);
+  if (!found.converged || !(rest || centre)) return;
+  const int rounds = options.teleoperation ? 1 : 20;
+  VecN step(n), q2(n);
+  Eval e2;
+  for (int round = 0; round < rounds; ++round) {
+    for (int i = 0; i < n; ++i) {
+      const ChainDof& d = p.chain().dofs()[i];
+      if (rest) {
+        step(i) = options.rest_gain * DofDifference(d, options.rest_posture[i], found.q(i));
+      } else {
+        if (!d.bounded) {
+          step(i) = 0.0;
+          continue;
         }
+        // Towards mid-range, more strongly the nearer the limit (u = 1 at a limit).
+        const double mid = 0.5 * (d.lower + d.upper), half = 0.5 * (d.upper - d.lower);
+        const double u = half > 0 ? (found.q(i) - mid) / half : 0.0;
+        step(i) = std::clamp(-kCentreGain * half * u * (1 + 8 * u * u * u * u), -kCentreStep, kCentreStep);
       }
-      c.ForwardKinematics(std::span<const double>(best_q.data(), n), X, &J);
-      const int rows = position_only ? 3 : 6;
-      Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Identity();
-      A.topLeftCorner(rows, rows) = J.topRows(rows) * J.topRows(rows).transpose();
-      A.diagonal().head(rows).array() += 1e-9;
-      Vec6 Jr = Vec6::Zero();
-      Jr.head(rows) = J.topRows(rows) * step;
-      const Vec6 y = A.ldlt().solve(Jr);  // zero beyond `rows`
-      q2 = best_q + step - J.transpose() * y;
-      clamp_into(q2);
-      if ((q2 - best_q).norm() < 1e-9) break;
-      if (!run(q2, e2)) break;
-      best_q = q2;
-      best = e2;
     }
+    const ChainJacobian& J = p.JacobianAt(found.q);
+    const int rows = p.position_only() ? 3 : 6;
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Identity();
+    A.topLeftCorner(rows, rows) = J.topRows(rows) * J.topRows(rows).transpose();
+    A.diagonal().head(rows).array() += 1e-9;
+    Vec6 Jr = Vec6::Zero();
+    Jr.head(rows) = J.topRows(rows) * step;
+    const Vec6 y = A.ldlt().solve(Jr);  // zero beyond `rows`
+    q2 = found.q + step - J.transpose() * y;
+    p.ClampInto(q2);
+    if ((q2 - found.q).norm() < 1e-9) break;
+    if (!p.Run(q2, e2)) break;
+    found.q = q2;
+    found.eval = e2;
   }
+}
+
+IkResult DeimosIkSolver::DoSolve(IkData& data, const RigidTransform& goal, std::span<const double> seed,
+                                 const IkOptions& options) const {
+  const auto start = Clock::now();
+  const KinematicChain& c = chain();
+  const int n = c.num_dofs();
+  auto& state = static_cast<DeimosIkData&>(data);
+  Problem p(c, goal, seed, options);
+  const bool predict = PredictsFromHistory(c, state, seed, options);
+  Found found = Search(p, state, predict, options, start);
+  RefineInNullSpace(p, options, found);
 
   // Continuous joints: the representative nearest the seed (same pose, no 2 pi jumps).
   std::vector<double>& out = Solution(data);
   for (int i = 0; i < n; ++i) {
-    double v = best_q(i);
+    double v = found.q(i);
     if (c.dofs()[i].type == model::JointType::kContinuous) {
-      v = q_seed(i) + DofDifference(c.dofs()[i], v, q_seed(i));
-      v = std::clamp(v, lo(i), hi(i));
+      v = p.q_seed()(i) + DofDifference(c.dofs()[i], v, p.q_seed()(i));
+      v = std::clamp(v, p.lo(i), p.hi(i));
     }
     out[i] = v;
   }
@@ -346,11 +410,11 @@ IkResult DeimosIkSolver::DoSolve(IkData& data, const RigidTransform& goal, std::
     state.history = std::min(state.history + 1, 2);
   }
   IkResult result;
-  result.status = converged(best) ? IkStatus::kConverged : IkStatus::kBestEffort;
-  result.position_error = best.position;
-  result.orientation_error = best.orientation;
-  result.iterations = iterations;
-  result.attempts = attempts;
+  result.status = p.Converged(found.eval) ? IkStatus::kConverged : IkStatus::kBestEffort;
+  result.position_error = found.eval.position;
+  result.orientation_error = found.eval.orientation;
+  result.iterations = p.iterations();
+  result.attempts = found.attempts;
   return result;
 }
 

@@ -229,25 +229,10 @@ bool CheckTopology(std::span<const TopologyLink> links, std::span<const Topology
 RobotModelBuilder::RobotModelBuilder(std::string name, std::filesystem::path source)
     : name_(std::move(name)), source_(std::move(source)) {}
 
-Result<std::shared_ptr<const RobotModel>> RobotModelBuilder::Build(Diagnostics& diagnostics) && {
-  const std::string file = source_.string();
-  Diagnostics local;
+// Per-link checks: finite values, mass and inertia (judged relative to the largest moment).
+void RobotModelBuilder::CheckLinks(const std::string& file, Diagnostics& local) {
   auto error = [&](int line, const std::string& text) { local.Error(file, line, text); };
   auto warning = [&](int line, const std::string& text) { local.Warning(file, line, text); };
-  auto finish = [&]() -> Result<std::shared_ptr<const RobotModel>> {
-    diagnostics.Merge(local);
-    return InvalidInput(local.ErrorText());
-  };
-
-  std::vector<TopologyLink> tlinks;
-  std::vector<TopologyJoint> tjoints;
-  for (const LinkSpec& l : links_) tlinks.push_back({l.name, l.source_line});
-  for (const JointSpec& j : joints_) {
-    tjoints.push_back({j.name, j.parent, j.child, j.mimic_joint, j.source_line});
-  }
-  if (!CheckTopology(tlinks, tjoints, file, local)) return finish();
-
-  // Per-link checks.
   for (LinkSpec& l : links_) {
     for (const Visual& v : l.visuals) {
       if (!Finite(v.X_LG)) error(l.source_line, "link " + Quote(l.name) + ": a visual origin is not finite");
@@ -284,7 +269,11 @@ Result<std::shared_ptr<const RobotModel>> RobotModelBuilder::Build(Diagnostics& 
     }
   }
 
-  // Per-joint checks.
+}
+
+// Per-joint checks: finite values, limits, mimics.
+void RobotModelBuilder::CheckJoints(const std::string& file, Diagnostics& local) {
+  auto error = [&](int line, const std::string& text) { local.Error(file, line, text); };
   std::unordered_map<std::string, int> joint_at;
   for (size_t j = 0; j < joints_.size(); ++j) joint_at[joints_[j].name] = static_cast<int>(j);
   for (JointSpec& j : joints_) {
@@ -331,8 +320,11 @@ Result<std::shared_ptr<const RobotModel>> RobotModelBuilder::Build(Diagnostics& 
       }
     }
   }
-  if (local.has_errors()) return finish();
+}
 
+// The model's links and joints in depth-first order from the root (children in declaration
+// order), mimic chains resolved to their leader.
+std::shared_ptr<RobotModel> RobotModelBuilder::Assemble() {
   // Depth-first order from the root; children in declaration order.
   std::unordered_map<std::string, int> spec_link;
   for (size_t i = 0; i < links_.size(); ++i) spec_link[links_[i].name] = static_cast<int>(i);
@@ -402,24 +394,52 @@ Result<std::shared_ptr<const RobotModel>> RobotModelBuilder::Build(Diagnostics& 
     model->joints_[k].mimic = m;
   }
 
-  for (Joint& j : model->joints_) {
+  return model;
+}
+
+// The configuration vector: one entry per DOF of every moving, non-mimic joint; the name index.
+void RobotModelBuilder::AssignDofs(RobotModel& m) {
+  for (Joint& j : m.joints_) {
     if (j.type == JointType::kFixed || j.mimic) continue;
-    j.q_start = static_cast<int>(model->dofs_.size());
+    j.q_start = static_cast<int>(m.dofs_.size());
     j.nq = NumPositions(j.type);
-    const int ji = static_cast<int>(&j - model->joints_.data());
+    const int ji = static_cast<int>(&j - m.joints_.data());
     if (j.nq == 1) {
-      model->dofs_.push_back({j.name, ji, j.type, j.limits.has_position_limits, j.limits.lower, j.limits.upper});
+      m.dofs_.push_back({j.name, ji, j.type, j.limits.has_position_limits, j.limits.lower, j.limits.upper});
     } else {
       static const char* kPlanar[] = {"x", "y", "yaw"};
       static const char* kFloating[] = {"x", "y", "z", "roll", "pitch", "yaw"};
       for (int c = 0; c < j.nq; ++c) {
         const char* suffix = j.type == JointType::kPlanar ? kPlanar[c] : kFloating[c];
-        model->dofs_.push_back({j.name + "/" + suffix, ji, j.type, false, 0.0, 0.0});
+        m.dofs_.push_back({j.name + "/" + suffix, ji, j.type, false, 0.0, 0.0});
       }
     }
   }
-  for (size_t i = 0; i < model->links_.size(); ++i) model->link_index_[model->links_[i].name] = static_cast<int>(i);
-  for (size_t i = 0; i < model->joints_.size(); ++i) model->joint_index_[model->joints_[i].name] = static_cast<int>(i);
+  for (size_t i = 0; i < m.links_.size(); ++i) m.link_index_[m.links_[i].name] = static_cast<int>(i);
+  for (size_t i = 0; i < m.joints_.size(); ++i) m.joint_index_[m.joints_[i].name] = static_cast<int>(i);
+}
+
+Result<std::shared_ptr<const RobotModel>> RobotModelBuilder::Build(Diagnostics& diagnostics) && {
+  const std::string file = source_.string();
+  Diagnostics local;
+  auto finish = [&]() -> Result<std::shared_ptr<const RobotModel>> {
+    diagnostics.Merge(local);
+    return InvalidInput(local.ErrorText());
+  };
+
+  std::vector<TopologyLink> tlinks;
+  std::vector<TopologyJoint> tjoints;
+  for (const LinkSpec& l : links_) tlinks.push_back({l.name, l.source_line});
+  for (const JointSpec& j : joints_) {
+    tjoints.push_back({j.name, j.parent, j.child, j.mimic_joint, j.source_line});
+  }
+  if (!CheckTopology(tlinks, tjoints, file, local)) return finish();
+
+  CheckLinks(file, local);
+  CheckJoints(file, local);
+  if (local.has_errors()) return finish();
+  std::shared_ptr<RobotModel> model = Assemble();
+  AssignDofs(*model);
   diagnostics.Merge(local);
   return std::shared_ptr<const RobotModel>(std::move(model));
 }

@@ -225,6 +225,11 @@ class RobotModelBuilder {
   Result<std::shared_ptr<const RobotModel>> Build(Diagnostics& diagnostics) &&;
 
  private:
+  // Build()'s stages (robot_model.cc).
+  void CheckLinks(const std::string& file, Diagnostics& local);
+  void CheckJoints(const std::string& file, Diagnostics& local);
+  std::shared_ptr<RobotModel> Assemble();
+  static void AssignDofs(RobotModel& model);
   std::string name_;
   std::filesystem::path source_;
   std::vector<LinkSpec> links_;

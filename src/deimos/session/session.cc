@@ -74,6 +74,7 @@ void Session::Reset() {
   ticks_ = 0;
   mapped_ = driven_ = false;
   if (!fk_) fk_ = std::make_unique<kinematics::KinematicsData>(*robot_);
+  drive_q_.assign(static_cast<size_t>(robot_->num_dofs()), 0.0);
   driven_out_ = state_.last();
   driven_out_.events.clear();
   driven_out_.haptics.clear();
@@ -104,7 +105,12 @@ void Session::Drive(const RigidTransform& X_WB, std::span<const double> q) {
     throw std::invalid_argument("Session::Drive(): non-finite base pose or configuration");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  world_->SetRobotTarget(X_WB, q);
+  // Within the robot's limits, as the mapping keeps a person's commands: what the real robot can do.
+  for (int i = 0; i < robot_->num_dofs(); ++i) {
+    const model::Dof& d = robot_->dofs()[i];
+    drive_q_[i] = d.bounded ? std::clamp(q[i], d.lower, d.upper) : q[i];
+  }
+  world_->SetRobotTarget(X_WB, drive_q_);
   world_->Step(1.0 / options_.rate);
   // What the robot did, in the mapping's terms: every arm on its tool centre.
   const auto q_done = world_->robot_q();

@@ -50,8 +50,8 @@ class Session {
   /// @throws std::invalid_argument for non-finite input (validate network input first).
   void Tick(const embody::OperatorInput& input);
   /// One tick commanded by the robot itself (an autonomous executor): the base goes to `X_WB`,
-  /// the joints to `q` (model order, size robot.num_dofs(); the world clamps to the limits), the
-  /// world steps. body() then says every arm is attached with its tool centre where `q` puts it
+  /// the joints to `q` (model order, size robot.num_dofs(), clamped to the joint limits: what the
+  /// real robot can do), the world steps. body() then says every arm is attached with its tool centre where `q` puts it
   /// (what the robot really did). Never allocates.
   /// @throws std::invalid_argument for a `q` of the wrong size or non-finite numbers.
   void Drive(const RigidTransform& X_WB, std::span<const double> q);
@@ -99,6 +99,7 @@ class Session {
   bool mapped_ = false, driven_ = false;
   std::vector<double> hold_q_;
   embody::BodyOutput driven_out_;                    // Drive()'s command, sized once
+  std::vector<double> drive_q_;                      // Drive()'s q within the limits
   std::unique_ptr<kinematics::KinematicsData> fk_;   // for Drive()'s tool poses
   std::vector<embody::Event> no_events_;
 };

@@ -15,6 +15,8 @@
 #include "deimos/session/session.h"
 #include "deimos/common/testing_alloc.h"
 #include "deimos/session/tick.h"
+#include "deimos/session/recording.h"
+#include "deimos/record/recorder.h"
 
 namespace deimos::session {
 namespace {
@@ -69,8 +71,11 @@ Episode RunScript(const std::string& script, int gripper = -1) {
   const model::RobotModel& robot = s.mapping().robot();
   kinematics::KinematicsData fk(robot);
   RigidTransform X_PO_first = RigidTransform::Identity();
-  while (!parsed->op->done()) {
-    s.Tick(parsed->op->Next());
+  ScriptCommander commander(*parsed->op);
+  Command command;
+  while (!commander.done()) {
+    commander.Next(s, command);
+    RunTick(s, command);
     for (const auto& ev : s.world().events()) {
       e.events.push_back(ev);
       e.log += std::to_string(ev.time) + "  " + s.Describe(ev) + "\n";
@@ -411,6 +416,59 @@ TEST(AllocationTest, SessionTickAndWorldStepDoNotAllocate) {
   const std::size_t before = deimos::testing::AllocationCount();
   for (int i = 0; i < 200; ++i) session->Hold();
   EXPECT_EQ(deimos::testing::AllocationCount() - before, 0u) << "WorldState::Step allocated";
+}
+
+}  // namespace
+}  // namespace deimos::session
+
+// The seam for the robot commanding itself (issue 14's executor): a robot-commanded tick moves
+// the robot where it was told, within its limits, and records what it really did.
+namespace deimos::session {
+namespace {
+
+TEST(CommandTest, TheRobotCommandsItselfAndTheFrameSaysWhatItDid) {
+  auto session = KitchenSession();
+  ASSERT_TRUE(session);
+  const model::RobotModel& robot = session->mapping().robot();
+  const auto store_file = deimos::testing::TempDir("drive") / "episodes.db";
+  auto store = record::OpenSqliteStore(store_file);
+  ASSERT_TRUE(store.ok());
+  auto recorder = record::Recorder::Start(std::move(store).value(), EpisodeInfoOf(*session, "drive", "test"));
+  ASSERT_TRUE(recorder.ok());
+  Command command;
+  command.source = Command::Source::kRobot;
+  command.X_WB = session->sim_model().world().X_WB_start;
+  command.X_WB.translation().x() -= 0.2;  // a step back
+  command.q = robot.ZeroConfiguration();
+  const std::optional<int> found = robot.FindDof("torso_lift_joint");
+  ASSERT_TRUE(found);
+  const int torso = *found;
+  command.q[torso] = 5.0;  // beyond its upper limit
+  for (int i = 0; i < 30; ++i) RunTick(*session, command, recorder->get());
+  EXPECT_TRUE(session->commanded());
+  EXPECT_TRUE(session->body_events().empty()) << "no person, no mapping events";
+  const model::Dof& d = robot.dofs()[torso];
+  EXPECT_LE(session->world().robot_q()[torso], d.upper + 1e-9) << "the world keeps the robot within its limits";
+  EXPECT_NEAR(session->world().X_WB().translation().x(), command.X_WB.translation().x(), 1e-6);
+  // The recorded frame is what the robot did: each arm attached, its tool target where the
+  // joints put it.
+  kinematics::KinematicsData fk(robot);
+  kinematics::ForwardKinematics(robot, fk, session->world().robot_q(), session->world().X_WB());
+  const embody::ArmProfile& right = session->mapping().profile().arms[0];
+  const RigidTransform X_WC = fk.X_WL(session->mapping().chain(0).tip_link()) * right.X_TC;
+  EXPECT_TRUE(session->body().arms[0].attached);
+  EXPECT_LT((session->body().arms[0].X_WC_target.translation() - X_WC.translation()).norm(), 1e-9);
+  ASSERT_TRUE((*recorder)->Finish(1).ok());
+  auto reopened = record::OpenSqliteStore(store_file);
+  ASSERT_TRUE(reopened.ok());
+  auto frames = (*reopened)->Frames(1);
+  ASSERT_TRUE(frames.ok()) << frames.error().message;
+  ASSERT_EQ(frames->size(), 30u);
+  EXPECT_EQ(frames->back().q[torso], session->world().robot_q()[torso]);
+  EXPECT_TRUE(frames->back().arms[0].attached);
+  // A configuration of the wrong size is the caller's mistake, said so.
+  command.q.pop_back();
+  EXPECT_THROW(RunTick(*session, command), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,0 +1,38 @@
+// Frame conversions between WebXR (y up, -z forward) and the robot's stage (ROS: z up, x forward).
+import assert from 'node:assert/strict';
+import { test } from 'node:test';
+import * as THREE from 'three';
+import { rosToThree, stagePose, threeToRos, xrToStage } from '../../src/frames';
+
+const near = (a: number[], b: number[], eps = 1e-9) =>
+  assert.ok(a.every((v, i) => Math.abs(v - b[i]) < eps), `${JSON.stringify(a)} != ${JSON.stringify(b)}`);
+
+test('a point in local-floor is the same point in the stage: x = -z, y = -x, z = y', () => {
+  const { p } = xrToStage(new THREE.Vector3(0.2, 1.6, -0.5), new THREE.Quaternion());
+  near(p, [0.5, -0.2, 1.6]);
+});
+
+test('a controller pointing along -z (WebXR forward) points along the stage x', () => {
+  const { q } = xrToStage(new THREE.Vector3(), new THREE.Quaternion());
+  near(q, [0, 0, 0, 1]);
+  // Turned 90 degrees left about WebXR's y: it points along -x in WebXR, +y (left) in the stage.
+  const left = xrToStage(new THREE.Vector3(), new THREE.Quaternion().setFromAxisAngle(new THREE.Vector3(0, 1, 0), Math.PI / 2));
+  const R = new THREE.Matrix4().makeRotationFromQuaternion(new THREE.Quaternion(...(left.q as [number, number, number, number])));
+  const x = new THREE.Vector3(1, 0, 0).applyMatrix4(R);
+  near([x.x, x.y, x.z], [0, 1, 0]);
+});
+
+test('the renderer world: ROS z up becomes three.js y up, ROS y (left) becomes -z, and back', () => {
+  const v = rosToThree(1, 2, 3);
+  near([v.x, v.y, v.z], [1, 3, -2]);
+  near(threeToRos(v), [1, 2, 3]);
+});
+
+test('stagePose: yaw turns about z, pitch looks down', () => {
+  const { p, q } = stagePose(1, 2, 1.6, Math.PI / 2, 0.3);
+  near(p, [1, 2, 1.6]);
+  const R = new THREE.Matrix4().makeRotationFromQuaternion(new THREE.Quaternion(...(q as [number, number, number, number])));
+  const forward = new THREE.Vector3(1, 0, 0).applyMatrix4(R);
+  near([forward.x, forward.y], [0, Math.cos(0.3)], 1e-9);
+  assert.ok(forward.z < 0, 'a positive pitch looks down');
+});

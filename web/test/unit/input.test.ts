@@ -1,0 +1,68 @@
+// The desktop and headset input code: what a key, a mouse or a controller becomes on the wire.
+import assert from 'node:assert/strict';
+import { test } from 'node:test';
+import { deskStep, newDesk, WALK_SPEED } from '../../src/desk_input';
+import { Edge, GripHold, handFromController } from '../../src/xr_input';
+
+test('W walks forward along the heading, one second at the walking speed', () => {
+  const desk = newDesk();
+  desk.yaw = Math.PI / 2;  // facing the stage's +y
+  for (let i = 0; i < 90; ++i) deskStep(desk, new Set(['KeyW']), 1 / 90, i / 90);
+  assert.ok(Math.abs(desk.x) < 1e-9);
+  assert.ok(Math.abs(desk.y - WALK_SPEED) < 1e-9, `y = ${desk.y}`);
+});
+
+test('the selected hand moves and closes; the message carries both hands in the stage', () => {
+  const desk = newDesk();
+  desk.selected = 0;
+  const m = deskStep(desk, new Set(['KeyI', 'Space']), 0.5, 1.25);
+  assert.equal(m.type, 'input');
+  assert.equal(m.t, 1.25);
+  assert.equal(m.hands![0]!.trigger, 1, 'Space closes the selected (left) gripper');
+  assert.equal(m.hands![1]!.trigger, 0);
+  assert.ok(Math.abs((m.hands![0]!.p as number[])[0] - (0.6 + 0.15)) < 1e-9, 'I pushes the hand forward');
+  assert.deepEqual(m.head!.p, [0, 0, 1.64]);
+});
+
+test('reset and calibrate are sent for one frame only', () => {
+  const desk = newDesk();
+  desk.reset = desk.calibrate = true;
+  const first = deskStep(desk, new Set(), 1 / 90, 0);
+  const second = deskStep(desk, new Set(), 1 / 90, 1 / 90);
+  assert.equal(first.reset_arms, true);
+  assert.equal(first.calibrate, true);
+  assert.equal(second.reset_arms, false);
+  assert.equal(second.calibrate, false);
+});
+
+test('a controller becomes a hand: trigger, grip, buttons, and the stick with forward positive', () => {
+  const buttons = [{ value: 0.7, pressed: true }, { value: 0.2, pressed: false }, undefined, { value: 1, pressed: true },
+                   { value: 1, pressed: true }, { value: 0, pressed: false }];
+  const h = handFromController({ x: 0, y: 1, z: -0.4 }, { x: 0, y: 0, z: 0, w: 1 }, buttons, [0, 0, 2, -0.5]);
+  assert.equal(h.trigger, 0.7);
+  assert.equal(h.grip, 0.2);
+  assert.deepEqual(h.stick, [1, 0.5], 'clamped to -1..1; WebXR pushes forward as -y');
+  assert.equal(h.a, true);
+  assert.equal(h.b, false);
+  assert.equal(h.stick_press, true);
+  assert.ok(Math.abs((h.p as number[])[0] - 0.4) < 1e-9 && Math.abs((h.p as number[])[2] - 1) < 1e-9);
+});
+
+test('a press is one command, however long it is held', () => {
+  const e = new Edge();
+  assert.deepEqual([false, true, true, true, false, true].map((d) => e.rose(d)), [false, true, false, false, false, true]);
+});
+
+test('a grip held for a second fires once; a short squeeze never does', () => {
+  const g = new GripHold(1000);
+  const fired: number[] = [];
+  for (let t = 0; t <= 300; t += 11) if (g.update(1, t)) fired.push(t);   // a 0.3 s squeeze
+  g.update(0, 311);
+  for (let t = 400; t <= 2000; t += 11) if (g.update(0.9, t)) fired.push(t);  // a 1.6 s hold
+  assert.equal(fired.length, 1);
+  assert.ok(fired[0] >= 1400 && fired[0] < 1411, `fired at ${fired[0]}`);
+  g.update(0.1, 2011);
+  let again = false;
+  for (let t = 2100; t <= 3200; t += 11) again = g.update(1, t) || again;
+  assert.ok(again, 'released and held again: fires again');
+});
