@@ -5,8 +5,10 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
 import { rosPoseToThree, rosToThree, xrToStage, type PoseArray } from './frames';
+import { Connection } from './connection';
 import { deskStep, newDesk } from './desk_input';
-import type { Hand, InputMessage, State, Welcome } from './protocol';
+import { formatHud } from './hud';
+import type { Event, Hand, InputMessage, ServerMessage, State, Welcome } from './protocol';
 import type { Rig } from './robot_rig';
 import { makeStage, Models } from './scene';
 import { Edge, GripHold, handFromController } from './xr_input';
@@ -87,46 +89,42 @@ function applyState(st: State) {
   models.show(st);
 }
 
-// --- The connection (in a worker). ----------------------------------------------------------------
-const worker = new Worker(new URL('./sender.worker.js', import.meta.url), { type: 'module' });
-const wsUrl = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws?role=${role}` +
-  (token ? `&token=${encodeURIComponent(token)}` : '');
-worker.postMessage({ kind: 'connect', url: wsUrl, rate: 90 });
-worker.onmessage = (e: MessageEvent) => {
-  const m = e.data;
-  if (m.kind === 'open') status.connected = true;
-  if (m.kind === 'closed') status.connected = false;
-  if (m.kind !== 'message') return;
-  const msg = JSON.parse(m.text);
-  if (msg.type === 'welcome') {
-    status.welcome = msg;
-    if (!status.ready) void load(msg);
-  } else if (msg.type === 'state') {
-    status.state = msg;
-    status.states += 1;
-    if (msg.recording_state) status.record = { available: true, on: msg.recording_state !== 'paused' };
-    for (const ev of msg.events as Record<string, unknown>[]) onEvent(ev);
-  } else if (msg.type === 'pong') {
-    status.latencyMs = performance.now() - (msg.t as number);
-  } else if (msg.type === 'error') {
-    status.errors.push(msg.message);
-    if (status.errors.length > 20) status.errors.shift();
-  }
-};
-setInterval(() => worker.postMessage({ kind: 'send', message: { type: 'ping', t: performance.now() } }), 1000);
+// --- The connection (in a worker: connection.ts). ----------------------------------------------------
+const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws?role=${role}` +
+  (token ? `&token=${encodeURIComponent(token)}` : ''), {
+  open: () => { status.connected = true; },
+  closed: () => { status.connected = false; },
+  message: (msg: ServerMessage) => {
+    if (msg.type === 'welcome') {
+      status.welcome = msg;
+      if (!status.ready) void load(msg);
+    } else if (msg.type === 'state') {
+      status.state = msg;
+      status.states += 1;
+      if (msg.recording_state) status.record = { available: true, on: msg.recording_state !== 'paused' };
+      for (const ev of msg.events) onEvent(ev);
+    } else if (msg.type === 'pong') {
+      status.latencyMs = performance.now() - msg.t;
+    } else if (msg.type === 'error') {
+      status.errors.push(msg.message);
+      if (status.errors.length > 20) status.errors.shift();
+    }
+  },
+});
+setInterval(() => connection.send({ type: 'ping', t: performance.now() }), 1000);
 fetch('/api/recording' + (token ? `?token=${encodeURIComponent(token)}` : ''))
   .then((r) => r.json()).then((j) => { status.record = { available: !!j.available, on: !!j.record }; }).catch(() => {});
 function toggleRecording() {
   if (role !== 'operator' || !status.record.available) return;
   status.record.on = !status.record.on;
-  worker.postMessage({ kind: 'send', message: { type: 'recording', record: status.record.on } });
+  connection.send({ type: 'recording', record: status.record.on });
 }
 
 function annotate(text: string) {
-  worker.postMessage({ kind: 'send', message: { type: 'annotate', text: text.slice(0, 500) } });
+  connection.send({ type: 'annotate', text: text.slice(0, 500) });
 }
 
-function onEvent(ev: Record<string, unknown>) {
+function onEvent(ev: Event) {
   const hand = (arm: string) => status.welcome?.robot.arms.find((a) => a.name === arm)?.hand;
   if (ev.event === 'collision_begin') status.collisions.add(`${ev.robot_link}/${ev.furniture_link}`);
   if (ev.event === 'collision_end') status.collisions.delete(`${ev.robot_link}/${ev.furniture_link}`);
@@ -245,29 +243,7 @@ vrButton.addEventListener('click', async () => {
 
 // --- The heads-up display. ---------------------------------------------------------------------------
 const hud = document.getElementById('hud') as HTMLDivElement;
-function hudText(): string {
-  const w = status.welcome, st = status.state;
-  const lines = [`${status.connected ? 'connected' : 'connecting…'} · ${role} · ${isNaN(status.latencyMs) ? '–' : status.latencyMs.toFixed(0)} ms · ${status.fps.toFixed(0)} fps`];
-  if (w && st) {
-    st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${a.attached ? 'attached' : 'DETACHED'} · ${(a.error * 100).toFixed(1)} cm` +
-      `${a.holding ? ' · holding ' + a.holding : ''} · gripper ${(a.gripper * 100).toFixed(0)}%`));
-    const near = w.robot.dofs.filter((d, i) => d.lower !== undefined && d.upper !== undefined &&
-      (st.q[i] - d.lower! < 0.03 * (d.upper! - d.lower!) || d.upper! - st.q[i] < 0.03 * (d.upper! - d.lower!))).length;
-    lines.push(`joints near a limit: ${near}${status.collisions.size ? ' · COLLISION: ' + [...status.collisions].join(', ') : ''}`);
-    if (!st.operator) lines.push('no operator: the robot is frozen');
-    const rs = st.recording_state;
-    lines.push(st.recording ? `● recording episode ${st.recording}${rs === 'recording' ? '' : ' — ' + (rs === 'buffering'
-      ? 'the database is away, frames are held' : rs === 'spilled' ? 'going on in a local file (see the server)' : rs)}`
-      : !status.record.available ? 'not recording (--no-record)'
-      : status.record.on ? 'recording on: an episode starts when you move'
-      : `recording paused (${status.inXR ? 'hold the left grip' : 'P'} resumes)`);
-    if (status.inXR && status.record.available) lines.push('hold left grip: recording on/off · right grip: mark');
-  }
-  if (role === 'operator' && !status.inXR) {
-    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view · P recording · N note');
-  }
-  return lines.join('\n');
-}
+const hudText = () => formatHud(status, role);
 
 // In the headset the page is not visible: the same text on a panel below the line of sight.
 const hudCanvas = document.createElement('canvas');
@@ -300,7 +276,7 @@ renderer.setAnimationLoop((time, frame) => {
   last = now;
   if (role === 'operator') {
     const message = frame ? xrInput(frame) : deskStep(desk, keys, dt, performance.now() / 1000);
-    if (message) worker.postMessage({ kind: 'input', message });
+    if (message) connection.input(message);
   }
   if (status.state) applyState(status.state);
   if (status.inXR) {

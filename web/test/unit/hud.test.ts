@@ -1,0 +1,37 @@
+// What a person reads on the heads-up display.
+import assert from 'node:assert/strict';
+import { test } from 'node:test';
+import { formatHud, type HudStatus } from '../../src/hud';
+import type { State, Welcome } from '../../src/protocol';
+
+const welcome: Welcome = {
+  type: 'welcome', protocol: 1, role: 'operator', rate: 90,
+  robot: { name: 'pr2', glb: '/robot.glb', dofs: [{ name: 'torso', lower: 0, upper: 0.33 }, { name: 'pan' }],
+           arms: [{ name: 'right', hand: 'right', tip: 'r_wrist_roll_link' }], eye_link: 'head' },
+  world: { name: 'kitchen', glb: '/world.glb', objects: [{ name: 'cup', glb: '/objects/cup.glb' }], dofs: [] },
+  stage: { p: [0, 0, 0], yaw: 0 },
+};
+const state: State = {
+  type: 'state', tick: 10, t: 0.1, input_seq: 3, operator: true, recording: 4, recording_state: 'buffering',
+  base: [0, 0, 0, 0, 0, 0, 1], q: [0.33, 0], furniture_q: [], objects: [[1, 0, 1, 0, 0, 0, 1]],
+  arms: [{ attached: false, error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
+};
+const base: HudStatus = { connected: true, latencyMs: 12.4, fps: 60, welcome, state, collisions: new Set(['base_link/island']),
+                          record: { available: true, on: true }, inXR: false };
+
+test('an arm that cannot reach says so, with its error, what it holds and its gripper', () => {
+  const text = formatHud(base, 'operator');
+  assert.match(text, /^connected · operator · 12 ms · 60 fps/);
+  assert.match(text, /right: DETACHED · 12\.3 cm · holding cup · gripper 50%/);
+});
+
+test('joints at a limit and collisions are counted and named', () => {
+  assert.match(formatHud(base, 'operator'), /joints near a limit: 1 · COLLISION: base_link\/island/);
+});
+
+test('the recording line says what the database is doing', () => {
+  assert.match(formatHud(base, 'operator'), /● recording episode 4 — the database is away, frames are held/);
+  const paused = formatHud({ ...base, state: { ...state, recording: null, recording_state: 'paused' }, record: { available: true, on: false }, inXR: true }, 'operator');
+  assert.match(paused, /recording paused \(hold the left grip resumes\)/);
+  assert.doesNotMatch(paused, /WASD/, 'no desk controls in the headset');
+});
