@@ -61,7 +61,11 @@ Result<EpisodeInfo> EpisodeStore::Get(std::int64_t episode) {
   auto all = DoList();
   if (!all.ok()) return all.error();
   for (EpisodeInfo& i : *all) {
-    if (i.id == episode) return std::move(i);
+    if (i.id != episode) continue;
+    // Frames() checks each frame against this shape: a caller that read the episode first
+    // (the replay API, the exporters) does not make it list the episodes again.
+    read_shapes_.insert_or_assign(episode, Shape{i.dofs.size(), i.objects.size(), i.furniture_dofs.size(), i.arms.size()});
+    return std::move(i);
   }
   return NotFound(Where() + ": no episode " + std::to_string(episode));
 }
