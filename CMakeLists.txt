@@ -50,6 +50,15 @@ find_package(TinyGLTF REQUIRED)
 find_package(mujoco REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+# OMPL 1.5 (Debian's libompl-dev) exports variables, not a target.
+find_package(ompl REQUIRED)
+add_library(deimos_ompl INTERFACE)
+target_include_directories(deimos_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+# Only libompl itself: its own Boost libraries come with it at run time (their -dev packages
+# are not needed).
+find_library(DEIMOS_OMPL_LIBRARY NAMES ompl PATHS ${OMPL_LIBRARY_DIRS} REQUIRED)
+target_link_libraries(deimos_ompl INTERFACE ${DEIMOS_OMPL_LIBRARY})
+add_library(ompl::ompl ALIAS deimos_ompl)
 
 if(DEIMOS_BUILD_TESTS)
   enable_testing()
@@ -64,6 +73,8 @@ add_subdirectory(src/deimos/embody)
 add_subdirectory(src/deimos/sim)
 add_subdirectory(src/deimos/record)
 add_subdirectory(src/deimos/session)
+add_subdirectory(src/deimos/learn)
+add_subdirectory(src/deimos/act)
 add_subdirectory(src/deimos/server)
 add_subdirectory(apps/deimos)
 

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "learn_common.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Deimos: spend a day inside a robot's body in VR and record what it does"};
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   deimos::app::AddServeCommand(app);
   deimos::app::AddSimCommand(app);
   deimos::app::AddEpisodesCommand(app);
+  deimos::app::AddLearnCommands(app);
   deimos::app::AddBenchCommand(app);
   try {
     app.parse(argc, argv);

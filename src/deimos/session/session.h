@@ -71,6 +71,9 @@ class Session {
   /// (world().robot_q() is what was simulated).
   const embody::BodyOutput& body() const { return driven_ ? driven_out_ : state_.last(); }
   const sim::SimModel& sim_model() const { return *sim_; }
+  /// The same, shared (a planner's collision checker keeps it).
+  std::shared_ptr<const sim::SimModel> shared_sim_model() const { return sim_; }
+  std::shared_ptr<const model::RobotModel> shared_robot() const { return robot_; }
   const sim::WorldState& world() const { return *world_; }
   int ticks() const { return ticks_; }
   /// Wall time of the last tick's parts, s: the mapping (IK included) and the world (physics,

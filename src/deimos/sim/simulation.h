@@ -114,6 +114,7 @@ class SimModel {
 
  private:
   friend class WorldState;
+  friend class CollisionChecker;
   SimModel() = default;
   void FindStaticGeoms();
 
@@ -217,6 +218,7 @@ class WorldState {
   const RigidTransform& X_WB() const { return X_WB_to_; }
 
  private:
+  friend class CollisionChecker;
   void ApplyRobot(double s);  // robot at fraction s of the way from the last to the target pose
   void StaticContacts();      // robot against static furniture, into contacts_
   void PlaceHeld(double dt);  // held objects follow their palms (needs current kinematics)

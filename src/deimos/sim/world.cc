@@ -124,7 +124,83 @@ Result<WorldModel> ParseWorld(const std::string& text, const fs::path& path, con
       w.objects.push_back(std::move(obj));
     }
   }
+  if (j.contains("task")) {
+    const json& t = j["task"];
+    if (!t.is_object()) return field_error("task", "expected {\"name\", \"from\", \"to\", \"places\"}");
+    Task task;
+    task.name = t.value("name", json("task")).is_string() ? t.value("name", std::string("task")) : "task";
+    auto number = [](const json& v, double& out) {
+      if (!v.is_number() || !std::isfinite(v.get<double>())) return false;
+      out = v.get<double>();
+      return true;
+    };
+    auto surface = [&](const std::string& f, Surface& s) -> Status {
+      if (!t.contains(f) || !t[f].is_object()) {
+        return field_error("task." + f, "expected {\"link\", \"edge\": {\"xyz\", \"yaw\"}, \"depth\", \"width\"}");
+      }
+      const json& v = t[f];
+      if (!v.contains("link") || !v["link"].is_string()) return field_error("task." + f + ".link", "expected a link name");
+      s.link = v["link"];
+      if (!w.furniture->FindLink(s.link)) {
+        return field_error("task." + f + ".link", "the furniture has no link '" + s.link + "'");
+      }
+      Eigen::Vector3d xyz;
+      double yaw = 0;
+      const json edge = v.value("edge", json());
+      if (!edge.is_object() || !vec3(edge.value("xyz", json()), xyz)) {
+        return field_error("task." + f + ".edge.xyz", "expected [x, y, z] (the middle of the working edge, on top)");
+      }
+      if (!number(edge.value("yaw", json(0.0)), yaw)) return field_error("task." + f + ".edge.yaw", "expected radians");
+      s.X_WF = MakeTransformRpy(xyz, Eigen::Vector3d(0, 0, yaw));
+      if (!number(v.value("depth", json()), s.depth) || s.depth <= 0) {
+        return field_error("task." + f + ".depth", "expected a positive number (m)");
+      }
+      if (!number(v.value("width", json()), s.width) || s.width <= 0) {
+        return field_error("task." + f + ".width", "expected a positive number (m)");
+      }
+      return {};
+    };
+    if (Status st = surface("from", task.from); !st.ok()) return st.error();
+    if (Status st = surface("to", task.to); !st.ok()) return st.error();
+    if (!t.contains("places") || !t["places"].is_array() || t["places"].empty()) {
+      return field_error("task.places", "expected an array of {\"object\", \"xy\", \"yaw\"}");
+    }
+    for (size_t i = 0; i < t["places"].size(); ++i) {
+      const json& p = t["places"][i];
+      const std::string f = "task.places[" + std::to_string(i) + "]";
+      if (!p.is_object() || !p.contains("object") || !p["object"].is_string()) return field_error(f + ".object", "expected an object name");
+      Placement place;
+      place.object = p["object"];
+      if (w.FindObject(place.object) < 0) return field_error(f + ".object", "the world has no object '" + place.object + "'");
+      if (task.PlaceOf(place.object)) return field_error(f + ".object", "'" + place.object + "' is placed twice");
+      const json xy = p.value("xy", json());
+      double x = 0, y = 0, yaw = 0;
+      if (!xy.is_array() || xy.size() != 2 || !number(xy[0], x) || !number(xy[1], y)) {
+        return field_error(f + ".xy", "expected [x, y] in the target surface's frame");
+      }
+      if (!number(p.value("yaw", json(0.0)), yaw)) return field_error(f + ".yaw", "expected radians");
+      if (p.contains("upright") && !p["upright"].is_boolean()) return field_error(f + ".upright", "expected true or false");
+      place.upright = p.value("upright", true);
+      place.X_FO = MakeTransformRpy(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(0, 0, yaw));
+      task.places.push_back(std::move(place));
+    }
+    w.task = std::move(task);
+  }
   return w;
+}
+
+const Placement* Task::PlaceOf(const std::string& object) const {
+  for (const Placement& p : places) {
+    if (p.object == object) return &p;
+  }
+  return nullptr;
+}
+
+int WorldModel::FindObject(const std::string& name) const {
+  for (size_t i = 0; i < objects.size(); ++i) {
+    if (objects[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
 }
 
 }  // namespace deimos::sim

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,33 @@ struct WorldObject {
   RigidTransform X_WO_spawn = RigidTransform::Identity();
 };
 
+/// A working surface of the furniture, as a task names it. Its frame F sits on the surface's
+/// top at the middle of the edge a person works from: x into the surface, y along the edge,
+/// z up. Learning and acting see surfaces only through these frames, never by name.
+struct Surface {
+  std::string link;                                 ///< the furniture link it belongs to
+  RigidTransform X_WF = RigidTransform::Identity();
+  double depth = 0;  ///< m along x from the edge
+  double width = 0;  ///< m along y, centred on the frame
+};
+
+/// Where a task wants an object put: its pose in the target surface's frame.
+struct Placement {
+  std::string object;
+  RigidTransform X_FO = RigidTransform::Identity();  ///< z = 0: on the surface
+  bool upright = true;  ///< false for an object that lies (a spoon): no tilt check
+};
+
+/// A pick-and-place task: every object of `places` from the `from` surface to its place on
+/// the `to` surface (the breakfast task: bowl, cup, spoon from the sink counter to the island).
+struct Task {
+  std::string name;
+  Surface from, to;
+  std::vector<Placement> places;
+  /// The placement of `object`, or null.
+  const Placement* PlaceOf(const std::string& object) const;
+};
+
 struct WorldModel {
   std::string name;
   std::filesystem::path source;
@@ -30,6 +58,9 @@ struct WorldModel {
   std::vector<WorldObject> objects;
   RigidTransform X_WB_start = RigidTransform::Identity();  ///< where a robot starts (planar)
   bool floor = false;  ///< add a ground plane at z = 0 (for furniture that has no floor of its own)
+  std::optional<Task> task;  ///< the world's task, if its file has one
+  /// The index of the object called `name`, or -1.
+  int FindObject(const std::string& name) const;
 };
 
 /// Turns the loaded furniture into what the simulation needs; the app passes the `rig` module's
@@ -37,7 +68,8 @@ struct WorldModel {
 using FurniturePreparer = std::function<Result<std::shared_ptr<const model::RobotModel>>(
     std::shared_ptr<const model::RobotModel>, Diagnostics&)>;
 
-/// Reads a world file (JSON: name, furniture, robot_start, floor, objects[] {name, urdf, spawn});
+/// Reads a world file (JSON: name, furniture, robot_start, floor, objects[] {name, urdf, spawn},
+/// task {name, from, to, places}; docs/worlds.md);
 /// paths are relative to the file. A `.urdf` instead is a world of that furniture alone, on a
 /// floor, the robot starting at the origin. Errors name the file and the field or the URDF that
 /// failed. `prepare`, if set, is applied to the furniture.

@@ -1,0 +1,48 @@
+#pragma once
+/// @file
+/// What demos, learn, act and eval share: the robot, its profile and the world, loaded once.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "deimos/act/evaluation.h"
+#include "deimos/embody/profile.h"
+#include "deimos/learn/learner.h"
+#include "deimos/sim/world.h"
+
+namespace deimos::app {
+
+struct ModelArgs {
+  std::filesystem::path world, robot, profile;
+  std::vector<std::filesystem::path> package_path;
+};
+
+struct Loaded {
+  std::filesystem::path world_path, robot_path, profile_path;
+  std::shared_ptr<const model::RobotModel> robot;
+  embody::RobotProfile profile;
+  sim::WorldModel world;
+};
+
+void AddModelArgs(CLI::App& cmd, ModelArgs& args);
+/// Loads robot, profile and world (defaults: the project's PR2 in its kitchen). Errors: what
+/// failed to load, a world without a task.
+Result<Loaded> LoadAll(const ModelArgs& args);
+learn::RobotKinematics KinematicsOf(const Loaded& loaded);
+std::vector<std::string> SplitList(const std::string& s);
+
+using act::ObjectOutcome;
+using act::TrialSpec;
+inline Result<act::Trial> RunTrial(const Loaded& l, const learn::SkillModel& skills, const TrialSpec& spec) {
+  return act::RunTrial(l.robot, l.profile, l.world, skills, spec);
+}
+/// A trial as JSON (docs/benchmarks.md: the fields of `deimos act --json` and eval's trials).
+Json TrialJson(const act::Trial& t);
+
+void AddLearnCommands(CLI::App& app);
+void AddEvalCommand(CLI::App& app);
+
+}  // namespace deimos::app

@@ -1,0 +1,111 @@
+#pragma once
+/// @file
+/// The autonomous executor: the robot alone does a world's task (sim::Task: every object from
+/// one surface to its place on another) with a skill model, as a session::Commander — it moves
+/// only through the per-tick base and joint commands a person's body mapping uses, within the
+/// joint limits and velocity limits.
+///
+/// Per object: choose a base pose (candidates from the skill model in the current object
+/// frame, or a heuristic sampler; a candidate whose robot collides or from which IK cannot
+/// reach the pre-grasp, grasp and lift is rejected, and every one tried is counted), drive there
+/// on a collision-free path, move the arm with OMPL, approach, close the gripper (the
+/// simulation's own grasp), lift, carry, place, open, retreat; verify each step from the
+/// simulation. The robot knows the objects' true poses from the simulation. Every decision and
+/// failure is an event with its reason (`act` annotations in the episode).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "deimos/act/planning.h"
+#include "deimos/kinematics/ik.h"
+#include "deimos/learn/skill_model.h"
+#include "deimos/session/tick.h"
+
+namespace deimos::act {
+
+enum class BasePoses {
+  kSkills,     ///< the skill model's candidates, most typical first, then samples of its fit
+  kHeuristic,  ///< no episodes: poses sampled around the object, facing it
+};
+
+struct ExecutorOptions {
+  BasePoses base_poses = BasePoses::kSkills;
+  int max_base_candidates = 40;  ///< per object and stage, before "no base pose found"
+  double pregrasp = 0.10;        ///< m back along the approach before the grasp
+  double place_clearance = 0.01; ///< m above the surface where the object is let go
+  double place_above = 0.08;     ///< m above that, the pre-place
+  double retreat = 0.10;         ///< m up after letting go
+  double settle = 0.4;           ///< s the gripper holds still after closing or opening
+  double base_margin = 0.01;     ///< m of clearance the robot keeps from furniture at a base pose and driving
+  BaseLimits base;
+  BasePlanOptions base_plan;
+  ArmPlanOptions arm_plan;
+  std::uint64_t seed = 1;
+  /// The order to fetch in (object names); empty: the task's order.
+  std::vector<std::string> objects;
+};
+
+/// A decision or a failure, with its reason; `what` is one of: base_pose (chosen), base_rejected,
+/// no_base_pose, no_base_path, arm_unreachable, planning_failed, grasped, grasp_missed, dropped,
+/// released, placed, placed_out_of_place, collision, done.
+struct ActEvent {
+  double time = 0;     ///< s, simulation
+  std::string object;  ///< "" for the task
+  std::string stage;   ///< "fetch", "deliver", "task"
+  std::string what;
+  std::string reason;  ///< for failures and rejections
+  int tried = 0;       ///< base candidates tried so far in this stage
+  double x = 0, y = 0, yaw = 0;  ///< base_pose / base_rejected: the candidate (world)
+  std::string ToJson() const;
+};
+
+/// What happened to one object.
+struct ObjectRun {
+  std::string object;
+  bool fetched = false;     ///< grasped and lifted
+  bool released = false;    ///< let go at its place
+  std::string failure_stage, failure;  ///< "" when it went through
+  int fetch_candidates = 0, deliver_candidates = 0;  ///< base candidates tried
+  int ik_calls = 0;
+  std::vector<double> plan_seconds;  ///< each arm planning query
+  double sim_start = 0, sim_end = 0;  ///< s
+  double wall_seconds = 0;            ///< planning and ticking
+};
+
+class Executor final : public session::Commander {
+ public:
+  /// Errors: the world has no task, the skill model lacks an object of it, an arm it names is
+  /// not in the profile, a chain cannot be built.
+  static Result<std::unique_ptr<Executor>> Create(const session::Session& session, const learn::SkillModel& skills,
+                                                  ExecutorOptions options = {});
+  ~Executor() override;
+
+  void Next(const session::Session& session, session::Command& command) override;
+  bool done() const override { return done_; }
+
+  /// The events since the last call, as JSON (for the episode's annotations); clears them.
+  std::vector<std::string> TakeNotes();
+  const std::vector<ActEvent>& events() const { return events_; }
+  const std::vector<ObjectRun>& runs() const { return runs_; }
+  /// Collision checks and IK calls so far.
+  long collision_checks() const;
+
+ private:
+  struct Impl;
+  explicit Executor(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+  std::vector<ActEvent> events_;
+  std::vector<ObjectRun> runs_;
+  std::vector<std::string> notes_;
+  bool done_ = false;
+  friend struct Impl;
+};
+
+/// Runs `executor` in `session` to its end (ticks bounded by `max_seconds` of simulated time),
+/// recording into `recorder` when given (the executor's events as annotations). Returns the
+/// number of ticks.
+int RunTask(session::Session& session, Executor& executor, record::Recorder* recorder = nullptr,
+            double max_seconds = 600);
+
+}  // namespace deimos::act

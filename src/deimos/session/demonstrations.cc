@@ -1,0 +1,392 @@
+#include "deimos/session/demonstrations.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "deimos/common/random.h"
+#include "deimos/record/recorder.h"
+#include "deimos/session/recording.h"
+#include "deimos/session/tick.h"
+
+namespace deimos::session {
+
+namespace {
+
+double YawOf(const RigidTransform& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); }
+
+
+// An object's shape as a person sees it: its box in its own frame, and whether it is open at
+// the top (a cup, a bowl: grasped by the rim) or flat (a spoon: grasped in the middle).
+struct Shape {
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+  bool hollow = false, flat = false;
+  double long_axis = 0;  // rad in the object frame: its longer horizontal side
+  double radius() const { return 0.5 * std::max(hi.x() - lo.x(), hi.y() - lo.y()); }
+};
+
+Shape ShapeOf(const model::RobotModel& object) {
+  Shape s;
+  s.lo = Eigen::Vector3d::Constant(INFINITY);
+  s.hi = Eigen::Vector3d::Constant(-INFINITY);
+  const model::Link& link = object.link(0);
+  auto half_of = [](const model::Collision& c) -> Eigen::Vector3d {
+    const model::Geometry& g = c.geometry;
+    if (g.type == model::GeometryType::kBox) return Eigen::Vector3d(0.5 * g.box_size);
+    if (g.type == model::GeometryType::kCylinder) return Eigen::Vector3d(g.radius, g.radius, 0.5 * g.length);
+    return Eigen::Vector3d::Constant(g.radius);
+  };
+  for (const model::Collision& c : link.collisions) {
+    const Eigen::Vector3d half = c.X_LG.linear().cwiseAbs() * half_of(c);
+    s.lo = s.lo.cwiseMin(c.X_LG.translation() - half);
+    s.hi = s.hi.cwiseMax(c.X_LG.translation() + half);
+  }
+  if (link.collisions.empty()) s.lo = s.hi = Eigen::Vector3d::Zero();
+  s.flat = s.hi.z() - s.lo.z() < 0.03;
+  // Open at the top: the middle, just below the rim, is inside none of its parts.
+  const Eigen::Vector3d probe(0.5 * (s.lo.x() + s.hi.x()), 0.5 * (s.lo.y() + s.hi.y()), s.hi.z() - 0.01);
+  s.hollow = !s.flat && std::none_of(link.collisions.begin(), link.collisions.end(), [&](const model::Collision& c) {
+    const Eigen::Vector3d p = c.X_LG.inverse() * probe;
+    return (p.cwiseAbs() - half_of(c)).maxCoeff() <= 0;
+  });
+  s.long_axis = (s.hi.x() - s.lo.x()) >= (s.hi.y() - s.lo.y()) ? 0.0 : M_PI / 2;
+  return s;
+}
+
+}  // namespace
+
+sim::WorldModel Scatter(const sim::WorldModel& world, std::uint64_t seed, double jitter,
+                        const std::vector<std::string>& objects) {
+  sim::WorldModel w = world;
+  if (!w.task || jitter <= 0) return w;
+  SplitMix64 rng(seed * 0x9E3779B97F4A7C15ull + 11);
+  const sim::Surface& from = w.task->from;
+  std::vector<int> moved;
+  for (const sim::Placement& p : w.task->places) {
+    if (!objects.empty() && std::find(objects.begin(), objects.end(), p.object) == objects.end()) continue;
+    const int i = w.FindObject(p.object);
+    if (i < 0) continue;
+    const Shape shape = ShapeOf(*w.objects[i].model);
+    const RigidTransform X_FO0 = from.X_WF.inverse() * world.objects[i].X_WO_spawn;
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      Eigen::Vector3d p_F = X_FO0.translation() + Eigen::Vector3d(rng.Uniform(-jitter, jitter), rng.Uniform(-jitter, jitter), 0);
+      const double r = shape.radius();
+      p_F.x() = std::clamp(p_F.x(), r + 0.02, from.depth - r - 0.02);
+      p_F.y() = std::clamp(p_F.y(), -0.5 * from.width + r + 0.02, 0.5 * from.width - r - 0.02);
+      const double yaw = p.upright ? rng.Uniform(-M_PI, M_PI) : rng.Uniform(-0.25, 0.25);
+      RigidTransform X_WO = from.X_WF * RigidTransform(Eigen::Translation3d(p_F));
+      X_WO.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * world.objects[i].X_WO_spawn.linear();
+      X_WO.translation().z() = world.objects[i].X_WO_spawn.translation().z();
+      bool apart = true;
+      for (int j = 0; j < static_cast<int>(w.objects.size()); ++j) {
+        if (j == i) continue;
+        const bool settled = std::find(moved.begin(), moved.end(), j) != moved.end() || !w.task->PlaceOf(w.objects[j].name) ||
+                             (!objects.empty() && std::find(objects.begin(), objects.end(), w.objects[j].name) == objects.end());
+        if (!settled) continue;
+        const double need = r + ShapeOf(*w.objects[j].model).radius() + 0.03;
+        if ((w.objects[j].X_WO_spawn.translation() - X_WO.translation()).head<2>().norm() < need) apart = false;
+      }
+      if (apart || attempt == 49) {
+        w.objects[i].X_WO_spawn = X_WO;
+        break;
+      }
+    }
+    moved.push_back(i);
+  }
+  return w;
+}
+
+namespace {
+
+// One person doing one pick-and-place inside the robot, reacting to what its body shows.
+class Demonstrator {
+ public:
+  Demonstrator(Session& session, record::Recorder* recorder, const PersonModel& model, const embody::VirtualPerson& person,
+               int hand, bool hands_only, SplitMix64& rng)
+      : s_(session), recorder_(recorder), model_(model), op_(person, session.rate()), hand_(hand), hands_only_(hands_only),
+        rng_(rng) {
+    const embody::RobotProfile& profile = session.mapping().profile();
+    for (size_t a = 0; a < profile.arms.size(); ++a) {
+      if (profile.arms[a].hand == hand) arm_ = static_cast<int>(a);
+    }
+    X_SW_ = session.mapping().options().X_WS.inverse();
+  }
+
+  int arm() const { return arm_; }
+  int corrections() const { return corrections_; }
+
+  // Runs the queued activities; true when the arm was attached at the end.
+  bool Play() {
+    Command c;
+    c.source = Command::Source::kOperator;
+    while (!op_.done()) {
+      c.input = op_.Next();
+      RunTick(s_, c, recorder_);
+    }
+    return arm_ < 0 || s_.body().arms[arm_].attached;
+  }
+  bool BaseBumps() {
+    std::vector<sim::RobotContact> contacts;
+    s_.world().RobotFurnitureContacts(contacts);
+    const model::RobotModel& robot = s_.mapping().robot();
+    for (const sim::RobotContact& c : contacts) {
+      // The base and what is fixed to it: links whose chain to the root has no moving joint.
+      int l = c.robot_link;
+      bool base = true;
+      while (l > 0) {
+        const model::Joint& j = robot.joint(robot.link(l).parent_joint);
+        if (j.type != model::JointType::kFixed) {
+          base = false;
+          break;
+        }
+        l = robot.link(l).parent_link;
+      }
+      if (base) return true;
+    }
+    return false;
+  }
+
+  // Walks so that the eyes stand `back` behind the edge of `surface` at `along` (surface y),
+  // facing into it. Inside the robot the person comes in the last half metre in small steps
+  // and stops, one step back, when the robot's base bumps into the furniture (they see it).
+  void Stand(const sim::Surface& surface, double back, double along) {
+    surface_ = &surface;
+    along_ = along;
+    if (hands_only_) {
+      back_ = back;
+      Go();
+      op_.Wait(0.3);
+      Play();
+      return;
+    }
+    back_ = back + 0.5;
+    Go();
+    Play();
+    while (back_ > back + 1e-9) {
+      back_ = std::max(back, back_ - model_.step_back);
+      Go();
+      op_.Wait(0.1);
+      Play();
+      if (BaseBumps()) {
+        back_ += model_.bump_back;
+        ++corrections_;
+        Go();
+        op_.Wait(0.3);
+        Play();
+        break;
+      }
+    }
+  }
+  void Closer() {
+    back_ -= model_.step_closer;
+    ++corrections_;
+    Go();
+    op_.Wait(0.2);
+    Play();
+    if (BaseBumps()) {  // too close: back to where it was, and the arm will have to do
+      back_ += model_.step_closer;
+      Go();
+      Play();
+    }
+  }
+  double yaw_W() const { return YawOf(surface_->X_WF); }
+  Eigen::Vector3d eyes_W() const {
+    return (surface_->X_WF * Eigen::Vector3d(-back_, along_, 0));
+  }
+
+  // Reaches the hand to X_WC (world) in `seconds`; inside the robot, steps closer and tries
+  // again while the gripper stays detached.
+  bool Reach(const RigidTransform& X_WC, double seconds) {
+    op_.Reach(hand_, X_SW_ * X_WC, seconds);
+    bool attached = Play();
+    // Turning to the object swings the robot's body too: bumped, the person backs off.
+    for (int i = 0; i < 3 && !hands_only_ && BaseBumps(); ++i) {
+      back_ += model_.bump_back;
+      ++corrections_;
+      Go();
+      op_.Reach(hand_, X_SW_ * X_WC, 0.5);
+      attached = Play();
+    }
+    for (int i = 0; i < model_.max_retries && !hands_only_ && !attached; ++i) {
+      Closer();
+      op_.Reach(hand_, X_SW_ * X_WC, 0.6);
+      op_.Wait(0.2);
+      attached = Play();
+    }
+    return attached;
+  }
+  void Squeeze(double trigger) {
+    op_.Squeeze(hand_, trigger, 0.5);
+    op_.Wait(0.2);
+    Play();
+  }
+  void Rest() {
+    op_.Rest(hand_);
+    op_.Wait(1.0);
+    Play();
+  }
+  void Look(const Eigen::Vector3d& p_W) {
+    op_.LookAt(X_SW_ * p_W, 0.4);
+    Play();
+  }
+
+ private:
+  void Go() {
+    const Eigen::Vector3d p = eyes_W();
+    const Eigen::Vector3d p_S = X_SW_ * p;
+    const double yaw_S = yaw_W() + YawOf(X_SW_);
+    op_.WalkTo(p_S.x(), p_S.y(), yaw_S);
+  }
+
+  Session& s_;
+  record::Recorder* recorder_;
+  const PersonModel& model_;
+  embody::ScriptedOperator op_;
+  int hand_, arm_ = -1;
+  bool hands_only_;
+  SplitMix64& rng_;
+  RigidTransform X_SW_ = RigidTransform::Identity();
+  const sim::Surface* surface_ = nullptr;
+  double back_ = 0.25, along_ = 0;
+  int corrections_ = 0;
+};
+
+}  // namespace
+
+Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::RobotModel> robot,
+                                               const embody::RobotProfile& profile, const sim::WorldModel& world,
+                                               const std::string& where, const DemoOptions& options,
+                                               const std::function<void(int, int)>& progress) {
+  if (!world.task) return InvalidInput("world '" + world.name + "' has no task (docs/worlds.md)");
+  const sim::Task& task = *world.task;
+  std::vector<std::string> objects = options.objects;
+  if (objects.empty()) {
+    for (const sim::Placement& p : task.places) objects.push_back(p.object);
+  }
+  for (const std::string& o : objects) {
+    if (!task.PlaceOf(o) || world.FindObject(o) < 0) return InvalidInput("the world's task has no object '" + o + "'");
+  }
+  const std::string label = !options.task.empty() ? options.task : task.name + (options.hands_only ? "-hands-only" : "");
+  const PersonModel& pm = options.person;
+  std::vector<DemoEpisode> out;
+  const int total = static_cast<int>(objects.size()) * options.per_object;
+  for (size_t oi = 0; oi < objects.size(); ++oi) {
+    for (int n = 0; n < options.per_object; ++n) {
+      const std::string& name = objects[oi];
+      SplitMix64 rng(SplitMix64(options.seed * 1000003ull + oi * 7919ull + static_cast<std::uint64_t>(n) * 104729ull).Next());
+      const sim::WorldModel w = Scatter(world, rng.Next(), options.spawn_jitter, {name});
+      SessionOptions so;
+      auto session = Session::Create(robot, profile, w, so);
+      if (!session.ok()) return session.error();
+      Session& s = **session;
+      record::EpisodeInfo info = EpisodeInfoOf(s, label, "deimos demos generate");
+      std::string warnings;
+      record::RecorderOptions ro;
+      ro.warn = [&](const std::string& m) { warnings += m + "\n"; };
+      auto recorder = record::Recorder::Open(where, info, ro);
+
+      embody::VirtualPerson person;
+      person.height = rng.Uniform(pm.height_min, pm.height_max);
+      person.seed = rng.Next();
+      const int hand = rng.Uniform(0, 1) < pm.right_handed ? 1 : 0;
+      Demonstrator d(s, recorder.get(), pm, person, hand, options.hands_only, rng);
+      DemoEpisode ep;
+      ep.object = name;
+      ep.height = person.height;
+      ep.hand = hand == 1 ? "right" : "left";
+      const int obj = w.FindObject(name);
+      const Shape shape = ShapeOf(*w.objects[obj].model);
+      const sim::Placement& place = *task.PlaceOf(name);
+      const RigidTransform X_WO = w.objects[obj].X_WO_spawn;
+      // Stand in front of the object, the object on the side of the hand in use.
+      const double side = hand == 1 ? 1.0 : -1.0;  // the object to the person's right: stand at larger y
+      const Eigen::Vector3d p_FO = task.from.X_WF.inverse() * X_WO.translation();
+      d.Stand(task.from, rng.Uniform(pm.eyes_to_edge_min, pm.eyes_to_edge_max),
+              p_FO.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max));
+      d.Look(X_WO.translation());
+      // The grasp: the near rim of an open object, the middle of a flat one, the top of others;
+      // the hand pointing down, turned a little, the fingers across a flat object's long side.
+      const Eigen::Vector3d eyes = d.eyes_W();
+      Eigen::Vector3d towards = X_WO.translation() - eyes;
+      towards.z() = 0;
+      towards.normalize();
+      double grip_yaw = std::atan2(towards.y(), towards.x()) + rng.Uniform(-pm.grip_yaw, pm.grip_yaw);
+      Eigen::Vector3d p_grasp = X_WO.translation();
+      if (shape.hollow) {
+        const double rim = 0.5 * std::min(shape.hi.x() - shape.lo.x(), shape.hi.y() - shape.lo.y()) - 0.004;
+        grip_yaw = std::atan2(towards.y(), towards.x());  // the fingers across the rim
+        p_grasp += -rim * towards + Eigen::Vector3d(0, 0, shape.hi.z() - 0.015);
+      } else if (shape.flat) {
+        const double along = YawOf(X_WO) + shape.long_axis;
+        // Fingers close along the hand's x: across the long side, the turn nearest the person's.
+        double across = along + M_PI / 2;
+        const double facing = std::atan2(towards.y(), towards.x());
+        across = facing + std::remainder(across - facing, M_PI);
+        grip_yaw = across;
+        p_grasp.z() += shape.hi.z() + 0.004;
+      } else {
+        p_grasp.z() += shape.hi.z() - 0.02;
+      }
+      const Eigen::Matrix3d R_down = RotationFromRpy(M_PI / 2, M_PI / 2, grip_yaw);
+      RigidTransform X_grasp = RigidTransform::Identity();
+      X_grasp.linear() = R_down;
+      X_grasp.translation() = p_grasp;
+      const double tilt = rng.Uniform(-pm.approach_tilt, pm.approach_tilt), tilt_dir = rng.Uniform(-M_PI, M_PI);
+      const double pre = rng.Uniform(pm.pregrasp_min, pm.pregrasp_max);
+      RigidTransform X_pre = X_grasp;
+      X_pre.translation() += pre * Eigen::Vector3d(std::sin(tilt) * std::cos(tilt_dir), std::sin(tilt) * std::sin(tilt_dir),
+                                                   std::cos(tilt));
+      d.Reach(X_pre, 1.2);
+      d.Reach(X_grasp, 1.0);
+      d.Squeeze(1.0);
+      if (d.arm() >= 0 && s.world().held_object(d.arm()) != obj && !options.hands_only) {
+        // Missed: open, up, a little lower, again.
+        ++ep.corrections;
+        d.Squeeze(0.0);
+        d.Reach(X_pre, 0.6);
+        X_grasp.translation().z() -= 0.01;
+        d.Reach(X_grasp, 0.8);
+        d.Squeeze(1.0);
+      }
+      const double lift = rng.Uniform(pm.lift_min, pm.lift_max);
+      RigidTransform X_lift = X_grasp;
+      X_lift.translation().z() += lift;
+      d.Reach(X_lift, 0.9);
+      // Carry to the target surface and put it at its place, held as it was grasped.
+      const RigidTransform X_WT = task.to.X_WF * place.X_FO;
+      const Eigen::Vector3d p_FT = place.X_FO.translation();
+      d.Stand(task.to, rng.Uniform(pm.eyes_to_edge_min, pm.eyes_to_edge_max),
+              p_FT.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max));
+      const double turn = YawOf(task.to.X_WF) - YawOf(task.from.X_WF);
+      const Eigen::Matrix3d Rz = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Eigen::Vector3d offset = Rz * (p_grasp - X_WO.translation());
+      Eigen::Vector3d p_put = X_WT.translation() + offset;
+      p_put.z() = task.to.X_WF.translation().z() + (X_WO.translation().z() - task.from.X_WF.translation().z()) +
+                  (p_grasp.z() - X_WO.translation().z()) + 0.01;
+      RigidTransform X_put = RigidTransform::Identity();
+      X_put.linear() = Rz * R_down;
+      X_put.translation() = p_put;
+      RigidTransform X_above = X_put;
+      X_above.translation().z() += 0.08;
+      d.Look(X_WT.translation());
+      d.Reach(X_above, 1.2);
+      d.Reach(X_put, 0.9);
+      d.Squeeze(0.0);
+      RigidTransform X_up = X_put;
+      X_up.translation().z() += 0.12;
+      d.Reach(X_up, 0.7);
+      d.Rest();
+      ep.corrections += d.corrections();
+      const auto [link, on_object] = s.world().support(obj);
+      ep.placed = link >= 0 && w.furniture->link(link).name == task.to.link;
+      (void)on_object;
+      Status finished = recorder->Finish(s.world().time());
+      if (!finished.ok()) return finished.error();
+      ep.id = recorder->episode();
+      out.push_back(ep);
+      if (progress) progress(static_cast<int>(out.size()), total);
+    }
+  }
+  return out;
+}
+
+}  // namespace deimos::session

@@ -1,0 +1,71 @@
+#pragma once
+/// @file
+/// Demonstrations from the scripted person: a set of pick-and-place episodes with the variety
+/// a real group of people has (body height, where they stand, which hand, how they approach
+/// and grasp), objects spawned at random on the task's source surface. Inside the robot (the
+/// default) the person reacts to what the body shows, as a person would: when the base bumps
+/// into the furniture they step back, when the gripper detaches they step closer and try
+/// again. With `hands_only` the same person ignores the robot (what a hands-only VR system
+/// records). The person model is documented in docs/learning.md; it knows the world's task
+/// and the objects' shapes, nothing of the executor.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "deimos/common/result.h"
+#include "deimos/session/session.h"
+
+namespace deimos::session {
+
+/// How people behave (docs/learning.md: the human-behaviour model). Distances in metres.
+struct PersonModel {
+  double height_min = 1.55, height_max = 1.95;  ///< uniform
+  double right_handed = 0.85;                   ///< share of people who use the right hand
+  double eyes_to_edge_min = 0.18, eyes_to_edge_max = 0.32;  ///< where a person stands: eyes behind the surface's edge
+  double lateral_min = 0.10, lateral_max = 0.25;  ///< the object this far to the side of the hand in use
+  double pregrasp_min = 0.10, pregrasp_max = 0.18;  ///< hand above the grasp before going down
+  double lift_min = 0.10, lift_max = 0.20;
+  double approach_tilt = 0.12;  ///< rad, random tilt of the way down
+  double grip_yaw = 0.25;       ///< rad, random turn of the hand about the vertical
+  double step_back = 0.05;      ///< steps coming in to a surface inside the robot
+  double bump_back = 0.08;      ///< back off this far when the robot's base bumps into furniture
+  double step_closer = 0.06;    ///< when the gripper detaches
+  int max_retries = 4;          ///< corrections per reach
+};
+
+struct DemoOptions {
+  std::vector<std::string> objects;  ///< empty: the task's
+  int per_object = 10;
+  std::uint64_t seed = 1;
+  bool hands_only = false;
+  std::string task;  ///< the episodes' task label; empty: the world task's name (+ "-hands-only")
+  double spawn_jitter = 0.10;  ///< m, uniform in x and y on the source surface (yaw random where it does not matter)
+  PersonModel person;
+};
+
+/// One episode made.
+struct DemoEpisode {
+  std::int64_t id = 0;
+  std::string object;
+  double height = 0;
+  std::string hand;
+  int corrections = 0;  ///< steps back or closer, and retries
+  bool placed = false;  ///< the object came to rest on the target surface
+};
+
+/// Records `options.per_object` episodes per object into the store at `where` (SQLite file or
+/// PostgreSQL URL). Deterministic for a seed. `progress(done, total)` after each episode.
+/// Errors: the world has no task, an object it does not have, the store cannot be opened.
+Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::RobotModel> robot,
+                                               const embody::RobotProfile& profile, const sim::WorldModel& world,
+                                               const std::string& where, const DemoOptions& options,
+                                               const std::function<void(int, int)>& progress = {});
+
+/// The world with the task's objects spawned at random (seeded) on the source surface: within
+/// `jitter` of where the world puts them, apart from each other, turned at random when upright.
+sim::WorldModel Scatter(const sim::WorldModel& world, std::uint64_t seed, double jitter,
+                        const std::vector<std::string>& objects = {});
+
+}  // namespace deimos::session
