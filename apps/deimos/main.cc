@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   deimos::app::AddSimCommand(app);
   deimos::app::AddEpisodesCommand(app);
   deimos::app::AddLearnCommands(app);
+  deimos::app::AddEvalCommand(app);
   deimos::app::AddBenchCommand(app);
   try {
     app.parse(argc, argv);

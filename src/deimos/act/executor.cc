@@ -252,7 +252,7 @@ struct Executor::Impl {
   std::vector<RigidTransform> Candidates(const RigidTransform& X_WF, const learn::PlanarGaussian& fit,
                                          std::vector<learn::Planar> known, const RigidTransform& X_WO) {
     std::vector<RigidTransform> out;
-    const int max = opt.max_base_candidates;
+    const int max = opt.base_poses == BasePoses::kHeuristic ? opt.max_heuristic_candidates : opt.max_base_candidates;
     if (opt.base_poses == BasePoses::kHeuristic) {
       for (int i = 0; i < max; ++i) {
         const double r = rng.Uniform(0.45, 0.85), a = rng.Uniform(-M_PI, M_PI);
@@ -279,7 +279,9 @@ struct Executor::Impl {
         const double u1 = std::max(1e-12, rng.Uniform(0, 1)), u2 = rng.Uniform(0, 1);
         z[i] = std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
       }
-      const Eigen::Vector3d p = Eigen::Vector3d(fit.mean[0], fit.mean[1], fit.mean[2]) + L * z;
+      // Wider as the tries go on: the people may all have stood where this object is not.
+      const double widen = 1.0 + 0.1 * (out.size() - std::min(out.size(), known.size()));
+      const Eigen::Vector3d p = Eigen::Vector3d(fit.mean[0], fit.mean[1], fit.mean[2]) + widen * (L * z);
       out.push_back(X_WF * Planar(p.x(), p.y(), p.z()));
     }
     return out;
@@ -809,7 +811,21 @@ void Executor::Next(const session::Session& session, session::Command& command) 
     // First tick: from the configuration the world spawned the robot in (which may be inside
     // the furniture: the PR2's zero configuration stretches the arms forward) straight to the
     // travel posture, unchecked; then the first object.
+    // If that configuration is in the furniture, the base first backs straight out (the arms
+    // slide out level, under whatever stands on the furniture), so that the arms do not sweep
+    // the objects off it.
+    m.checker->Update(session.world());
     Waypoint w = m.cur;
+    const double yaw = YawOf(m.cur.X_WB);
+    for (double d = 0; d <= 1.5; d += 0.05) {
+      RigidTransform X = m.cur.X_WB;
+      X.translation() -= d * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
+      if (!m.checker->Check(X, m.cur.q).colliding) {
+        w.X_WB = X;
+        break;
+      }
+    }
+    if (!w.X_WB.isApprox(m.cur.X_WB)) m.Move({w});
     w.q = m.travel_q;
     if (m.torso_dof >= 0) w.q[m.torso_dof] = m.cur.q[m.torso_dof];
     m.Move({w});

@@ -32,6 +32,8 @@ enum class BasePoses {
 struct ExecutorOptions {
   BasePoses base_poses = BasePoses::kSkills;
   int max_base_candidates = 40;  ///< per object and stage, before "no base pose found"
+  /// The same for the heuristic sampler, which needs many more (the 2020 reference: 22–57).
+  int max_heuristic_candidates = 200;
   double pregrasp = 0.10;        ///< m back along the approach before the grasp
   double place_clearance = 0.01; ///< m above the surface where the object is let go
   double place_above = 0.08;     ///< m above that, the pre-place

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <mutex>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -79,7 +80,12 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
   }
   mju_user_warning = QuietWarning;
   char error[1024] = "";
-  mjModel* m = mj_loadXML(file.c_str(), nullptr, error, sizeof error);
+  static std::mutex load_mutex;  // MuJoCo 2.2 does not promise a thread-safe XML loader
+  mjModel* m = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(load_mutex);
+    m = mj_loadXML(file.c_str(), nullptr, error, sizeof error);
+  }
   std::filesystem::remove(file);
   if (!m) return InvalidInput(world.source.string() + ": MuJoCo rejected the generated model: " + error);
   auto sim = std::shared_ptr<SimModel>(new SimModel());

@@ -1,48 +1,348 @@
-// The robot alone: the planners' collision check agrees with the simulation, plans are free
-// and within the limits, the executor does the cup task and says why when it cannot.
+// The robot alone: learning gives the candidates a recorded episode implies, the planners'
+// collision check agrees with the simulation, one seeded cup run succeeds within every joint
+// and velocity limit and replays identically, a blocked island gives "no base pose found".
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
 
 #include "deimos/act/evaluation.h"
 #include "deimos/act/planning.h"
 #include "deimos/common/testing.h"
+#include "deimos/learn/learner.h"
+#include "deimos/session/demonstrations.h"
 #include "deimos/session/test/kitchen.h"
 
 namespace deimos::act {
 namespace {
 
+namespace fs = std::filesystem;
 using session::testing::KitchenSession;
 
 RigidTransform Base(double x, double y, double yaw) {
   return MakeTransformRpy(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(0, 0, yaw));
 }
 
-// The checker says what the simulation says: the robot driven (by ticks, within its limits)
-// to a pose collides there in MuJoCo exactly when the checker says so.
+learn::LearnOptions OptionsFor(const session::Session& s) {
+  learn::LearnOptions o;
+  o.task = *s.sim_model().world().task;
+  o.X_WS = s.sim_model().world().X_WB_start;
+  o.kinematics.robot = s.shared_robot();
+  o.kinematics.torso_dof = s.mapping().profile().torso_dof;
+  for (const embody::ArmProfile& a : s.mapping().profile().arms) {
+    o.kinematics.arms.push_back({a.name, s.shared_robot()->FindLink(a.tip).value_or(-1), a.X_TC});
+  }
+  return o;
+}
+
+// The cup episode of worlds/kitchen/scripts/cup_to_island.json, recorded once for the suite.
+class ActTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(deimos::testing::TempDir("act_test"));
+    db_ = new std::string((*dir_ / "cup.db").string());
+    auto s = KitchenSession();
+    ASSERT_TRUE(s);
+    auto store = record::OpenStore(*db_);
+    ASSERT_TRUE(store.ok()) << store.error().message;
+    auto recorder = record::Recorder::Start(std::move(store).value(), session::EpisodeInfoOf(*s, "breakfast", "test"));
+    ASSERT_TRUE(recorder.ok());
+    session::testing::RecordScript(*s, "cup_to_island", **recorder);
+    ASSERT_TRUE((*recorder)->Finish(s->world().time()).ok());
+    auto reopened = record::OpenStore(*db_);
+    ASSERT_TRUE(reopened.ok());
+    auto skills = learn::Learn(**reopened, {}, OptionsFor(*s));
+    ASSERT_TRUE(skills.ok()) << skills.error().message;
+    skills_ = new learn::SkillModel(*skills);
+  }
+  static fs::path* dir_;
+  static std::string* db_;
+  static learn::SkillModel* skills_;
+};
+fs::path* ActTest::dir_ = nullptr;
+std::string* ActTest::db_ = nullptr;
+learn::SkillModel* ActTest::skills_ = nullptr;
+
+// The script walks the feet to (0.70, -0.45) facing +x and takes the cup at (1.40, -0.45, 0.90)
+// by its rim at (1.358, -0.45, 0.985) from 11.5 cm above, then lifts the hand to 1.15 m.
+TEST_F(ActTest, LearnsTheCandidatesTheEpisodeImplies) {
+  ASSERT_TRUE(skills_);
+  EXPECT_EQ(skills_->report.episodes, 1);
+  EXPECT_EQ(skills_->report.accepted, 1);
+  const learn::ObjectSkill* cup = skills_->Find("cup");
+  ASSERT_TRUE(cup);
+  ASSERT_EQ(cup->grasps.size(), 1u);
+  ASSERT_EQ(cup->places.size(), 1u);
+  const learn::GraspCandidate& g = cup->grasps[0];
+  EXPECT_EQ(g.arm, "right");
+  // The base in the sink counter's edge frame (edge at x = 1.18, abreast of the cup): about
+  // half a metre out, straight in front, facing the counter. The base follows the head, which
+  // is a few centimetres behind the feet's point (the head pan axis).
+  EXPECT_NEAR(g.base[0], 0.70 - 1.18, 0.08);
+  EXPECT_NEAR(g.base[1], 0.0, 0.03);
+  EXPECT_NEAR(g.base[2], 0.0, 0.05);
+  // The tool in the cup's frame: on the near rim, 8.5 cm up, pointing down.
+  EXPECT_NEAR(g.X_OC.translation().x(), 1.358 - 1.40, 0.01);
+  EXPECT_NEAR(g.X_OC.translation().y(), 0.0, 0.01);
+  EXPECT_NEAR(g.X_OC.translation().z(), 0.985 - 0.90, 0.01);
+  EXPECT_NEAR((g.X_OC.linear() * Eigen::Vector3d::UnitX()).z(), -1.0, 0.02) << "the tool points down";
+  EXPECT_LT(g.approach.z(), -0.9) << "it came in from above";
+  EXPECT_NEAR(g.lift, 1.15 - 0.985, 0.03);
+  EXPECT_GT(g.torso, 0.0);
+  // The place: the base beside the island's edge, facing it (the edge frame's x points into it).
+  EXPECT_NEAR(cup->places[0].base[2], 0.0, 0.1);
+  EXPECT_LT(cup->places[0].base[0], -0.3);
+  EXPECT_LT(cup->places[0].error, 0.05);
+  // The JSON form reads back the same.
+  auto again = learn::ParseSkills(learn::ToJson(*skills_), "skills.json");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_NEAR(again->Find("cup")->grasps[0].X_OC.translation().z(), g.X_OC.translation().z(), 1e-12);
+  EXPECT_EQ(again->Find("cup")->grasps[0].arm, "right");
+}
+
+TEST_F(ActTest, BadSkillFilesAreNamedErrors) {
+  auto e = learn::ParseSkills("{\"format\": \"deimos-skills/1\", \"objects\": [{\"object\": \"cup\", \"grasps\": [{\"base\": [1, 2]}], \"places\": []}]}",
+                              "s.json");
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().message.find("s.json: objects[0].grasps[0].base"), std::string::npos) << e.error().message;
+  EXPECT_FALSE(learn::ParseSkills("[]", "s.json").ok());
+  EXPECT_FALSE(learn::LoadSkills("/nonexistent/skills.json").ok());
+}
+
+// A dropped object is told apart and left out, with its reason counted.
+TEST_F(ActTest, LeavesOutADroppedPickAndPlace) {
+  auto s = KitchenSession();
+  ASSERT_TRUE(s);
+  const std::string db = (*dir_ / "dropped.db").string();
+  auto store = record::OpenStore(db);
+  ASSERT_TRUE(store.ok());
+  auto recorder = record::Recorder::Start(std::move(store).value(), session::EpisodeInfoOf(*s, "breakfast", "test"));
+  ASSERT_TRUE(recorder.ok());
+  const std::string script = R"({"name": "drop", "person": {"height": 1.75, "seed": 1}, "steps": [
+    {"do": "walk_to", "xy": [0.70, -0.45], "yaw": 0},
+    {"do": "reach", "hand": "right", "xyz": [1.358, -0.45, 1.10], "rpy": [1.5708, 1.5708, 0], "duration": 1.5},
+    {"do": "reach", "hand": "right", "xyz": [1.358, -0.45, 0.985], "rpy": [1.5708, 1.5708, 0], "duration": 1.0},
+    {"do": "squeeze", "hand": "right", "trigger": 1.0, "duration": 0.5},
+    {"do": "reach", "hand": "right", "xyz": [1.30, -0.45, 1.15], "rpy": [1.5708, 1.5708, 0], "duration": 1.0},
+    {"do": "walk_to", "xy": [0.0, -0.45], "yaw": 3.14159},
+    {"do": "squeeze", "hand": "right", "trigger": 0.0, "duration": 0.4},
+    {"do": "wait", "duration": 1.5}]})";
+  auto op = embody::ParseScript(script, "drop.json", s->sim_model().world().X_WB_start);
+  ASSERT_TRUE(op.ok()) << op.error().message;
+  session::ScriptCommander commander(*op->op);
+  session::Run(*s, commander, recorder->get());
+  ASSERT_TRUE((*recorder)->Finish(s->world().time()).ok());
+  auto reopened = record::OpenStore(db);
+  ASSERT_TRUE(reopened.ok());
+  auto skills = learn::Learn(**reopened, {}, OptionsFor(*s));
+  ASSERT_TRUE(skills.ok()) << skills.error().message;
+  EXPECT_EQ(skills->report.accepted, 0);
+  int left_out = 0;
+  for (const auto& [why, n] : skills->report.rejected) left_out += n;
+  EXPECT_EQ(left_out, skills->report.pick_and_places);
+  EXPECT_GE(left_out, 1);
+}
+
+// The checker says what the simulation says: the robot driven (by ticks) to a pose touches the
+// furniture in MuJoCo exactly when the checker says it would.
 TEST(CollisionCheckerTest, AgreesWithTheSimulation) {
   auto s = KitchenSession();
   ASSERT_TRUE(s);
   sim::CollisionChecker checker(s->shared_sim_model());
-  const std::vector<double> rest = s->mapping().MakeState().last().q;
+  std::vector<double> q = s->mapping().MakeState().last().q;
   struct Case {
-    double x, y, yaw;
+    double x, y;
     bool collides;
   };
-  // The sink counter's front is at x = 1.18, the drawer handle sticks out to 1.15; the PR2's
-  // base is 0.668 m square.
-  const Case cases[] = {{0.40, 0.0, 0.0, false}, {0.75, -0.3, 0.0, false}, {0.86, -0.3, 0.0, true}, {0.95, 0.6, 0.0, true}};
+  // Facing +x; the base is 0.67 m square. The drawer handle sticks out of the sink counter to
+  // x = 1.15; the island's edge is at x = -1.02.
+  const Case cases[] = {{0.30, 0.0, false}, {0.86, -0.05, true}, {-0.30, 0.0, false}, {-0.75, 0.0, true}};
   for (const Case& c : cases) {
     s->Reset();
-    for (int i = 0; i < 200; ++i) s->Drive(Base(c.x * i / 199.0 + 0.4 * (1 - i / 199.0), c.y * i / 199.0, c.yaw), rest);
-    for (int i = 0; i < 5; ++i) s->Drive(Base(c.x, c.y, c.yaw), rest);
+    for (int i = 1; i <= 120; ++i) s->Drive(Base(0.4 + (c.x - 0.4) * i / 120.0, c.y * i / 120.0, 0), q);
+    for (int i = 0; i < 5; ++i) s->Drive(Base(c.x, c.y, 0), q);
     std::vector<sim::RobotContact> contacts;
     s->world().RobotFurnitureContacts(contacts);
     checker.Update(s->world());
-    const sim::Collision col = checker.Check(Base(c.x, c.y, c.yaw), rest);
-    EXPECT_EQ(col.colliding, c.collides) << c.x << ", " << c.y << ": " << Describe(s->sim_model(), col);
-    EXPECT_EQ(!contacts.empty(), c.collides) << c.x << ", " << c.y << ": " << contacts.size() << " contacts";
+    const sim::Collision col = checker.Check(Base(c.x, c.y, 0), q);
+    EXPECT_EQ(col.colliding, c.collides) << c.x << ": " << Describe(s->sim_model(), col);
+    EXPECT_EQ(!contacts.empty(), col.colliding) << c.x << ": the simulation has " << contacts.size() << " contacts";
   }
+  EXPECT_GT(checker.checks(), 0);
+}
+
+TEST(PlanningTest, BaseAndArmPlansAreCollisionFreeAndRepeatable) {
+  auto s = KitchenSession();
+  ASSERT_TRUE(s);
+  sim::CollisionChecker checker(s->shared_sim_model());
+  checker.Update(s->world());
+  std::vector<double> q = s->mapping().MakeState().last().q;
+  // Around the island: from in front of the sink counter to behind the island.
+  Obstacles o;
+  auto plan = PlanBase(checker, Base(0.3, 0, 0), Base(-2.6, 0.0, M_PI), q, o);
+  ASSERT_TRUE(plan.ok()) << plan.error().message;
+  for (size_t i = 0; i + 1 < plan->path.size(); ++i) {
+    for (int k = 0; k <= 50; ++k) {
+      const double t = k / 50.0;
+      RigidTransform X = plan->path[i];
+      X.translation() = (1 - t) * plan->path[i].translation() + t * plan->path[i + 1].translation();
+      // (headings change along segments too; the planner checks them, this checks positions)
+      X.linear() = (t < 0.5 ? plan->path[i] : plan->path[i + 1]).linear();
+      EXPECT_FALSE(checker.Check(X, q, {}, {}, 0.0).colliding) << "segment " << i << " at " << t;
+    }
+  }
+  // Into a wall: an error, not a hang.
+  auto wall = PlanBase(checker, Base(0.3, 0, 0), Base(4.0, 0, 0), q, o);
+  EXPECT_FALSE(wall.ok()) << Describe(s->sim_model(), checker.Check(Base(4.0, 0, 0), q));
+  // An arm: from the rest posture to a configuration with the gripper over the counter.
+  const kinematics::KinematicChain& chain = s->mapping().chain(0);
+  std::vector<double> goal(chain.num_dofs());
+  chain.FromModel(q, goal);
+  goal[0] -= 0.8;
+  goal[1] -= 0.4;
+  ArmPlanOptions ao;
+  ao.time_budget = 1e9;  // iterations, not the clock, end the search
+  ao.seed = 7;
+  auto a1 = PlanArm(checker, chain, Base(0.45, -0.3, 0), q, goal, o, ao);
+  auto a2 = PlanArm(checker, chain, Base(0.45, -0.3, 0), q, goal, o, ao);
+  ASSERT_TRUE(a1.ok()) << a1.error().message;
+  ASSERT_TRUE(a2.ok());
+  ASSERT_EQ(a1->path.size(), a2->path.size());
+  for (size_t i = 0; i < a1->path.size(); ++i) EXPECT_EQ(a1->path[i], a2->path[i]);
+  EXPECT_EQ(a1->path.back(), goal);
+}
+
+// The limits and identity of one seeded cup run, ticked here to see every tick.
+struct CupRun {
+  std::vector<ActEvent> events;
+  std::vector<ObjectRun> runs;
+  RigidTransform X_WO = RigidTransform::Identity();
+  int ticks = 0;
+  double worst_position = 0, worst_velocity = 0;  // beyond the limits (rad or m, ratio - 1)
+  std::string worst_dof;
+};
+
+CupRun RunCup(const learn::SkillModel& skills, const sim::WorldModel* world = nullptr) {
+  CupRun r;
+  auto base = KitchenSession();
+  if (!base) return r;
+  const sim::WorldModel w = session::Scatter(world ? *world : base->sim_model().world(), 11, 0.05, {"cup"});
+  auto created = session::Session::Create(base->shared_robot(), base->mapping().profile(), w);
+  EXPECT_TRUE(created.ok()) << created.error().message;
+  if (!created.ok()) return r;
+  session::Session& s = **created;
+  ExecutorOptions eo;
+  eo.seed = 5;
+  eo.objects = {"cup"};
+  eo.arm_plan.time_budget = 1e9;
+  auto ex = Executor::Create(s, skills, eo);
+  EXPECT_TRUE(ex.ok()) << ex.error().message;
+  if (!ex.ok()) return r;
+  const model::RobotModel& robot = *s.shared_robot();
+  std::vector<double> last(s.world().robot_q().begin(), s.world().robot_q().end());
+  RigidTransform last_base = s.world().X_WB();
+  session::Command c;
+  const double dt = 1.0 / s.rate();
+  while (!(*ex)->done() && r.ticks < 60 * 90) {
+    (*ex)->Next(s, c);
+    session::RunTick(s, c);
+    ++r.ticks;
+    // Position limits: what the robot did; velocity limits: what it was commanded (the
+    // simulation's grasp lets the fingers snap by its release margin when it lets go).
+    for (int k = 0; k < robot.num_dofs(); ++k) {
+      const model::Dof& d = robot.dofs()[k];
+      if (d.bounded) r.worst_position = std::max({r.worst_position, d.lower - s.world().robot_q()[k], s.world().robot_q()[k] - d.upper});
+    }
+    const std::vector<double>& q = c.q;
+    for (int k = 0; k < robot.num_dofs(); ++k) {
+      const model::Dof& d = robot.dofs()[k];
+      if (d.bounded) r.worst_position = std::max({r.worst_position, d.lower - q[k], q[k] - d.upper});
+      const double v = robot.joint(d.joint).limits.velocity;
+      if (v > 0 && std::abs(q[k] - last[k]) / (v * dt) - 1 > r.worst_velocity) {
+        r.worst_velocity = std::abs(q[k] - last[k]) / (v * dt) - 1;
+        r.worst_dof = d.name + " at tick " + std::to_string(r.ticks);
+      }
+    }
+    last.assign(q.begin(), q.end());
+    const BaseLimits limits;
+    const double moved = (c.X_WB.translation() - last_base.translation()).head<2>().norm();
+    r.worst_velocity = std::max(r.worst_velocity, moved / (limits.speed * dt) - 1);
+    last_base = c.X_WB;
+  }
+  r.events = (*ex)->events();
+  r.runs = (*ex)->runs();
+  r.X_WO = s.world().ObjectPose(w.FindObject("cup"));
+  return r;
+}
+
+TEST_F(ActTest, OneSeededCupRunSucceedsWithinTheLimitsAndRepeats) {
+  ASSERT_TRUE(skills_);
+  const CupRun a = RunCup(*skills_);
+  ASSERT_EQ(a.runs.size(), 1u);
+  EXPECT_TRUE(a.runs[0].fetched);
+  EXPECT_TRUE(a.runs[0].released);
+  EXPECT_EQ(a.runs[0].failure, "") << a.runs[0].failure_stage;
+  bool placed = false;
+  for (const ActEvent& e : a.events) placed = placed || e.what == "placed";
+  EXPECT_TRUE(placed);
+  EXPECT_LE(a.worst_position, 1e-9) << "a joint beyond its limits";
+  EXPECT_LE(a.worst_velocity, 1e-6) << "a joint faster than its velocity limit: " << a.worst_dof;
+  EXPECT_LT(a.ticks, 60 * 90);
+  // The same seed: the same decisions, tick for tick, and the cup exactly where it was.
+  const CupRun b = RunCup(*skills_);
+  EXPECT_EQ(a.ticks, b.ticks);
+  ASSERT_EQ(a.events.size(), b.events.size());
+  for (size_t i = 0; i < a.events.size(); ++i) EXPECT_EQ(a.events[i].ToJson(), b.events[i].ToJson());
+  EXPECT_TRUE(a.X_WO.isApprox(b.X_WO, 0)) << "the cup ended elsewhere";
+}
+
+// The island walled in: the robot fetches the cup, then says it found no base pose to deliver
+// it from (after a bounded number of tries), instead of searching forever.
+TEST_F(ActTest, ABlockedIslandGivesNoBasePoseFound) {
+  ASSERT_TRUE(skills_);
+  const fs::path src = deimos::testing::SourceDir() / "worlds/kitchen";
+  std::ifstream in(src / "kitchen.urdf");
+  std::stringstream urdf;
+  urdf << in.rdbuf();
+  std::string text = urdf.str();
+  // A wall 1.2 m high all round the island, 0.1 m out from it.
+  const std::string wall = R"(<link name="barrier">
+    <collision><origin xyz="-0.92 0 0.6"/><geometry><box size="0.05 2.0 1.2"/></geometry></collision>
+    <collision><origin xyz="-2.08 0 0.6"/><geometry><box size="0.05 2.0 1.2"/></geometry></collision>
+    <collision><origin xyz="-1.5 0.93 0.6"/><geometry><box size="1.2 0.05 1.2"/></geometry></collision>
+    <collision><origin xyz="-1.5 -0.93 0.6"/><geometry><box size="1.2 0.05 1.2"/></geometry></collision>
+  </link>
+  <joint name="barrier_joint" type="fixed"><parent link="room"/><child link="barrier"/></joint>
+</robot>)";
+  text.replace(text.rfind("</robot>"), 8, wall);
+  const fs::path dir = *dir_ / "blocked";
+  fs::create_directories(dir);
+  std::ofstream(dir / "kitchen.urdf") << text;
+  std::ifstream wj(src / "kitchen.json");
+  std::stringstream world_text;
+  world_text << wj.rdbuf();
+  const std::string objects = std::regex_replace(world_text.str(), std::regex("\"objects/"), "\"" + (src / "objects").string() + "/");
+  std::ofstream(dir / "kitchen.json") << objects;
+  Diagnostics d;
+  auto world = session::LoadWorld(dir / "kitchen.json", {}, d);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  const CupRun r = RunCup(*skills_, &*world);
+  ASSERT_EQ(r.runs.size(), 1u);
+  EXPECT_TRUE(r.runs[0].fetched);
+  EXPECT_EQ(r.runs[0].failure_stage, "deliver");
+  EXPECT_EQ(r.runs[0].failure, "no_base_pose");
+  EXPECT_EQ(r.runs[0].deliver_candidates, ExecutorOptions{}.max_base_candidates);
+}
+
+TEST(EvaluationTest, WilsonIntervals) {
+  auto [lo, hi] = Wilson(45, 50);
+  EXPECT_NEAR(lo, 0.7864, 1e-3);
+  EXPECT_NEAR(hi, 0.9565, 1e-3);
+  auto [lo0, hi0] = Wilson(0, 10);
+  EXPECT_EQ(lo0, 0.0);
+  EXPECT_NEAR(hi0, 0.2775, 1e-3);
 }
 
 }  // namespace
