@@ -436,3 +436,50 @@ TEST(CliEpisodesTest, BenchRecordPrintsTheDocumentedFields) {
 }
 
 }  // namespace
+
+// demos generate → learn → eval, end to end on the smallest set, and eval's JSON fields
+// (docs/benchmarks.md). Judged by what the program says, not by how fast it ran.
+TEST(CliTest, EvalPrintsTheDocumentedFields) {
+  const std::string work = deimos::testing::TempDir("cli_eval").string();
+  const CliRun demos = Deimos("demos generate --objects cup --per-object 1 --seed 3 --db " + work + "/d.db");
+  ASSERT_EQ(demos.exit_code, 0) << demos.err;
+  EXPECT_NE(demos.out.find("1 episodes into"), std::string::npos) << demos.out;
+  const CliRun learned = Deimos("learn --db " + work + "/d.db -o " + work + "/skills.json");
+  ASSERT_EQ(learned.exit_code, 0) << learned.err;
+  EXPECT_NE(learned.out.find("cup"), std::string::npos) << learned.out;
+  const CliRun bad = Deimos("eval --conditions embodied,teleport --runs 1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("teleport"), std::string::npos) << bad.err;
+  const CliRun r = Deimos("eval --conditions embodied --runs 1 --seeds 1 --per-object 1 -j 1 --json --work " + work +
+                          "/eval --report " + work + "/report.html");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  int conditions = 0, trials = 0;
+  while (std::getline(lines, line)) {
+    const auto j = nlohmann::json::parse(line);
+    if (j["type"] == "condition") {
+      ++conditions;
+      for (const char* f : {"condition", "note", "trials", "per_object", "full_runs", "objects", "failures",
+                            "base_candidates_fetch", "base_candidates_deliver", "ik_calls_per_object", "planning_ms",
+                            "sim_seconds_per_object", "wall_seconds_per_object", "real_time_factor", "trials_per_minute"}) {
+        EXPECT_TRUE(j.contains(f)) << f;
+      }
+      EXPECT_EQ(j["trials"], 1);
+      EXPECT_EQ(j["per_object"]["trials"], 3);
+      EXPECT_EQ(j["per_object"]["wilson95"].size(), 2u);
+      EXPECT_LE(j["per_object"]["wilson95"][0].get<double>(), j["per_object"]["rate"].get<double>());
+      EXPECT_TRUE(j["planning_ms"].contains("p99"));
+    } else if (j["type"] == "trial") {
+      ++trials;
+      EXPECT_EQ(j["objects"].size(), 3u);
+      EXPECT_TRUE(j["objects"][0].contains("reason"));
+    }
+  }
+  EXPECT_EQ(conditions, 1);
+  EXPECT_EQ(trials, 1);
+  std::ifstream report(work + "/report.html");
+  std::stringstream html;
+  html << report.rdbuf();
+  EXPECT_NE(html.str().find("<svg"), std::string::npos);
+}

@@ -51,6 +51,8 @@ std::string ActEvent::ToJson() const {
   return j.dump();
 }
 
+const learn::ObjectSkill kNoSkill{};
+
 struct Executor::Impl {
   enum class Stage { kStart, kFetchBase, kApproach, kClose, kLift, kDeliverBase, kDescend, kOpen, kRetreat, kRecover, kDone };
 
@@ -310,6 +312,10 @@ struct Executor::Impl {
     run().sim_start = now();
     object_t0 = Clock::now();
     stage = Stage::kFetchBase;
+    if (!skill || skill->grasps.empty() || skill->places.empty()) {
+      arm = -1;
+      Fail("fetch", "no_skill", "the skill model has nothing for the " + name + " (no episode that moved it was kept)");
+    }
   }
 
   void FetchBase() {
@@ -659,8 +665,12 @@ struct Executor::Impl {
   }
 
   void TravelPosture() {
-    const learn::ObjectSkill& first = *skills.Find(world->objects[order.front()].name);
-    skill = &first;
+    skill = nullptr;
+    for (int o : order) {
+      const learn::ObjectSkill* s = skills.Find(world->objects[o].name);
+      if (s && !s->grasps.empty() && !skill) skill = s;
+    }
+    if (!skill) return;  // nothing learned: the rest posture
     const learn::GraspCandidate& g = *NthTypical(0);
     const Eigen::Matrix3d R_BC = Eigen::AngleAxisd(-g.base[2], Eigen::Vector3d::UnitZ()).toRotationMatrix() * g.X_OC.linear();
     const RigidTransform X_WB = Planar(0, 0, 0);
@@ -744,9 +754,7 @@ Result<std::unique_ptr<Executor>> Executor::Create(const session::Session& sessi
     const int i = impl->world->FindObject(n);
     if (i < 0 || !impl->task->PlaceOf(n)) return InvalidInput("the task has no object '" + n + "'");
     const learn::ObjectSkill* s = impl->skills.Find(n);
-    if (!s || s->grasps.empty() || s->places.empty()) {
-      return InvalidInput("the skill model has nothing for '" + n + "' (learn from episodes that move it)");
-    }
+    if (!s) s = &kNoSkill;  // the run fails it with its reason: nothing learned
     for (const learn::GraspCandidate& g : s->grasps) {
       if (std::none_of(impl->profile->arms.begin(), impl->profile->arms.end(),
                        [&](const embody::ArmProfile& a) { return a.name == g.arm; })) {
