@@ -20,6 +20,7 @@ const std::map<std::string, std::function<int(const BenchArgs&, const fs::path&)
       {"sim", BenchSim},
       {"serve", BenchServe},
       {"record", BenchRecord},
+      {"act", BenchAct},
   };
   return areas;
 }
@@ -45,7 +46,7 @@ int Run(const BenchArgs& args) {
 void AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "Measure an area against the reference (see docs/benchmarks.md)");
-  cmd->add_option("area", args->area, "what to measure: model, ik, export, embody, sim, serve, record")->required();
+  cmd->add_option("area", args->area, "what to measure: model, ik, export, embody, sim, serve, record, act")->required();
   cmd->add_flag("--json", args->json, "one JSON object per line (fields in docs/benchmarks.md)");
   cmd->add_option("--shared", args->shared, "the shared data folder (default: ../shared beside the repository)");
   cmd->add_option("--repeat", args->repeat, "repetitions where the area repeats a measurement (sim: runs of each episode, default 3)");

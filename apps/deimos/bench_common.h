@@ -50,5 +50,6 @@ int BenchEmbody(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchSim(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchServe(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchRecord(const BenchArgs& args, const std::filesystem::path& shared);
+int BenchAct(const BenchArgs& args, const std::filesystem::path& shared);
 
 }  // namespace deimos::app

@@ -17,6 +17,7 @@
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/record/store.h"
 #include "deimos/session/demonstrations.h"
+#include "bench_common.h"
 #include "learn_common.h"
 
 namespace deimos::app {
@@ -190,7 +191,7 @@ void PrintSummary(const Json& j) {
 // failures by reason, and a top view of the kitchen (where the people stood, where the robot
 // tried to stand, where the objects ended).
 Status WriteReport(const std::string& path, const std::vector<Condition>& conditions, const std::vector<Json>& summaries,
-                   const std::vector<Result1>& results, const Loaded& base) {
+                   const std::vector<Result1>& results) {
   std::ofstream out(path);
   if (!out) return Error{ErrorCode::kIo, "cannot write " + path};
   out << "<!doctype html><html><head><meta charset=utf-8><title>deimos eval</title><style>"
@@ -293,7 +294,7 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
   return {};
 }
 
-int RunEval(const EvalArgs& a) {
+int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
   auto base = LoadAll(a.model);
   if (!base.ok()) {
     std::cerr << "deimos eval: " << base.error().message << "\n";
@@ -446,11 +447,12 @@ int RunEval(const EvalArgs& a) {
       PrintSummary(j);
     }
     std::fflush(stdout);
+    if (out) out->push_back(j);
     summaries.push_back(j);
     all.insert(all.end(), results.begin(), results.end());
   }
   if (!a.report.empty()) {
-    Status written = WriteReport(a.report, conditions, summaries, all, *base);
+    Status written = WriteReport(a.report, conditions, summaries, all);
     if (!written.ok()) return fail(written.error());
     std::fprintf(stderr, "  report: %s\n", a.report.c_str());
   }
@@ -458,6 +460,64 @@ int RunEval(const EvalArgs& a) {
 }
 
 }  // namespace
+
+// The published figures of the same idea, beside ours (docs/benchmarks.md).
+int BenchAct(const BenchArgs& args, const fs::path&) {
+  EvalArgs a;
+  a.runs = args.repeat > 0 ? args.repeat : 50;
+  a.seeds = 3;
+  a.json = false;
+  a.conditions = "embodied,hands-only,heuristic,rearranged";
+  a.work = (fs::temp_directory_path() / "deimos-bench-act").string();
+  std::vector<Json> s;
+  if (args.json) {
+    // The conditions' own lines are printed by eval with --json; here only the comparison.
+  }
+  const int rc = RunEval(a, &s);
+  if (rc != 0) return rc;
+  auto find = [&](const std::string& c) -> const Json* {
+    for (const Json& j : s) {
+      if (j["condition"] == c) return &j;
+    }
+    return nullptr;
+  };
+  struct Row {
+    std::string figure, reference, condition, field;
+    double scale = 100;
+  };
+  const std::vector<Row> rows = {
+      {"per object, original kitchen", "89-92 % (best published, from hands-only VR demos)", "embodied", "per_object"},
+      {"complete runs, original kitchen", "71-76 % (best published); 2020 reference: 1 of 23 (4 %)", "embodied", "full_runs"},
+      {"per object, rearranged kitchen", "83.7 %", "rearranged", "per_object"},
+      {"base candidates per object (median)", "22-57", "embodied", "base_candidates_fetch"},
+      {"hands-only, per object", "89-92 %", "hands-only", "per_object"},
+      {"heuristic base poses, per object", "95.8 % (hand-written heuristic, published)", "heuristic", "per_object"},
+      {"heuristic base poses, complete runs", "89 %", "heuristic", "full_runs"},
+  };
+  std::printf("\n%-38s %-58s %s\n", "figure", "published", "Deimos");
+  for (const Row& r : rows) {
+    const Json* j = find(r.condition);
+    if (!j) continue;
+    const Json& f = (*j)[r.field];
+    char ours[96];
+    if (f.contains("rate")) {
+      std::snprintf(ours, sizeof ours, "%.1f %% [%.1f, %.1f] of %d", 100 * f["rate"].get<double>(), 100 * f["wilson95"][0].get<double>(),
+                    100 * f["wilson95"][1].get<double>(), f["trials"].get<int>());
+    } else {
+      std::snprintf(ours, sizeof ours, "%.0f (p90 %.0f)", f["median"].get<double>(), f["p90"].get<double>());
+    }
+    if (args.json) {
+      std::cout << Json{{"type", "compare"}, {"figure", r.figure}, {"published", r.reference}, {"condition", r.condition},
+                        {"ours", f}}.dump()
+                << "\n";
+    } else {
+      std::printf("%-38s %-58s %s\n", r.figure.c_str(), r.reference.c_str(), ours);
+    }
+  }
+  std::printf("policy learners on mobile kitchen pick-and-place (published): MimicGen 77 %% from 1,000 generated demos, "
+              "RoboCasa 22-64 %% from 50-300\n");
+  return 0;
+}
 
 void AddEvalCommand(CLI::App& app) {
   auto* eval = app.add_subcommand("eval", "the robot alone: trials per condition on the same seeds, with success rates");

@@ -39,7 +39,7 @@ learn::RobotKinematics KinematicsOf(const Loaded& l) {
   k.robot = l.robot;
   k.torso_dof = l.profile.torso_dof;
   for (const embody::ArmProfile& a : l.profile.arms) {
-    k.arms.push_back({a.name, l.robot->FindLink(a.tip).value_or(-1), a.X_TC});
+    k.arms.push_back({a.name, l.robot->FindLink(a.tip).value_or(-1), a.X_TC, a.hand});
   }
   return k;
 }

@@ -3,6 +3,8 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "deimos/act/executor.h"
+#include "deimos/learn/skill_model.h"
 #include "deimos/record/store.h"
 #include "deimos/embody/profile.h"
 #include "deimos/model/urdf_loader.h"
@@ -28,6 +30,7 @@ struct ServeArgs {
   bool no_record = false, paused = false;
   std::string task;
   std::int64_t replay = 0;  ///< deimos episodes replay: print this episode's replay page
+  fs::path autonomous;      ///< a skill model: the robot does the task alone while nobody drives
 };
 
 server::Server* g_server = nullptr;
@@ -72,6 +75,22 @@ int Run(const ServeArgs& args) {
   server_options.task = args.task;
   server_options.spill_dir = args.spill_dir;
   server_options.software = std::string("deimos ") + DEIMOS_VERSION;
+  if (!args.autonomous.empty()) {
+    auto skills = learn::LoadSkills(args.autonomous);
+    if (!skills.ok()) {
+      std::cerr << "deimos serve: --autonomous: " << skills.error().message << "\n";
+      return 1;
+    }
+    auto model = std::make_shared<learn::SkillModel>(std::move(skills).value());
+    auto runs = std::make_shared<std::uint64_t>(0);
+    server_options.autonomous = [model, runs](const session::Session& s) -> Result<std::unique_ptr<session::Commander>> {
+      act::ExecutorOptions o;
+      o.seed = ++*runs;
+      auto e = act::Executor::Create(s, *model, o);
+      if (!e.ok()) return e.error();
+      return std::unique_ptr<session::Commander>(std::move(e).value());
+    };
+  }
   auto server = server::Server::Create(std::move(session).value(), server_options, diagnostics);
   if (!server.ok()) {
     std::cerr << "deimos serve: " << server.error().message << "\n";
@@ -151,6 +170,8 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--spill-dir", args->spill_dir,
                   "where an episode goes on when a postgresql:// database is away too long (default: here)")
       ->check(CLI::ExistingDirectory);
+  cmd->add_option("--autonomous", args->autonomous,
+                  "a skill model (deimos learn): the robot does the world's task alone while nobody drives, run after run");
   cmd->add_option("--task", args->task, "the task label of the recorded episodes (the client can change it)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }

@@ -625,7 +625,24 @@ struct Executor::Impl {
     ToTravel();
   }
 
+  // When the robot as it stands touches the furniture (within `margin`), the base backs
+  // straight out, 5 cm at a time, until it does not (the arms slide out level).
+  void BackOut(double margin, std::span<const int> ignore) {
+    const double yaw = YawOf(cur.X_WB);
+    for (double d = 0.05; d <= 1.0 && checker->Check(cur.X_WB, cur.q, {}, ignore, margin).colliding; d += 0.05) {
+      Waypoint w = cur;
+      w.X_WB.translation() -= 0.05 * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
+      Move({w});
+    }
+  }
+
   void ToTravel() {
+    checker->Update(state());
+    {
+      std::vector<int> ignore;
+      if (object >= 0) ignore.push_back(object);
+      BackOut(0.005, ignore);
+    }
     for (size_t a = 0; a < profile->arms.size(); ++a) {
       std::vector<double> goal(chain(a).num_dofs()), now_q(chain(a).num_dofs());
       chain(a).FromModel(travel_q, goal);
@@ -727,6 +744,11 @@ Executor::Executor(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) { impl_-
 Executor::~Executor() = default;
 
 long Executor::collision_checks() const { return impl_->checker->checks(); }
+
+void Executor::TakeNotes(std::vector<std::string>& out) {
+  for (std::string& n : notes_) out.push_back(std::move(n));
+  notes_.clear();
+}
 
 std::vector<std::string> Executor::TakeNotes() {
   std::vector<std::string> out;

@@ -88,6 +88,7 @@ class Executor final : public session::Commander {
 
   /// The events since the last call, as JSON (for the episode's annotations); clears them.
   std::vector<std::string> TakeNotes();
+  void TakeNotes(std::vector<std::string>& out) override;
   const std::vector<ActEvent>& events() const { return events_; }
   const std::vector<ObjectRun>& runs() const { return runs_; }
   /// Collision checks and IK calls so far.

@@ -77,6 +77,10 @@ Result<SkillModel> Learn(record::EpisodeStore& store, const Selection& selection
     if (!frames.ok()) return frames.error();
     ++report.episodes;
     if (frames->empty()) continue;
+    if (options.hands_only && std::any_of(frames->begin(), frames->end(), [](const record::Frame& f) { return f.input.size() < 37; })) {
+      ++report.rejected["no operator input (hands-only needs the person's head and hands)"];
+      continue;
+    }
     // The robot's DOFs as recorded, mapped to the model's.
     std::vector<int> dof_of(kin.robot->num_dofs(), -1);
     for (int d = 0; d < kin.robot->num_dofs(); ++d) {
@@ -152,9 +156,7 @@ Result<SkillModel> Learn(record::EpisodeStore& store, const Selection& selection
       };
       auto tool_at = [&](const record::Frame& f) {
         if (options.hands_only) {
-          const int hand = arm;  // recording's arm order matches the controllers it follows
-          const size_t at = 7 + 15 * static_cast<size_t>(hand) + 1;
-          (void)hand;
+          const size_t at = 7 + 15 * static_cast<size_t>(kin.arms[arm].hand) + 1;  // that controller's grip pose
           return RigidTransform(options.X_WS * InputPose(f.input, at) * options.hands.X_GC);
         }
         kinematics::ForwardKinematics(*kin.robot, fk, model_q(f), ToTransform(f.base));

@@ -29,6 +29,7 @@ struct RobotKinematics {
     std::string name;
     int tip_link = -1;
     RigidTransform X_TC = RigidTransform::Identity();
+    int hand = 1;  ///< the controller it follows (0 left, 1 right): hands-only reads that hand
   };
   std::vector<Arm> arms;  ///< the recording's arm order
   int torso_dof = -1;

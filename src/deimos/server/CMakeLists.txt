@@ -14,7 +14,7 @@ deimos_add_library(server
   DEPS deimos::session
   PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
 
-deimos_add_test(server_test DEPS deimos::server deimos::record SQLite::SQLite3 Boost::headers Threads::Threads nlohmann_json::nlohmann_json OpenSSL::SSL)
+deimos_add_test(server_test DEPS deimos::server deimos::act deimos::record SQLite::SQLite3 Boost::headers Threads::Threads nlohmann_json::nlohmann_json OpenSSL::SSL)
 target_compile_definitions(server_test PRIVATE DEIMOS_BINARY="$<TARGET_FILE:deimos>")
 add_dependencies(server_test deimos)
 deimos_add_test(browser_test DEPS deimos::server nlohmann_json::nlohmann_json)

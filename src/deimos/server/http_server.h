@@ -14,6 +14,7 @@
 
 #include "deimos/common/result.h"
 #include "deimos/session/session.h"
+#include "deimos/session/tick.h"
 
 namespace deimos::server {
 
@@ -35,6 +36,12 @@ struct ServerOptions {
   std::string task;          ///< the task label of the episodes (changeable from the client)
   std::filesystem::path spill_dir = ".";  ///< where an episode goes on if the database is away too long
   std::string software = "deimos";  ///< written into each episode
+  /// The robot alone (`deimos serve --autonomous`): while no operator drives, the robot
+  /// commands itself through what this makes (an act::Executor), from the world's start;
+  /// when it is done the world is reset after `autonomous_pause` s and it starts again. Each
+  /// run is an episode (task label `<task>-robot`), its decisions as annotations.
+  std::function<Result<std::unique_ptr<session::Commander>>(const session::Session&)> autonomous;
+  double autonomous_pause = 3.0;
 };
 
 /// A self-signed certificate (EC P-256, SHA-256, valid for a year) for `hosts` (IP addresses or

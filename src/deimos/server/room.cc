@@ -92,6 +92,7 @@ void Room::StartRecording() {
   {
     std::lock_guard lock(mu_);
     label = task_;
+    if (recording_autonomous_) label = label.empty() ? "robot" : label + "-robot";
   }
   recorder_ = record::Recorder::Open(options_.record_db, session::EpisodeInfoOf(*session_, label, options_.software), std::move(o));
 }
@@ -144,11 +145,35 @@ void Room::Loop(Broadcast broadcast) {
       reset = reset_requested_;
       reset_requested_ = false;
     }
+    // The robot alone, while nobody drives: a run from the world's start, a pause, again.
+    bool autonomous = false;
+    if (options_.autonomous && !drive) {
+      if (reset) autonomous_.reset();
+      if (autonomous_ && autonomous_->done()) {
+        if (++autonomous_idle_ > static_cast<int>(options_.autonomous_pause * session_->rate())) {
+          autonomous_.reset();
+          reset = true;  // a fresh world for the next run (and a new episode)
+        }
+      } else if (!autonomous_ && !reset) {
+        auto made = options_.autonomous(*session_);
+        if (made.ok()) {
+          autonomous_ = std::move(made).value();
+          autonomous_idle_ = 0;
+        } else if (autonomous_error_.empty()) {
+          autonomous_error_ = made.error().message;
+          std::fprintf(stderr, "deimos serve: the robot cannot act alone: %s\n", autonomous_error_.c_str());
+        }
+      }
+      autonomous = autonomous_ && !autonomous_->done();
+    }
+    if (autonomous && drive) autonomous = false;
     const auto t0 = Clock::now();
     // An episode per operator session: from the first input to the disconnect (or until
     // recording is switched off). The store is opened by the recorder's own thread.
     if (!options_.record_db.empty()) {
-      const bool want = drive && stats_.record.load();
+      const bool want = (drive || autonomous) && stats_.record.load();
+      if (recorder_ && recording_autonomous_ != autonomous) FinishRecording();  // who drives changed: a new episode
+      recording_autonomous_ = autonomous;
       if (want && !recorder_) {
         StartRecording();
       } else if (!want && recorder_) {
@@ -175,6 +200,10 @@ void Room::Loop(Broadcast broadcast) {
     {
       std::lock_guard lock(mu_);
       notes.swap(annotations_);
+    }
+    if (autonomous) {
+      autonomous_->Next(*session_, command);  // sets kRobot and the robot's own command
+      autonomous_->TakeNotes(notes);
     }
     // No operator (or none sent yet): the robot stays, the world goes on, nothing is recorded.
     session::RunTick(*session_, command, recorder_.get(), notes);

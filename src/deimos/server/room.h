@@ -73,6 +73,10 @@ class Room {
 
   // The tick thread's.
   std::unique_ptr<record::Recorder> recorder_;
+  std::unique_ptr<session::Commander> autonomous_;  // the robot alone (ServerOptions::autonomous)
+  int autonomous_idle_ = 0;                         // ticks since it was done
+  bool recording_autonomous_ = false;               // the episode being recorded is the robot's
+  std::string autonomous_error_;
   // Finishing waits for the last commit (or a database that is away): never on the tick thread.
   struct Finisher {
     std::thread thread;

@@ -44,6 +44,9 @@ class Commander {
   virtual void Next(const Session& session, Command& command) = 0;
   /// True when there is nothing more to command: Run() stops.
   virtual bool done() const = 0;
+  /// Moves the notes this commander made since the last call (JSON or text, for the episode's
+  /// `annotation` events) to the end of `out`. Default: none.
+  virtual void TakeNotes(std::vector<std::string>& out) { (void)out; }
 };
 
 /// An operator script (embody::ScriptedOperator) as a Commander.

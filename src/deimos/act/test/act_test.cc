@@ -32,7 +32,7 @@ learn::LearnOptions OptionsFor(const session::Session& s) {
   o.kinematics.robot = s.shared_robot();
   o.kinematics.torso_dof = s.mapping().profile().torso_dof;
   for (const embody::ArmProfile& a : s.mapping().profile().arms) {
-    o.kinematics.arms.push_back({a.name, s.shared_robot()->FindLink(a.tip).value_or(-1), a.X_TC});
+    o.kinematics.arms.push_back({a.name, s.shared_robot()->FindLink(a.tip).value_or(-1), a.X_TC, a.hand});
   }
   return o;
 }

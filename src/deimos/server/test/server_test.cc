@@ -19,6 +19,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "deimos/act/executor.h"
 #include "deimos/common/testing.h"
 #include "deimos/server/test/serving.h"
 #include "deimos/model/urdf_loader.h"
@@ -706,6 +707,73 @@ TEST(ServerRobustnessTest, ALargeReplayQueryDoesNotStallTheSession) {
               static_cast<unsigned long long>(worst));
   EXPECT_LE(worst, 2u) << "the session stalled while the replay was served";
   (*server)->Stop();
+}
+
+}  // namespace
+}  // namespace deimos::server
+
+namespace deimos::server {
+namespace {
+
+// deimos serve --autonomous: while nobody drives, the robot does the task alone (a skill model
+// written here as an episode of the cup would give it), people watch it in the state stream,
+// and its run is recorded as an episode with its decisions as annotations.
+TEST(ServerAutonomousTest, TheRobotActsAloneWhileNobodyDrivesAndItsRunIsAnEpisode) {
+  learn::SkillModel skills;
+  learn::ObjectSkill cup;
+  cup.object = "cup";
+  learn::GraspCandidate g;
+  g.base = {-0.48, 0.0, 0.0};
+  g.torso = 0.2;
+  g.arm = "right";
+  g.X_OC = MakeTransformRpy(Eigen::Vector3d(-0.042, 0, 0.085), Eigen::Vector3d(M_PI / 2, M_PI / 2, 0));
+  g.lift = 0.15;
+  cup.grasps = {g};
+  learn::PlaceCandidate p;
+  p.base = {-0.50, 0.0, 0.0};
+  p.arm = "right";
+  cup.places = {p};
+  cup.grasp_base = learn::Fit({g.base});
+  cup.place_base = learn::Fit({p.base});
+  skills.objects = {cup};
+  const std::string db = (deimos::testing::TempDir("server_autonomous") / "robot.db").string();
+  ServerOptions options;
+  options.port = 0;
+  options.record_db = db;
+  options.task = "breakfast";
+  options.autonomous = [skills](const session::Session& s) -> Result<std::unique_ptr<session::Commander>> {
+    act::ExecutorOptions o;
+    o.objects = {"cup"};
+    auto e = act::Executor::Create(s, skills, o);
+    if (!e.ok()) return e.error();
+    return std::unique_ptr<session::Commander>(std::move(e).value());
+  };
+  auto server = testing::CreateServer(KitchenSession(), options);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  (*server)->Start();
+  {
+    Client spectator((*server)->port(), "/ws?role=spectator");
+    const double x0 = spectator.ReadType("state")["base"][0].get<double>();
+    double moved = 0;
+    for (int i = 0; i < 90 * 60 && moved < 0.15; ++i) {
+      moved = std::abs(spectator.ReadType("state")["base"][0].get<double>() - x0);
+    }
+    EXPECT_GE(moved, 0.15) << "the robot never drove towards the cup";
+  }
+  (*server)->Stop();
+  auto store = record::OpenStore(db);
+  ASSERT_TRUE(store.ok());
+  auto episodes = (*store)->List();
+  ASSERT_TRUE(episodes.ok());
+  ASSERT_GE(episodes->size(), 1u);
+  EXPECT_EQ(episodes->front().task, "breakfast-robot");
+  auto events = (*store)->Events(episodes->front().id);
+  ASSERT_TRUE(events.ok());
+  int decisions = 0;
+  for (const record::EventRecord& e : *events) {
+    if (e.kind == "annotation" && e.subject.find("\"type\":\"act\"") != std::string::npos) ++decisions;
+  }
+  EXPECT_GE(decisions, 1) << "the robot's decisions are in its episode";
 }
 
 }  // namespace
