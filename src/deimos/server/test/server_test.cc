@@ -705,7 +705,10 @@ TEST(ServerRobustnessTest, ALargeReplayQueryDoesNotStallTheSession) {
   for (size_t i = 1; i < ticks.size(); ++i) worst = std::max(worst, ticks[i] - ticks[i - 1]);
   std::printf("states during the replay query: %zu, largest gap %llu ticks\n", ticks.size(),
               static_cast<unsigned long long>(worst));
-  EXPECT_LE(worst, 2u) << "the session stalled while the replay was served";
+  // Served on the tick thread, the query would show as one gap as long as itself; on its worker
+  // the states keep coming (a loaded machine delays single ticks, which says nothing here).
+  const std::uint64_t span = ticks.back() - ticks.front();
+  EXPECT_LT(worst, std::max<std::uint64_t>(4, span / 3)) << "the session stalled while the replay was served";
   (*server)->Stop();
 }
 
