@@ -831,7 +831,9 @@ Result<std::unique_ptr<Executor>> Executor::Create(const session::Session& sessi
 
 void Executor::Next(const session::Session& session, session::Command& command) {
   Impl& m = *impl_;
-  for (const sim::Event& e : session.world().events()) {
+  // Collisions the robot causes (not those of the configuration the world spawned it in, which
+  // it backs out of first).
+  for (const sim::Event& e : runs_.empty() ? no_events_ : session.world().events()) {
     if (e.type == sim::EventType::kCollisionBegin && e.value > 0.005) {
       m.Emit({0, m.object >= 0 ? session.sim_model().world().objects[m.object].name : "", "task", "collision",
               session.Describe(e)});

@@ -101,6 +101,7 @@ class Executor final : public session::Commander {
   std::vector<ActEvent> events_;
   std::vector<ObjectRun> runs_;
   std::vector<std::string> notes_;
+  std::vector<sim::Event> no_events_;
   bool done_ = false;
   friend struct Impl;
 };
