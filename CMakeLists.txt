@@ -40,6 +40,7 @@ if(DEIMOS_FUZZ_ONLY)
   add_subdirectory(src/deimos/model)
   add_subdirectory(src/deimos/embody)
   add_subdirectory(src/deimos/sim)
+  add_subdirectory(src/deimos/learn)
   add_subdirectory(src/deimos/server)
   return()
 endif()
@@ -88,7 +89,8 @@ endif()
 # Each runs DEIMOS_FUZZ_SECONDS on a scratch copy of its corpus (scripts/run-fuzz).
 if(DEIMOS_BUILD_TESTS AND DEIMOS_FUZZER_DIR)
   foreach(target IN ITEMS model/fuzz:fuzz_urdf_loader server/fuzz:fuzz_client_message
-                          embody/fuzz/profile:fuzz_profile embody/fuzz/script:fuzz_script sim/fuzz:fuzz_world)
+                          embody/fuzz/profile:fuzz_profile embody/fuzz/script:fuzz_script sim/fuzz:fuzz_world
+                          learn/fuzz:fuzz_skills)
     string(REPLACE ":" ";" parts ${target})
     list(GET parts 0 corpus_dir)
     list(GET parts 1 binary)

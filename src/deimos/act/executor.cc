@@ -267,14 +267,18 @@ struct Executor::Impl {
               [&](const learn::Planar& a, const learn::Planar& b) { return fit.Distance2(a) < fit.Distance2(b); });
     for (const learn::Planar& p : known) {
       if (static_cast<int>(out.size()) >= max) break;
-      out.push_back(X_WF * FromPlanar(p));
+      if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) out.push_back(X_WF * FromPlanar(p));
     }
     // Samples of the fitted Gaussian (Cholesky of the covariance, a floor on each spread).
     Eigen::Matrix3d C;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) C(i, j) = fit.covariance[i][j];
     C += Eigen::Vector3d(0.02 * 0.02, 0.02 * 0.02, 0.05 * 0.05).asDiagonal();
-    const Eigen::Matrix3d L = Eigen::LLT<Eigen::Matrix3d>(C).matrixL();
+    Eigen::LLT<Eigen::Matrix3d> llt(C);
+    // A covariance from a skill file that is not one (not positive definite, not finite): the floor alone.
+    const Eigen::Matrix3d L = llt.info() == Eigen::Success && llt.matrixL().toDenseMatrix().allFinite()
+                                  ? Eigen::Matrix3d(llt.matrixL())
+                                  : Eigen::Matrix3d(Eigen::Vector3d(0.02, 0.02, 0.05).asDiagonal());
     while (static_cast<int>(out.size()) < max) {
       Eigen::Vector3d z;
       for (int i = 0; i < 3; ++i) {  // Box-Muller
@@ -283,7 +287,8 @@ struct Executor::Impl {
       }
       // Wider as the tries go on: the people may all have stood where this object is not.
       const double widen = 1.0 + 0.1 * (out.size() - std::min(out.size(), known.size()));
-      const Eigen::Vector3d p = Eigen::Vector3d(fit.mean[0], fit.mean[1], fit.mean[2]) + widen * (L * z);
+      Eigen::Vector3d p = Eigen::Vector3d(fit.mean[0], fit.mean[1], fit.mean[2]) + widen * (L * z);
+      if (!p.allFinite()) p = widen * (L * z);  // a mean that is not a number: around the frame
       out.push_back(X_WF * Planar(p.x(), p.y(), p.z()));
     }
     return out;

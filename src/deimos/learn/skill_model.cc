@@ -1,5 +1,6 @@
 #include "deimos/learn/skill_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -99,8 +100,15 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
   const std::string file = source.string();
   json j = json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) return InvalidInput(file + ": not a JSON object");
-  if (j.value("format", "") != "deimos-skills/1") return InvalidInput(file + ": format: expected \"deimos-skills/1\"");
+  if (!j.contains("format") || j["format"] != "deimos-skills/1") return InvalidInput(file + ": format: expected \"deimos-skills/1\"");
   auto err = [&](const std::string& f, const std::string& why) { return InvalidInput(file + ": " + f + ": " + why); };
+  // Fields of the wrong type read as absent (the value's default) where nothing depends on them.
+  auto text_of = [](const json& o, const char* key) {
+    return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>() : std::string();
+  };
+  auto integer = [](const json& o, const char* key) -> std::int64_t {
+    return o.is_object() && o.contains(key) && o[key].is_number_integer() ? o[key].get<std::int64_t>() : 0;
+  };
   auto numbers = [](const json& v, size_t n, double* out) {
     if (!v.is_array() || v.size() != n) return false;
     for (size_t i = 0; i < n; ++i) {
@@ -122,12 +130,12 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
     for (int i = 0; i < 3; ++i) {
       if (!numbers(cov[i], 3, g.covariance[i].data())) return false;
     }
-    g.samples = v.value("samples", 0);
+    g.samples = static_cast<int>(std::clamp<std::int64_t>(integer(v, "samples"), 0, 1 << 30));
     return true;
   };
   SkillModel m;
-  m.robot = j.value("robot", "");
-  m.source = j.value("source", "");
+  m.robot = text_of(j, "robot");
+  m.source = text_of(j, "source");
   if (!j.contains("objects") || !j["objects"].is_array()) return err("objects", "expected an array");
   for (size_t i = 0; i < j["objects"].size(); ++i) {
     const json& o = j["objects"][i];
@@ -135,7 +143,8 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
     if (!o.is_object() || !o.contains("object") || !o["object"].is_string()) return err(f + ".object", "expected a name");
     ObjectSkill s;
     s.object = o["object"];
-    s.lying = o.value("lying", false);
+    if (o.contains("lying") && !o["lying"].is_boolean()) return err(f + ".lying", "expected true or false");
+    s.lying = o.contains("lying") && o["lying"].get<bool>();
     const json grasps = o.value("grasps", json()), places = o.value("places", json());
     if (!grasps.is_array()) return err(f + ".grasps", "expected an array");
     if (!places.is_array()) return err(f + ".places", "expected an array");
@@ -157,7 +166,7 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
       c.approach = Eigen::Vector3d(approach[0], approach[1], approach[2]);
       if (c.approach.norm() < 1e-6) return err(gf + ".approach", "the direction is zero");
       c.approach.normalize();
-      c.episode = g.value("episode", std::int64_t{0});
+      c.episode = integer(g, "episode");
       s.grasps.push_back(c);
     }
     for (size_t k = 0; k < places.size(); ++k) {
@@ -167,8 +176,8 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
       if (!p.is_object() || !numbers(p.value("base", json()), 3, c.base.data())) return err(pf + ".base", "expected [x, y, yaw]");
       if (!number(p, "torso", c.torso)) return err(pf + ".torso", "expected a number");
       if (!number(p, "error", c.error)) return err(pf + ".error", "expected a number");
-      c.arm = p.value("arm", "");
-      c.episode = p.value("episode", std::int64_t{0});
+      c.arm = text_of(p, "arm");
+      c.episode = integer(p, "episode");
       s.places.push_back(c);
     }
     if (o.contains("grasp_base") && !gaussian(o["grasp_base"], s.grasp_base)) return err(f + ".grasp_base", "expected {mean, covariance}");
@@ -177,12 +186,12 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
   }
   if (j.contains("report") && j["report"].is_object()) {
     const json& r = j["report"];
-    m.report.episodes = r.value("episodes", 0);
-    m.report.pick_and_places = r.value("pick_and_places", 0);
-    m.report.accepted = r.value("accepted", 0);
+    m.report.episodes = static_cast<int>(std::clamp<std::int64_t>(integer(r, "episodes"), 0, 1 << 30));
+    m.report.pick_and_places = static_cast<int>(std::clamp<std::int64_t>(integer(r, "pick_and_places"), 0, 1 << 30));
+    m.report.accepted = static_cast<int>(std::clamp<std::int64_t>(integer(r, "accepted"), 0, 1 << 30));
     if (r.contains("rejected") && r["rejected"].is_object()) {
       for (auto& [k, v] : r["rejected"].items()) {
-        if (v.is_number_integer()) m.report.rejected[k] = v.get<int>();
+        if (v.is_number_integer()) m.report.rejected[k] = static_cast<int>(std::clamp<std::int64_t>(v.get<std::int64_t>(), 0, 1 << 30));
       }
     }
   }
