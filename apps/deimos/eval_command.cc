@@ -261,7 +261,7 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
     const sim::Task& task = *w->world.task;
     for (const sim::Placement& p : task.places) {
       const Eigen::Vector3d t = (task.to.X_WF * p.X_FO).translation();
-      out << "<circle cx=" << X(t.x()) << " cy=" << Y(t.y()) << " r=9 fill='none' stroke='#c90' stroke-width=2/>";
+      out << "<circle cx=" << X(t.x()) << " cy=" << Y(t.y()) << " r=9 fill='none' stroke='#c90' stroke-width='2' />";
     }
     for (size_t ci = 0; ci < conditions.size(); ++ci) {
       if (conditions[ci].world != w || conditions[ci].skills.empty()) continue;
@@ -271,7 +271,7 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
         const RigidTransform E = learn::EdgeFrame(task.from, w->world.objects[i].X_WO_spawn.translation());
         for (const learn::GraspCandidate& g : s.grasps) {
           const Eigen::Vector3d p = E * Eigen::Vector3d(g.base[0], g.base[1], 0);
-          out << "<circle cx=" << X(p.x()) << " cy=" << Y(p.y()) << " r=4 fill='#37c' opacity=0.5/>";
+          out << "<circle cx=" << X(p.x()) << " cy=" << Y(p.y()) << " r=4 fill='#37c' opacity='0.5' />";
         }
       }
       break;
@@ -280,11 +280,11 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
     for (const Result1& r : results) {
       if (conditions[r.condition].world != w || drawn > 4000) continue;
       for (const act::TriedPose& t : r.trial.tried) {
-        out << "<circle cx=" << X(t.x) << " cy=" << Y(t.y) << " r=2 fill='" << (t.accepted ? "#2a2" : "#d33") << "' opacity=0.4/>";
+        out << "<circle cx=" << X(t.x) << " cy=" << Y(t.y) << " r=2 fill='" << (t.accepted ? "#2a2" : "#d33") << "' opacity='0.4' />";
         ++drawn;
       }
       for (const ObjectOutcome& o : r.trial.objects) {
-        out << "<circle cx=" << X(o.end.x()) << " cy=" << Y(o.end.y()) << " r=1.5 fill='#000'/>";
+        out << "<circle cx=" << X(o.end.x()) << " cy=" << Y(o.end.y()) << " r=1.5 fill='#000' />";
       }
     }
     out << "</svg>";
