@@ -757,9 +757,12 @@ TEST(ServerAutonomousTest, TheRobotActsAloneWhileNobodyDrivesAndItsRunIsAnEpisod
   {
     Client spectator((*server)->port(), "/ws?role=spectator");
     const double x0 = spectator.ReadType("state")["base"][0].get<double>();
+    // It first backs out of the counter its spawn configuration reaches into, raises its torso
+    // (13 mm/s), chooses a base pose, then drives towards the cup (+x): wait for that (the
+    // server's own ticks: at most 60 s of them).
     double moved = 0;
     for (int i = 0; i < 90 * 60 && moved < 0.15; ++i) {
-      moved = std::abs(spectator.ReadType("state")["base"][0].get<double>() - x0);
+      moved = spectator.ReadType("state")["base"][0].get<double>() - x0;
     }
     EXPECT_GE(moved, 0.15) << "the robot never drove towards the cup";
   }
