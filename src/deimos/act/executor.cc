@@ -133,6 +133,12 @@ struct Executor::Impl {
     return true;
   }
 
+  // The tool centre of arm `a` where the current command puts it (leaves fk there).
+  RigidTransform ToolNow(int a) {
+    kinematics::ForwardKinematics(*robot, *fk, cur.q, cur.X_WB);
+    return fk->X_WL(chain(a).tip_link()) * profile->arms[a].X_TC;
+  }
+
   std::vector<double> WithArm(std::span<const double> q, int a, const std::vector<double>& chain_q) const {
     std::vector<double> m(q.begin(), q.end());
     chain(a).ToModel(chain_q, m);
@@ -458,8 +464,7 @@ struct Executor::Impl {
     Obstacles o;
     o.margin = 0.0;
     o.ignore = {object};
-    kinematics::ForwardKinematics(*robot, *fk, cur.q, cur.X_WB);
-    const RigidTransform X_WC = fk->X_WL(chain(arm).tip_link()) * profile->arms[arm].X_TC;
+    const RigidTransform X_WC = ToolNow(arm);
     if (!Line(arm, cur.X_WB, cur.q, Lifted(X_WC, grasp->lift), o, line, why, 0.03)) {
       Fail("fetch", "arm_unreachable", "lift: " + why);
       return;
@@ -485,8 +490,7 @@ struct Executor::Impl {
   // Where the tool must be for the held object to stand at X_WO_goal's position, the arm turned
   // with the base by `turn` from how it held the object at the grasp.
   RigidTransform PlaceTool(const Eigen::Vector3d& p_WO, double turn) {
-    kinematics::ForwardKinematics(*robot, *fk, cur.q, cur.X_WB);
-    const RigidTransform X_WC = fk->X_WL(chain(arm).tip_link()) * profile->arms[arm].X_TC;
+    const RigidTransform X_WC = ToolNow(arm);
     const RigidTransform X_WP = fk->X_WL(session->sim_model().palm_link(gripper()));
     const RigidTransform X_CO = X_WC.inverse() * X_WP * state().HeldPose(gripper());
     RigidTransform X = RigidTransform::Identity();
@@ -605,8 +609,7 @@ struct Executor::Impl {
     Obstacles o;
     o.margin = 0.0;
     o.ignore = {object};
-    kinematics::ForwardKinematics(*robot, *fk, cur.q, cur.X_WB);
-    const RigidTransform X_WC = fk->X_WL(chain(arm).tip_link()) * profile->arms[arm].X_TC;
+    const RigidTransform X_WC = ToolNow(arm);
     if (Line(arm, cur.X_WB, cur.q, Lifted(X_WC, opt.retreat), o, line, why, 0.03)) Move(line);
     stage = Stage::kRetreat;
   }
@@ -662,8 +665,7 @@ struct Executor::Impl {
       if (!PlanArmTo(static_cast<int>(a), goal, o, why)) {
         // Up a little first (out of whatever the arm is in), then again.
         std::vector<Waypoint> line;
-        kinematics::ForwardKinematics(*robot, *fk, cur.q, cur.X_WB);
-        const RigidTransform X_WC = fk->X_WL(chain(a).tip_link()) * profile->arms[a].X_TC;
+        const RigidTransform X_WC = ToolNow(static_cast<int>(a));
         std::string why2;
         if (Line(static_cast<int>(a), cur.X_WB, cur.q, Lifted(X_WC, 0.08), o, line, why2)) Move(line);
         if (!PlanArmTo(static_cast<int>(a), goal, o, why)) {

@@ -1,4 +1,5 @@
 #include "deimos/sim/collision_checker.h"
+#include "deimos/sim/geom_box.h"
 
 #include <mujoco/mujoco.h>
 
@@ -10,28 +11,7 @@ namespace deimos::sim {
 
 namespace {
 
-// A world-aligned box around geom g as placed in d (as the simulation's; generous for round
-// shapes and meshes).
-void Box(const mjModel* m, const mjData* d, int g, double margin, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
-  const Eigen::Map<const Eigen::Vector3d> p(d->geom_xpos + 3 * g);
-  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->geom_xmat + 9 * g);
-  const mjtNum* size = m->geom_size + 3 * g;
-  Eigen::Vector3d half;
-  switch (m->geom_type[g]) {
-    case mjGEOM_PLANE:
-      lo = Eigen::Vector3d::Constant(-INFINITY);
-      hi = Eigen::Vector3d::Constant(INFINITY);
-      return;
-    case mjGEOM_BOX:
-    case mjGEOM_ELLIPSOID: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[1], size[2]); break;
-    case mjGEOM_SPHERE: half = Eigen::Vector3d::Constant(size[0]); break;
-    case mjGEOM_CAPSULE: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[0], size[1] + size[0]); break;
-    case mjGEOM_CYLINDER: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[0], size[1]); break;
-    default: half = Eigen::Vector3d::Constant(m->geom_rbound[g]); break;
-  }
-  lo = p - half - Eigen::Vector3d::Constant(margin);
-  hi = p + half + Eigen::Vector3d::Constant(margin);
-}
+using internal::GeomBox;
 
 bool Overlap(const Eigen::Vector3d& lo1, const Eigen::Vector3d& hi1, const Eigen::Vector3d& lo2,
              const Eigen::Vector3d& hi2) {
@@ -79,7 +59,7 @@ void CollisionChecker::Update(const WorldState& world) {
     if (furniture < 0 && object < 0) continue;
     if (m->geom_type[g] == mjGEOM_PLANE) continue;  // the floor
     Obstacle o{g, furniture, object, {}, {}};
-    Box(m, data_, g, 0.0, o.lo, o.hi);
+    GeomBox(m, data_, g, o.lo, o.hi);
     if (o.hi.z() < floor_height_) continue;  // the floor
     obstacles_.push_back(o);
   }
@@ -121,7 +101,7 @@ Collision CollisionChecker::Check(const RigidTransform& X_WB, std::span<const do
   for (int g : robot_geoms_) {
     const int link = model_->body_robot_link_[m->geom_bodyid[g]];
     Place(g, fk_->X_WL(link) * geom_local_[g]);
-    Box(m, data_, g, margin, lo, hi);
+    GeomBox(m, data_, g, lo, hi, margin);
     Collision c = Against(g, lo, hi, model_->geom_robot_link_[g], held, ignore, margin);
     if (c.colliding) return c;
   }
@@ -129,7 +109,7 @@ Collision CollisionChecker::Check(const RigidTransform& X_WB, std::span<const do
     const RigidTransform X_WO = fk_->X_WL(model_->palm_link(held.gripper)) * held.X_PO;
     for (int g : object_geoms_.at(held.object)) {
       Place(g, X_WO * geom_local_[g]);
-      Box(m, data_, g, margin, lo, hi);
+      GeomBox(m, data_, g, lo, hi, margin);
       Collision c = Against(g, lo, hi, -1, held, ignore, margin);
       if (c.colliding) return c;
     }

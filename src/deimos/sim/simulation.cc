@@ -1,4 +1,5 @@
 #include "deimos/sim/simulation.h"
+#include "deimos/sim/geom_box.h"
 
 #include <mujoco/mujoco.h>
 #include <unistd.h>
@@ -195,27 +196,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
 
 namespace {
 
-// A world-aligned box around geom g as placed in d (generous for round shapes and meshes).
-void GeomBox(const mjModel* m, const mjData* d, int g, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
-  const Eigen::Map<const Eigen::Vector3d> p(d->geom_xpos + 3 * g);
-  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->geom_xmat + 9 * g);
-  const mjtNum* size = m->geom_size + 3 * g;
-  Eigen::Vector3d half;
-  switch (m->geom_type[g]) {
-    case mjGEOM_PLANE:
-      lo = Eigen::Vector3d::Constant(-INFINITY);
-      hi = Eigen::Vector3d::Constant(INFINITY);
-      return;
-    case mjGEOM_BOX:
-    case mjGEOM_ELLIPSOID: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[1], size[2]); break;
-    case mjGEOM_SPHERE: half = Eigen::Vector3d::Constant(size[0]); break;
-    case mjGEOM_CAPSULE: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[0], size[1] + size[0]); break;
-    case mjGEOM_CYLINDER: half = R.cwiseAbs() * Eigen::Vector3d(size[0], size[0], size[1]); break;
-    default: half = Eigen::Vector3d::Constant(m->geom_rbound[g]); break;
-  }
-  lo = p - half;
-  hi = p + half;
-}
+using internal::GeomBox;
 
 bool CanCollide(const mjModel* m, int g1, int g2) {
   return (m->geom_contype[g1] & m->geom_conaffinity[g2]) || (m->geom_contype[g2] & m->geom_conaffinity[g1]);
