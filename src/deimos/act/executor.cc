@@ -80,7 +80,6 @@ struct Executor::Impl {
   const learn::ObjectSkill* skill = nullptr;
   const learn::GraspCandidate* grasp = nullptr;
   const sim::Placement* place = nullptr;
-  RigidTransform X_WB_grasp = RigidTransform::Identity();
   double rest_height = 0;   // the object's origin above its surface when it stood there
   SplitMix64 rng{1};
   Clock::time_point object_t0;
@@ -379,7 +378,6 @@ struct Executor::Impl {
       Emit({0, run().object, "fetch", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
       arm = a;
       grasp = &g;
-      X_WB_grasp = X_WB;
       std::vector<Waypoint> drive;
       for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], travel_q});
       Move(drive);
@@ -551,7 +549,6 @@ struct Executor::Impl {
         continue;
       }
       Emit({0, run().object, "deliver", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
-      place_turn = turn;
       std::vector<Waypoint> drive;
       for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], cur.q});
       Move(drive);
@@ -560,7 +557,6 @@ struct Executor::Impl {
     }
     Fail("deliver", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
   }
-  double place_turn = 0;
 
   void Descend() {
     if (state().held_object(gripper()) != object) {
@@ -757,11 +753,6 @@ void Executor::TakeNotes(std::vector<std::string>& out) {
   notes_.clear();
 }
 
-std::vector<std::string> Executor::TakeNotes() {
-  std::vector<std::string> out;
-  out.swap(notes_);
-  return out;
-}
 
 Result<std::unique_ptr<Executor>> Executor::Create(const session::Session& session, const learn::SkillModel& skills,
                                                    ExecutorOptions options) {
@@ -885,11 +876,13 @@ void Executor::Next(const session::Session& session, session::Command& command) 
 
 int RunTask(session::Session& session, Executor& executor, record::Recorder* recorder, double max_seconds) {
   session::Command command;
+  std::vector<std::string> notes;
   int ticks = 0;
   const int max_ticks = static_cast<int>(max_seconds * session.rate());
   while (!executor.done() && ticks < max_ticks) {
     executor.Next(session, command);
-    const std::vector<std::string> notes = executor.TakeNotes();
+    notes.clear();
+    executor.TakeNotes(notes);
     session::RunTick(session, command, recorder, notes);
     ++ticks;
   }

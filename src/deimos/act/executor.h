@@ -86,8 +86,7 @@ class Executor final : public session::Commander {
   void Next(const session::Session& session, session::Command& command) override;
   bool done() const override { return done_; }
 
-  /// The events since the last call, as JSON (for the episode's annotations); clears them.
-  std::vector<std::string> TakeNotes();
+  /// Moves the events since the last call, as JSON (for the episode's annotations), to `out`.
   void TakeNotes(std::vector<std::string>& out) override;
   const std::vector<ActEvent>& events() const { return events_; }
   const std::vector<ObjectRun>& runs() const { return runs_; }
