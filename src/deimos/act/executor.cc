@@ -16,23 +16,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double YawOf(const RigidTransform& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); }
-
-RigidTransform Planar(double x, double y, double yaw, double z = 0) {
-  RigidTransform X = RigidTransform::Identity();
-  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  X.translation() = Eigen::Vector3d(x, y, z);
-  return X;
-}
-
-RigidTransform FromPlanar(const learn::Planar& p) { return Planar(p[0], p[1], p[2]); }
-
-// A frame at p turned by yaw about z.
-RigidTransform Frame(const Eigen::Vector3d& p, double yaw) {
-  RigidTransform X = Planar(0, 0, yaw);
-  X.translation() = p;
-  return X;
-}
+RigidTransform FromPlanar(const learn::Planar& p) { return YawFrame(Eigen::Vector3d(p[0], p[1], 0), p[2]); }
 
 RigidTransform Lifted(const RigidTransform& X, double dz) {
   RigidTransform Y = X;
@@ -264,7 +248,7 @@ struct Executor::Impl {
       for (int i = 0; i < max; ++i) {
         const double r = rng.Uniform(0.45, 0.85), a = rng.Uniform(-M_PI, M_PI);
         const Eigen::Vector3d p = X_WO.translation() + r * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
-        out.push_back(Planar(p.x(), p.y(), a + M_PI));
+        out.push_back(YawFrame(Eigen::Vector3d(p.x(), p.y(), 0), a + M_PI));
       }
       return out;
     }
@@ -294,7 +278,7 @@ struct Executor::Impl {
       const double widen = 1.0 + 0.1 * (out.size() - std::min(out.size(), known.size()));
       Eigen::Vector3d p = Eigen::Vector3d(fit.mean[0], fit.mean[1], fit.mean[2]) + widen * (L * z);
       if (!p.allFinite()) p = widen * (L * z);  // a mean that is not a number: around the frame
-      out.push_back(X_WF * Planar(p.x(), p.y(), p.z()));
+      out.push_back(X_WF * YawFrame(Eigen::Vector3d(p.x(), p.y(), 0), p.z()));
     }
     return out;
   }
@@ -304,7 +288,7 @@ struct Executor::Impl {
   RigidTransform GraspFrame() const {
     const RigidTransform X_WO = state().ObjectPose(object);
     const double yaw = skill->lying ? YawOf(X_WO) : YawOf(task->from.X_WF);
-    return Frame(X_WO.translation(), yaw);
+    return YawFrame(X_WO.translation(), yaw);
   }
 
   void StartObject() {
@@ -506,7 +490,7 @@ struct Executor::Impl {
   void DeliverBase() {
     checker->Update(state());
     const Eigen::Vector3d p = PlaceTarget();
-    const RigidTransform X_WP_ = Frame(p, YawOf(task->to.X_WF));
+    const RigidTransform X_WP_ = YawFrame(p, YawOf(task->to.X_WF));
     const RigidTransform X_WE = learn::EdgeFrame(task->to, p);
     std::vector<learn::Planar> known;
     for (const learn::PlaceCandidate& c : skill->places) {
@@ -693,7 +677,7 @@ struct Executor::Impl {
     if (!skill) return;  // nothing learned: the rest posture
     const learn::GraspCandidate& g = *NthTypical(0);
     const Eigen::Matrix3d R_BC = Eigen::AngleAxisd(-g.base[2], Eigen::Vector3d::UnitZ()).toRotationMatrix() * g.X_OC.linear();
-    const RigidTransform X_WB = Planar(0, 0, 0);
+    const RigidTransform X_WB = RigidTransform::Identity();
     kinematics::ForwardKinematics(*robot, *fk, travel_q, X_WB);
     for (size_t a = 0; a < profile->arms.size(); ++a) {
       const kinematics::KinematicChain& c = chain(static_cast<int>(a));

@@ -26,15 +26,10 @@ using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 Eigen::Vector3d Planar(const RigidTransform& X) {
-  return {X.translation().x(), X.translation().y(), std::atan2(X.linear()(1, 0), X.linear()(0, 0))};
+  return {X.translation().x(), X.translation().y(), YawOf(X)};
 }
 
-RigidTransform FromPlanar(double x, double y, double yaw, double z) {
-  RigidTransform X = RigidTransform::Identity();
-  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  X.translation() = Eigen::Vector3d(x, y, z);
-  return X;
-}
+RigidTransform FromPlanar(double x, double y, double yaw, double z) { return YawFrame(Eigen::Vector3d(x, y, z), yaw); }
 
 // Checks of the base at poses along straight segments.
 struct BaseChecker {

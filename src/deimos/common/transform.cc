@@ -46,6 +46,15 @@ Eigen::Vector4d QuaternionXyzw(const RigidTransform& X) {
   return {q.x(), q.y(), q.z(), q.w()};
 }
 
+double YawOf(const RigidTransform& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); }
+
+RigidTransform YawFrame(const Eigen::Vector3d& p, double yaw) {
+  RigidTransform X = RigidTransform::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.translation() = p;
+  return X;
+}
+
 double MaxAbsDifference(const RigidTransform& a, const RigidTransform& b) {
   return (a.matrix().topRows<3>() - b.matrix().topRows<3>()).cwiseAbs().maxCoeff();
 }

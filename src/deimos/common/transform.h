@@ -24,6 +24,12 @@ RigidTransform MakeTransformRpy(const Eigen::Vector3d& p, const Eigen::Vector3d&
 /// The unit quaternion of a transform's rotation as (x, y, z, w), with w >= 0.
 Eigen::Vector4d QuaternionXyzw(const RigidTransform& X);
 
+/// Heading of X about z: the angle of its x axis in the xy plane (rad).
+double YawOf(const RigidTransform& X);
+
+/// A frame at `p` turned by `yaw` about z: a base pose, a surface's frame.
+RigidTransform YawFrame(const Eigen::Vector3d& p, double yaw);
+
 /// Largest absolute difference between the entries of two 3x4 [R|p] matrices; used to compare
 /// poses computed two ways.
 double MaxAbsDifference(const RigidTransform& a, const RigidTransform& b);

@@ -39,12 +39,7 @@ void YawPitch(const Eigen::Matrix3d& R, double& yaw, double& pitch_down) {
   pitch_down = -std::asin(std::clamp(f.z() / std::max(1e-12, f.norm()), -1.0, 1.0));
 }
 
-RigidTransform Planar(double x, double y, double yaw) {
-  RigidTransform X = RigidTransform::Identity();
-  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  X.translation() = Eigen::Vector3d(x, y, 0);
-  return X;
-}
+RigidTransform Planar(double x, double y, double yaw) { return YawFrame(Eigen::Vector3d(x, y, 0), yaw); }
 
 void RequireFinite(const RigidTransform& X, const char* field) {
   if (!X.matrix().allFinite()) throw std::invalid_argument(std::string("BodyMapping::Step(): ") + field + " is not finite");

@@ -72,7 +72,7 @@ class Parser {
   // A planar pose (x, y, yaw) in the world, in the stage.
   Eigen::Vector3d Planar(double x, double y, double yaw) const {
     const RigidTransform X = X_SW_ * MakeTransformRpy(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(0, 0, yaw));
-    return {X.translation().x(), X.translation().y(), std::atan2(X.linear()(1, 0), X.linear()(0, 0))};
+    return {X.translation().x(), X.translation().y(), YawOf(X)};
   }
 
  private:

@@ -17,22 +17,13 @@ RigidTransform InputPose(const std::vector<double>& v, size_t at) {
   return MakeTransform(Eigen::Vector3d(v[at], v[at + 1], v[at + 2]), v[at + 3], v[at + 4], v[at + 5], v[at + 6]);
 }
 
-double YawOf(const RigidTransform& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); }
-
-RigidTransform Frame(const Eigen::Vector3d& p, double yaw) {
-  RigidTransform X = RigidTransform::Identity();
-  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  X.translation() = p;
-  return X;
-}
-
 Planar ToPlanar(const RigidTransform& X) { return {X.translation().x(), X.translation().y(), YawOf(X)}; }
 
 }  // namespace
 
 RigidTransform EdgeFrame(const sim::Surface& surface, const Eigen::Vector3d& p_W) {
   const Eigen::Vector3d p_F = surface.X_WF.inverse() * p_W;
-  return Frame(surface.X_WF * Eigen::Vector3d(0, p_F.y(), 0), YawOf(surface.X_WF));
+  return YawFrame(surface.X_WF * Eigen::Vector3d(0, p_F.y(), 0), YawOf(surface.X_WF));
 }
 
 namespace {
@@ -152,7 +143,7 @@ Result<SkillModel> Learn(record::EpisodeStore& store, const Selection& selection
         const double yaw = YawOf(X_WH);
         Eigen::Vector3d feet = X_WH.translation() - options.hands.feet_offset * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
         feet.z() = ToTransform(f.base).translation().z();
-        return Frame(feet, yaw);
+        return YawFrame(feet, yaw);
       };
       auto tool_at = [&](const record::Frame& f) {
         if (options.hands_only) {
@@ -165,7 +156,7 @@ Result<SkillModel> Learn(record::EpisodeStore& store, const Selection& selection
       const record::Frame& fg = At(*frames, p.grasp);
       const RigidTransform X_WO = ToTransform(p.object_at_grasp);
       const bool lying = !target->upright;
-      const RigidTransform X_WOp = Frame(X_WO.translation(), lying ? YawOf(X_WO) : YawOf(options.task.from.X_WF));
+      const RigidTransform X_WOp = YawFrame(X_WO.translation(), lying ? YawOf(X_WO) : YawOf(options.task.from.X_WF));
       GraspCandidate g;
       g.base = ToPlanar(EdgeFrame(options.task.from, X_WO.translation()).inverse() * base_at(fg));
       g.torso = kin.torso_dof >= 0 ? model_q(fg)[kin.torso_dof] : 0.0;

@@ -109,7 +109,7 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
       const RigidTransform X_WB = ToTransform(fr.base);
       actions.push_back(fr.base[0]);
       actions.push_back(fr.base[1]);
-      actions.push_back(std::atan2(X_WB.linear()(1, 0), X_WB.linear()(0, 0)));
+      actions.push_back(YawOf(X_WB));
       // states: what the simulation needs to be put back: base, q, objects, furniture.
       states.insert(states.end(), fr.base.begin(), fr.base.end());
       states.insert(states.end(), fr.q.begin(), fr.q.end());

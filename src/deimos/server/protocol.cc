@@ -73,7 +73,7 @@ std::string WelcomeJson(const session::Session& session, std::string_view role) 
                        {"eye_link", robot.link(session.mapping().profile().eye_link).name}}},
             {"world", {{"name", world.name}, {"glb", "/world.glb"}, {"objects", objects}, {"dofs", furniture_dofs}}},
             {"stage", {{"p", {X_WS.translation().x(), X_WS.translation().y(), X_WS.translation().z()}},
-                       {"yaw", std::atan2(X_WS.linear()(1, 0), X_WS.linear()(0, 0))}}}};
+                       {"yaw", YawOf(X_WS)}}}};
   return j.dump();
 }
 

@@ -12,8 +12,6 @@ namespace deimos::session {
 
 namespace {
 
-double YawOf(const RigidTransform& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); }
-
 
 // An object's shape as a person sees it: its box in its own frame, and whether it is open at
 // the top (a cup, a bowl: grasped by the rim) or flat (a spoon: grasped in the middle).

@@ -22,7 +22,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // (x, y, yaw) of a base pose.
 Eigen::Vector3d Planar(const RigidTransform& X) {
-  return {X.translation().x(), X.translation().y(), std::atan2(X.linear()(1, 0), X.linear()(0, 0))};
+  return {X.translation().x(), X.translation().y(), YawOf(X)};
 }
 
 RigidTransform BodyPose(const mjData* d, int b) {
