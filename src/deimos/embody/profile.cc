@@ -49,6 +49,32 @@ class Reader {
     out = *dof;
     return true;
   }
+  bool Object(const json& j, const std::string& field) {
+    return j.is_object() || Fail(field, "expected an object");
+  }
+  // The member `key` of an object, or null when it is absent (never inserts, never throws).
+  static const json& Member(const json& j, const char* key) {
+    static const json kNull;
+    auto it = j.find(key);
+    return it == j.end() ? kNull : *it;
+  }
+  // An optional string member that must be one of `allowed` when present.
+  bool Choice(const json& j, const char* key, const std::string& field, std::initializer_list<const char*> allowed,
+              std::string& out) {
+    const json& v = Member(j, key);
+    if (v.is_null()) return true;
+    std::string s, list;
+    for (const char* a : allowed) list += std::string(list.empty() ? "" : " or ") + "\"" + a + "\"";
+    if (!v.is_string()) return Fail(field, "expected " + list);
+    s = v.get<std::string>();
+    for (const char* a : allowed) {
+      if (s == a) {
+        out = s;
+        return true;
+      }
+    }
+    return Fail(field, "expected " + list + ", not \"" + s + "\"");
+  }
   bool Vector3(const json& j, const std::string& field, Eigen::Vector3d& out) {
     if (!j.is_array() || j.size() != 3) return Fail(field, "expected [x, y, z]");
     for (int i = 0; i < 3; ++i) {
@@ -68,13 +94,14 @@ class Reader {
 Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem::path& source,
                                   const model::RobotModel& robot) {
   const std::string file = source.string();
-  json j;
+  json parsed;
   try {
-    j = json::parse(text);
+    parsed = json::parse(text);
   } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers too large
     return InvalidInput(file + ": not valid JSON: " + e.what());
   }
-  if (!j.is_object()) return InvalidInput(file + ": expected a JSON object");
+  if (!parsed.is_object()) return InvalidInput(file + ": expected a JSON object");
+  const json& j = parsed;  // read only: operator[] on a const object never inserts a member
   Reader r(file, robot);
   RobotProfile p;
   p.source = source;
@@ -90,6 +117,7 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
   if (j.contains("robot") && !r.String(j["robot"], "robot", p.robot)) return fail();
   if (j.contains("base")) {
     const json& b = j["base"];
+    if (!r.Object(b, "base")) return fail();
     if (b.contains("footprint")) {
       if (!b["footprint"].is_array() || b["footprint"].size() < 3) {
         r.Fail("base.footprint", "expected at least 3 [x, y] points");
@@ -107,20 +135,17 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
         p.footprint.push_back(xy);
       }
     }
-    if (b.contains("mode")) {
-      if (b["mode"] == "follow_headset") {
-        p.locomotion = false;
-      } else if (b["mode"] == "locomotion") {
-        p.locomotion = true;
-      } else {
-        r.Fail("base.mode", "expected \"follow_headset\" or \"locomotion\"");
-        return fail();
-      }
-    }
+    std::string mode;
+    if (!r.Choice(b, "mode", "base.mode", {"follow_headset", "locomotion"}, mode)) return fail();
+    if (!mode.empty()) p.locomotion = mode == "locomotion";
   }
-  if (j.contains("torso") && !r.Dof(j["torso"]["joint"], "torso.joint", p.torso_dof)) return fail();
+  if (j.contains("torso") &&
+      (!r.Object(j["torso"], "torso") || !r.Dof(Reader::Member(j["torso"], "joint"), "torso.joint", p.torso_dof))) {
+    return fail();
+  }
   if (j.contains("head")) {
     const json& h = j["head"];
+    if (!r.Object(h, "head")) return fail();
     if (h.contains("pan") && !r.Dof(h["pan"], "head.pan", p.head_pan_dof)) return fail();
     if (h.contains("tilt") && !r.Dof(h["tilt"], "head.tilt", p.head_tilt_dof)) return fail();
     if (!h.contains("eye_link")) {
@@ -141,17 +166,18 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
       const json& aj = j["arms"][a];
       const std::string f = "arms[" + std::to_string(a) + "]";
       ArmProfile arm;
-      if (!r.String(aj.value("name", json()), f + ".name", arm.name)) return fail();
+      if (!r.Object(aj, f)) return fail();
+      if (!r.String(Reader::Member(aj, "name"), f + ".name", arm.name)) return fail();
       std::string hand;
-      if (!r.String(aj.value("hand", json()), f + ".hand", hand)) return fail();
-      if (hand != "left" && hand != "right") {
-        r.Fail(f + ".hand", "expected \"left\" or \"right\"");
+      if (!r.Choice(aj, "hand", f + ".hand", {"left", "right"}, hand)) return fail();
+      if (hand.empty()) {
+        r.Fail(f + ".hand", "missing (\"left\" or \"right\")");
         return fail();
       }
       arm.hand = hand == "left" ? 0 : 1;
       int root = -1, tip = -1;
-      if (!r.Link(aj.value("root", json()), f + ".root", root, &arm.root)) return fail();
-      if (!r.Link(aj.value("tip", json()), f + ".tip", tip, &arm.tip)) return fail();
+      if (!r.Link(Reader::Member(aj, "root"), f + ".root", root, &arm.root)) return fail();
+      if (!r.Link(Reader::Member(aj, "tip"), f + ".tip", tip, &arm.tip)) return fail();
       if (!robot.JointPath(root, tip)) {
         r.Fail(f + ".tip", "link '" + arm.tip + "' is not below '" + arm.root + "'");
         return fail();
@@ -159,18 +185,18 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
       if (aj.contains("tool_offset")) {
         Eigen::Vector3d xyz = Eigen::Vector3d::Zero(), rpy = Eigen::Vector3d::Zero();
         const json& t = aj["tool_offset"];
+        if (!r.Object(t, f + ".tool_offset")) return fail();
         if (t.contains("xyz") && !r.Vector3(t["xyz"], f + ".tool_offset.xyz", xyz)) return fail();
         if (t.contains("rpy") && !r.Vector3(t["rpy"], f + ".tool_offset.rpy", rpy)) return fail();
         arm.X_TC = MakeTransformRpy(xyz, rpy);
       }
       if (aj.contains("gripper")) {
         const json& g = aj["gripper"];
-        std::string open = g.value("open", "upper"), closed = g.value("closed", "lower");
-        for (const std::string* which : {&open, &closed}) {
-          if (*which != "upper" && *which != "lower") {
-            r.Fail(f + ".gripper", "open and closed are \"upper\" or \"lower\" (the URDF limit)");
-            return fail();
-          }
+        if (!r.Object(g, f + ".gripper")) return fail();
+        std::string open = "upper", closed = "lower";  // which URDF limit is open and which closed
+        if (!r.Choice(g, "open", f + ".gripper.open", {"upper", "lower"}, open) ||
+            !r.Choice(g, "closed", f + ".gripper.closed", {"upper", "lower"}, closed)) {
+          return fail();
         }
         if (!g.contains("joints") || !g["joints"].is_array() || g["joints"].empty()) {
           r.Fail(f + ".gripper.joints", "expected a non-empty array of joint names");
@@ -212,6 +238,7 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
     }
   }
   if (j.contains("comfort")) {
+    if (!r.Object(j["comfort"], "comfort")) return fail();
     ComfortSettings& c = p.comfort;
     const std::pair<const char*, double*> fields[] = {
         {"torso_deadband", &c.torso_deadband},       {"torso_time_constant", &c.torso_time_constant},

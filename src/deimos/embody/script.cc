@@ -93,6 +93,7 @@ Result<OperatorScript> ParseScript(const std::string& text, const std::filesyste
   }
   if (!j.is_object()) return p.Fail("(top level)", "expected an object");
   OperatorScript script;
+  if (j.contains("name") && !j["name"].is_string()) return p.Fail("name", "expected a string");
   script.name = j.value("name", source.stem().string());
   if (j.contains("person")) {
     const json& person = j["person"];
@@ -154,7 +155,8 @@ Result<OperatorScript> ParseScript(const std::string& text, const std::filesyste
       op.Stick(hand, xy, dur(0.5));
     } else if (what == "press") {
       if (auto e = p.Hand(s, f, hand)) return *e;
-      const std::string button = s.value("button", std::string());
+      const json& b = s.contains("button") ? s["button"] : json();
+      const std::string button = b.is_string() ? b.get<std::string>() : std::string();
       if (button != "a" && button != "b") return p.Fail(f + ".button", "expected \"a\" (push out) or \"b\" (pull back)");
       op.Press(hand, button == "a", dur(0.2));
     } else if (what == "crouch") {

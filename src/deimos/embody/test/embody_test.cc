@@ -342,7 +342,7 @@ TEST(ProfileTest, ErrorsNameTheField) {
   EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r", "hand": "right", "root": "r_wrist_roll_link", "tip": "torso_lift_link"}]})"),
             "pr2.json: arms[0].tip: link 'torso_lift_link' is not below 'r_wrist_roll_link'");
   EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r", "hand": "middle", "root": "a", "tip": "b"}]})"),
-            "pr2.json: arms[0].hand: expected \"left\" or \"right\"");
+            "pr2.json: arms[0].hand: expected \"left\" or \"right\", not \"middle\"");
   EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r", "hand": "right", "root": "torso_lift_link", "tip": "r_wrist_roll_link", "rest": {"r_elbow_flex_joint": 1.0}}]})"),
             "pr2.json: arms[0].rest.r_elbow_flex_joint: 1 is outside the limits [-2.3213, 0]");
   EXPECT_EQ(ProfileError("{" + head + R"(, "torso": {"joint": "r_gripper_r_finger_joint"}})"),
@@ -353,6 +353,20 @@ TEST(ProfileTest, ErrorsNameTheField) {
   EXPECT_EQ(ProfileError("{\"head\": ").rfind("pr2.json: not valid JSON: ", 0), 0u);
   // Found by the fuzzer (fuzz_profile): a number too large for a double used to terminate.
   EXPECT_EQ(ProfileError(R"({"head": 55E555})").rfind("pr2.json: not valid JSON: ", 0), 0u);
+  // Found by the fuzzer in CI: a mistyped gripper end, and sections that are not objects, used to
+  // throw out of the parser (nlohmann's type_error) and terminate the program.
+  const std::string arm = R"("name": "r", "hand": "right", "root": "torso_lift_link", "tip": "r_wrist_roll_link")";
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{)" + arm + R"(, "gripper": {"open": 1, "joints": ["r_gripper_l_finger_joint"]}}]})"),
+            "pr2.json: arms[0].gripper.open: expected \"upper\" or \"lower\"");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{)" + arm + R"(, "gripper": []}]})"), "pr2.json: arms[0].gripper: expected an object");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{)" + arm + R"(, "tool_offset": 3}]})"), "pr2.json: arms[0].tool_offset: expected an object");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [7]})"), "pr2.json: arms[0]: expected an object");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "arms": [{"name": "r"}]})"), "pr2.json: arms[0].hand: missing (\"left\" or \"right\")");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "torso": "torso_lift_joint"})"), "pr2.json: torso: expected an object");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "torso": {}})"), "pr2.json: torso.joint: expected a string");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "base": [1]})"), "pr2.json: base: expected an object");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "comfort": 1})"), "pr2.json: comfort: expected an object");
+  EXPECT_EQ(ProfileError(R"({"head": null})"), "pr2.json: head: expected an object");
   EXPECT_NE(ProfileError(R"({"robot": "pr2", "base": {"mode": "fly"}})").find("base.mode: expected \"follow_headset\" or \"locomotion\""),
             std::string::npos);
 }

@@ -253,6 +253,10 @@ TEST(ScriptTest, BadScriptsGiveClearErrors) {
   EXPECT_EQ(error(R"({"steps": [{"do": "fly"}]})").rfind("s.json: steps[0].do: unknown activity 'fly'", 0), 0u);
   EXPECT_EQ(error(R"({"person": {"height": 5}, "steps": []})"), "s.json: person.height: expected 1 .. 2.3, got 5");
   EXPECT_EQ(error("[").rfind("s.json: not valid JSON", 0), 0u);
+  // A name or a button of the wrong type used to throw out of the parser (nlohmann's type_error).
+  EXPECT_EQ(error(R"({"name": 5, "steps": []})"), "s.json: name: expected a string");
+  EXPECT_EQ(error(R"({"steps": [{"do": "press", "hand": "left", "button": 1}]})"),
+            "s.json: steps[0].button: expected \"a\" (push out) or \"b\" (pull back)");
 }
 
 TEST(ScriptTest, WorldCoordinatesBecomeStageCoordinates) {
