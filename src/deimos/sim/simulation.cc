@@ -160,20 +160,31 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
     if (dof >= 0) joint_gripper[j] = sim->dof_gripper_[dof];
   }
   // Fingers: each subtree hanging from a joint of the gripper whose parent link the gripper
-  // does not move. Links are in depth-first order, so a parent's finger is known before its child's.
+  // does not move. The palm is where the fingers meet: the nearest link above all of them (a
+  // parallel gripper's fingers hang from the palm itself; a hand's, like TIAGo's Hey5, from
+  // links of their own that no gripper DOF moves). Links are in depth-first order, so a
+  // parent's finger is known before its child's.
   std::vector<int> link_finger(robot->num_links(), -1);
+  auto ancestors = [&](int l) {
+    std::vector<int> up;
+    for (; l >= 0; l = robot->link(l).parent_link) up.push_back(l);
+    return up;
+  };
   for (size_t g = 0; g < grippers.size(); ++g) {
     Gripper gripper{grippers[g]};
+    std::vector<int> palm_path;  // the palm candidate and its ancestors, nearest first
     for (int l = 0; l < robot->num_links(); ++l) {
       const model::Link& link = robot->link(l);
       if (link.parent_joint < 0) continue;
       if (link_finger[link.parent_link] >= 0) {  // below a finger of this gripper
         link_finger[l] = link_finger[link.parent_link];
       } else if (joint_gripper[link.parent_joint] == static_cast<int>(g)) {
-        if (gripper.palm_link < 0) gripper.palm_link = link.parent_link;
-        if (gripper.palm_link != link.parent_link) {
-          return InvalidInput("gripper '" + gripper.spec.name + "': its fingers hang from two links ('" +
-                              robot->link(gripper.palm_link).name + "' and '" + robot->link(link.parent_link).name + "')");
+        const std::vector<int> up = ancestors(link.parent_link);
+        if (palm_path.empty()) {
+          palm_path = up;
+        } else {  // keep the common part
+          auto it = std::find_first_of(palm_path.begin(), palm_path.end(), up.begin(), up.end());
+          palm_path.erase(palm_path.begin(), it);
         }
         link_finger[l] = gripper.num_fingers++;
       } else {
@@ -182,6 +193,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
       sim->body_gripper_[link_body[l]] = static_cast<int>(g);
       sim->body_finger_[link_body[l]] = link_finger[l];
     }
+    if (!palm_path.empty()) gripper.palm_link = palm_path.front();
     if (gripper.num_fingers < 2) {
       return InvalidInput("gripper '" + gripper.spec.name + "': its DOFs move " + std::to_string(gripper.num_fingers) +
                           " finger(s); a grasp needs two");

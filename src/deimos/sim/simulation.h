@@ -27,7 +27,8 @@ namespace deimos::sim {
 
 /// A gripper of the robot: the model DOFs its trigger drives and their open and closed values
 /// (the trigger moves them linearly from open to closed). Its fingers are found from the model:
-/// each subtree moved by these DOFs (mimic joints included) that hangs from the same palm link.
+/// each subtree moved by these DOFs (mimic joints included); the palm is the nearest link above
+/// all of them (a parallel gripper's fingers hang from it directly, a hand's from links of their own).
 struct GripperSpec {
   std::string name;            ///< e.g. "right"
   std::vector<int> dofs;       ///< indices into the robot's q

@@ -522,5 +522,32 @@ TEST(GripperSpecTest, AGripperNeedsTwoFingers) {
   EXPECT_EQ(sizes.error().message, "gripper 'hand': expected as many open and closed values as DOFs (at least one)");
 }
 
+TEST(GripperSpecTest, AHandsFingersMeetAtItsPalm) {
+  // TIAGo's Hey5 hand: thumb, index and middle finger each hang from links of their own
+  // (abduction and "virtual" links that no gripper DOF moves); the palm is where they meet.
+  const fs::path shared = deimos::testing::SharedDir();
+  model::UrdfLoadOptions options;
+  options.package_path = {shared / "robots/example-robot-data/robots"};
+  Diagnostics d;
+  auto tiago = model::LoadUrdfFile(shared / "robots/example-robot-data/robots/tiago_description/robots/tiago_dual.urdf", options, d);
+  ASSERT_TRUE(tiago.ok()) << d.Format();
+  GripperSpec hand{"right", {}, {}, {}};
+  for (const char* joint : {"hand_right_thumb_flex_1_joint", "hand_right_index_flex_1_joint", "hand_right_middle_flex_1_joint"}) {
+    auto dof = (*tiago)->FindDof(joint);
+    ASSERT_TRUE(dof) << joint;
+    hand.dofs.push_back(*dof);
+    hand.open.push_back(0.0);
+    hand.closed.push_back(1.0);
+  }
+  auto model = SimModel::Create(Kitchen(), *tiago, {hand});
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  EXPECT_EQ((*tiago)->link((*model)->palm_link(0)).name, "hand_right_palm_link");
+  // A parallel gripper's fingers hang from the palm itself: the PR2's is its palm link.
+  const GraspWorld g = MakeGraspWorld();
+  auto pinch = SimModel::Create(g.world, g.robot, {{"hand", {g.finger}, {0.0}, {1.0}}});
+  ASSERT_TRUE(pinch.ok()) << pinch.error().message;
+  EXPECT_EQ(g.robot->link((*pinch)->palm_link(0)).name, "palm");
+}
+
 }  // namespace
 }  // namespace deimos::sim
