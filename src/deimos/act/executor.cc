@@ -239,17 +239,27 @@ struct Executor::Impl {
   // --- base poses -------------------------------------------------------------------------------
 
   // Candidate base poses (world) around frame X_WF: the skill's, most typical first, then its fit's
-  // samples; or, heuristically, poses around the frame's origin facing it.
+  // samples; or, heuristically, poses facing the frame's edge, clear of it.
   std::vector<RigidTransform> Candidates(const RigidTransform& X_WF, const learn::PlanarGaussian& fit,
-                                         std::vector<learn::Planar> known, const RigidTransform& X_WO) {
+                                         std::vector<learn::Planar> known) {
     std::vector<RigidTransform> out;
     const int max = opt.base_poses == BasePoses::kHeuristic ? opt.max_heuristic_candidates : opt.max_base_candidates;
     if (opt.base_poses == BasePoses::kHeuristic) {
-      for (int i = 0; i < max; ++i) {
-        const double r = rng.Uniform(0.45, 0.85), a = rng.Uniform(-M_PI, M_PI);
-        const Eigen::Vector3d p = X_WO.translation() + r * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
-        out.push_back(YawFrame(Eigen::Vector3d(p.x(), p.y(), 0), a + M_PI));
+      // What one writes by hand from the robot's shape: stand facing the surface's edge, just
+      // clear of it, the object in front; samples around that, the nearest to it first.
+      double front = 0.3;  // the base's front from its frame (the footprint's), or a guess
+      if (!profile->footprint.empty()) {
+        front = 0;
+        for (const auto& xy : profile->footprint) front = std::max(front, xy[0]);
       }
+      std::vector<std::pair<double, RigidTransform>> scored;
+      for (int i = 0; i < max; ++i) {
+        const double back = front + rng.Uniform(0.0, 0.35), y = rng.Uniform(-0.4, 0.4), yaw = rng.Uniform(-0.5, 0.5);
+        const double gap = back - front - 0.05;
+        scored.push_back({gap * gap / 0.01 + y * y / 0.0225 + yaw * yaw / 0.09, X_WF * YawFrame(Eigen::Vector3d(-back, y, 0), yaw)});
+      }
+      std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      for (const auto& [score, X_WB] : scored) out.push_back(X_WB);
       return out;
     }
     std::sort(known.begin(), known.end(),
@@ -319,7 +329,7 @@ struct Executor::Impl {
     std::vector<learn::Planar> known;
     for (const learn::GraspCandidate& g : skill->grasps) known.push_back(g.base);
     const std::vector<RigidTransform> cands =
-        Candidates(learn::EdgeFrame(task->from, X_WO_.translation()), skill->grasp_base, known, X_WO_);
+        Candidates(learn::EdgeFrame(task->from, X_WO_.translation()), skill->grasp_base, known);
     int tried = 0;
     for (size_t c = 0; c < cands.size(); ++c) {
       ++tried;
@@ -490,7 +500,6 @@ struct Executor::Impl {
   void DeliverBase() {
     checker->Update(state());
     const Eigen::Vector3d p = PlaceTarget();
-    const RigidTransform X_WP_ = YawFrame(p, YawOf(task->to.X_WF));
     const RigidTransform X_WE = learn::EdgeFrame(task->to, p);
     std::vector<learn::Planar> known;
     for (const learn::PlaceCandidate& c : skill->places) {
@@ -499,7 +508,7 @@ struct Executor::Impl {
     if (known.empty()) {
       for (const learn::PlaceCandidate& c : skill->places) known.push_back(c.base);
     }
-    const std::vector<RigidTransform> cands = Candidates(X_WE, skill->place_base, known, X_WP_);
+    const std::vector<RigidTransform> cands = Candidates(X_WE, skill->place_base, known);
     const sim::HeldObject held = Held();
     int tried = 0;
     for (const RigidTransform& cand : cands) {

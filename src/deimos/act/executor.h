@@ -26,7 +26,7 @@ namespace deimos::act {
 
 enum class BasePoses {
   kSkills,     ///< the skill model's candidates, most typical first, then samples of its fit
-  kHeuristic,  ///< no episodes: poses sampled around the object, facing it
+  kHeuristic,  ///< no episodes: poses facing the surface's edge, just clear of it, the object in front
 };
 
 struct ExecutorOptions {

@@ -224,7 +224,7 @@ struct CupRun {
   std::string worst_dof;
 };
 
-CupRun RunCup(const learn::SkillModel& skills, const sim::WorldModel* world = nullptr) {
+CupRun RunCup(const learn::SkillModel& skills, const sim::WorldModel* world = nullptr, BasePoses poses = BasePoses::kSkills) {
   CupRun r;
   auto base = KitchenSession();
   if (!base) return r;
@@ -236,6 +236,7 @@ CupRun RunCup(const learn::SkillModel& skills, const sim::WorldModel* world = nu
   ExecutorOptions eo;
   eo.seed = 5;
   eo.objects = {"cup"};
+  eo.base_poses = poses;
   eo.arm_plan.time_budget = 1e9;
   auto ex = Executor::Create(s, skills, eo);
   EXPECT_TRUE(ex.ok()) << ex.error().message;
@@ -296,6 +297,20 @@ TEST_F(ActTest, OneSeededCupRunSucceedsWithinTheLimitsAndRepeats) {
   ASSERT_EQ(a.events.size(), b.events.size());
   for (size_t i = 0; i < a.events.size(); ++i) EXPECT_EQ(a.events[i].ToJson(), b.events[i].ToJson());
   EXPECT_TRUE(a.X_WO.isApprox(b.X_WO, 0)) << "the cup ended elsewhere";
+}
+
+// The hand-written baseline: base poses facing the counter's edge, clear of it, the nearest to
+// that first; the grasps still the skill's. It finds one within a few candidates.
+TEST_F(ActTest, TheHeuristicBaselineStandsFacingTheEdge) {
+  ASSERT_TRUE(skills_);
+  const CupRun r = RunCup(*skills_, nullptr, BasePoses::kHeuristic);
+  ASSERT_EQ(r.runs.size(), 1u);
+  EXPECT_EQ(r.runs[0].failure, "") << r.runs[0].failure_stage;
+  EXPECT_TRUE(r.runs[0].released);
+  EXPECT_LE(r.runs[0].fetch_candidates, 10);
+  EXPECT_LE(r.runs[0].deliver_candidates, 10);
+  EXPECT_LE(r.worst_position, 1e-9);
+  EXPECT_LE(r.worst_velocity, 1e-6) << r.worst_dof;
 }
 
 // The island walled in: the robot fetches the cup, then says it found no base pose to deliver
