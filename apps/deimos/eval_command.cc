@@ -417,8 +417,14 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
     double best_rate = -1;
     for (size_t i = 0; i < sweep.size(); ++i) {
       const Json j = Summary(conditions[sweep[i]], swept, sweep[i], 0, 1);
-      std::printf("%-26s per object %.1f %% (%d runs of seed 1)\n", conditions[sweep[i]].name.c_str(),
-                  100 * j["per_object"]["rate"].get<double>(), a.sweep_runs);
+      if (a.json) {  // one JSON object per line, like the conditions
+        std::cout << Json{{"type", "sweep"}, {"condition", "hands-only"}, {"feet_offset", offsets[i]},
+                          {"runs", a.sweep_runs}, {"per_object", j["per_object"]}}.dump()
+                  << "\n";
+      } else {
+        std::printf("%-26s per object %.1f %% (%d runs of seed 1)\n", conditions[sweep[i]].name.c_str(),
+                    100 * j["per_object"]["rate"].get<double>(), a.sweep_runs);
+      }
       if (j["per_object"]["rate"].get<double>() > best_rate) {
         best_rate = j["per_object"]["rate"].get<double>();
         best = static_cast<int>(i);

@@ -450,15 +450,19 @@ TEST(CliTest, EvalPrintsTheDocumentedFields) {
   const CliRun bad = Deimos("eval --conditions embodied,teleport --runs 1");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("teleport"), std::string::npos) << bad.err;
-  const CliRun r = Deimos("eval --conditions embodied --runs 1 --seeds 1 --per-object 1 -j 1 --json --work " + work +
-                          "/eval --report " + work + "/report.html");
+  const CliRun r = Deimos("eval --conditions embodied,hands-only --feet-offsets 0.15 --sweep-runs 1 --runs 1 --seeds 1 "
+                          "--per-object 1 -j 1 --json --work " + work + "/eval --report " + work + "/report.html");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::istringstream lines(r.out);
   std::string line;
-  int conditions = 0, trials = 0;
+  int conditions = 0, trials = 0, sweeps = 0;
   while (std::getline(lines, line)) {
-    const auto j = nlohmann::json::parse(line);
-    if (j["type"] == "condition") {
+    const auto j = nlohmann::json::parse(line);  // every line is one JSON object
+    if (j["type"] == "sweep") {
+      ++sweeps;
+      EXPECT_EQ(j["feet_offset"], 0.15);
+      EXPECT_EQ(j["per_object"]["trials"], 3);
+    } else if (j["type"] == "condition") {
       ++conditions;
       for (const char* f : {"condition", "note", "trials", "per_object", "full_runs", "objects", "failures",
                             "base_candidates_fetch", "base_candidates_deliver", "ik_calls_per_object", "planning_ms",
@@ -476,8 +480,9 @@ TEST(CliTest, EvalPrintsTheDocumentedFields) {
       EXPECT_TRUE(j["objects"][0].contains("reason"));
     }
   }
-  EXPECT_EQ(conditions, 1);
-  EXPECT_EQ(trials, 1);
+  EXPECT_EQ(sweeps, 1);
+  EXPECT_EQ(conditions, 2);
+  EXPECT_EQ(trials, 2);
   std::ifstream report(work + "/report.html");
   std::stringstream html;
   html << report.rdbuf();
