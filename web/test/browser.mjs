@@ -23,6 +23,17 @@ async function open(query) {
   return page;
 }
 const state = (page) => page.evaluate(() => window.deimos.state);
+// The page's state once `done(state)` holds, or the last one after `ms`: what the server did
+// with the input is judged by its states, not by how long a loaded machine took to get there.
+async function settle(page, done, ms = 20000) {
+  const until = Date.now() + ms;
+  let s = await state(page);
+  while (!done(s) && Date.now() < until) {
+    await sleep(50);
+    s = await state(page);
+  }
+  return s;
+}
 // Pixels of the rendered canvas matching a colour test, counted in the page.
 const count = (page, test) => page.evaluate((test) => {
   const src = document.getElementById('view');
@@ -151,16 +162,13 @@ try {
   await setPose('head', [0, 0, 1.64]);
   await setPose('left', [0.6, 0.25, 1.0]);
   await move('right', [0.6, -0.25, 1.0], [0.6, -0.25, 1.0], [0, 0, 0], 0.1);
-  await sleep(2500);
-  let s = await state(page);
+  let s = await settle(page, (s) => s.arms[0].attached && s.arms[0].error < 0.01);
   result.reach = { attached: s.arms[0].attached, error: s.arms[0].error, target: s.arms[0].target };
   // Squeeze: the gripper closes (nothing in it).
   await trigger('right', 0, 1, 0.5);
-  await sleep(800);
-  result.squeeze = { gripper: (await state(page)).arms[0].gripper };
+  result.squeeze = { gripper: (await settle(page, (s) => s.arms[0].gripper > 0.95)).arms[0].gripper };
   await trigger('right', 1, 0, 0.3);
-  await sleep(800);
-  result.open = { gripper: (await state(page)).arms[0].gripper };
+  result.open = { gripper: (await settle(page, (s) => s.arms[0].gripper < 0.05)).arms[0].gripper };
 
   // To the sink area, the cup by its rim, lift.
   await move('head', [0, 0, 1.64], [0.3, -0.45, 1.64], [0, 0, 0], 1.5);
@@ -172,10 +180,9 @@ try {
   await trigger('right', 0, 1, 0.5);
   await sleep(500);
   await move('right', [0.958, -0.45, 0.985], [0.90, -0.45, 1.15], [Math.PI / 2, Math.PI / 2, 0], 1.0);
-  await sleep(800);
-  s = await state(page);
+  s = await settle(page, (s) => Math.abs(s.arms[0].target[2] - 1.15) < 0.005 && s.arms[0].error < 0.02);
   result.grasp = { holding: s.arms[0].holding, cup_before: cupBefore, cup_after: s.objects[0], attached: s.arms[0].attached };
-  const seen = await state(spectator);
+  const seen = await settle(spectator, (v) => v.tick >= s.tick);
   result.spectator = { cup: seen.objects[0], holding: seen.arms[0].holding, tick_gap: Math.abs(seen.tick - s.tick) };
 
   // Pictures: first person (in the headset) and from outside, checked by pixels.
