@@ -370,7 +370,7 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
     main_conditions.push_back(add({"embodied", std::to_string(a.per_object) + " episodes per object", &*base, embodied}));
   }
   if (wants("heuristic")) {
-    main_conditions.push_back(add({"heuristic", "no episodes for base poses: sampled around the object, facing it (grasps from the embodied skills)",
+    main_conditions.push_back(add({"heuristic", "no episodes for base poses: facing the edge, just clear of it (grasps from the embodied skills)",
                                    &*base, embodied, act::BasePoses::kHeuristic}));
   }
   if (wants("efficiency")) {
