@@ -553,6 +553,10 @@ std::optional<int> KillOnce(const fs::path& dir, int ticks) {
   if (!store.ok()) return std::nullopt;
   auto list = (*store)->List();
   EXPECT_TRUE(list.ok()) << list.error().message;
+  // Killed before the recorder's writer had opened the store (it does so on its own thread; a
+  // loaded disk can take longer than an early kill): nothing was kept, every state the operator
+  // saw since it came (and the recording began) is lost.
+  if (list.ok() && list->empty()) return ticks;
   if (!list.ok() || list->size() != 1u) {
     ADD_FAILURE() << "expected one episode";
     return std::nullopt;
