@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "deimos/common/test_robots.h"
 #include "deimos/common/testing.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
@@ -20,6 +21,24 @@ std::unique_ptr<WorldState> MakeWorld(const WorldModel& w, std::shared_ptr<const
   EXPECT_TRUE(m.ok()) << m.error().message;
   if (!m.ok()) return nullptr;
   return std::make_unique<WorldState>(*m);
+}
+
+// A robot of ../shared by its name in kSharedRobots, its package:// meshes resolved (or left
+// out: without `meshes`, its links collide through nothing).
+std::shared_ptr<const model::RobotModel> SharedRobot(const std::string& name, bool meshes = true) {
+  const fs::path shared = deimos::testing::SharedDir();
+  model::UrdfLoadOptions options;
+  options.package_path = {shared / "robots"};
+  options.resolve_resources = meshes;
+  for (const auto& r : deimos::testing::kSharedRobots) {
+    if (r.name != name) continue;
+    Diagnostics d;
+    auto robot = model::LoadUrdfFile(shared / r.path, options, d);
+    EXPECT_TRUE(robot.ok()) << d.Format();
+    return robot.ok() ? *robot : nullptr;
+  }
+  ADD_FAILURE() << "no shared robot '" << name << "'";
+  return nullptr;
 }
 
 WorldModel Kitchen() {
@@ -185,14 +204,10 @@ TEST(RobotSimulationTest, ThePr2StandsInTheKitchenTouchingNothing) {
 
 TEST(RobotSimulationTest, TheFullPr2CollidesThroughItsStlMeshes) {
   // The real PR2 description: its collisions are STL meshes (MuJoCo collides their convex hulls).
-  const fs::path shared = deimos::testing::SharedDir();
-  model::UrdfLoadOptions options;
-  options.package_path = {shared / "robots"};
-  Diagnostics d;
-  auto pr2 = model::LoadUrdfFile(shared / "robots/iai_pr2_description/robots/pr2_calibrated_with_ft2.xml", options, d);
-  ASSERT_TRUE(pr2.ok()) << d.Format();
+  const auto pr2 = SharedRobot("pr2");
+  ASSERT_TRUE(pr2);
   const WorldModel w = Kitchen();
-  auto model = SimModel::Create(w, *pr2);
+  auto model = SimModel::Create(w, pr2);
   ASSERT_TRUE(model.ok()) << model.error().message;
   EXPECT_NE((*model)->mjcf().find("type=\"mesh\""), std::string::npos);
   EXPECT_NE((*model)->mjcf().find(".stl\""), std::string::npos);
@@ -200,10 +215,10 @@ TEST(RobotSimulationTest, TheFullPr2CollidesThroughItsStlMeshes) {
   std::vector<RobotContact> contacts;
   bool base = false;
   for (double x = 0.4; x >= -0.8; x -= 0.02) {  // backwards into the island
-    s.SetRobotTarget(Base(x, 0, 3.14159), Tucked(**pr2));
+    s.SetRobotTarget(Base(x, 0, 3.14159), Tucked(*pr2));
     s.Step(1.0 / 90);
     s.RobotFurnitureContacts(contacts);
-    for (const auto& c : contacts) base = base || (*pr2)->link(c.robot_link).name == "base_link";
+    for (const auto& c : contacts) base = base || pr2->link(c.robot_link).name == "base_link";
   }
   EXPECT_TRUE(base) << "the base mesh meets the island";
 }
@@ -525,23 +540,20 @@ TEST(GripperSpecTest, AGripperNeedsTwoFingers) {
 TEST(GripperSpecTest, AHandsFingersMeetAtItsPalm) {
   // TIAGo's Hey5 hand: thumb, index and middle finger each hang from links of their own
   // (abduction and "virtual" links that no gripper DOF moves); the palm is where they meet.
-  const fs::path shared = deimos::testing::SharedDir();
-  model::UrdfLoadOptions options;
-  options.package_path = {shared / "robots/example-robot-data/robots"};
-  Diagnostics d;
-  auto tiago = model::LoadUrdfFile(shared / "robots/example-robot-data/robots/tiago_description/robots/tiago_dual.urdf", options, d);
-  ASSERT_TRUE(tiago.ok()) << d.Format();
+  // Without its meshes: its collisions are Collada, which MuJoCo does not read.
+  const auto tiago = SharedRobot("tiago_dual", false);
+  ASSERT_TRUE(tiago);
   GripperSpec hand{"right", {}, {}, {}};
   for (const char* joint : {"hand_right_thumb_flex_1_joint", "hand_right_index_flex_1_joint", "hand_right_middle_flex_1_joint"}) {
-    auto dof = (*tiago)->FindDof(joint);
+    auto dof = tiago->FindDof(joint);
     ASSERT_TRUE(dof) << joint;
     hand.dofs.push_back(*dof);
     hand.open.push_back(0.0);
     hand.closed.push_back(1.0);
   }
-  auto model = SimModel::Create(Kitchen(), *tiago, {hand});
+  auto model = SimModel::Create(Kitchen(), tiago, {hand});
   ASSERT_TRUE(model.ok()) << model.error().message;
-  EXPECT_EQ((*tiago)->link((*model)->palm_link(0)).name, "hand_right_palm_link");
+  EXPECT_EQ(tiago->link((*model)->palm_link(0)).name, "hand_right_palm_link");
   // A parallel gripper's fingers hang from the palm itself: the PR2's is its palm link.
   const GraspWorld g = MakeGraspWorld();
   auto pinch = SimModel::Create(g.world, g.robot, {{"hand", {g.finger}, {0.0}, {1.0}}});
