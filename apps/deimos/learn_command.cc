@@ -26,6 +26,9 @@ Result<Loaded> LoadAll(const ModelArgs& args) {
   l.profile_path = args.profile.empty() ? data / "profiles/pr2.json" : args.profile;
   Diagnostics diagnostics;
   auto session = session::Session::Load(l.robot_path, l.profile_path, l.world_path, args.package_path, diagnostics);
+  // What the loaders repaired or left out (a mesh not found leaves its link without collisions:
+  // the robot would pass through furniture without a word), said before anything runs.
+  if (!diagnostics.empty()) std::cerr << diagnostics.Format();
   if (!session.ok()) return session.error();
   l.robot = (*session)->shared_robot();
   l.profile = (*session)->mapping().profile();

@@ -55,18 +55,19 @@ try {
   {
     const page = await open('');
     await sleep(1500);
+    // Held keys and buttons move the robot per rendered frame, which a loaded machine renders
+    // fewer of: each is held until the server's states show its effect (or 20 s, then judged).
     const before = await state(page);
     await page.keyboard.down('KeyW');
-    await sleep(800);
+    await settle(page, (s) => s.base[0] - before.base[0] > 0.25);
     await page.keyboard.up('KeyW');
-    await sleep(1200);
+    await sleep(500);
     const walked = await state(page);
     await page.keyboard.press('Digit2');  // the right hand
     await page.keyboard.down('KeyU');     // up
-    await sleep(1000);
+    await settle(page, (s) => s.arms[0].target[2] - walked.arms[0].target[2] > 0.08);
     await page.keyboard.up('KeyU');
-    await sleep(1500);
-    const raised = await state(page);
+    const raised = await settle(page, (s) => s.arms[0].attached && s.arms[0].error < 0.01);
     // The mouse: click to take it (pointer lock), right-drag up moves the hand up, left button squeezes.
     await page.mouse.click(480, 300);
     await sleep(300);
@@ -79,8 +80,7 @@ try {
     }
     await page.mouse.up({ button: 'right' });
     await page.mouse.down({ button: 'left' });
-    await sleep(1500);
-    const dragged = await state(page);
+    const dragged = await settle(page, (s) => s.arms[0].gripper > 0.95 && s.arms[0].error < 0.01);
     await page.mouse.up({ button: 'left' });
     result.mouse = { target_before: raised.arms[0].target, target_after: dragged.arms[0].target,
                      attached: dragged.arms[0].attached, error: dragged.arms[0].error, gripper: dragged.arms[0].gripper };

@@ -5,6 +5,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
 #include <cctype>
 
 namespace deimos::rig {
@@ -86,6 +87,21 @@ Result<ImportedScene> ImportMeshFile(const std::filesystem::path& path) {
   if (out.vertex_count() == 0) {
     return Error{ErrorCode::kInvalidInput, path.string() + ": the mesh has no triangles"};
   }
+  return out;
+}
+
+Result<std::vector<Eigen::Vector3f>> ImportMeshVertices(const std::filesystem::path& path) {
+  auto scene = ImportMeshFile(path);
+  if (!scene.ok()) return scene.error();
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(scene->vertex_count());
+  for (const ImportedMesh& m : scene->meshes) out.insert(out.end(), m.positions.begin(), m.positions.end());
+  auto less = [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  };
+  std::sort(out.begin(), out.end(), less);
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  if (out.empty()) return InvalidInput(path.string() + ": no vertices");
   return out;
 }
 

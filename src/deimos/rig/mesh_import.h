@@ -40,4 +40,8 @@ struct ImportedScene {
 /// Reads `path` with assimp (triangulated). Errors name the file and assimp's reason.
 Result<ImportedScene> ImportMeshFile(const std::filesystem::path& path);
 
+/// Every distinct vertex of a mesh file (all its meshes, in the file's frame, as ImportMeshFile
+/// reads them): what a convex hull needs. Errors as ImportMeshFile's, and a file without vertices.
+Result<std::vector<Eigen::Vector3f>> ImportMeshVertices(const std::filesystem::path& path);
+
 }  // namespace deimos::rig

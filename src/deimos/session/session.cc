@@ -9,6 +9,7 @@
 
 #include "deimos/model/urdf_loader.h"
 #include "deimos/rig/collisions.h"
+#include "deimos/rig/mesh_import.h"
 
 namespace deimos::session {
 
@@ -40,6 +41,8 @@ Result<std::unique_ptr<Session>> Session::Create(std::shared_ptr<const model::Ro
   options.mapping.X_WS = world.X_WB_start;
   if (profile.locomotion) options.mapping.base = embody::BaseMode::kLocomotion;  // the profile asks for it
   std::vector<sim::GripperSpec> grippers = GrippersOf(profile);
+  // Collision meshes MuJoCo cannot read (Collada: TIAGo's) go in as their vertices.
+  if (!options.sim.mjcf.read_mesh) options.sim.mjcf.read_mesh = rig::ImportMeshVertices;
   auto mapping = embody::BodyMapping::Create(robot, std::move(profile), options.mapping);
   if (!mapping.ok()) return mapping.error();
   auto sim = sim::SimModel::Create(world, robot, std::move(grippers), options.sim);
@@ -56,8 +59,7 @@ Result<std::unique_ptr<Session>> Session::Load(const std::filesystem::path& robo
                                                const std::filesystem::path& world,
                                                const std::vector<std::filesystem::path>& package_path,
                                                Diagnostics& diagnostics, SessionOptions options) {
-  model::UrdfLoadOptions load;
-  load.resolve_resources = false;
+  model::UrdfLoadOptions load;  // meshes resolved: the collision meshes are the simulation's
   load.package_path = package_path;
   auto r = model::LoadUrdfFile(robot_urdf, load, diagnostics);
   if (!r.ok()) return r.error();

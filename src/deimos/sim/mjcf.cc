@@ -7,6 +7,8 @@
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <sstream>
 
 namespace deimos::sim {
@@ -60,6 +62,8 @@ class Writer {
   std::ostringstream out;
   std::string error;
   std::vector<std::string> meshes;  // <asset> entries
+  std::map<std::string, std::string> mesh_names;  // file and scale -> its asset's name
+  std::function<Result<std::vector<Eigen::Vector3f>>(const std::filesystem::path&)> read_mesh;
   double default_mass = kMinMass;   // moving links without an inertial
   bool moving_ = false;             // inside a body that a joint moves
 
@@ -84,20 +88,37 @@ class Writer {
           size = Num(g.radius);
           break;
         case model::GeometryType::kMesh: {
-          // MuJoCo 2.2 reads STL and OBJ (and collides their convex hull).
+          // MuJoCo 2.2 reads STL and OBJ (and collides their convex hull); other files are read
+          // by `read_mesh` and written as their vertices. A file used twice is one asset.
           std::string ext = g.mesh_path.extension().string();
           std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
           if (g.mesh_path.empty()) continue;  // missing: reported when the model was loaded
-          if (ext != ".stl" && ext != ".obj") {
-            if (error.empty()) {
-              error = "link '" + link.name + "': MuJoCo 2.2 reads STL and OBJ collision meshes, not " + g.mesh_path.string() +
-                      " (`deimos simplify` turns meshes into primitives)";
+          const std::string scale = "\" scale=\"" + Num(g.mesh_scale.x()) + " " + Num(g.mesh_scale.y()) + " " + Num(g.mesh_scale.z()) + "\"/>";
+          auto [known, added] = mesh_names.try_emplace(g.mesh_path.string() + scale, "mesh" + std::to_string(meshes.size()));
+          const std::string name = known->second;
+          if (!added) {
+          } else if (ext != ".stl" && ext != ".obj") {
+            auto vertices = read_mesh ? read_mesh(g.mesh_path) : Result<std::vector<Eigen::Vector3f>>(InvalidInput(""));
+            if (!vertices.ok() || vertices->size() < 4) {
+              if (error.empty()) {
+                error = "link '" + link.name + "': collision mesh " + g.mesh_path.string() + ": " +
+                        (!read_mesh ? "MuJoCo 2.2 reads STL and OBJ collision meshes, not this (`deimos simplify` turns meshes into primitives)"
+                         : !vertices.ok() ? vertices.error().message
+                                          : "fewer than 4 vertices, no volume to collide");
+              }
+              mesh_names.erase(known);
+              continue;
             }
-            continue;
+            std::string v;
+            v.reserve(vertices->size() * 30);
+            for (const Eigen::Vector3f& p : *vertices) {
+              v += Num(p.x()) + " " + Num(p.y()) + " " + Num(p.z()) + " ";
+            }
+            v.pop_back();
+            meshes.push_back("<mesh name=\"" + name + "\" vertex=\"" + v + scale);
+          } else {
+            meshes.push_back("<mesh name=\"" + name + "\" file=\"" + Escape(std::filesystem::absolute(g.mesh_path).string()) + scale);
           }
-          const std::string name = "mesh" + std::to_string(meshes.size());
-          meshes.push_back("<mesh name=\"" + name + "\" file=\"" + Escape(std::filesystem::absolute(g.mesh_path).string()) +
-                           "\" scale=\"" + Num(g.mesh_scale.x()) + " " + Num(g.mesh_scale.y()) + " " + Num(g.mesh_scale.z()) + "\"/>");
           out << "      <geom name=\"" << Escape(prefix + link.name + "/" + std::to_string(k++)) << "\" class=\"" << classname
               << "\" type=\"mesh\" mesh=\"" << name << "\" " << Pose(X_BL * c.X_LG) << "/>\n";
           continue;
@@ -147,6 +168,7 @@ class Writer {
 
 Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options, const model::RobotModel* robot) {
   Writer w;
+  w.read_mesh = options.read_mesh;
   std::ostringstream& o = w.out;
   o << "<mujoco model=\"" << Escape(world.name) << "\">\n"
     << "  <compiler angle=\"radian\" autolimits=\"true\" boundmass=\"" << kMinMass << "\" boundinertia=\"" << kMinInertia

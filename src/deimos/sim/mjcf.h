@@ -2,7 +2,11 @@
 /// @file
 /// MJCF (MuJoCo's model format) generated from our models, for MuJoCo 2.2.2.
 
+#include <Eigen/Core>
+#include <filesystem>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "deimos/common/result.h"
 #include "deimos/sim/world.h"
@@ -13,6 +17,11 @@ struct MjcfOptions {
   double timestep = 1.0 / 720;  ///< s: 8 physics steps per 90 Hz tick
   int max_contacts = 400;       ///< MuJoCo's nconmax (more are dropped, and counted as a warning)
   int max_constraints = 2000;   ///< MuJoCo's njmax
+  /// Reads the vertices of a collision mesh that MuJoCo 2.2 cannot read itself (anything but
+  /// STL and OBJ: Collada .dae, ...), in the file's frame. Given, such a mesh goes into the model
+  /// as its vertices (MuJoCo collides their convex hull, as it does for the files it reads);
+  /// not given, it is an error naming the link and the file. session::Session gives rig's importer.
+  std::function<Result<std::vector<Eigen::Vector3f>>(const std::filesystem::path&)> read_mesh;
 };
 
 /// The world's furniture as a static body tree (its joints as MuJoCo joints with their limits,
@@ -24,7 +33,8 @@ struct MjcfOptions {
 /// With `robot`, its root link is a body `robot/<link>` on planar joints `robot/base_x`,
 /// `robot/base_y`, `robot/base_yaw`, and every other link a mocap body `robot/<link>` (placed at
 /// world.X_WB_start in the zero configuration; the simulation moves them), in the collision
-/// class that touches the world but not itself. Collision meshes must be STL or OBJ (absolute paths are written).
+/// class that touches the world but not itself. Collision meshes: STL and OBJ by path (absolute),
+/// others through `options.read_mesh`.
 Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options = {},
                                  const model::RobotModel* robot = nullptr);
 

@@ -48,7 +48,8 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
 
   // Desktop: W walked the base forward (it starts at x = 0.4 facing +x), U raised the right hand.
-  // (How far depends on the page's frame rate, which a loaded machine lowers: the bounds are loose.)
+  // (The keys are held until the server's states show the move, or 20 s: a loaded machine renders
+  // fewer frames, so a fixed hold would move the robot less.)
   const json& desk = r["desktop"];
   EXPECT_GT(desk["base_after"][0].get<double>() - desk["base_before"][0].get<double>(), 0.15);
   EXPECT_NEAR(desk["base_after"][1].get<double>(), 0.0, 0.02);

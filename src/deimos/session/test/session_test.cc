@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "deimos/common/testing.h"
+#include "deimos/common/test_robots.h"
 #include "deimos/session/test/kitchen.h"
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
@@ -278,6 +279,35 @@ namespace {
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
 // its meshes. A cup dropped over the kitchen island lands on it, and the PR2 driven into the
 // island collides with it.
+// A robot's collision meshes are the simulation's: TIAGo dual's STL files by path, its Collada
+// ones (torso, arms) read by assimp and given to MuJoCo as their vertices. Without its package
+// the meshes are left out, and each is a warning naming the file (never a silent robot that
+// passes through the furniture).
+TEST(SessionLoadTest, TheRobotsCollisionMeshesAreTheSimulations) {
+  const auto shared = deimos::testing::SharedDir();
+  const auto source = deimos::testing::SourceDir();
+  const fs::path tiago = shared / deimos::testing::kSharedRobots[5].path;
+  Diagnostics d;
+  auto s = Session::Load(tiago, source / "profiles/tiago_dual.json", source / "worlds/kitchen/kitchen.json",
+                         {shared / "robots"}, d);
+  ASSERT_TRUE(s.ok()) << s.error().message << d.Format();
+  const std::string& mjcf = (*s)->sim_model().mjcf();
+  EXPECT_NE(mjcf.find(".stl\" scale="), std::string::npos);
+  EXPECT_NE(mjcf.find("<mesh name=\"mesh"), std::string::npos);
+  EXPECT_NE(mjcf.find("\" vertex=\""), std::string::npos) << "the Collada meshes as vertices";
+  EXPECT_NE(mjcf.find("<geom name=\"robot/torso_lift_link/1\" class=\"robot\" type=\"mesh\""), std::string::npos);
+  EXPECT_EQ(d.Format().find("not found"), std::string::npos) << d.Format();
+
+  Diagnostics bare;
+  s = Session::Load(tiago, source / "profiles/tiago_dual.json", source / "worlds/kitchen/kitchen.json", {}, bare);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_NE(bare.Format().find("link 'torso_lift_link': 'package://example-robot-data/robots/tiago_description/meshes/"
+                               "torso/torso_lift_collision_core.dae' not found"),
+            std::string::npos)
+      << bare.Format();
+  EXPECT_EQ((*s)->sim_model().mjcf().find("type=\"mesh\""), std::string::npos);
+}
+
 TEST(IaiKitchenTest, CollisionGeometryFromItsMeshesHoldsACup) {
   Diagnostics d;
   const auto shared = deimos::testing::SharedDir();

@@ -235,9 +235,27 @@ TEST(RobotSimulationTest, AColladaCollisionMeshIsAClearError) {
   ASSERT_TRUE(robot.ok()) << d.Format();
   auto model = SimModel::Create(Kitchen(), *robot);
   ASSERT_FALSE(model.ok());
-  EXPECT_NE(model.error().message.find("link 'base': MuJoCo 2.2 reads STL and OBJ collision meshes, not "), std::string::npos)
+  EXPECT_NE(model.error().message.find("link 'base': collision mesh "), std::string::npos) << model.error().message;
+  EXPECT_NE(model.error().message.find("part.dae: MuJoCo 2.2 reads STL and OBJ collision meshes, not this (`deimos simplify` "
+                                       "turns meshes into primitives)"),
+            std::string::npos)
       << model.error().message;
-  EXPECT_NE(model.error().message.find("part.dae (`deimos simplify` turns meshes into primitives)"), std::string::npos);
+  // Given a reader (the session gives assimp's), its error is the message; its vertices, the mesh.
+  SimOptions sim_options;
+  sim_options.mjcf.read_mesh = [](const fs::path& p) -> Result<std::vector<Eigen::Vector3f>> {
+    return InvalidInput(p.string() + ": cannot read mesh: no geometry");
+  };
+  model = SimModel::Create(Kitchen(), *robot, {}, sim_options);
+  ASSERT_FALSE(model.ok());
+  EXPECT_NE(model.error().message.find("link 'base': collision mesh "), std::string::npos) << model.error().message;
+  EXPECT_NE(model.error().message.find("part.dae: cannot read mesh: no geometry"), std::string::npos) << model.error().message;
+  sim_options.mjcf.read_mesh = [](const fs::path&) -> Result<std::vector<Eigen::Vector3f>> {
+    return std::vector<Eigen::Vector3f>{{0, 0, 0}, {0.1f, 0, 0}, {0, 0.1f, 0}, {0, 0, 0.1f}};
+  };
+  model = SimModel::Create(Kitchen(), *robot, {}, sim_options);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  EXPECT_NE((*model)->mjcf().find("vertex=\"0 0 0 0.100000001 0 0 0 0.100000001 0 0 0 0.100000001\""), std::string::npos)
+      << (*model)->mjcf();
 }
 
 TEST(RobotSimulationTest, DrivingIntoTheIslandIsACollisionOfTheBase) {
