@@ -224,7 +224,7 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     heavy.I_CC = Eigen::Matrix3d::Identity() * 10;
     o << "      " << Inertial(heavy) << "\n";
     // The links fixed to the root (a PR2's base_link under base_footprint) collide as part of
-    // the base; their bodies stay, as mocap bodies without geometry, for their poses.
+    // the base.
     kinematics::KinematicsData fk(*robot);
     kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration());
     std::vector<bool> on_base(robot->num_links(), false);
@@ -236,11 +236,13 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     }
     o << "    </body>\n";
     kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration(), world.X_WB_start);
+    // A link without collision geometry of its own gets no body: MuJoCo would only move it
+    // (a PR2 has 46 such frames; a tenth of a physics step went to them). Its pose is our FK's.
     for (int l = 0; l < robot->num_links(); ++l) {
-      if (l == robot->root_link()) continue;
       const model::Link& link = robot->link(l);
+      if (on_base[l] || link.collisions.empty()) continue;
       o << "    <body name=\"" << Escape("robot/" + link.name) << "\" mocap=\"true\" " << Pose(fk.X_WL(l)) << ">\n";
-      if (!on_base[l]) w.Geoms(link, "robot/", "robot");
+      w.Geoms(link, "robot/", "robot");
       o << "    </body>\n";
     }
   }

@@ -128,6 +128,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
   sim->link_mocap_.assign(robot->num_links(), -1);
   for (int l = 0; l < robot->num_links(); ++l) {
     link_body[l] = mj_name2id(m, mjOBJ_BODY, ("robot/" + robot->link(l).name).c_str());
+    if (link_body[l] < 0) continue;  // no geometry of its own: no body (its pose is our FK's)
     sim->body_robot_link_[link_body[l]] = l;
     sim->link_mocap_[l] = m->body_mocapid[link_body[l]];
   }
@@ -190,6 +191,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
       } else {
         continue;
       }
+      if (link_body[l] < 0) continue;  // a finger's frame without geometry touches nothing
       sim->body_gripper_[link_body[l]] = static_cast<int>(g);
       sim->body_finger_[link_body[l]] = link_finger[l];
     }
@@ -198,7 +200,6 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
       return InvalidInput("gripper '" + gripper.spec.name + "': its DOFs move " + std::to_string(gripper.num_fingers) +
                           " finger(s); a grasp needs two");
     }
-    gripper.palm_body = link_body[gripper.palm_link];
     sim->grippers_.push_back(std::move(gripper));
     std::fill(link_finger.begin(), link_finger.end(), -1);
   }
@@ -761,8 +762,12 @@ std::vector<std::string> WorldState::Warnings() const {
 double WorldState::time() const { return data_->time; }
 
 RigidTransform WorldState::RobotLinkPose(int l) const {
-  // Every link has its body: the root is the base body, the others mocap bodies.
-  return BodyPose(data_, model_->link_body_.at(l));
+  // The root is the base body, the links with geometry mocap bodies; the others are where our
+  // forward kinematics put them for the last physics step (the same pose: the mocap bodies are
+  // placed from it).
+  const int b = model_->link_body_.at(l);
+  if (b >= 0) return BodyPose(data_, b);
+  return fk_->X_WL(l);
 }
 
 RigidTransform WorldState::ObjectPose(int i) const { return BodyPose(data_, model_->object_body_.at(i)); }

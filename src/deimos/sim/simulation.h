@@ -125,7 +125,7 @@ class SimModel {
   mjModel_* model_ = nullptr;
   std::string mjcf_;
   std::string furniture_prefix_;
-  std::vector<int> link_body_, link_mocap_;  // per robot link (the root is not a mocap body: -1)
+  std::vector<int> link_body_, link_mocap_;  // per robot link, -1 if none (the root has no mocap body)
   int base_qpos_[3] = {-1, -1, -1}, base_dof_[3] = {-1, -1, -1};  // the root's x, y, yaw joints
   std::vector<int> dof_gripper_;             // per robot DOF: the gripper it drives, or -1
   std::vector<int> robot_geoms_;             // MuJoCo geoms of the robot's mocap bodies
@@ -142,7 +142,7 @@ class SimModel {
   std::vector<int> furniture_dof_qpos_;  // per furniture DOF: its MuJoCo qpos address, -1 if absent
   struct Gripper {
     GripperSpec spec;
-    int palm_link = -1, palm_body = -1;
+    int palm_link = -1;
     int num_fingers = 0;
   };
   std::vector<Gripper> grippers_;
