@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <sstream>
 
 namespace deimos::sim {
@@ -67,6 +68,30 @@ class Writer {
   double default_mass = kMinMass;   // moving links without an inertial
   bool moving_ = false;             // inside a body that a joint moves
 
+  // The <mesh> asset of a collision mesh file: STL and OBJ by path, others as the vertices
+  // `read_mesh` gives; none (and `error` set, the first time) if it cannot be made.
+  std::optional<std::string> MeshAsset(const model::Link& link, const std::filesystem::path& path, const std::string& ext,
+                                       const std::string& name, const std::string& scale) {
+    if (ext == ".stl" || ext == ".obj") {
+      return "<mesh name=\"" + name + "\" file=\"" + Escape(std::filesystem::absolute(path).string()) + scale;
+    }
+    auto vertices = read_mesh ? read_mesh(path) : Result<std::vector<Eigen::Vector3f>>(InvalidInput(""));
+    if (!vertices.ok() || vertices->size() < 4) {
+      if (error.empty()) {
+        error = "link '" + link.name + "': collision mesh " + path.string() + ": " +
+                (!read_mesh ? "MuJoCo 2.2 reads STL and OBJ collision meshes, not this (`deimos simplify` turns meshes into primitives)"
+                 : !vertices.ok() ? vertices.error().message
+                                  : "fewer than 4 vertices, no volume to collide");
+      }
+      return std::nullopt;
+    }
+    std::string v;
+    v.reserve(vertices->size() * 30);
+    for (const Eigen::Vector3f& p : *vertices) v += Num(p.x()) + " " + Num(p.y()) + " " + Num(p.z()) + " ";
+    v.pop_back();
+    return "<mesh name=\"" + name + "\" vertex=\"" + v + scale;
+  }
+
   // The link's collision geometry, in the body that carries the link at X_BL.
   void Geoms(const model::Link& link, const std::string& prefix, const std::string& classname,
              const RigidTransform& X_BL = RigidTransform::Identity()) {
@@ -96,28 +121,13 @@ class Writer {
           const std::string scale = "\" scale=\"" + Num(g.mesh_scale.x()) + " " + Num(g.mesh_scale.y()) + " " + Num(g.mesh_scale.z()) + "\"/>";
           auto [known, added] = mesh_names.try_emplace(g.mesh_path.string() + scale, "mesh" + std::to_string(meshes.size()));
           const std::string name = known->second;
-          if (!added) {
-          } else if (ext != ".stl" && ext != ".obj") {
-            auto vertices = read_mesh ? read_mesh(g.mesh_path) : Result<std::vector<Eigen::Vector3f>>(InvalidInput(""));
-            if (!vertices.ok() || vertices->size() < 4) {
-              if (error.empty()) {
-                error = "link '" + link.name + "': collision mesh " + g.mesh_path.string() + ": " +
-                        (!read_mesh ? "MuJoCo 2.2 reads STL and OBJ collision meshes, not this (`deimos simplify` turns meshes into primitives)"
-                         : !vertices.ok() ? vertices.error().message
-                                          : "fewer than 4 vertices, no volume to collide");
-              }
+          if (added) {
+            auto asset = MeshAsset(link, g.mesh_path, ext, name, scale);
+            if (!asset) {
               mesh_names.erase(known);
               continue;
             }
-            std::string v;
-            v.reserve(vertices->size() * 30);
-            for (const Eigen::Vector3f& p : *vertices) {
-              v += Num(p.x()) + " " + Num(p.y()) + " " + Num(p.z()) + " ";
-            }
-            v.pop_back();
-            meshes.push_back("<mesh name=\"" + name + "\" vertex=\"" + v + scale);
-          } else {
-            meshes.push_back("<mesh name=\"" + name + "\" file=\"" + Escape(std::filesystem::absolute(g.mesh_path).string()) + scale);
+            meshes.push_back(std::move(*asset));
           }
           out << "      <geom name=\"" << Escape(prefix + link.name + "/" + std::to_string(k++)) << "\" class=\"" << classname
               << "\" type=\"mesh\" mesh=\"" << name << "\" " << Pose(X_BL * c.X_LG) << "/>\n";
