@@ -31,9 +31,10 @@ struct MjcfOptions {
 /// accepts them (a minimum mass, the triangle inequality restored). Body names are
 /// `<model>/<link>`, joint names `<model>/<joint>`.
 /// With `robot`, its root link is a body `robot/<link>` on planar joints `robot/base_x`,
-/// `robot/base_y`, `robot/base_yaw`, and every other link a mocap body `robot/<link>` (placed at
-/// world.X_WB_start in the zero configuration; the simulation moves them), in the collision
-/// class that touches the world but not itself. Collision meshes: STL and OBJ by path (absolute),
+/// `robot/base_y`, `robot/base_yaw` (with the geometry of the links fixed to it), and every other
+/// link with collision geometry a mocap body `robot/<link>` (placed at world.X_WB_start in the
+/// zero configuration; the simulation moves them), in the collision class that touches the world
+/// but not itself; links without geometry have no body. Collision meshes: STL and OBJ by path (absolute),
 /// others through `options.read_mesh`.
 Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& options = {},
                                  const model::RobotModel* robot = nullptr);

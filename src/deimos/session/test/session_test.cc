@@ -276,9 +276,6 @@ TEST(ScriptTest, WorldCoordinatesBecomeStageCoordinates) {
 namespace deimos::session {
 namespace {
 
-// The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
-// its meshes. A cup dropped over the kitchen island lands on it, and the PR2 driven into the
-// island collides with it.
 // A robot's collision meshes are the simulation's: TIAGo dual's STL files by path, its Collada
 // ones (torso, arms) read by assimp and given to MuJoCo as their vertices. Without its package
 // the meshes are left out, and each is a warning naming the file (never a silent robot that
@@ -308,6 +305,9 @@ TEST(SessionLoadTest, TheRobotsCollisionMeshesAreTheSimulations) {
   EXPECT_EQ((*s)->sim_model().mjcf().find("type=\"mesh\""), std::string::npos);
 }
 
+// The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
+// its meshes. A cup dropped over the kitchen island lands on it, and the PR2 driven into the
+// island collides with it.
 TEST(IaiKitchenTest, CollisionGeometryFromItsMeshesHoldsACup) {
   Diagnostics d;
   const auto shared = deimos::testing::SharedDir();

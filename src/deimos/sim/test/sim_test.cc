@@ -558,7 +558,8 @@ TEST(GripperSpecTest, AGripperNeedsTwoFingers) {
 TEST(GripperSpecTest, AHandsFingersMeetAtItsPalm) {
   // TIAGo's Hey5 hand: thumb, index and middle finger each hang from links of their own
   // (abduction and "virtual" links that no gripper DOF moves); the palm is where they meet.
-  // Without its meshes: its collisions are Collada, which MuJoCo does not read.
+  // Without its meshes: its collisions are Collada, which MuJoCo reads only through a mesh
+  // reader (the session's), and this test is about the hand's structure.
   const auto tiago = SharedRobot("tiago_dual", false);
   ASSERT_TRUE(tiago);
   GripperSpec hand{"right", {}, {}, {}};
