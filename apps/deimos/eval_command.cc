@@ -34,7 +34,7 @@ struct EvalArgs {
   std::uint64_t seed_base = 0;
   std::string work;  // where demonstration sets go
   std::string report;
-  bool json = false;
+  bool json = false, no_sleep = false;
   std::string feet_offsets = "0,0.15,0.25,0.35";
   int sweep_runs = 20;
 };
@@ -82,6 +82,7 @@ std::vector<Result1> RunAll(const std::vector<Condition>& conditions, const std:
       act::TrialSpec spec;
       spec.seed = (a.seed_base + it.seed + 1) * 100000 + it.run;
       spec.options.base_poses = c.base_poses;
+      spec.sleep = !a.no_sleep;
       auto t = act::RunTrial(c.world->robot, c.world->profile, c.world->world, c.skills[it.seed], spec);
       results[i].condition = it.condition;
       results[i].seed = it.seed;
@@ -520,6 +521,23 @@ int BenchAct(const BenchArgs& args, const fs::path&) {
       std::printf("%-38s %-58s %s\n", r.figure.c_str(), r.reference.c_str(), ours);
     }
   }
+  // Fast enough to use: the embodied condition's speed against the goals (the 2020 reference's
+  // planner ran in Unreal Engine in real time).
+  if (const Json* j = find("embodied")) {
+    const double factor = (*j)["real_time_factor"].get<double>(), per_minute = (*j)["trials_per_minute"].get<double>();
+    const double minutes_150 = per_minute > 0 ? 150 / per_minute : 0, p99 = (*j)["planning_ms"]["p99"].get<double>();
+    if (args.json) {
+      std::cout << Json{{"type", "speed"}, {"condition", "embodied"}, {"real_time_factor", factor}, {"goal_real_time_factor", 20},
+                        {"minutes_per_150_runs", minutes_150}, {"goal_minutes_per_150_runs", 15}, {"planning_p99_ms", p99},
+                        {"goal_planning_p99_ms", 100}, {"jobs", (*j)["jobs"]}}.dump()
+                << "\n";
+    } else {
+      std::printf("%-38s %-58s %.1fx\n", "a run, simulated / wall time", "1x (real time); goal >= 20x on one core", factor);
+      std::printf("%-38s %-58s %.1f min (%d jobs)\n", "150 runs of one condition", "goal <= 15 min on 2 cores", minutes_150,
+                  (*j)["jobs"].get<int>());
+      std::printf("%-38s %-58s %.0f ms\n", "arm planning p99", "goal <= 100 ms", p99);
+    }
+  }
   std::printf("policy learners on mobile kitchen pick-and-place (published): MimicGen 77 %% from 1,000 generated demos, "
               "RoboCasa 22-64 %% from 50-300\n");
   return 0;
@@ -541,6 +559,7 @@ void AddEvalCommand(CLI::App& app) {
   eval->add_option("--work", a->work, "folder for the demonstration sets (kept: a second eval reuses them)");
   eval->add_option("--report", a->report, "write an HTML report");
   eval->add_flag("--json", a->json, "one JSON object per condition and per trial");
+  eval->add_flag("--no-sleep", a->no_sleep, "step the physics in every tick, also when nothing can happen in it");
   eval->callback([a] { throw ExitCode{RunEval(*a)}; });
 }
 

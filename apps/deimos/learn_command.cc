@@ -79,7 +79,7 @@ Json TrialJson(const act::Trial& t) {
                        {"end", {o.end.x(), o.end.y(), o.end.z()}}});
   }
   return {{"type", "trial"}, {"seed", t.seed}, {"full", t.full}, {"objects", objects}, {"sim_seconds", t.sim_seconds},
-          {"wall_seconds", t.wall_seconds}, {"collisions", t.collisions}, {"collision_checks", t.collision_checks},
+          {"wall_seconds", t.wall_seconds}, {"slept", t.slept}, {"collisions", t.collisions}, {"collision_checks", t.collision_checks},
           {"episode", t.episode}};
 }
 
@@ -190,7 +190,7 @@ struct ActArgs {
   ModelArgs model;
   std::string skills, record;
   std::uint64_t seed = 1;
-  bool heuristic = false, json = false, verbose = false;
+  bool heuristic = false, json = false, verbose = false, no_sleep = false;
   double jitter = 0.10;
 };
 
@@ -210,6 +210,7 @@ int RunAct(const ActArgs& a) {
   spec.jitter = a.jitter;
   spec.options.base_poses = a.heuristic ? act::BasePoses::kHeuristic : act::BasePoses::kSkills;
   spec.record = a.record;
+  spec.sleep = !a.no_sleep;
   auto trial = RunTrial(*l, *skills, spec);
   if (!trial.ok()) {
     std::cerr << "deimos act: " << trial.error().message << "\n";
@@ -230,8 +231,8 @@ int RunAct(const ActArgs& a) {
                   o.success ? "" : ": ", o.success ? "" : (o.stage + " / " + o.reason).c_str(), o.fetch_candidates,
                   o.deliver_candidates);
     }
-    std::printf("%s in %.1f s simulated, %.1f s wall%s\n", trial->full ? "task done" : "task NOT done", trial->sim_seconds,
-                trial->wall_seconds, trial->episode > 0 ? (", episode " + std::to_string(trial->episode)).c_str() : "");
+    std::printf("%s in %.1f s simulated (%.0f %% of it asleep), %.1f s wall%s\n", trial->full ? "task done" : "task NOT done",
+                trial->sim_seconds, 100 * trial->slept, trial->wall_seconds, trial->episode > 0 ? (", episode " + std::to_string(trial->episode)).c_str() : "");
   }
   return trial->full ? 0 : 3;
 }
@@ -274,6 +275,7 @@ void AddLearnCommands(CLI::App& app) {
   act->add_flag("--heuristic", aa->heuristic, "base poses from a heuristic sampler instead of the skill model");
   act->add_flag("--json", aa->json, "one JSON object: the trial");
   act->add_flag("-v,--verbose", aa->verbose, "also every rejected base pose and every collision");
+  act->add_flag("--no-sleep", aa->no_sleep, "step the physics in every tick, also when nothing can happen in it");
   act->callback([aa] { throw ExitCode{RunAct(*aa)}; });
 }
 

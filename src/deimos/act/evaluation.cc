@@ -23,7 +23,9 @@ Result<Trial> RunTrial(std::shared_ptr<const model::RobotModel> robot, const emb
   const auto t0 = std::chrono::steady_clock::now();
   if (!world.task) return InvalidInput("world '" + world.name + "' has no task");
   const sim::WorldModel w = session::Scatter(world, spec.seed, spec.jitter);
-  auto created = session::Session::Create(robot, profile, w);
+  session::SessionOptions so;
+  so.sim.sleep = spec.sleep;
+  auto created = session::Session::Create(robot, profile, w, so);
   if (!created.ok()) return created.error();
   session::Session& s = **created;
   ExecutorOptions eo = spec.options;
@@ -46,6 +48,7 @@ Result<Trial> RunTrial(std::shared_ptr<const model::RobotModel> robot, const emb
   t.seed = spec.seed;
   t.events = (*executor)->events();
   t.collision_checks = (*executor)->collision_checks();
+  t.slept = s.world().steps() > 0 ? static_cast<double>(s.world().slept_steps()) / s.world().steps() : 0.0;
   const sim::WorldState& ws = s.world();
   const sim::Task& task = *w.task;
   const int target_link = w.furniture->FindLink(task.to.link).value_or(-1);

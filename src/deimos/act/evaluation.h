@@ -22,6 +22,7 @@ struct TrialSpec {
   ExecutorOptions options;
   std::string record;       ///< episode store to record the run into ("" none)
   double max_seconds = 400; ///< simulated time before the run is cut off
+  bool sleep = true;        ///< sim::SimOptions::sleep: ticks in which nothing can happen are not stepped
 };
 
 struct ObjectOutcome {
@@ -49,6 +50,7 @@ struct Trial {
   std::vector<ObjectOutcome> objects;
   bool full = false;  ///< every object succeeded
   double sim_seconds = 0, wall_seconds = 0;
+  double slept = 0;  ///< fraction of the physics steps not simulated (sim::SimOptions::sleep)
   std::int64_t episode = 0;  ///< when recorded
   std::vector<ActEvent> events;
   std::vector<TriedPose> tried;

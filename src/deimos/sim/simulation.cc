@@ -228,6 +228,13 @@ void SimModel::FindStaticGeoms() {
     GeomBox(model_, d, g, sg.lo, sg.hi);
     static_geoms_.push_back(sg);
   }
+  object_geoms_.resize(num_objects());
+  for (int g = 0; g < model_->ngeom; ++g) {
+    const int b = model_->geom_bodyid[g];
+    if (geom_robot_link_[g] >= 0) mover_geoms_.push_back(g);
+    if (body_object_[b] >= 0 || body_part_[b] >= 0) physics_geoms_.push_back(g);
+    if (body_object_[b] >= 0) object_geoms_[body_object_[b]].push_back(g);
+  }
   mj_deleteData(d);
 }
 
@@ -255,6 +262,8 @@ WorldState::WorldState(std::shared_ptr<const SimModel> model) : model_(std::move
   supports_.reserve(2 * n + 8);
   seen_.reserve(2 * n + 8);
   events_.reserve(64);
+  movers_.reserve(m_->ngeom);
+  resting_.reserve(m_->ngeom);
   if (const model::RobotModel* robot = model_->robot()) {
     fk_ = std::make_unique<kinematics::KinematicsData>(*robot);
     q_from_ = q_to_ = q_step_ = robot->ZeroConfiguration();
@@ -534,7 +543,21 @@ void WorldState::Step(double seconds) {
   const int steps = std::max(1, static_cast<int>(std::lround(seconds / m_->opt.timestep)));
   const double dt = m_->opt.timestep;
   const bool robot = model_->robot() != nullptr;
-  for (int i = 0; i < steps; ++i) {
+  steps_ += steps;
+  const bool asleep = robot && model_->options_.sleep && NothingCanHappen();
+  if (asleep) {
+    slept_steps_ += steps;
+    for (int i = 0; i < steps; ++i) data_->time += dt;  // as mj_step adds it
+    for (int o = 0; o < model_->num_objects(); ++o) {  // bodies asleep do not creep
+      if (holder(o) < 0) mju_zero(data_->qvel + model_->object_dof_[o], 6);
+    }
+    for (int b = 1; b < m_->nbody; ++b) {
+      if (model_->body_part_[b] == b) mju_zero(data_->qvel + m_->body_dofadr[b], m_->body_dofnum[b]);
+    }
+    // What the robot holds is where its palm is now, at the tick's mean velocity.
+    if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.object >= 0; })) PlaceHeld(seconds);
+  }
+  for (int i = 0; i < steps && !asleep; ++i) {
     const double s = static_cast<double>(i + 1) / steps;
     if (robot) {
       // Kinematic robot: where the command says, the base at the command's velocity (the rest are
@@ -561,9 +584,105 @@ void WorldState::Step(double seconds) {
     ApplyRobot(1.0);
     for (int k = 0; k < 3; ++k) data_->qvel[model_->base_dof_[k]] = 0;
     if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.object >= 0; })) PlaceHeld(0);
-    mj_forward(m_, data_);
+    if (asleep) {  // where everything is and what touches what; the dynamics did not change
+      mj_kinematics(m_, data_);
+      mj_comPos(m_, data_);
+      mj_comVel(m_, data_);
+      mj_collision(m_, data_);
+    } else {
+      mj_forward(m_, data_);
+    }
   }
   UpdateEvents();
+}
+
+bool WorldState::NothingCanHappen() {
+  for (const Held& h : held_) {
+    if (h.furniture_link >= 0 || h.release) return false;
+  }
+  // Everything that moves by physics is at rest: the objects nobody holds and the furniture's
+  // moving parts (an object at the top of a bounce is still accelerating).
+  constexpr double kSpeed = 5e-4, kTurn = 5e-3, kAcceleration = 0.05;  // m/s, rad/s, m/s^2 or rad/s^2
+  auto resting = [&](int dof, int n, bool first_turns) {
+    for (int k = 0; k < n; ++k) {
+      const bool turn = n == 6 ? k >= 3 : first_turns;
+      if (std::abs(data_->qvel[dof + k]) > (turn ? kTurn : kSpeed) || std::abs(data_->qacc[dof + k]) > kAcceleration) {
+        return false;
+      }
+    }
+    return true;
+  };
+  for (int o = 0; o < model_->num_objects(); ++o) {
+    if (holder(o) < 0 && !resting(model_->object_dof_[o], 6, false)) return false;
+  }
+  for (int b = 1; b < m_->nbody; ++b) {
+    if (model_->body_part_[b] != b) continue;
+    for (int j = m_->body_jntadr[b]; j < m_->body_jntadr[b] + m_->body_jntnum[b]; ++j) {
+      if (!resting(m_->jnt_dofadr[j], 1, m_->jnt_type[j] == mjJNT_HINGE)) return false;
+    }
+  }
+  // The robot and what it holds, swept from where the last tick left them (the state is
+  // forward'ed) to this tick's target, must stay clear of every body at rest by the margin, and
+  // what it holds clear of the furniture too.
+  auto held = [&](int g) {
+    const int o = model_->body_object_[m_->geom_bodyid[g]];
+    return o >= 0 && holder(o) >= 0;
+  };
+  auto add = [&](std::vector<Box>& to, int g) {
+    Box& box = to.emplace_back();
+    box.geom = g;
+    GeomBox(m_, data_, g, box.lo, box.hi);
+  };
+  movers_.clear();
+  resting_.clear();
+  for (int g : model_->mover_geoms_) add(movers_, g);
+  for (const Held& h : held_) {
+    if (h.object < 0) continue;
+    for (int g : model_->object_geoms_[h.object]) add(movers_, g);
+  }
+  for (int g : model_->physics_geoms_) {
+    if (!held(g)) add(resting_, g);
+  }
+  ApplyRobot(1.0);
+  for (int g = 0; g < model_->num_grippers(); ++g) {  // held objects at the target (the steps redo it if awake)
+    const Held& h = held_[g];
+    if (h.object < 0) continue;
+    const RigidTransform X_WO = fk_->X_WL(model_->grippers_[g].palm_link) * h.X_PO;
+    const Eigen::Quaterniond q(X_WO.linear());
+    mjtNum* qpos = data_->qpos + model_->object_qpos_[h.object];
+    for (int k = 0; k < 3; ++k) qpos[k] = X_WO.translation()(k);
+    qpos[3] = q.w();
+    qpos[4] = q.x();
+    qpos[5] = q.y();
+    qpos[6] = q.z();
+  }
+  mj_kinematics(m_, data_);
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(model_->options_.sleep_margin);
+  auto overlap = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& klo,
+                    const Eigen::Vector3d& khi) { return (lo.array() <= khi.array()).all() && (hi.array() >= klo.array()).all(); };
+  for (const Box& mover : movers_) {
+    const int g = mover.geom;
+    Eigen::Vector3d lo, hi;
+    GeomBox(m_, data_, g, lo, hi);
+    lo = lo.cwiseMin(mover.lo) - margin;
+    hi = hi.cwiseMax(mover.hi) + margin;
+    for (const Box& r : resting_) {
+      if (overlap(lo, hi, r.lo, r.hi) && CanCollide(m_, g, r.geom)) return false;
+    }
+    if (model_->geom_robot_link_[g] >= 0) continue;  // the robot against the furniture: no physics (StaticContacts)
+    for (const SimModel::StaticGeom& sg : model_->static_geoms_) {
+      if (!CanCollide(m_, g, sg.geom)) continue;
+      if (m_->geom_type[sg.geom] == mjGEOM_PLANE) {  // the box reaches below its surface
+        const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(data_->geom_xmat + 9 * sg.geom);
+        const Eigen::Vector3d n = R.col(2), c = (lo + hi) / 2, e = (hi - lo) / 2;
+        const Eigen::Map<const Eigen::Vector3d> p(data_->geom_xpos + 3 * sg.geom);
+        if (n.dot(c - p) - n.cwiseAbs().dot(e) <= 0) return false;
+      } else if (overlap(lo, hi, sg.lo, sg.hi)) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 void WorldState::UpdateEvents() {

@@ -54,6 +54,13 @@ struct SimOptions {
   double furniture_grip_damping = 120;
   double furniture_grip_max_force = 150;
   double furniture_grip_slip = 0.05;
+  /// A tick in which nothing can happen is not stepped, as bodies at rest sleep in Box2D or
+  /// PhysX: every object and moving part at rest, no furniture held, and the robot and what it
+  /// holds at least `sleep_margin` (m) from every body at rest, what it holds also from the
+  /// furniture. Time advances, the robot and what it holds move, and the events are found, as in
+  /// any tick. False: every tick is stepped.
+  bool sleep = true;
+  double sleep_margin = 0.05;
 };
 
 /// What changed during a Step(), in a stable order.
@@ -134,6 +141,9 @@ class SimModel {
     Eigen::Vector3d lo, hi;  // world bounding box
   };
   std::vector<StaticGeom> static_geoms_;  // furniture that never moves (MuJoCo skips it against mocap bodies)
+  std::vector<int> mover_geoms_;   // the robot's geoms (base and mocap bodies): what may wake a body at rest
+  std::vector<int> physics_geoms_; // the objects' and the moving parts' geoms: what physics moves
+  std::vector<std::vector<int>> object_geoms_;  // per object
   std::vector<int> body_robot_link_, body_furniture_link_, body_object_;  // per MuJoCo body, -1 if none
   std::vector<int> geom_robot_link_;  // per MuJoCo geom: the robot link it belongs to (the base body carries several)
   std::vector<int> body_gripper_, body_finger_;  // per MuJoCo body: gripper and finger, -1 if none
@@ -171,6 +181,10 @@ class WorldState {
   void Step(double seconds);
   /// Back to the spawn state, nothing held.
   void Reset();
+  /// Steps that Step() did not simulate since the start (or Reset) because nothing could
+  /// happen in them (SimOptions::sleep), and all steps.
+  long slept_steps() const { return slept_steps_; }
+  long steps() const { return steps_; }
   double time() const;
 
   /// The events of the last Step() (cleared by each Step).
@@ -227,6 +241,7 @@ class WorldState {
   void DetectGrasps(double s);
   void Release(int g);
   void UpdateEvents();
+  bool NothingCanHappen();  // this tick (SetRobotTarget's) may sleep; moves the robot to its target
   double Closure(int g, std::span<const double> q) const;  // 0 open .. 1 closed
 
   std::shared_ptr<const SimModel> model_;
@@ -265,6 +280,12 @@ class WorldState {
   std::vector<double> released_height_;  // per object: height at release while it is falling, NaN otherwise
   std::vector<bool> on_floor_;
   bool pulled_ = false;  // forces were applied on the last Step
+  long slept_steps_ = 0, steps_ = 0;
+  struct Box {
+    int geom;
+    Eigen::Vector3d lo, hi;
+  };
+  std::vector<Box> movers_, resting_;  // scratch of NothingCanHappen
   double warning_time_[8] = {-1, -1, -1, -1, -1, -1, -1, -1};  // first time of each MuJoCo warning kind
 };
 

@@ -415,14 +415,27 @@ GraspWorld MakeGraspWorld() {
 
 class GraspTest : public ::testing::Test {
  protected:
-  void SetUp() override {
+  void SetUp() override { Start(SimOptions{}); }
+  void Start(const SimOptions& options) {
     g_ = MakeGraspWorld();
-    auto model = SimModel::Create(g_.world, g_.robot, {{"hand", {g_.finger}, {0.05}, {0.0}}});
+    auto model = SimModel::Create(g_.world, g_.robot, {{"hand", {g_.finger}, {0.05}, {0.0}}}, options);
     ASSERT_TRUE(model.ok()) << model.error().message;
     state_ = std::make_unique<WorldState>(*model);
     q_ = g_.robot->ZeroConfiguration();
+    events_.clear();
     Move(0.1, 0.0, 0.0, 0.2);  // up, fingers open
     Move(0.1, 0.3, 0.0, 0.2);  // over the cube
+  }
+  // Grasp the cube, carry it 30 cm up and 50 cm on, put it down, let go and back off.
+  void PickAndPlace() {
+    Move(0.02, 0.3, 0.0, 0.3);
+    Move(0.02, 0.3, 1.0, 0.4);
+    Move(0.32, 0.3, 1.0, 0.5);
+    Move(0.32, 0.8, 1.0, 0.8);
+    Move(0.0205, 0.8, 1.0, 0.6);
+    Move(0.0205, 0.8, 0.0, 0.3);
+    Move(0.3, 0.5, 0.0, 0.6);
+    Move(0.3, 0.5, 0.0, 1.0);
   }
   // Moves linearly to (lift, reach, trigger) over `seconds`, tick by tick, collecting events.
   void Move(double lift, double reach, double trigger, double seconds, double base_x = 0.5) {
@@ -540,6 +553,87 @@ TEST_F(GraspTest, ResetLetsGo) {
   EXPECT_EQ(state_->held_object(0), -1);
   EXPECT_EQ(state_->time(), 0.0);
   EXPECT_LT((state_->ObjectPose(0).translation() - Eigen::Vector3d(0.8, 0, 0)).norm(), 1e-9);
+}
+
+// Sleeping: a tick in which nothing can happen is not stepped, and that changes nothing.
+TEST_F(GraspTest, TicksInWhichNothingCanHappenSleepAndChangeNothing) {
+  PickAndPlace();
+  const std::vector<Event> asleep = events_;
+  const RigidTransform X_WO = state_->ObjectPose(0);
+  const long slept = state_->slept_steps(), steps = state_->steps();
+  SimOptions awake;
+  awake.sleep = false;
+  Start(awake);
+  PickAndPlace();
+  EXPECT_EQ(state_->slept_steps(), 0);
+  // Asleep: the cube at rest while the hand is above it (at least 5 cm clear), the carry high
+  // above the floor, the cube at rest after the hand has backed off. Awake: around the grasp,
+  // the placing and the settling.
+  EXPECT_GT(slept, steps / 4) << slept << " of " << steps;
+  EXPECT_LT(slept, steps * 3 / 4) << slept << " of " << steps;
+  ASSERT_EQ(asleep.size(), events_.size());
+  for (size_t i = 0; i < events_.size(); ++i) {
+    EXPECT_EQ(asleep[i].type, events_[i].type) << i;
+    EXPECT_NEAR(asleep[i].time, events_[i].time, 1e-9) << ToString(events_[i].type);
+  }
+  EXPECT_LT((state_->ObjectPose(0).translation() - X_WO.translation()).norm(), 1e-4);
+  EXPECT_LT(Eigen::AngleAxisd(state_->ObjectPose(0).linear().transpose() * X_WO.linear()).angle(), 1e-3);
+  EXPECT_NEAR(X_WO.translation().x(), 1.3, 0.003) << "put down where the hand was";
+}
+
+TEST_F(GraspTest, AFallingObjectNeverSleeps) {
+  Move(0.02, 0.3, 0.0, 0.3);
+  Move(0.02, 0.3, 1.0, 0.4);
+  Move(0.32, 0.3, 1.0, 0.5);
+  Move(0.32, 0.3, 0.0, 0.1);  // let go, 30 cm up
+  ASSERT_EQ(state_->held_object(0), -1);
+  Move(0.6, 0.0, 0.0, 0.3);   // the hand away, up and back
+  int awake_falling = 0, asleep_at_rest = 0;
+  for (int tick = 0; tick < 180; ++tick) {
+    const long slept = state_->slept_steps();
+    const double z = state_->ObjectPose(0).translation().z();
+    Move(0.6, 0.0, 0.0, 1.0 / 90);
+    const bool stepped = state_->slept_steps() == slept;
+    const bool moved = std::abs(state_->ObjectPose(0).translation().z() - z) > 1e-6;
+    EXPECT_TRUE(stepped || !moved) << "tick " << tick << ": the cube moved in a tick that slept";
+    if (moved && stepped) ++awake_falling;
+    if (!stepped) ++asleep_at_rest;
+  }
+  EXPECT_GT(awake_falling, 10) << "it fell and settled, stepped";
+  EXPECT_GT(asleep_at_rest, 90) << "and then slept";
+  EXPECT_NEAR(state_->ObjectPose(0).translation().z(), 0.0, 0.002) << "on the floor";
+  EXPECT_EQ(Count(EventType::kDropped), 1);
+}
+
+TEST(RobotSimulationTest, ARobotComingCloseWakesWhatRestsAndPushesItAsAwake) {
+  WorldModel w = Kitchen();
+  w.objects.resize(1);  // the cup, on the floor in front of the robot, asleep until the base comes
+  w.objects[0].X_WO_spawn = MakeTransformRpy(Eigen::Vector3d(1.0, 0, 0), Eigen::Vector3d::Zero());
+  auto robot = ProjectPr2();
+  Eigen::Vector3d end[2];
+  long slept[2] = {0, 0};
+  for (int run = 0; run < 2; ++run) {
+    SimOptions options;
+    options.sleep = run == 0;
+    auto model = SimModel::Create(w, robot, {}, options);
+    ASSERT_TRUE(model.ok()) << model.error().message;
+    WorldState sim(*model);
+    const std::vector<double> q = robot->ZeroConfiguration();
+    for (int i = 0; i < 90; ++i) sim.Step(1.0 / 90);
+    for (double x = 0.0; x <= 0.9; x += 0.003) {  // at rest until the base comes close, then pushed
+      sim.SetRobotTarget(Base(x, 0, 0), q);
+      sim.Step(1.0 / 90);
+    }
+    for (int i = 0; i < 90; ++i) sim.Step(1.0 / 90);
+    end[run] = sim.ObjectPose(0).translation();
+    slept[run] = sim.slept_steps();
+  }
+  EXPECT_GT(slept[0], 0);
+  EXPECT_EQ(slept[1], 0);
+  EXPECT_GT(end[0].x(), 1.2) << "pushed along";
+  // A push is sensitive: the cup 1e-8 m further at the start ends 3 mm elsewhere (awake both
+  // times); at 0.9 m/s instead of 0.27 it can even tip over one way or the other.
+  EXPECT_LT((end[0] - end[1]).norm(), 0.01) << end[0].transpose() << " asleep, " << end[1].transpose() << " awake";
 }
 
 TEST(GripperSpecTest, AGripperNeedsTwoFingers) {
