@@ -106,11 +106,11 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
   RobotProfile p;
   p.source = source;
   auto fail = [&]() -> Result<RobotProfile> { return InvalidInput(r.error); };
-  static const char* kKnown[] = {"robot", "base", "torso", "head", "arms", "comfort", "$comment"};
+  static const char* kKnown[] = {"robot", "base", "torso", "head", "arms", "envelopes", "comfort", "$comment"};
   for (const auto& item : j.items()) {
     const std::string& key = item.key();  // not a structured binding: clang 14 cannot capture those
     if (std::find_if(std::begin(kKnown), std::end(kKnown), [&](const char* k) { return key == k; }) == std::end(kKnown)) {
-      r.Fail(key, "unknown field (known: robot, base, torso, head, arms, comfort)");
+      r.Fail(key, "unknown field (known: robot, base, torso, head, arms, envelopes, comfort)");
       return fail();
     }
   }
@@ -235,6 +235,18 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
         }
       }
       p.arms.push_back(std::move(arm));
+    }
+  }
+  if (j.contains("envelopes")) {
+    if (!j["envelopes"].is_array()) {
+      r.Fail("envelopes", "expected an array of link names");
+      return fail();
+    }
+    for (size_t i = 0; i < j["envelopes"].size(); ++i) {
+      int link = -1;
+      std::string name;
+      if (!r.Link(j["envelopes"][i], "envelopes[" + std::to_string(i) + "]", link, &name)) return fail();
+      p.envelopes.push_back(name);
     }
   }
   if (j.contains("comfort")) {

@@ -59,6 +59,9 @@ struct RobotProfile {
   int head_pan_dof = -1, head_tilt_dof = -1;
   int eye_link = -1;                 ///< the camera the person looks through
   std::vector<ArmProfile> arms;
+  /// Links whose collision geometry is an envelope for planners, not a body (TIAGo's safety
+  /// boxes round its hands): the simulation leaves it out.
+  std::vector<std::string> envelopes;
   ComfortSettings comfort;
 };
 

@@ -174,14 +174,15 @@ class Demonstrator {
       }
     }
   }
-  void Closer() {
-    back_ -= model_.step_closer;
+  // A step towards the surface (`by` < 0) or away from it.
+  void Step(double by) {
+    back_ += by;
     ++corrections_;
     Go();
     op_.Wait(0.2);
     Play();
-    if (BaseBumps()) {  // too close: back to where it was, and the arm will have to do
-      back_ += model_.step_closer;
+    if (by < 0 && BaseBumps()) {  // too close: back to where it was, and the arm will have to do
+      back_ -= by;
       Go();
       Play();
     }
@@ -204,11 +205,18 @@ class Demonstrator {
       op_.Reach(hand_, X_SW_ * X_WC, 0.5);
       attached = Play();
     }
+    // Detached: a step closer; when the gripper then ends up further from the hand (a hand too
+    // near the body for the arm), steps back instead.
+    double gap = arm_ >= 0 ? s_.body().arms[arm_].position_error : 0;
+    double step = -model_.step_closer;
     for (int i = 0; i < model_.max_retries && !hands_only_ && !attached; ++i) {
-      Closer();
+      Step(step);
       op_.Reach(hand_, X_SW_ * X_WC, 0.6);
       op_.Wait(0.2);
       attached = Play();
+      const double now = s_.body().arms[arm_].position_error;
+      if (now > gap + 0.005) step = -step;
+      gap = now;
     }
     return attached;
   }
@@ -324,15 +332,51 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       } else {
         p_grasp.z() += shape.hi.z() - 0.02;
       }
-      const Eigen::Matrix3d R_down = RotationFromRpy(M_PI / 2, M_PI / 2, grip_yaw);
+      Eigen::Matrix3d R_down = RotationFromRpy(M_PI / 2, M_PI / 2, grip_yaw);
+      const double tilt = rng.Uniform(-pm.approach_tilt, pm.approach_tilt), tilt_dir = rng.Uniform(-M_PI, M_PI);
+      const double pre = rng.Uniform(pm.pregrasp_min, pm.pregrasp_max);
+      Eigen::Vector3d away(std::sin(tilt) * std::cos(tilt_dir), std::sin(tilt) * std::sin(tilt_dir), std::cos(tilt));
+      const bool hand_grip = d.arm() >= 0 && s.sim_model().num_fingers(d.arm()) >= 3;
+      if (hand_grip) {
+        // A hand (three fingers or more; TIAGo's Hey5 has five) is used as a person uses theirs, which
+        // the controller frame is: x along the fingers, the palm's normal +y for the right
+        // hand and -y for the left, the thumb up.
+        const double palm = hand == 1 ? 1.0 : -1.0;
+        const double facing = std::atan2(towards.y(), towards.x()) + rng.Uniform(-pm.grip_yaw, pm.grip_yaw);
+        const Eigen::Matrix3d Rz = Eigen::AngleAxisd(facing, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        const double base_z = X_WO.translation().z() + shape.lo.z(), top_z = X_WO.translation().z() + shape.hi.z();
+        if (shape.flat) {
+          // Flat (a spoon): the palm down on its middle, the fingers across it.
+          R_down = Eigen::AngleAxisd(grip_yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                   RotationFromRpy(-palm * M_PI / 2, 0, 0);
+          p_grasp = X_WO.translation();
+          p_grasp.z() = top_z + 0.002;
+          away = Eigen::Vector3d::UnitZ();
+        } else if (shape.hollow && shape.radius() > pm.hand_wrap_max_radius) {
+          // Too wide to hold round (a bowl): the palm down on the near rim, the fingers over it
+          // and into the bowl, hooking its wall.
+          R_down = Rz * RotationFromRpy(-palm * M_PI / 2, 0, 0);
+          const double wall = shape.radius() - 0.004;
+          p_grasp = X_WO.translation() - wall * (Rz * Eigen::Vector3d::UnitX());
+          p_grasp.z() = top_z - 0.002;
+          away = Eigen::Vector3d::UnitZ();
+        } else {
+          // The palm against its side, the fingers round it, the hand level, pointing away
+          // from the person and high enough for the little finger to clear the counter.
+          R_down = Rz;
+          const double r = 0.5 * std::min(shape.hi.x() - shape.lo.x(), shape.hi.y() - shape.lo.y());
+          // The object's middle over the palm, 4.5 cm short of the fingers' base (the hand's
+          // frame), its side 5 mm into the palm: the fingers close round its far side.
+          p_grasp = X_WO.translation() - Rz * Eigen::Vector3d(-0.045, palm * (r - 0.005), 0);
+          p_grasp.z() = std::min(base_z + pm.hand_wrap_height, top_z - 0.01);
+          away = (Rz * Eigen::Vector3d(0, -palm, 0) + Eigen::Vector3d(0, 0, 0.3)).normalized();
+        }
+      }
       RigidTransform X_grasp = RigidTransform::Identity();
       X_grasp.linear() = R_down;
       X_grasp.translation() = p_grasp;
-      const double tilt = rng.Uniform(-pm.approach_tilt, pm.approach_tilt), tilt_dir = rng.Uniform(-M_PI, M_PI);
-      const double pre = rng.Uniform(pm.pregrasp_min, pm.pregrasp_max);
       RigidTransform X_pre = X_grasp;
-      X_pre.translation() += pre * Eigen::Vector3d(std::sin(tilt) * std::cos(tilt_dir), std::sin(tilt) * std::sin(tilt_dir),
-                                                   std::cos(tilt));
+      X_pre.translation() += pre * away;
       d.Reach(X_pre, 1.2);
       d.Reach(X_grasp, 1.0);
       d.Squeeze(1.0);
@@ -370,7 +414,8 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       d.Reach(X_put, 0.9);
       d.Squeeze(0.0);
       RigidTransform X_up = X_put;
-      X_up.translation().z() += 0.12;
+      // Away as it came: up from a rim or a flat object, sideways off a hand's side grasp.
+      X_up.translation() += 0.12 * (hand_grip ? Eigen::Vector3d(Rz * away) : Eigen::Vector3d::UnitZ());
       d.Reach(X_up, 0.7);
       d.Rest();
       ep.corrections += d.corrections();

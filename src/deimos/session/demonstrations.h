@@ -29,6 +29,9 @@ struct PersonModel {
   double lift_min = 0.10, lift_max = 0.20;
   double approach_tilt = 0.12;  ///< rad, random tilt of the way down
   double grip_yaw = 0.25;       ///< rad, random turn of the hand about the vertical
+  /// A hand (three fingers or more) holds an object round its side up to this radius (m), a
+  /// wider open one by its rim; the side grasp this high above the object's foot.
+  double hand_wrap_max_radius = 0.06, hand_wrap_height = 0.09;
   double step_back = 0.05;      ///< steps coming in to a surface inside the robot
   double bump_back = 0.08;      ///< back off this far when the robot's base bumps into furniture
   double step_closer = 0.06;    ///< when the gripper detaches

@@ -43,6 +43,7 @@ Result<std::unique_ptr<Session>> Session::Create(std::shared_ptr<const model::Ro
   std::vector<sim::GripperSpec> grippers = GrippersOf(profile);
   // Collision meshes MuJoCo cannot read (Collada: TIAGo's) go in as their vertices.
   if (!options.sim.mjcf.read_mesh) options.sim.mjcf.read_mesh = rig::ImportMeshVertices;
+  options.sim.mjcf.envelopes = profile.envelopes;
   auto mapping = embody::BodyMapping::Create(robot, std::move(profile), options.mapping);
   if (!mapping.ok()) return mapping.error();
   auto sim = sim::SimModel::Create(world, robot, std::move(grippers), options.sim);

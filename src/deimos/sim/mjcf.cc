@@ -237,12 +237,15 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     // the base.
     kinematics::KinematicsData fk(*robot);
     kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration());
-    std::vector<bool> on_base(robot->num_links(), false);
+    std::vector<bool> on_base(robot->num_links(), false), envelope(robot->num_links(), false);
+    for (const std::string& name : options.envelopes) {
+      if (auto l = robot->FindLink(name)) envelope[*l] = true;
+    }
     for (int l = 0; l < robot->num_links(); ++l) {
       const model::Link& link = robot->link(l);
       on_base[l] = l == robot->root_link() ||
                    (on_base[link.parent_link] && robot->joint(link.parent_joint).type == model::JointType::kFixed);
-      if (on_base[l]) w.Geoms(link, "robot/", "robot", fk.X_WL(l));
+      if (on_base[l] && !envelope[l]) w.Geoms(link, "robot/", "robot", fk.X_WL(l));
     }
     o << "    </body>\n";
     kinematics::ForwardKinematics(*robot, fk, robot->ZeroConfiguration(), world.X_WB_start);
@@ -250,7 +253,7 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
     // (a PR2 has 46 such frames; a tenth of a physics step went to them). Its pose is our FK's.
     for (int l = 0; l < robot->num_links(); ++l) {
       const model::Link& link = robot->link(l);
-      if (on_base[l] || link.collisions.empty()) continue;
+      if (on_base[l] || envelope[l] || link.collisions.empty()) continue;
       o << "    <body name=\"" << Escape("robot/" + link.name) << "\" mocap=\"true\" " << Pose(fk.X_WL(l)) << ">\n";
       w.Geoms(link, "robot/", "robot");
       o << "    </body>\n";

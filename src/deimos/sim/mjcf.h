@@ -22,6 +22,9 @@ struct MjcfOptions {
   /// as its vertices (MuJoCo collides their convex hull, as it does for the files it reads);
   /// not given, it is an error naming the link and the file. session::Session gives rig's importer.
   std::function<Result<std::vector<Eigen::Vector3f>>(const std::filesystem::path&)> read_mesh;
+  /// Robot links whose collision geometry is left out (an envelope for planners, not a body):
+  /// such a link is a frame only, as one without geometry.
+  std::vector<std::string> envelopes;
 };
 
 /// The world's furniture as a static body tree (its joints as MuJoCo joints with their limits,

@@ -200,6 +200,16 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
       return InvalidInput("gripper '" + gripper.spec.name + "': its DOFs move " + std::to_string(gripper.num_fingers) +
                           " finger(s); a grasp needs two");
     }
+    // A hand holds what is between its palm and a finger: two fingers on the same side of an
+    // object (the Hey5's index and middle finger pressing a spoon on the counter) hold nothing.
+    if (gripper.num_fingers >= 3) {
+      const int palm_body = link_body[gripper.palm_link];
+      if (palm_body >= 0 && sim->body_gripper_[palm_body] < 0) {
+        gripper.palm_slot = gripper.num_fingers;
+        sim->body_gripper_[palm_body] = static_cast<int>(g);
+        sim->body_finger_[palm_body] = gripper.palm_slot;
+      }
+    }
     sim->grippers_.push_back(std::move(gripper));
     std::fill(link_finger.begin(), link_finger.end(), -1);
   }
@@ -255,8 +265,9 @@ WorldState::WorldState(std::shared_ptr<const SimModel> model) : model_(std::move
   on_floor_.assign(n, false);
   held_.resize(model_->num_grippers());
   int fingers = 0;
-  for (const auto& g : model_->grippers_) fingers = std::max(fingers, g.num_fingers);
+  for (const auto& g : model_->grippers_) fingers = std::max(fingers, g.num_fingers + (g.palm_slot >= 0 ? 1 : 0));
   finger_touch_.assign(fingers, -1);
+  finger_push_.assign(fingers, Eigen::Vector3d::Zero());
   contacts_.reserve(64);
   previous_contacts_.reserve(64);
   supports_.reserve(2 * n + 8);
@@ -438,17 +449,26 @@ void WorldState::DetectGrasps(double s) {
     for (int c = 0; c < data_->ncon && body < 0; ++c) {
       const mjContact& con = data_->contact[c];
       int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
-      if (model_->body_gripper_[b1] != g) std::swap(b1, b2);
+      // MuJoCo's normal points from geom1 to geom2: into the object when the gripper is geom1.
+      double into = 1.0;
+      if (model_->body_gripper_[b1] != g) {
+        std::swap(b1, b2);
+        into = -1.0;
+      }
       if (model_->body_gripper_[b1] != g) continue;
       const int o = model_->body_object_[b2];
       if (o >= 0 ? holder(o) >= 0 : model_->body_part_[b2] < 0) continue;
       const int finger = model_->body_finger_[b1];
       finger_touch_[finger] = b2;
+      finger_push_[finger] = into * Eigen::Vector3d(con.frame[0], con.frame[1], con.frame[2]);
+      const int palm = model_->grippers_[g].palm_slot;
       for (int f = 0; f < static_cast<int>(finger_touch_.size()); ++f) {
-        if (f != finger && finger_touch_[f] == b2) {
-          body = b2;
-          p_WQ = con.pos;
-        }
+        if (f == finger || finger_touch_[f] != b2) continue;
+        // A hand: the palm and a finger squeezing it, more than 90° apart (with the robot's
+        // friction of 1, each push then lies in the other's friction cone).
+        if (palm >= 0 && ((f != palm && finger != palm) || finger_push_[f].dot(finger_push_[finger]) >= 0)) continue;
+        body = b2;
+        p_WQ = con.pos;
       }
     }
     if (body < 0) continue;

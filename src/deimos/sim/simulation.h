@@ -116,6 +116,8 @@ class SimModel {
   const GripperSpec& gripper(int g) const { return grippers_.at(g).spec; }
   /// The robot link the fingers of gripper `g` hang from.
   int palm_link(int g) const { return grippers_.at(g).palm_link; }
+  /// How many fingers gripper `g` moves: 2 for a parallel gripper, 3 for TIAGo's Hey5 hand.
+  int num_fingers(int g) const { return grippers_.at(g).num_fingers; }
   /// The generated MJCF.
   const std::string& mjcf() const { return mjcf_; }
   double timestep() const;
@@ -154,6 +156,9 @@ class SimModel {
     GripperSpec spec;
     int palm_link = -1;
     int num_fingers = 0;
+    /// A hand's (three fingers or more, its palm with geometry): the palm's slot among the
+    /// fingers, num_fingers; -1 for a parallel gripper.
+    int palm_slot = -1;
   };
   std::vector<Gripper> grippers_;
 };
@@ -208,7 +213,7 @@ class WorldState {
   int held_furniture(int g) const { return held_.at(g).furniture_link; }
   /// How gripper `g` holds what it holds, from the contacts of the last step.
   struct Grip {
-    int fingers_touching = 0;  ///< fingers in contact with the held object or part
+    int fingers_touching = 0;  ///< fingers (and a hand's palm) in contact with the held object or part
     double depth = 0;          ///< deepest finger penetration into it, m
     double closure = 0;        ///< 0 open .. 1 closed: where the fingers are
   };
@@ -267,6 +272,7 @@ class WorldState {
   };
   std::vector<Held> held_;
   std::vector<int> finger_touch_;  // scratch: per finger of the gripper being checked, the object touched
+  std::vector<Eigen::Vector3d> finger_push_;  // scratch: per finger, the contact normal into that object
   std::vector<Event> events_;
   std::vector<RobotContact> contacts_, previous_contacts_;
   struct Support {

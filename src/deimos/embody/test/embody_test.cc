@@ -28,7 +28,7 @@ struct Body {
 const Body kBodies[] = {
     {"pr2", "robots/pr2/pr2.urdf", true, "profiles/pr2.json", {0.7, -0.3, 1.0}},
     {"tiago_dual", "robots/example-robot-data/robots/tiago_description/robots/tiago_dual.urdf", false,
-     "profiles/tiago_dual.json", {0.7, -0.3, 1.0}},
+     "profiles/tiago_dual.json", {0.75, -0.3, 1.0}},  // the wrist where it is for the PR2's point
 };
 
 std::shared_ptr<const model::RobotModel> Robot(const Body& b) {
@@ -348,7 +348,10 @@ TEST(ProfileTest, ErrorsNameTheField) {
   EXPECT_EQ(ProfileError("{" + head + R"(, "torso": {"joint": "r_gripper_r_finger_joint"}})"),
             "pr2.json: torso.joint: joint 'r_gripper_r_finger_joint' is not a degree of freedom (fixed or mimic)");
   EXPECT_EQ(ProfileError("{" + head + R"(, "comfort": {"torso_speed": 1}})"), "pr2.json: comfort.torso_speed: unknown setting");
-  EXPECT_EQ(ProfileError("{" + head + R"(, "legs": 2})"), "pr2.json: legs: unknown field (known: robot, base, torso, head, arms, comfort)");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "legs": 2})"), "pr2.json: legs: unknown field (known: robot, base, torso, head, arms, envelopes, comfort)");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "envelopes": "base_link"})"), "pr2.json: envelopes: expected an array of link names");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "envelopes": ["base_link", "safety_box"]})"),
+            "pr2.json: envelopes[1]: robot 'pr2' has no link 'safety_box'");
   EXPECT_EQ(ProfileError(R"({"torso": {"joint": "torso_lift_joint"}})"), "pr2.json: head: missing (at least head.eye_link)");
   EXPECT_EQ(ProfileError("{\"head\": ").rfind("pr2.json: not valid JSON: ", 0), 0u);
   // Found by the fuzzer (fuzz_profile): a number too large for a double used to terminate.

@@ -14,6 +14,8 @@
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/session/session.h"
+#include "deimos/session/demonstrations.h"
+#include "deimos/embody/profile.h"
 #include "deimos/common/testing_alloc.h"
 #include "deimos/session/tick.h"
 #include "deimos/session/recording.h"
@@ -303,6 +305,40 @@ TEST(SessionLoadTest, TheRobotsCollisionMeshesAreTheSimulations) {
             std::string::npos)
       << bare.Format();
   EXPECT_EQ((*s)->sim_model().mjcf().find("type=\"mesh\""), std::string::npos);
+}
+
+// TIAGo's Hey5 is a hand: it holds what its palm and one of its fingers squeeze. Inside TIAGo
+// the scripted person takes the cup round its side, the palm on it and the fingers round it, and
+// puts it on the island. The safety boxes round the hands (20 x 11.5 x 18 cm, for planners) are
+// the profile's envelopes, left out of the simulation: with them no finger ever touched the cup.
+TEST(SessionLoadTest, InsideTiagoAPersonTakesTheCupWithItsHand) {
+  const auto shared = deimos::testing::SharedDir();
+  const auto source = deimos::testing::SourceDir();
+  Diagnostics d;
+  model::UrdfLoadOptions load;
+  load.package_path = {shared / "robots"};
+  auto robot = model::LoadUrdfFile(shared / deimos::testing::kSharedRobots[5].path, load, d);
+  ASSERT_TRUE(robot.ok()) << robot.error().message;
+  auto profile = embody::LoadProfile(source / "profiles/tiago_dual.json", **robot);
+  ASSERT_TRUE(profile.ok()) << profile.error().message;
+  auto world = LoadWorld(source / "worlds/kitchen/kitchen.json", {}, d);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto s = Session::Create(*robot, *profile, *world);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_EQ((*s)->sim_model().num_fingers(0), 5);
+  EXPECT_EQ((*s)->sim_model().mjcf().find("hand_right_safety_box"), std::string::npos);
+  EXPECT_NE((*s)->sim_model().mjcf().find("robot/hand_right_palm_link"), std::string::npos);
+
+  const fs::path db = deimos::testing::TempDir("tiago_cup") / "demos.db";
+  DemoOptions o;
+  o.objects = {"cup"};
+  o.per_object = 1;
+  o.seed = 4;
+  auto made = GenerateDemos(*robot, *profile, *world, db.string(), o);
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  ASSERT_EQ(made->size(), 1u);
+  EXPECT_EQ((*made)[0].hand, "right");
+  EXPECT_TRUE((*made)[0].placed) << "the cup on the island";
 }
 
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
