@@ -333,7 +333,9 @@ void WorldState::SetRobotTarget(const RigidTransform& X_WB, std::span<const doub
     h.closure_from = h.closure_to;
     h.closure_to = command;
     if (!h.holding()) continue;
-    if (command < h.closure - model_->options_.release_margin) {
+    // Opened by the margin, or all the way: fingers that stopped within the margin of open (a
+    // wide rim) let go too.
+    if (command < h.closure - model_->options_.release_margin || command <= 0) {
       h.release = true;  // the fingers follow the command from the next Step on
       continue;
     }

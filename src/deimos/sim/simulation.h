@@ -178,7 +178,8 @@ class WorldState {
   /// The robot's pose for the next Step(): base in the world and the model configuration (size
   /// robot.num_dofs()). Step() moves it there linearly over its physics steps, kinematically
   /// (positions and velocities are set). A gripper holding an object cannot close further than
-  /// where its fingers stopped; opening it by SimOptions::release_margin lets the object go.
+  /// where its fingers stopped; opening it by SimOptions::release_margin, or all the way, lets
+  /// the object go.
   /// @throws std::invalid_argument without a robot, or for a wrong size or non-finite values.
   void SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q);
 

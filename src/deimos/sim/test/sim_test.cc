@@ -368,7 +368,8 @@ struct GraspWorld {
   int lift = -1, reach = -1, finger = -1;  // DOFs
 };
 
-GraspWorld MakeGraspWorld() {
+// The cube is `width` wide across the fingers (the open fingers 10 cm apart).
+GraspWorld MakeGraspWorld(double width = 0.04) {
   const fs::path dir = deimos::testing::TempDir("grasp_world");
   std::ofstream(dir / "robot.urdf") << R"(<?xml version="1.0"?>
 <robot name="grasper">
@@ -393,7 +394,7 @@ GraspWorld MakeGraspWorld() {
   std::ofstream(dir / "cube.urdf") << R"(<?xml version="1.0"?>
 <robot name="cube"><link name="cube">
   <inertial><mass value="0.1"/><inertia ixx="2.7e-5" ixy="0" ixz="0" iyy="2.7e-5" iyz="0" izz="2.7e-5"/></inertial>
-  <collision><origin xyz="0 0 0.02"/><geometry><box size="0.04 0.04 0.04"/></geometry></collision>
+  <collision><origin xyz="0 0 0.02"/><geometry><box size="0.04 )" << width << R"( 0.04"/></geometry></collision>
 </link></robot>
 )";
   std::ofstream(dir / "world.json") << R"({"name": "grasp", "furniture": "floor.urdf", "robot_start": {"xyz": [0.5, 0, 0]},
@@ -416,8 +417,8 @@ GraspWorld MakeGraspWorld() {
 class GraspTest : public ::testing::Test {
  protected:
   void SetUp() override { Start(SimOptions{}); }
-  void Start(const SimOptions& options) {
-    g_ = MakeGraspWorld();
+  void Start(const SimOptions& options, double cube_width = 0.04) {
+    g_ = MakeGraspWorld(cube_width);
     auto model = SimModel::Create(g_.world, g_.robot, {{"hand", {g_.finger}, {0.05}, {0.0}}}, options);
     ASSERT_TRUE(model.ok()) << model.error().message;
     state_ = std::make_unique<WorldState>(*model);
@@ -543,6 +544,20 @@ TEST_F(GraspTest, ClosingOnNothingGraspsNothing) {
   EXPECT_EQ(Count(EventType::kGraspBegin), 0);
   EXPECT_EQ(state_->held_object(0), -1);
   EXPECT_NEAR(state_->robot_q()[g_.finger], 0.0, 1e-9) << "closed all the way";
+}
+
+// Fingers that stop within SimOptions::release_margin of open (an object nearly as wide as the
+// open gripper) let go when the gripper opens all the way: on held-out seeds a cup held so by
+// its rim used to stay in the PR2's gripper for good.
+TEST_F(GraspTest, AWideObjectIsLetGoWhenTheGripperOpensAllTheWay) {
+  Start(SimOptions{}, 0.096);  // touched 2 mm in from open: at 4 % of the closure
+  Move(0.02, 0.3, 0.0, 0.3);
+  Move(0.02, 0.3, 0.5, 0.4);
+  ASSERT_EQ(state_->held_object(0), 0);
+  EXPECT_LT(1 - state_->robot_q()[g_.finger] / 0.05, SimOptions{}.release_margin) << "stopped within the margin";
+  Move(0.02, 0.3, 0.0, 0.3);
+  EXPECT_EQ(state_->held_object(0), -1);
+  EXPECT_EQ(Count(EventType::kGraspEnd), 1);
 }
 
 TEST_F(GraspTest, ResetLetsGo) {
