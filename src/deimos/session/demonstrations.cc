@@ -338,9 +338,9 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       Eigen::Vector3d away(std::sin(tilt) * std::cos(tilt_dir), std::sin(tilt) * std::sin(tilt_dir), std::cos(tilt));
       const bool hand_grip = d.arm() >= 0 && s.sim_model().num_fingers(d.arm()) >= 3;
       if (hand_grip) {
-        // A hand (three fingers or more; TIAGo's Hey5 has five) is used as a person uses theirs, which
-        // the controller frame is: x along the fingers, the palm's normal +y for the right
-        // hand and -y for the left, the thumb up.
+        // A hand (three fingers or more; TIAGo's Hey5 has five) is used as a person uses their
+        // own, whose frame the controller's is: x along the fingers, the palm's normal +y for
+        // the right hand and -y for the left, the thumb up.
         const double palm = hand == 1 ? 1.0 : -1.0;
         const double facing = std::atan2(towards.y(), towards.x()) + rng.Uniform(-pm.grip_yaw, pm.grip_yaw);
         const Eigen::Matrix3d Rz = Eigen::AngleAxisd(facing, Eigen::Vector3d::UnitZ()).toRotationMatrix();

@@ -384,7 +384,6 @@ void WorldState::PlaceHeld(double dt) {
     Held& h = held_[g];
     if (h.object < 0) continue;
     const RigidTransform X_WO = fk_->X_WL(model_->grippers_[g].palm_link) * h.X_PO;
-    mjtNum* qpos = data_->qpos + model_->object_qpos_[h.object];
     mjtNum* qvel = data_->qvel + model_->object_dof_[h.object];
     // From where it was put last (not from qpos, which the physics step has moved on since).
     const Eigen::Vector3d p0 = h.p_WO_last;
@@ -407,14 +406,17 @@ void WorldState::PlaceHeld(double dt) {
     }
     h.p_WO_last = p1;
     h.q_WO_last = q1;
-    qpos[0] = p1.x();
-    qpos[1] = p1.y();
-    qpos[2] = p1.z();
-    qpos[3] = q1.w();
-    qpos[4] = q1.x();
-    qpos[5] = q1.y();
-    qpos[6] = q1.z();
+    PutObject(h.object, p1, q1);
   }
+}
+
+void WorldState::PutObject(int o, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  mjtNum* qpos = data_->qpos + model_->object_qpos_[o];
+  for (int k = 0; k < 3; ++k) qpos[k] = p(k);
+  qpos[3] = q.w();
+  qpos[4] = q.x();
+  qpos[5] = q.y();
+  qpos[6] = q.z();
 }
 
 void WorldState::PullFurniture(double dt) {
@@ -448,6 +450,7 @@ void WorldState::DetectGrasps(double s) {
     std::fill(finger_touch_.begin(), finger_touch_.end(), -1);
     int body = -1;
     const mjtNum* p_WQ = nullptr;
+    const int palm = model_->grippers_[g].palm_slot;
     for (int c = 0; c < data_->ncon && body < 0; ++c) {
       const mjContact& con = data_->contact[c];
       int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
@@ -463,7 +466,6 @@ void WorldState::DetectGrasps(double s) {
       const int finger = model_->body_finger_[b1];
       finger_touch_[finger] = b2;
       finger_push_[finger] = into * Eigen::Vector3d(con.frame[0], con.frame[1], con.frame[2]);
-      const int palm = model_->grippers_[g].palm_slot;
       for (int f = 0; f < static_cast<int>(finger_touch_.size()); ++f) {
         if (f == finger || finger_touch_[f] != b2) continue;
         // A hand: the palm and a finger squeezing it, more than 90° apart (with the robot's
@@ -577,7 +579,7 @@ void WorldState::Step(double seconds) {
       if (model_->body_part_[b] == b) mju_zero(data_->qvel + m_->body_dofadr[b], m_->body_dofnum[b]);
     }
     // What the robot holds is where its palm is now, at the tick's mean velocity.
-    if (std::any_of(held_.begin(), held_.end(), [](const Held& h) { return h.object >= 0; })) PlaceHeld(seconds);
+    PlaceHeld(seconds);
   }
   for (int i = 0; i < steps && !asleep; ++i) {
     const double s = static_cast<double>(i + 1) / steps;
@@ -670,13 +672,7 @@ bool WorldState::NothingCanHappen() {
     const Held& h = held_[g];
     if (h.object < 0) continue;
     const RigidTransform X_WO = fk_->X_WL(model_->grippers_[g].palm_link) * h.X_PO;
-    const Eigen::Quaterniond q(X_WO.linear());
-    mjtNum* qpos = data_->qpos + model_->object_qpos_[h.object];
-    for (int k = 0; k < 3; ++k) qpos[k] = X_WO.translation()(k);
-    qpos[3] = q.w();
-    qpos[4] = q.x();
-    qpos[5] = q.y();
-    qpos[6] = q.z();
+    PutObject(h.object, X_WO.translation(), Eigen::Quaterniond(X_WO.linear()));
   }
   mj_kinematics(m_, data_);
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(model_->options_.sleep_margin);

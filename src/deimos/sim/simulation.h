@@ -116,7 +116,7 @@ class SimModel {
   const GripperSpec& gripper(int g) const { return grippers_.at(g).spec; }
   /// The robot link the fingers of gripper `g` hang from.
   int palm_link(int g) const { return grippers_.at(g).palm_link; }
-  /// How many fingers gripper `g` moves: 2 for a parallel gripper, 3 for TIAGo's Hey5 hand.
+  /// How many fingers gripper `g` moves: 2 for a parallel gripper, 5 for TIAGo's Hey5 hand.
   int num_fingers(int g) const { return grippers_.at(g).num_fingers; }
   /// The generated MJCF.
   const std::string& mjcf() const { return mjcf_; }
@@ -248,6 +248,7 @@ class WorldState {
   void Release(int g);
   void UpdateEvents();
   bool NothingCanHappen();  // this tick (SetRobotTarget's) may sleep; moves the robot to its target
+  void PutObject(int o, const Eigen::Vector3d& p, const Eigen::Quaterniond& q);  // its free joint's qpos
   double Closure(int g, std::span<const double> q) const;  // 0 open .. 1 closed
 
   std::shared_ptr<const SimModel> model_;
