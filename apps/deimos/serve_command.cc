@@ -31,6 +31,8 @@ struct ServeArgs {
   std::string task;
   std::int64_t replay = 0;  ///< deimos episodes replay: print this episode's replay page
   fs::path autonomous;      ///< a skill model: the robot does the task alone while nobody drives
+  std::string tick_phase = "input";
+  double input_grace = 1.5;
 };
 
 server::Server* g_server = nullptr;
@@ -75,6 +77,8 @@ int Run(const ServeArgs& args) {
   server_options.task = args.task;
   server_options.spill_dir = args.spill_dir;
   server_options.software = std::string("deimos ") + DEIMOS_VERSION;
+  server_options.tick_phase = args.tick_phase == "fixed" ? server::TickPhase::kFixed : server::TickPhase::kInput;
+  server_options.input_grace = args.input_grace;
   if (!args.autonomous.empty()) {
     auto skills = learn::LoadSkills(args.autonomous);
     if (!skills.ok()) {
@@ -173,6 +177,13 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--autonomous", args->autonomous,
                   "a skill model (deimos learn): the robot does the world's task alone while nobody drives, run after run");
   cmd->add_option("--task", args->task, "the task label of the recorded episodes (the client can change it)");
+  cmd->add_option("--tick-phase", args->tick_phase,
+                  "input: a tick starts as the operator's input arrives (default); fixed: ticks on a fixed grid take "
+                  "the newest input (up to a tick later)")
+      ->check(CLI::IsMember({"input", "fixed"}));
+  cmd->add_option("--input-grace", args->input_grace,
+                  "with --tick-phase input: how long a tick waits for its input past its time, in ticks (default 1.5)")
+      ->check(CLI::Range(0.0, 90.0));
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }
 

@@ -292,6 +292,9 @@ void Server::Impl::Accept() {
       if (running) Accept();
       return;
     }
+    // Every state and input goes out as it is written: Nagle's algorithm would hold a small
+    // message back until the last one is acknowledged (a period on a 90 Hz stream).
+    socket.set_option(tcp::no_delay(true), ec);
     if (tls) {
       using TlsStream = beast::ssl_stream<beast::tcp_stream>;
       std::make_shared<internal::HttpConnection<TlsStream>>(TlsStream(beast::tcp_stream(std::move(socket)), *tls), *this)->Start();

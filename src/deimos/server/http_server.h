@@ -2,8 +2,8 @@
 /// @file
 /// `deimos serve`: the session served over HTTP and WebSocket (Boost.Beast). One operator
 /// drives the robot, any number of spectators watch; the room (room.h) runs the session's
-/// fixed-rate tick (latest operator input -> embody -> sim -> record -> state to every client)
-/// on its own thread, the network runs on another, the episodes API on a worker. Static files come from the built web client, the robot's, world's and
+/// fixed-step tick (operator input -> embody -> sim -> record -> state to every client), locked
+/// to the operator's inputs (tick_pacer.h), on its own thread, the network runs on another, the episodes API on a worker. Static files come from the built web client, the robot's, world's and
 /// objects' glb from the `rig` module (made once, kept in memory).
 
 #include <atomic>
@@ -17,6 +17,12 @@
 #include "deimos/session/tick.h"
 
 namespace deimos::server {
+
+/// When a room's ticks run (docs/protocol.md, "Input as it arrives").
+enum class TickPhase {
+  kInput,  ///< locked to the operator's inputs: a tick starts as its input arrives
+  kFixed,  ///< a fixed grid: each tick takes the newest input at its start (up to a period late)
+};
 
 struct ServerOptions {
   std::string bind = "127.0.0.1";
@@ -42,6 +48,10 @@ struct ServerOptions {
   /// run is an episode (task label `<task>-robot`), its decisions as annotations.
   std::function<Result<std::unique_ptr<session::Commander>>(const session::Session&)> autonomous;
   double autonomous_pause = 3.0;
+  TickPhase tick_phase = TickPhase::kInput;
+  /// kInput: how long a tick waits for its input past its nominal time before the world goes
+  /// on without it, in periods.
+  double input_grace = 1.5;
 };
 
 /// A self-signed certificate (EC P-256, SHA-256, valid for a year) for `hosts` (IP addresses or
@@ -62,6 +72,8 @@ struct ServerStats {
   std::atomic<std::int64_t> recording{0};  ///< the episode being recorded, 0 when none
   std::atomic<bool> record{false};          ///< recording is switched on
   std::atomic<int> episodes_recorded{0};
+  std::atomic<std::uint64_t> input_ticks{0};  ///< ticks started by their input's arrival (TickPhase::kInput)
+  std::atomic<std::uint64_t> late_ticks{0};   ///< ticks that went on without their input (it was late)
 };
 
 class Server {

@@ -12,19 +12,31 @@
 namespace deimos::server::internal {
 
 Room::Room(std::unique_ptr<session::Session> session, const ServerOptions& options, ServerStats& stats)
-    : options_(options), stats_(stats), session_(std::move(session)), task_(options.task) {
+    : options_(options),
+      stats_(stats),
+      session_(std::move(session)),
+      pacer_(1.0 / session_->rate(), options.tick_phase, 0.0, options.input_grace),
+      task_(options.task) {
   stats_.record = options.record && !options.record_db.empty();
 }
 
 Room::~Room() { Stop(); }
 
 void Room::Start(Broadcast broadcast) {
+  {
+    std::lock_guard lock(mu_);
+    epoch_ = Clock::now();  // tick 0 now
+  }
   running_ = true;
   thread_ = std::thread([this, b = std::move(broadcast)] { Loop(b); });
 }
 
 void Room::Stop() {
-  running_ = false;
+  {
+    std::lock_guard lock(mu_);
+    running_ = false;
+  }
+  wake_.notify_all();
   if (thread_.joinable()) thread_.join();
   if (recorder_) FinishRecording();
   for (Finisher& f : finishers_) f.thread.join();
@@ -32,21 +44,51 @@ void Room::Stop() {
 }
 
 void Room::OperatorJoined() {
-  std::lock_guard lock(mu_);
-  operator_ = true;
-  have_input_ = false;  // the robot waits for the new operator's first input
+  {
+    std::lock_guard lock(mu_);
+    operator_ = true;
+    have_input_ = false;  // the robot waits for the new operator's first input
+    pacer_.Unlock();      // their first input locks the ticks to their cadence
+  }
+  wake_.notify_one();
 }
 
 void Room::OperatorLeft() {
-  std::lock_guard lock(mu_);
-  operator_ = false;
-  have_input_ = false;  // the robot freezes until an operator sends again
+  {
+    std::lock_guard lock(mu_);
+    operator_ = false;
+    have_input_ = false;  // the robot freezes until an operator sends again
+    pacer_.Unlock();      // the world goes on at the wall clock's ticks
+  }
+  wake_.notify_one();
 }
 
 void Room::Input(ClientMessage message) {
-  std::lock_guard lock(mu_);
-  latest_ = std::move(message);
-  have_input_ = true;
+  {
+    std::lock_guard lock(mu_);
+    if (!operator_) return;  // left meanwhile
+    pacer_.Arrive(Now(), next_tick_, std::move(message));
+  }
+  wake_.notify_one();
+}
+
+bool Room::StartTick(std::unique_lock<std::mutex>& lock, std::int64_t tick, session::Command& command, std::uint64_t& input_seq) {
+  for (;;) {
+    if (!running_) return false;
+    const double at = pacer_.StartTime(tick);
+    const double now = Now();
+    if (now >= at) {
+      if (const ClientMessage* input = pacer_.Start(tick, now)) {
+        command.input = input->input;
+        input_seq = input->seq;
+        have_input_ = true;
+      }
+      stats_.input_ticks = pacer_.input_ticks();
+      stats_.late_ticks = pacer_.late_ticks();
+      return true;
+    }
+    wake_.wait_until(lock, epoch_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(at)));
+  }
 }
 
 void Room::RequestReset() {
@@ -117,10 +159,8 @@ void Room::FinishRecording() {
 }
 
 void Room::Loop(Broadcast broadcast) {
-  using Clock = std::chrono::steady_clock;
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / session_->rate()));
-  auto next = Clock::now();
-  std::uint64_t tick = 0, input_seq = 0;
+  std::int64_t tick = 0;
+  std::uint64_t input_seq = 0;
   std::string state;
   state.reserve(4096);
   {
@@ -130,18 +170,13 @@ void Room::Loop(Broadcast broadcast) {
   session::Command command;
   std::vector<std::string> notes;
   while (running_) {
-    next += period;
-    std::this_thread::sleep_until(next);
-    if (Clock::now() - next > 10 * period) next = Clock::now();  // fell far behind (debugger, suspend): do not race
     bool drive = false, reset = false, op = false;
     {
-      std::lock_guard lock(mu_);
+      std::unique_lock lock(mu_);
+      if (!StartTick(lock, tick, command, input_seq)) break;
+      next_tick_ = tick + 1;  // what comes while this one runs is for the next
       op = operator_;
       drive = op && have_input_;
-      if (drive) {
-        command.input = latest_.input;
-        input_seq = latest_.seq;
-      }
       reset = reset_requested_;
       reset_requested_ = false;
     }
@@ -221,7 +256,7 @@ void Room::Loop(Broadcast broadcast) {
       if (tick_ms_.size() < kTickTimes) {
         tick_ms_.push_back(ms);
       } else {
-        tick_ms_[tick % kTickTimes] = ms;
+        tick_ms_[static_cast<size_t>(tick) % kTickTimes] = ms;
       }
     }
     stats_.ticks = tick;

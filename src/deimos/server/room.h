@@ -1,11 +1,13 @@
 #pragma once
 /// @file
-/// The room: one session ticked at its fixed rate on its own thread, commanded by the
-/// operator's latest network input (or by nobody), recorded while recording is on, its state
+/// The room: one session ticked at its fixed step on its own thread, commanded by the
+/// operator's network inputs as they arrive (tick_pacer.h; or by nobody), recorded while recording is on, its state
 /// handed to a broadcast function every tick. No networking here: the connections (server
 /// internals) call the methods below from the network thread. Internal to the server module.
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -15,6 +17,7 @@
 
 #include "deimos/server/http_server.h"
 #include "deimos/server/protocol.h"
+#include "deimos/server/tick_pacer.h"
 #include "deimos/session/tick.h"
 
 namespace deimos::record {
@@ -41,7 +44,8 @@ class Room {
   // From the network thread (any thread): what the operator and the API say.
   void OperatorJoined();
   void OperatorLeft();
-  /// The operator's input message (type kInput); the next tick applies it.
+  /// The operator's input message (type kInput): the tick of its slot applies it (with
+  /// TickPhase::kFixed the next tick, if no newer one came first).
   void Input(ClientMessage message);
   void RequestReset();
   /// Recording on or off (and the task label of the episodes to come, when not empty).
@@ -58,14 +62,23 @@ class Room {
   void StartRecording();
   void FinishRecording();
 
+  using Clock = std::chrono::steady_clock;
+  double Now() const { return std::chrono::duration<double>(Clock::now() - epoch_).count(); }
+  /// Under mu_: waits until tick `tick` may start (the pacer says when), then takes the input
+  /// it applies into `command` and `input_seq`; false when the room stops meanwhile.
+  bool StartTick(std::unique_lock<std::mutex>& lock, std::int64_t tick, session::Command& command, std::uint64_t& input_seq);
+
   ServerOptions options_;
   ServerStats& stats_;
   std::unique_ptr<session::Session> session_;
   std::thread thread_;
   std::atomic<bool> running_{false};
+  Clock::time_point epoch_ = Clock::now();  // the pacer's times are seconds since this
 
   mutable std::mutex mu_;  // what the network thread and the tick thread share
-  ClientMessage latest_;   // the operator's latest input
+  std::condition_variable wake_;  // an input came, or the room stops
+  TickPacer pacer_;               // the operator's inputs waiting for their ticks
+  std::int64_t next_tick_ = 0;  // the tick to run next
   bool operator_ = false, have_input_ = false, reset_requested_ = false;
   std::string task_;
   std::vector<std::string> annotations_;  // taken by the next tick

@@ -111,7 +111,10 @@ Response Server::Impl::Route(const Request& req) {
                           {"rejected", stats.rejected.load()},
                           {"recording", stats.recording.load() > 0 ? nlohmann::json(stats.recording.load()) : nlohmann::json()},
                           {"episodes_recorded", stats.episodes_recorded.load()},
-                          {"last_tick_ms", stats.last_tick_ms.load()}};
+                          {"last_tick_ms", stats.last_tick_ms.load()},
+                          {"tick_phase", options.tick_phase == TickPhase::kInput ? "input" : "fixed"},
+                          {"input_ticks", stats.input_ticks.load()},
+                          {"late_ticks", stats.late_ticks.load()}};
       return respond(http::status::ok, "application/json", j.dump());
     }
     if (path == "/api/robot" || path == "/api/world" || path == "/api/welcome") {

@@ -451,6 +451,59 @@ TEST_P(ServerRecordingTest, AnOperatorsSessionIsRecordedAsAnEpisode) {
   (*replayer)->Stop();
 }
 
+// The episode an operator's input stream makes, sent in groups of `bunch` inputs (1: one
+// every 11 ms, as a client sends them; 4: four at once every 44 ms, as a congested network
+// delivers them), its frames from the first input on.
+std::vector<record::Frame> EpisodeOfStream(const std::string& db, TickPhase phase, int bunch, int inputs) {
+  ServerOptions options;
+  options.port = 0;
+  options.record_db = db;
+  options.tick_phase = phase;
+  options.input_grace = 90;  // a second: this test's client may stall on a loaded machine
+  auto server = testing::CreateServer(KitchenSession(), options);
+  EXPECT_TRUE(server.ok());
+  if (!server.ok()) return {};
+  (*server)->Start();
+  {
+    Client op((*server)->port(), "/ws?role=operator");
+    op.ReadType("welcome");
+    for (int i = 1; i <= inputs; ++i) {
+      // The hand sweeps: every input is another pose.
+      op.Send(Input(static_cast<std::uint64_t>(i), Eigen::Vector3d(0.5 + 0.001 * i, -0.25, 1.0)));
+      if (i % bunch == 0) std::this_thread::sleep_for(std::chrono::milliseconds(11 * bunch));
+    }
+    StateAfter(op, static_cast<std::uint64_t>(inputs), 1);
+    op.Close();
+  }
+  for (int i = 0; i < 200 && (*server)->stats().episodes_recorded.load() == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  (*server)->Stop();
+  auto store = record::OpenStore(db);
+  EXPECT_TRUE(store.ok());
+  if (!store.ok()) return {};
+  auto list = (*store)->List();
+  EXPECT_EQ(list->size(), 1u);
+  if (list->size() != 1) return {};
+  return (*store)->Frames((*list)[0].id).value();
+}
+
+TEST(ServerInputTest, TheSameInputStreamPacedOrBunchedIsTheSameEpisode) {
+  constexpr int kInputs = 90;
+  const fs::path dir = deimos::testing::TempDir("server_input_stream");
+  const auto paced = EpisodeOfStream((dir / "paced.db").string(), TickPhase::kInput, 1, kInputs);
+  const auto bunched = EpisodeOfStream((dir / "bunched.db").string(), TickPhase::kInput, 4, kInputs);
+  ASSERT_GE(paced.size(), static_cast<size_t>(kInputs));
+  ASSERT_GE(bunched.size(), static_cast<size_t>(kInputs));
+  for (int k = 0; k < kInputs; ++k) {
+    SCOPED_TRACE(k);
+    ASSERT_EQ(paced[k].input, bunched[k].input) << "tick " << k << " applied the same input";
+    if (k > 0) ASSERT_NE(paced[k].input, paced[k - 1].input) << "each tick its own input: none skipped";
+    ASSERT_EQ(paced[k].q.size(), bunched[k].q.size());
+    for (size_t i = 0; i < paced[k].q.size(); ++i) ASSERT_NEAR(paced[k].q[i], bunched[k].q[i], 1e-9);
+  }
+}
+
 TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi) {
   const std::string db = Db("server_switch");
   ASSERT_FALSE(db.empty());
