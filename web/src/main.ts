@@ -4,13 +4,14 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
-import { rosPoseToThree, rosToThree, xrToStage, type PoseArray } from './frames';
+import { rosPoseToThree, rosToThree, threeToRos, xrToStage, type PoseArray } from './frames';
 import { Connection } from './connection';
 import { deskStep, newDesk } from './desk_input';
 import { formatHud } from './hud';
+import { Interpolator } from './interpolate';
 import type { Event, Hand, InputMessage, ServerMessage, State, Welcome } from './protocol';
 import type { Rig } from './robot_rig';
-import { makeStage, Models } from './scene';
+import { makeStage, Models, type Moment } from './scene';
 import { Edge, GripHold, handFromController } from './xr_input';
 
 const params = new URLSearchParams(location.search);
@@ -34,6 +35,10 @@ const status = {
   xrGrip: {} as Record<string, { p: number[]; q: number[] }>,  // the last grip poses (local-floor), for tests
   record: { available: false, on: false },  // the server's recording switch, as its states say (P or a held left grip toggles it)
   marks: 0,  // "mark" notes sent from the headset (a held right grip)
+  // Set to [] (tests) to log each rendered frame: when (ms) and where the first arm's tip was
+  // drawn (ROS world frame), the last 2,000.
+  trace: null as { at: number; tip: number[] }[] | null,
+  drawDelayMs: 0,  // how far behind the newest state the robot is drawn (interpolate.ts)
 };
 (window as unknown as { deimos: typeof status }).deimos = status;  // for tests and the console
 
@@ -83,11 +88,32 @@ async function load(welcome: Welcome) {
   status.ready = true;
 }
 
-function applyState(st: State) {
+// The states as they come; each frame draws the moment between the last two (interpolate.ts).
+const interpolator = new Interpolator();
+function applyState(m: Moment) {
   if (!models || !robot) return;
   robot.hide = role === 'operator' && (status.inXR || status.view === 'first');
-  models.show(st);
+  models.show(m);
 }
+
+// The person's own controllers, drawn where the headset says they are this frame (not where
+// the last state put the robot's hands): a grip-sized handle and a short pointer.
+const controllerModels = ['left', 'right'].map(() => {
+  const g = new THREE.Group();
+  const material = new THREE.MeshStandardMaterial({ color: 0x2b2f36, roughness: 0.6 });
+  const handle = new THREE.Mesh(new THREE.CylinderGeometry(0.016, 0.02, 0.1, 16), material);
+  handle.rotation.x = Math.PI / 2;  // along the grip's -z (forward) and +z
+  g.add(handle);
+  const pointer = new THREE.Mesh(new THREE.CylinderGeometry(0.002, 0.002, 0.15, 6),
+    new THREE.MeshBasicMaterial({ color: 0x7fd0ff }));
+  pointer.rotation.x = Math.PI / 2;
+  pointer.position.z = -0.125;
+  g.add(pointer);
+  g.matrixAutoUpdate = false;
+  g.visible = false;
+  xrRig.add(g);
+  return g;
+});
 
 // --- The connection (in a worker: connection.ts). ----------------------------------------------------
 const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws?role=${role}` +
@@ -100,6 +126,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       if (!status.ready) void load(msg);
     } else if (msg.type === 'state') {
       status.state = msg;
+      interpolator.push(msg, performance.now());
       status.states += 1;
       if (msg.recording_state) status.record = { available: true, on: msg.recording_state !== 'paused' };
       for (const ev of msg.events) onEvent(ev);
@@ -212,17 +239,23 @@ function xrInput(frame: XRFrame): InputMessage | null {
   const viewer = frame.getViewerPose(space);
   if (!viewer) return null;
   const hands: [Hand | null, Hand | null] = [null, null];
+  const seen = [false, false];
   for (const source of session.inputSources) {
     if (!source.gripSpace || (source.handedness !== 'left' && source.handedness !== 'right')) continue;
     const pose = frame.getPose(source.gripSpace, space);
     if (!pose) continue;
     const { position: gp, orientation: go } = pose.transform;
     status.xrGrip[source.handedness] = { p: [gp.x, gp.y, gp.z], q: [go.x, go.y, go.z, go.w] };
+    const model = controllerModels[source.handedness === 'left' ? 0 : 1];
+    model.matrix.fromArray(pose.transform.matrix);
+    model.matrixWorldNeedsUpdate = true;
+    seen[source.handedness === 'left' ? 0 : 1] = true;
     const b = source.gamepad?.buttons ?? [];
     const axes = source.gamepad?.axes ?? [];
     gripHold(source.handedness, b[1]?.value ?? 0, performance.now());
     hands[source.handedness === 'left' ? 0 : 1] = handFromController(pose.transform.position, pose.transform.orientation, b, axes);
   }
+  controllerModels.forEach((m, i) => { m.visible = seen[i]; });
   // Right thumbstick press: arms back to rest; left: recalibrate (stand upright, arms forward).
   const reset = stickPresses.right.rose(hands[1]?.stick_press ?? false);
   const calibrate = stickPresses.left.rose(hands[0]?.stick_press ?? false);
@@ -278,7 +311,9 @@ renderer.setAnimationLoop((time, frame) => {
     const message = frame ? xrInput(frame) : deskStep(desk, keys, dt, performance.now() / 1000);
     if (message) connection.input(message);
   }
-  if (status.state) applyState(status.state);
+  const moment = interpolator.at(now);
+  if (moment) applyState(moment);
+  status.drawDelayMs = interpolator.delay;
   if (status.inXR) {
     xrRig.matrix.copy(xrRigMatrix);  // the headset's local-floor is the person's stage
     xrRig.matrixWorldNeedsUpdate = true;
@@ -286,6 +321,13 @@ renderer.setAnimationLoop((time, frame) => {
     placeDeskCamera();
   }
   renderer.render(scene, camera);
+  if (status.trace && robot && status.welcome?.robot.arms.length) {
+    const tip = robot.linkMatrix(status.welcome.robot.arms[0].tip);
+    if (tip) {
+      status.trace.push({ at: now, tip: threeToRos(new THREE.Vector3().setFromMatrixPosition(tip)) });
+      if (status.trace.length > 2000) status.trace.shift();
+    }
+  }
   frames += 1;
   if (now - fpsSince > 500) {
     status.fps = (frames * 1000) / (now - fpsSince);

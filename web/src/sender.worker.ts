@@ -1,5 +1,7 @@
-// The connection to the server, off the render thread: rendering (and a headset's frame loop)
-// can starve the main thread's timers, so the inputs go out from here at a fixed rate.
+// The connection to the server, off the render thread. Each input goes out as it comes from the
+// frame loop, stamped with the time it leaves (`t`: the server puts it in the tick nearest that
+// time); when none has come for a tick (rendering can starve the main thread), the last one goes
+// out again, so the server hears from the operator at least at the tick rate.
 // Main -> worker: {kind: 'connect', url, rate} | {kind: 'input', message} | {kind: 'send', message}.
 // Worker -> main: {kind: 'open'} | {kind: 'closed', reason} | {kind: 'message', text}.
 const worker = self as unknown as { postMessage(m: unknown): void; onmessage: ((e: MessageEvent) => void) | null };
@@ -10,6 +12,14 @@ let seq = 0;
 let timer: ReturnType<typeof setInterval> | null = null;
 let url = '';
 let rate = 90;
+let sentAt = 0;
+
+function send() {
+  if (!socket || socket.readyState !== WebSocket.OPEN || !latest) return;
+  seq += 1;
+  sentAt = performance.now();
+  socket.send(JSON.stringify({ ...latest, seq, t: sentAt / 1000 }));
+}
 
 function connect() {
   socket = new WebSocket(url);
@@ -30,12 +40,11 @@ worker.onmessage = (e: MessageEvent) => {
     connect();
     if (timer) clearInterval(timer);
     timer = setInterval(() => {
-      if (!socket || socket.readyState !== WebSocket.OPEN || !latest) return;
-      seq += 1;
-      socket.send(JSON.stringify({ ...latest, seq }));
+      if (performance.now() - sentAt >= 1000 / rate - 1) send();
     }, 1000 / rate);
   } else if (m.kind === 'input') {
     latest = m.message;
+    send();
   } else if (m.kind === 'send' && socket && socket.readyState === WebSocket.OPEN) {
     socket.send(JSON.stringify(m.message));
   }

@@ -170,6 +170,32 @@ try {
   await trigger('right', 1, 0, 0.3);
   result.open = { gripper: (await settle(page, (s) => s.arms[0].gripper < 0.05)).arms[0].gripper };
 
+  // The delay from a controller move to the rendered arm: the right controller steps 4 cm
+  // sideways and back, ten times; each frame's drawn tip (status.trace) says when the arm began
+  // to move (1 mm) and when it was half-way. Measured by the page's own clock.
+  await page.evaluate(() => { window.deimos.trace = []; });
+  const steps = [];
+  for (let i = 0; i < 10; ++i) {
+    const y = i % 2 === 0 ? -0.21 : -0.25;
+    const before = await page.evaluate(() => window.deimos.trace.at(-1)?.tip);
+    const pose = controllerFor('right', toXr([0.6, y, 1.0]));
+    const t0 = await page.evaluate((pose) => {
+      const c = window.deimosXR.controllers.right;
+      c.position.set(...pose.p);
+      c.quaternion.set(...pose.q);
+      return performance.now();
+    }, pose);
+    await sleep(700);
+    const trace = await page.evaluate((t0) => window.deimos.trace.filter((f) => f.at >= t0), t0);
+    const moved = (f, d) => Math.abs(f.tip[1] - before[1]) >= d;
+    const first = trace.find((f) => moved(f, 0.001));
+    const half = trace.find((f) => moved(f, 0.02));
+    steps.push({ first_ms: first ? first.at - t0 : null, half_ms: half ? half.at - t0 : null, frames: trace.length,
+                 first_frame: first ? trace.indexOf(first) + 1 : null });
+  }
+  result.arm_delay = { steps, draw_delay_ms: await page.evaluate(() => window.deimos.drawDelayMs) };
+  await page.evaluate(() => { window.deimos.trace = null; });
+
   // To the sink area, the cup by its rim, lift.
   await move('head', [0, 0, 1.64], [0.3, -0.45, 1.64], [0, 0, 0], 1.5);
   await move('right', [0.6, -0.25, 1.0], [0.958, -0.45, 1.10], [Math.PI / 2, Math.PI / 2, 0], 1.5);

@@ -4,6 +4,9 @@
 // docs/images/ with DEIMOS_UPDATE_SCREENSHOTS=1).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+
 #include <nlohmann/json.hpp>
 
 #include "deimos/common/testing.h"
@@ -79,6 +82,29 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   // The trigger closes the gripper and opens it again.
   EXPECT_GT(r["squeeze"]["gripper"].get<double>(), 0.95);
   EXPECT_LT(r["open"]["gripper"].get<double>(), 0.05);
+  // The controller stepped 4 cm sideways ten times: each time the drawn arm followed (its tip
+  // moved, and went half-way, in frames after the step). The delays are printed, not judged: a
+  // loaded machine renders and serves more slowly (docs/benchmarks.md has the figures).
+  const json& steps = r["arm_delay"]["steps"];
+  ASSERT_EQ(steps.size(), 10u);
+  std::vector<double> first, half, first_frame;
+  int frames = 0;
+  for (const json& step : steps) {
+    frames += step["frames"].get<int>();
+    if (step["first_frame"].is_number()) first_frame.push_back(step["first_frame"].get<double>());
+    ASSERT_FALSE(step["first_ms"].is_null()) << "the drawn arm did not move: " << step.dump();
+    ASSERT_FALSE(step["half_ms"].is_null()) << "the drawn arm did not follow the step: " << step.dump();
+    first.push_back(step["first_ms"].get<double>());
+    half.push_back(step["half_ms"].get<double>());
+  }
+  std::sort(first.begin(), first.end());
+  std::sort(first_frame.begin(), first_frame.end());
+  std::sort(half.begin(), half.end());
+  std::printf("controller step to the drawn arm: starts moving in frame %.0f after the step (p50; max %.0f), p50 %.1f ms "
+              "(max %.1f), half-way p50 %.1f ms (max %.1f); drawn %.1f ms behind the newest state; %.1f frames per "
+              "second rendered\n",
+              first_frame[4], first_frame[9], first[4], first[9], half[4], half[9],
+              r["arm_delay"]["draw_delay_ms"].get<double>(), frames / 7.0);
   // To the counter, the cup by its rim, up: the cup rose with the hand, the spectator saw it.
   const json& grasp = r["grasp"];
   EXPECT_EQ(grasp["holding"], "cup");
