@@ -32,6 +32,8 @@ struct EpisodesArgs {
   std::vector<std::int64_t> ids;  ///< export hdf5: more episodes into one file
   fs::path world;                 ///< replay: the world it was recorded in (default: the kitchen)
   int port = 8080;
+  std::string task;        ///< list: only episodes with this task label
+  bool complete = false;   ///< list: only complete episodes (not cut off)
 };
 
 // A progress bar on standard error when it is a terminal (long exports), nothing otherwise.
@@ -159,6 +161,7 @@ int List(const EpisodesArgs& args) {
   std::printf("%4s  %-19s  %8s  %7s  %6s  %9s  %-10s  %-16s  %s\n", "id", "started", "duration", "frames", "events", "size", "robot",
               "world", "task");
   for (const auto& e : *list) {
+    if ((!args.task.empty() && e.task != args.task) || (args.complete && !e.complete)) continue;
     std::printf("%4lld  %-19s  %7.1fs  %7lld  %6lld  %7.1fMB  %-10s  %-16s  %s%s\n", static_cast<long long>(e.id), Time(e.started).c_str(),
                 e.frames / std::max(1.0, e.rate), static_cast<long long>(e.frames), static_cast<long long>(e.events),
                 store->Bytes(e.id) / 1e6, e.robot.c_str(), e.world.c_str(), e.task.c_str(), e.complete ? "" : "  (cut off)");
@@ -352,6 +355,8 @@ void AddEpisodesCommand(CLI::App& app) {
   cmd->require_subcommand(1);
   cmd->add_option("--db", args->db, "the episode store: a SQLite file (default: episodes.db) or postgresql://...");
   CLI::App* list = cmd->add_subcommand("list", "every episode: when, how long, frames, events, size, task");
+  list->add_option("--task", args->task, "only the episodes with this task label");
+  list->add_flag("--complete", args->complete, "only complete episodes (not cut off)");
   list->callback([args] { throw ExitCode{List(*args)}; });
   CLI::App* show = cmd->add_subcommand("show", "one episode's metadata and events");
   show->add_option("id", args->id, "episode id")->required();

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <optional>
 #include <random>
 #include <set>
@@ -502,6 +503,67 @@ TEST(ServerInputTest, TheSameInputStreamPacedOrBunchedIsTheSameEpisode) {
     ASSERT_EQ(paced[k].q.size(), bunched[k].q.size());
     for (size_t i = 0; i < paced[k].q.size(); ++i) ASSERT_NEAR(paced[k].q[i], bunched[k].q[i], 1e-9);
   }
+}
+
+// A collection week: two stations (two servers, two operators driving at the same time) record
+// into one PostgreSQL database; the episodes do not collide, and the command line selects one
+// station's task.
+TEST(ServerStationsTest, TwoServersRecordIntoOnePostgresqlDatabaseAtOnce) {
+  const std::string db = deimos::testing::StoreFor("postgresql", "server_stations");
+  ASSERT_FALSE(db.empty()) << "the test script starts PostgreSQL (scripts/postgres start main)";
+  std::vector<std::unique_ptr<Server>> stations;
+  for (const char* task : {"set-table-a", "set-table-b"}) {
+    ServerOptions options;
+    options.port = 0;
+    options.record_db = db;
+    options.task = task;
+    auto server = testing::CreateServer(KitchenSession(), options);
+    ASSERT_TRUE(server.ok()) << server.error().message;
+    (*server)->Start();
+    stations.push_back(std::move(server).value());
+  }
+  // Both operators at once, each twice (two episodes per station, interleaved in the store).
+  std::vector<std::thread> operators;
+  for (auto& station : stations) {
+    operators.emplace_back([port = station->port()] {
+      for (int session = 0; session < 2; ++session) {
+        Client op(port, "/ws?role=operator");
+        op.ReadType("welcome");
+        std::uint64_t seq = 1;
+        Drive(op, seq, 60);
+        StateAfter(op, seq - 1, 1);
+        op.Close();
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    });
+  }
+  for (auto& t : operators) t.join();
+  for (auto& station : stations) {
+    for (int i = 0; i < 200 && station->stats().episodes_recorded.load() < 2; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_EQ(station->stats().episodes_recorded.load(), 2);
+    station->Stop();
+  }
+  auto store = record::OpenStore(db);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  const auto list = (*store)->List().value();
+  ASSERT_EQ(list.size(), 4u);
+  std::set<std::int64_t> ids;
+  std::map<std::string, int> by_task;
+  for (const auto& e : list) {
+    ids.insert(e.id);
+    ++by_task[e.task];
+    EXPECT_TRUE(e.complete);
+    EXPECT_GE(e.frames, 50);
+  }
+  EXPECT_EQ(ids.size(), 4u) << "no two episodes share an id";
+  EXPECT_EQ(by_task, (std::map<std::string, int>{{"set-table-a", 2}, {"set-table-b", 2}}));
+  const auto listed = deimos::testing::RunCommand(std::string(DEIMOS_BINARY) + " episodes --db '" + db +
+                                                  "' list --task set-table-b --complete");
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  EXPECT_EQ(std::count(listed.out.begin(), listed.out.end(), '\n'), 3) << "a header and two episodes:\n" << listed.out;
+  EXPECT_EQ(listed.out.find("set-table-a"), std::string::npos) << listed.out;
 }
 
 TEST_P(ServerRecordingTest, RecordingIsSwitchedOffAndOnByTheOperatorAndByTheApi) {
