@@ -185,12 +185,17 @@ try {
       c.quaternion.set(...pose.q);
       return performance.now();
     }, pose);
-    await sleep(700);
+    // Until a drawn frame shows the arm half-way (or 30 s: then the step is reported unseen),
+    // then until the arm has settled: judged by frames and states, not by the wall clock.
+    await page.waitForFunction(({ t0, y0 }) => window.deimos.trace.some((f) => f.at >= t0 && Math.abs(f.tip[1] - y0) >= 0.02),
+      { t0, y0: before[1] }, { timeout: 30000 }).catch(() => {});
+    await settle(page, (s) => s.arms[0].error < 0.005);
     const trace = await page.evaluate((t0) => window.deimos.trace.filter((f) => f.at >= t0), t0);
     const moved = (f, d) => Math.abs(f.tip[1] - before[1]) >= d;
     const first = trace.find((f) => moved(f, 0.001));
     const half = trace.find((f) => moved(f, 0.02));
     steps.push({ first_ms: first ? first.at - t0 : null, half_ms: half ? half.at - t0 : null, frames: trace.length,
+                 span_ms: trace.length ? trace.at(-1).at - t0 : 0,
                  first_frame: first ? trace.indexOf(first) + 1 : null });
   }
   result.arm_delay = { steps, draw_delay_ms: await page.evaluate(() => window.deimos.drawDelayMs) };

@@ -277,12 +277,18 @@ namespace {
 TEST(CliServeTest, BenchServePrintsTheDocumentedFields) {
   CliRun r = Deimos("bench serve --json --seconds 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto objects = JsonLines(r.out, {"area", "seconds", "inputs", "inputs_applied", "latency_p50_ms", "latency_p99_ms",
-                                         "tick_p50_ms", "tick_p99_ms", "spectators", "kB_per_s_per_spectator",
-                                         "kB_per_s_operator"});
-  ASSERT_EQ(objects.size(), 1u);
-  EXPECT_GT(objects[0]["inputs_applied"].get<int>(), 100);
-  EXPECT_GT(objects[0]["kB_per_s_per_spectator"].get<double>(), 10);
+  const auto objects = JsonLines(r.out, {"area", "tick_phase", "seconds", "inputs", "inputs_applied", "latency_p50_ms",
+                                         "latency_p99_ms", "tick_p50_ms", "tick_p99_ms", "input_ticks", "late_ticks",
+                                         "spectators", "kB_per_s_per_spectator", "kB_per_s_operator"});
+  ASSERT_EQ(objects.size(), 2u) << "the fixed phase and input as it arrives, side by side";
+  EXPECT_EQ(objects[0]["tick_phase"], "fixed");
+  EXPECT_EQ(objects[1]["tick_phase"], "input");
+  for (const json& j : objects) {
+    EXPECT_GT(j["inputs_applied"].get<int>(), 100);
+    EXPECT_GT(j["kB_per_s_per_spectator"].get<double>(), 10);
+  }
+  EXPECT_EQ(objects[0]["input_ticks"], 0) << "a fixed grid never starts a tick for an input";
+  EXPECT_GT(objects[1]["input_ticks"].get<int>(), 100) << "the operator's inputs started the ticks";
 }
 
 TEST(CliServeTest, ServeRefusesToBindBeyondLoopback) {

@@ -88,9 +88,10 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   const json& steps = r["arm_delay"]["steps"];
   ASSERT_EQ(steps.size(), 10u);
   std::vector<double> first, half, first_frame;
-  int frames = 0;
+  double frames = 0, span_ms = 0;
   for (const json& step : steps) {
-    frames += step["frames"].get<int>();
+    frames += step["frames"].get<double>();
+    span_ms += step["span_ms"].get<double>();
     if (step["first_frame"].is_number()) first_frame.push_back(step["first_frame"].get<double>());
     ASSERT_FALSE(step["first_ms"].is_null()) << "the drawn arm did not move: " << step.dump();
     ASSERT_FALSE(step["half_ms"].is_null()) << "the drawn arm did not follow the step: " << step.dump();
@@ -104,7 +105,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
               "(max %.1f), half-way p50 %.1f ms (max %.1f); drawn %.1f ms behind the newest state; %.1f frames per "
               "second rendered\n",
               first_frame[4], first_frame[9], first[4], first[9], half[4], half[9],
-              r["arm_delay"]["draw_delay_ms"].get<double>(), frames / 7.0);
+              r["arm_delay"]["draw_delay_ms"].get<double>(), 1000 * frames / std::max(1.0, span_ms));
   // To the counter, the cup by its rim, up: the cup rose with the hand, the spectator saw it.
   const json& grasp = r["grasp"];
   EXPECT_EQ(grasp["holding"], "cup");
