@@ -33,6 +33,8 @@ struct ServeArgs {
   fs::path autonomous;      ///< a skill model: the robot does the task alone while nobody drives
   std::string tick_phase = "input";
   double input_grace = 1.5;
+  std::string spectator_token;
+  int max_spectators = 64;
 };
 
 server::Server* g_server = nullptr;
@@ -69,6 +71,8 @@ int Run(const ServeArgs& args) {
   server_options.port = static_cast<unsigned short>(args.port);
   server_options.web_root = fs::is_regular_file(web / "index.html") ? web : fs::path();
   server_options.token = args.token;
+  server_options.spectator_token = args.spectator_token;
+  server_options.max_spectators = args.max_spectators;
   server_options.tls_cert = args.tls_cert;
   server_options.tls_key = args.tls_key;
   server_options.tls_self_signed = args.tls_self_signed;
@@ -164,7 +168,11 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--tls-key", args->tls_key, "the PEM private key of --tls-cert");
   cmd->add_flag("--tls-self-signed", args->tls_self_signed, "serve HTTPS/WSS with a certificate made at start-up");
   cmd->add_option("--port", args->port, "port (default 8080; 0: any free one)");
-  cmd->add_option("--token", args->token, "a token clients must give (?token=...) to connect");
+  cmd->add_option("--token", args->token, "a token clients must give (?token=...) to connect; the operator's");
+  cmd->add_option("--spectator-token", args->spectator_token,
+                  "with --token: a second token that lets a client watch, not drive (give it to spectators)");
+  cmd->add_option("--max-spectators", args->max_spectators, "spectators at most; more are told the room is full (default 64)")
+      ->check(CLI::Range(0, 100000));
   cmd->add_option("--web", args->web, "the built web client (default: web/dist beside the binary's repository)");
   cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
   cmd->add_option("--db", args->db,

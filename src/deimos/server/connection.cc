@@ -37,7 +37,10 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
 
   bool is_operator() const { return operator_; }
 
-  void Accept(http::request<http::string_body> req, std::string first_message, bool refuse) {
+  /// `refusal` (empty: accepted): why the connection is closed after its first message.
+  void Accept(http::request<http::string_body> req, std::string first_message, std::string refusal) {
+    const bool refuse = !refusal.empty();
+    close_reason_ = refusal.substr(refusal.find(": ") == std::string::npos ? 0 : refusal.find(": ") + 2, 120);
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     // Up to 1 MB is read and answered with an error (ParseClientMessage refuses more than
     // kMaxClientMessage); beyond that the connection is closed.
@@ -89,7 +92,7 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
     if (queue_.empty()) {
       writing_ = false;
       if (closing_) {
-        ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, "an operator is already connected"),
+        ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, close_reason_),
                         [self = shared_from_this()](beast::error_code) {});
       }
       return;
@@ -176,6 +179,7 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
   bool writing_ = false;
   bool closing_ = false;
   bool open_ = false;  // the WebSocket handshake is done
+  std::string close_reason_;  // a refused connection's, at most 123 bytes on the wire
 };
 
 // One HTTP connection: requests until it upgrades to a WebSocket or closes.
@@ -244,11 +248,15 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection<Stream
     const std::string target(req.target());
     beast::get_lowest_layer(stream_).expires_never();
     const std::string role = Query(target, "role").empty() ? "spectator" : Query(target, "role");
-    if (!server_.Authorized(target) || (role != "operator" && role != "spectator")) {
+    const bool known = role == "operator" || role == "spectator";
+    const bool allowed = server_.Authorized(target, role == "operator" ? Server::Impl::Access::kDrive : Server::Impl::Access::kWatch);
+    if (!known || !allowed) {
       ++server_.stats.rejected;
       http::response<http::string_body> res{http::status::forbidden, req.version()};
       res.set(http::field::content_type, "text/plain");
-      res.body() = !server_.Authorized(target) ? "a token is needed: /ws?token=...\n" : "role must be operator or spectator\n";
+      res.body() = !known                ? "role must be operator or spectator\n"
+                   : role == "operator" ? "the operator's token is needed: /ws?role=operator&token=...\n"
+                                        : "a token is needed: /ws?token=...\n";
       res.prepare_payload();
       auto message = std::make_shared<http::response<http::string_body>>(std::move(res));
       http::async_write(stream_, *message, [self = shared_from_this(), message](beast::error_code, size_t) {});
@@ -256,13 +264,19 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection<Stream
     }
     std::lock_guard lock(server_.mu);
     const bool is_operator = role == "operator";
-    bool refuse = false;
-    if (is_operator && !server_.operator_connection.expired()) refuse = true;
+    std::string refusal;
+    if (is_operator && !server_.operator_connection.expired()) {
+      refusal = "role: an operator is already connected; join as a spectator (/ws?role=spectator)";
+    } else if (!is_operator && server_.stats.spectators.load() >= server_.options.max_spectators) {
+      refusal = "role: the room is full (" + std::to_string(server_.options.max_spectators) +
+                " spectators, --max-spectators); try again later";
+    }
+    const bool refuse = !refusal.empty();
     auto ws = std::make_shared<WsConnection<Stream>>(std::move(stream_), server_, is_operator && !refuse);
     std::string first;
     if (refuse) {
       ++server_.stats.rejected;
-      first = ErrorJson("role: an operator is already connected; join as a spectator (/ws?role=spectator)");
+      first = ErrorJson(refusal);
     } else {
       first = is_operator ? server_.welcome_operator : server_.welcome_spectator;
       server_.clients.push_back(ws);
@@ -274,7 +288,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection<Stream
         ++server_.stats.spectators;
       }
     }
-    ws->Accept(std::move(req), std::move(first), refuse);
+    ws->Accept(std::move(req), std::move(first), refusal);
   }
 
   Stream stream_;

@@ -23,6 +23,13 @@ Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<session::Session>
                         std::to_string(options.port) + "` (see README)");
   }
   if (options.tls_cert.empty() != options.tls_key.empty()) return InvalidInput("--tls-cert and --tls-key go together");
+  if (!options.spectator_token.empty() && options.token.empty()) {
+    return InvalidInput("--spectator-token needs --token (the operator's): without it anyone may drive");
+  }
+  if (!options.spectator_token.empty() && options.spectator_token == options.token) {
+    return InvalidInput("--spectator-token: the same as --token; a spectator could drive");
+  }
+  if (options.max_spectators < 0) return InvalidInput("--max-spectators: expected 0 or more");
   auto server = std::unique_ptr<Server>(new Server());
   auto impl = std::make_unique<Impl>();
   if (tls) {

@@ -28,7 +28,11 @@ struct ServerOptions {
   std::string bind = "127.0.0.1";
   unsigned short port = 8080;  ///< 0: any free port (see Server::port())
   std::filesystem::path web_root;  ///< the built client (index.html, app.js); may be empty
-  std::string token;  ///< when set, /ws and /api need ?token=...
+  std::string token;  ///< when set, /ws and /api need ?token=... (the operator's: it may drive)
+  /// With `token`: a second token that lets a client watch (spectators, GET /api, notes) but
+  /// not drive or switch recording.
+  std::string spectator_token;
+  int max_spectators = 64;  ///< more are refused with an error message that says so
   /// TLS (HTTPS and WSS): a PEM certificate chain and private key, or a self-signed
   /// certificate made at start-up. Binding beyond loopback needs TLS and a token.
   std::filesystem::path tls_cert, tls_key;

@@ -54,8 +54,10 @@ Response Respond(const Request& req, http::status status, std::string_view type,
 
 }  // namespace
 
-bool Server::Impl::Authorized(std::string_view target) const {
-  return options.token.empty() || Query(target, "token") == options.token;
+bool Server::Impl::Authorized(std::string_view target, Access access) const {
+  if (options.token.empty()) return true;
+  const std::string given = Query(target, "token");
+  return given == options.token || (access == Access::kWatch && !options.spectator_token.empty() && given == options.spectator_token);
 }
 
 Response Server::Impl::Handle(const Request& req) {
@@ -72,7 +74,7 @@ Response Server::Impl::Route(const Request& req) {
   const std::string path(internal::PathOf(target));
   auto respond = [&](http::status status, std::string_view type, std::string body) { return Respond(req, status, type, std::move(body)); };
   if (path == "/api/annotation" && req.method() == http::verb::post) {
-    if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    if (!Authorized(target, Access::kWatch)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
     auto m = PostedMessage(req.body(), "annotate", "{\"text\": ...}");
     if (!m.ok()) return respond(http::status::bad_request, "application/json", ErrorJson(m.error().message));
     if (!room->Annotate(m->text)) {
@@ -81,7 +83,9 @@ Response Server::Impl::Route(const Request& req) {
     return respond(http::status::ok, "application/json", nlohmann::json{{"episode", stats.recording.load()}}.dump());
   }
   if (path == "/api/recording" && req.method() == http::verb::post) {
-    if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    if (!Authorized(target, Access::kDrive)) {
+      return respond(http::status::forbidden, "text/plain", "the operator's token is needed: ?token=...\n");
+    }
     auto m = PostedMessage(req.body(), "recording", "{\"record\": true|false, \"task\": ...}");
     if (!m.ok()) return respond(http::status::bad_request, "application/json", ErrorJson(m.error().message));
     if (options.record_db.empty() && m->record) {
@@ -95,7 +99,7 @@ Response Server::Impl::Route(const Request& req) {
   }
   if (auto it = assets.find(path); it != assets.end()) return respond(http::status::ok, "model/gltf-binary", it->second);
   if (path.rfind("/api/", 0) == 0) {
-    if (!Authorized(target)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    if (!Authorized(target, Access::kWatch)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
     if (path == "/api/recording") return respond(http::status::ok, "application/json", room->RecordingJson());
     if (path == "/api/episodes" || path.rfind("/api/episodes/", 0) == 0) {
       const ApiReply r = EpisodesReply(options.record_db, room->session().mapping().robot(), path, target);

@@ -69,7 +69,10 @@ struct Server::Impl {
   /// throw. Safe on any thread (reads only what does not change after Create()).
   boost::beast::http::response<boost::beast::http::string_body> Handle(
       const boost::beast::http::request<boost::beast::http::string_body>& req);
-  bool Authorized(std::string_view target) const;
+  /// What a request's `?token=` lets it do: watch (the spectator token or the operator's) or
+  /// drive (the operator's). Without --token anyone may do either.
+  enum class Access { kWatch, kDrive };
+  bool Authorized(std::string_view target, Access access) const;
 
  private:
   boost::beast::http::response<boost::beast::http::string_body> Route(

@@ -71,6 +71,10 @@ Http Request(unsigned short port, http::verb verb, const std::string& target, co
 
 Http Get(unsigned short port, const std::string& target) { return Request(port, http::verb::get, target); }
 
+Http Post(unsigned short port, const std::string& target, const std::string& body) {
+  return Request(port, http::verb::post, target, &body);
+}
+
 // A blocking WebSocket client.
 class Client {
  public:
@@ -215,6 +219,60 @@ TEST_F(ServerTest, ASecondOperatorIsToldSo) {
   EXPECT_NE(answer["message"].get<std::string>().find("an operator is already connected"), std::string::npos);
 }
 
+// A deployment's limits: the spectator token watches but cannot drive, the operator's drives;
+// beyond --max-spectators a spectator is told the room is full and a place frees when one leaves.
+TEST(ServerLimitsTest, ASpectatorTokenOnlyWatchesAndAFullRoomSaysSo) {
+  ServerOptions options;
+  options.port = 0;
+  options.token = "drive-secret";
+  options.spectator_token = "watch";
+  options.max_spectators = 2;
+  auto server = testing::CreateServer(KitchenSession(), options);
+  ASSERT_TRUE(server.ok()) << server.error().message;
+  (*server)->Start();
+  const unsigned short port = (*server)->port();
+  auto first = std::make_unique<Client>(port, "/ws?role=spectator&token=watch");
+  EXPECT_EQ(first->ReadType("welcome")["role"], "spectator");
+  Client second(port, "/ws?role=spectator&token=drive-secret");  // the operator's token watches too
+  EXPECT_EQ(second.ReadType("welcome")["role"], "spectator");
+  {
+    Client third(port, "/ws?role=spectator&token=watch");
+    const json answer = third.Read();
+    EXPECT_EQ(answer["type"], "error");
+    EXPECT_NE(answer["message"].get<std::string>().find("the room is full (2 spectators"), std::string::npos) << answer;
+    EXPECT_ANY_THROW(third.Read()) << "and the connection is closed";
+  }
+  // The watch token cannot drive: the upgrade is refused; nor switch recording.
+  EXPECT_ANY_THROW(Client(port, "/ws?role=operator&token=watch"));
+  EXPECT_ANY_THROW(Client(port, "/ws?role=spectator&token=wrong"));
+  EXPECT_EQ(Get(port, "/api/session?token=watch").status, 200);
+  EXPECT_EQ(Get(port, "/api/session?token=wrong").status, 403);
+  EXPECT_EQ(Post(port, "/api/recording?token=watch", R"({"record": false})").status, 403);
+  EXPECT_EQ(Post(port, "/api/recording?token=drive-secret", R"({"record": false})").status, 200);
+  // The operator's token drives.
+  Client op(port, "/ws?role=operator&token=drive-secret");
+  EXPECT_EQ(op.ReadType("welcome")["role"], "operator");
+  op.Send(Input(1, Eigen::Vector3d(0.55, -0.25, 1.0)));
+  EXPECT_EQ(StateAfter(op, 1, 0)["input_seq"], 1);
+  // A spectator leaves: its place is free again.
+  first->Close();
+  first.reset();
+  for (int i = 0; i < 200 && (*server)->stats().spectators.load() > 1; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  Client again(port, "/ws?role=spectator&token=watch");
+  EXPECT_EQ(again.ReadType("welcome")["role"], "spectator");
+  (*server)->Stop();
+  // A spectator token without the operator's would let anyone drive.
+  ServerOptions bad;
+  bad.port = 0;
+  bad.spectator_token = "watch";
+  Diagnostics d;
+  auto refused = Server::Create(KitchenSession(), bad, d);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("--spectator-token needs --token"), std::string::npos) << refused.error().message;
+}
+
 TEST_F(ServerTest, AFloodOfMalformedMessagesLeavesTheSessionRunningAndTheRobotWhereItWas) {
   Client op(port_, "/ws?role=operator");
   op.ReadType("welcome");
@@ -348,10 +406,6 @@ TEST(TlsTest, ACertificateFileThatIsNotThereIsAClearError) {
   auto server = testing::CreateServer(KitchenSession(), options);
   ASSERT_FALSE(server.ok());
   EXPECT_EQ(server.error().message.rfind("--tls-cert /nonexistent/cert.pem: ", 0), 0u) << server.error().message;
-}
-
-Http Post(unsigned short port, const std::string& target, const std::string& body) {
-  return Request(port, http::verb::post, target, &body);
 }
 
 // Recording into a SQLite file and into a real PostgreSQL database: the same test.
