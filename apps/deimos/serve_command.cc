@@ -117,7 +117,8 @@ int Run(const ServeArgs& args) {
             << "  open " << scheme << "://" << host << ":" << (*server)->port() << "/" << token
             << "  (a headset browser: Enter VR; a desktop browser: keyboard and mouse)\n"
             << "  spectators: " << scheme << "://" << host << ":" << (*server)->port() << "/"
-            << (token.empty() ? "?" : token + "&") << "role=spectator\n";
+            << (!args.spectator_token.empty() ? "?token=" + args.spectator_token + "&" : token.empty() ? "?" : token + "&")
+            << "role=spectator\n";
   if (!(*server)->tls_fingerprint().empty()) {
     std::cout << "  self-signed certificate, SHA-256 " << (*server)->tls_fingerprint()
               << "\n  (the browser warns once; check this fingerprint in its certificate details, then proceed)\n";
