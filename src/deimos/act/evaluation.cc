@@ -6,6 +6,7 @@
 #include "deimos/record/recorder.h"
 #include "deimos/session/demonstrations.h"
 #include "deimos/session/recording.h"
+#include "deimos/session/task_judge.h"
 
 namespace deimos::act {
 
@@ -51,9 +52,6 @@ Result<Trial> RunTrial(std::shared_ptr<const model::RobotModel> robot, const emb
   t.slept = s.world().steps() > 0 ? static_cast<double>(s.world().slept_steps()) / s.world().steps() : 0.0;
   const sim::WorldState& ws = s.world();
   const sim::Task& task = *w.task;
-  const int target_link = w.furniture->FindLink(task.to.link).value_or(-1);
-  kinematics::KinematicsData fk(*robot);
-  kinematics::ForwardKinematics(*robot, fk, ws.robot_q(), ws.X_WB());
   for (const ActEvent& e : t.events) {
     if (e.what == "collision") ++t.collisions;
     if (e.what == "base_pose" || e.what == "base_rejected") {
@@ -63,7 +61,6 @@ Result<Trial> RunTrial(std::shared_ptr<const model::RobotModel> robot, const emb
   t.full = true;
   for (const sim::Placement& place : task.places) {
     if (!eo.objects.empty() && std::find(eo.objects.begin(), eo.objects.end(), place.object) == eo.objects.end()) continue;
-    const int i = w.FindObject(place.object);
     ObjectOutcome o;
     o.object = place.object;
     const ObjectRun* run = nullptr;
@@ -78,36 +75,17 @@ Result<Trial> RunTrial(std::shared_ptr<const model::RobotModel> robot, const emb
       o.sim_seconds = run->sim_end - run->sim_start;
       o.wall_seconds = run->wall_seconds;
     }
-    const RigidTransform X_WO = ws.ObjectPose(i);
-    o.end = X_WO.translation();
-    const Eigen::Vector3d goal = (task.to.X_WF * place.X_FO).translation();
-    o.distance = (X_WO.translation().head<2>() - goal.head<2>()).norm();
-    const Eigen::Vector3d up = X_WO.linear() * (w.objects[i].X_WO_spawn.linear().transpose() * Eigen::Vector3d::UnitZ());
-    o.tilt = std::acos(std::clamp(up.z(), -1.0, 1.0));
-    double gripper_gap = INFINITY;
-    bool held = false;
-    for (int g = 0; g < s.sim_model().num_grippers(); ++g) {
-      held = held || ws.held_object(g) == i;
-      gripper_gap = std::min(gripper_gap, (fk.X_WL(s.sim_model().palm_link(g)).translation() - X_WO.translation()).norm());
-    }
-    const auto [link, on_object] = ws.support(i);
-    (void)on_object;
+    // The simulation's verdict; a run that failed keeps the executor's reason.
+    const session::PlacementVerdict v = session::JudgePlacement(s, place);
+    o.end = v.end;
+    o.distance = v.distance;
+    o.tilt = v.tilt;
     std::string why;
     if (!run || !run->failure.empty()) {
       o.stage = run ? run->failure_stage : "fetch";
       why = run ? run->failure : "not attempted";
-    } else if (held) {
-      why = "not released";
-    } else if (link != target_link) {
-      why = "placed_out_of_place";
-    } else if (o.distance > 0.05) {
-      why = "placed_out_of_place";
-    } else if (place.upright && o.tilt > 20 * M_PI / 180) {
-      why = "tipped_over";
-    } else if (gripper_gap < 0.1) {
-      why = "gripper_too_close";
-    } else if (ws.ObjectSpeed(i) > 0.01) {
-      why = "still_moving";
+    } else {
+      why = v.reason;
     }
     if (!why.empty() && o.stage.empty()) o.stage = "deliver";
     o.reason = why;

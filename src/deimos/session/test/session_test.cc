@@ -14,6 +14,7 @@
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/session/session.h"
+#include "deimos/session/task_judge.h"
 #include "deimos/session/demonstrations.h"
 #include "deimos/embody/profile.h"
 #include "deimos/common/testing_alloc.h"
@@ -157,6 +158,27 @@ TEST(EpisodeTest, CupFromTheSinkAreaToTheIslandWithTheRightArm) {
   ExpectPickAndPlace(e, 0, kRight, Eigen::Vector2d(-1.302, 0.0), 0.97);
   // The other objects stayed where they were.
   for (int o : {1, 2}) EXPECT_EQ(e.Of(o, {EventType::kSupportBegin, EventType::kSupportEnd}).size(), 1u);
+}
+
+// The task judged from the simulation (what eval and a task game read): the cup the person put
+// on the island is placed; the bowl and the spoon, still on the counter, are not.
+TEST(TaskJudgeTest, TheCupPutOnItsPlaceIsPlacedAndWhatStayedOnTheCounterIsNot) {
+  const Episode e = RunScript("cup_to_island.json", kRight);
+  ASSERT_TRUE(e.session);
+  const std::vector<PlacementVerdict> verdicts = JudgeTask(*e.session);
+  ASSERT_EQ(verdicts.size(), 3u);
+  for (const PlacementVerdict& v : verdicts) {
+    SCOPED_TRACE(v.object);
+    if (v.object == "cup") {
+      EXPECT_TRUE(v.placed) << v.reason;
+      EXPECT_LT(v.distance, 0.03);
+      EXPECT_LT(v.tilt, 3 * M_PI / 180);
+    } else {
+      EXPECT_FALSE(v.placed);
+      EXPECT_EQ(v.reason, "placed_out_of_place");
+      EXPECT_GT(v.distance, 2.0) << "still at the sink area";
+    }
+  }
 }
 
 TEST(EpisodeTest, BowlToTheIslandWithTheLeftArm) {
