@@ -17,6 +17,12 @@ export interface HudStatus {
 export function formatHud(status: HudStatus, role: string): string {
   const w = status.welcome, st = status.state;
   const lines = [`${status.connected ? 'connected' : 'connecting…'} · ${role} · ${isNaN(status.latencyMs) ? '–' : status.latencyMs.toFixed(0)} ms · ${status.fps.toFixed(0)} fps`];
+  if (w && st && w.world.task && st.task) {
+    const done = st.task.placed.filter((p) => p).length, of = st.task.placed.length;
+    const clock = `${Math.floor(st.task.elapsed / 60)}:${String(Math.floor(st.task.elapsed % 60)).padStart(2, '0')}`;
+    lines.push(st.task.done ? `${w.world.task.name}: done in ${clock}, judged by the simulation`
+      : `${w.world.task.name}: ${done} of ${of} in place · ${clock}`);
+  }
   if (w && st) {
     st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${a.attached ? 'attached' : 'DETACHED'} · ${(a.error * 100).toFixed(1)} cm` +
       `${a.holding ? ' · holding ' + a.holding : ''} · gripper ${(a.gripper * 100).toFixed(0)}%`));

@@ -66,12 +66,14 @@ window.addEventListener('resize', () => {
 // The robot, the world, the objects; a detached gripper is drawn at the hand's target.
 let models: Models | null = null;
 let robot: Rig | null = null;
+let ghosts: THREE.Object3D[] = [];  // the task's places: where each object is to go
 
 async function load(welcome: Welcome) {
   const url = (path: string) => path + (token ? `?token=${encodeURIComponent(token)}` : '');
   models = await Models.load(scene, welcome, welcome.robot.arms.length, url);
   robot = models.robot;
   robot.hidePartOf(welcome.robot.eye_link);  // the operator looks out of the head, not at its inside
+  ghosts = await Models.ghostsOf(scene, welcome, url);
   // A mirror, so the person can see their robot body.
   const mirror = new Reflector(new THREE.PlaneGeometry(1.0, 2.0), {
     textureWidth: 512, textureHeight: 1024, color: 0xb8bcc0,
@@ -94,6 +96,8 @@ function applyState(m: Moment) {
   if (!models || !robot) return;
   robot.hide = role === 'operator' && (status.inXR || status.view === 'first');
   models.show(m);
+  const placed = status.state?.task?.placed;
+  ghosts.forEach((g, i) => { g.visible = !placed?.[i]; });
 }
 
 // The person's own controllers, drawn where the headset says they are this frame (not where

@@ -100,11 +100,29 @@ export type Welcome = {
     glb: string;
     objects: Asset[];
     dofs: string[];
+    task: TaskCard | null;
   };
   stage: {
     p: Vec3;
     yaw: number;
   };
+};
+
+/** the world's task: each object's place in the world (the client draws a ghost there) */
+export type TaskCard = {
+  name: string;
+  places: {
+    object: string;
+    pose: PoseArray;
+    upright: boolean;
+  }[];
+};
+
+/** the operator's attempt, judged by the simulation: s since it began (frozen when done), each place of welcome.world.task placed or not */
+export type TaskState = {
+  elapsed: number;
+  done: boolean;
+  placed: boolean[];
 };
 
 export type ArmState = {
@@ -130,6 +148,7 @@ export type State = {
   operator: boolean;
   recording: number | null;
   recording_state: "paused" | "ready" | "starting" | "recording" | "buffering" | "spilled" | null;
+  task: TaskState | null;
   base: PoseArray;
   q: number[];
   furniture_q: number[];

@@ -56,6 +56,27 @@ export class Models {
     return new Models(robot, world, objects, ghosts);
   }
 
+  /** Translucent copies of the objects at their task places (welcome.world.task): what the
+   *  person is to do. `placed(i)` hides place i's once the simulation says it is done. */
+  static async ghostsOf(scene: THREE.Scene, welcome: { world: { objects: { name: string; glb: string }[];
+    task: { places: { object: string; pose: PoseArray }[] } | null } }, url: (path: string) => string): Promise<THREE.Object3D[]> {
+    const ghosts: THREE.Object3D[] = [];
+    for (const place of welcome.world.task?.places ?? []) {
+      const asset = welcome.world.objects.find((o) => o.name === place.object);
+      if (!asset) continue;
+      const rig = await Rig.load(url(asset.glb));
+      rig.scene.traverse((o) => {
+        const mesh = o as THREE.Mesh;
+        if (!mesh.isMesh) return;
+        mesh.material = new THREE.MeshStandardMaterial({ color: 0x4fc3a1, transparent: true, opacity: 0.35, depthWrite: false });
+      });
+      rig.setBase(place.pose);
+      scene.add(rig.root);
+      ghosts.push(rig.root);
+    }
+    return ghosts;
+  }
+
   /** Puts everything where `m` says. */
   show(m: Moment) {
     this.robot.setBase(m.base);

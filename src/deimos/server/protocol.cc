@@ -64,6 +64,20 @@ std::string WelcomeJson(const session::Session& session, std::string_view role) 
   for (const sim::WorldObject& o : world.objects) objects.push_back({{"name", o.name}, {"glb", "/objects/" + o.name + ".glb"}});
   json furniture_dofs = json::array();
   for (const model::Dof& d : world.furniture->dofs()) furniture_dofs.push_back(d.name);
+  // The task's places in the world (what the client draws as ghosts), the object's own
+  // orientation at its place.
+  json task = nullptr;
+  if (world.task) {
+    json places = json::array();
+    for (const sim::Placement& p : world.task->places) {
+      const RigidTransform X = world.task->to.X_WF * p.X_FO;
+      const Eigen::Quaterniond q(X.linear());
+      places.push_back({{"object", p.object},
+                        {"pose", {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()}},
+                        {"upright", p.upright}});
+    }
+    task = {{"name", world.task->name}, {"places", places}};
+  }
   const RigidTransform X_WS = world.X_WB_start;
   json j = {{"type", "welcome"},
             {"protocol", kProtocolVersion},
@@ -71,14 +85,14 @@ std::string WelcomeJson(const session::Session& session, std::string_view role) 
             {"rate", session.rate()},
             {"robot", {{"name", robot.name()}, {"glb", "/robot.glb"}, {"dofs", dofs}, {"arms", arms},
                        {"eye_link", robot.link(session.mapping().profile().eye_link).name}}},
-            {"world", {{"name", world.name}, {"glb", "/world.glb"}, {"objects", objects}, {"dofs", furniture_dofs}}},
+            {"world", {{"name", world.name}, {"glb", "/world.glb"}, {"objects", objects}, {"dofs", furniture_dofs}, {"task", task}}},
             {"stage", {{"p", {X_WS.translation().x(), X_WS.translation().y(), X_WS.translation().z()}},
                        {"yaw", YawOf(X_WS)}}}};
   return j.dump();
 }
 
 void StateJson(const session::Session& session, std::uint64_t tick, std::uint64_t input_seq, bool operator_connected,
-               std::string& out, std::int64_t recording, const char* recording_state) {
+               std::string& out, std::int64_t recording, const char* recording_state, const session::TaskProgress* task) {
   const sim::WorldState& w = session.world();
   const embody::BodyOutput& body = session.body();
   out.clear();
@@ -100,6 +114,19 @@ void StateJson(const session::Session& session, std::uint64_t tick, std::uint64_
     out += '"';
     out += recording_state;
     out += '"';
+  } else {
+    out += "null";
+  }
+  out += ",\"task\":";
+  if (task && task->started()) {
+    out += "{\"elapsed\":";
+    Append(out, "%.2f", task->elapsed(session));
+    out += task->done() ? ",\"done\":true,\"placed\":[" : ",\"done\":false,\"placed\":[";
+    for (size_t i = 0; i < task->placed().size(); ++i) {
+      if (i) out += ',';
+      out += task->placed()[i] ? "true" : "false";
+    }
+    out += "]}";
   } else {
     out += "null";
   }

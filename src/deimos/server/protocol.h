@@ -12,6 +12,7 @@
 #include "deimos/common/result.h"
 #include "deimos/server/client_message.h"
 #include "deimos/session/session.h"
+#include "deimos/session/task_judge.h"
 
 namespace deimos::server {
 
@@ -23,8 +24,10 @@ std::string WelcomeJson(const session::Session& session, std::string_view role);
 /// Allocates only for the tick's events (rare) once `out` has grown.
 /// `recording`: the episode being recorded (0: none); `recording_state`: "recording",
 /// "buffering" (the database is away) or "spilled" (going on in a local file), or null.
+/// `task`: the operator's attempt at the world's task (null or not started: `"task": null`).
 void StateJson(const session::Session& session, std::uint64_t tick, std::uint64_t input_seq, bool operator_connected,
-               std::string& out, std::int64_t recording = 0, const char* recording_state = nullptr);
+               std::string& out, std::int64_t recording = 0, const char* recording_state = nullptr,
+               const session::TaskProgress* task = nullptr);
 
 /// An `error` message: {"type":"error","message":...}.
 std::string ErrorJson(std::string_view message);

@@ -8,6 +8,7 @@
 #include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
 #include "deimos/session/recording.h"
+#include "deimos/session/task_judge.h"
 
 namespace deimos::server::internal {
 
@@ -240,15 +241,23 @@ void Room::Loop(Broadcast broadcast) {
       autonomous_->Next(*session_, command);  // sets kRobot and the robot's own command
       autonomous_->TakeNotes(notes);
     }
+    // The operator's attempt at the world's task: from their first input (or a reset) on,
+    // judged by the simulation; when it is done, the score goes into the episode.
+    if (drive && (!attempt_.started() || reset)) attempt_.Start(*session_);
+    if (!op && attempt_.started()) attempt_ = session::TaskProgress();
     // No operator (or none sent yet): the robot stays, the world goes on, nothing is recorded.
     session::RunTick(*session_, command, recorder_.get(), notes);
     notes.clear();
+    if (drive && attempt_.Update(*session_)) {
+      std::lock_guard lock(mu_);
+      annotations_.push_back(attempt_.ScoreJson(*session_));  // the next tick's
+    }
     ++tick;
     {
       std::lock_guard lock(mu_);
       recorder_active_ = recorder_ != nullptr;
     }
-    StateJson(*session_, tick, input_seq, op, state, recorder_ ? stats_.recording.load() : 0, recording_state);
+    StateJson(*session_, tick, input_seq, op, state, recorder_ ? stats_.recording.load() : 0, recording_state, &attempt_);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     stats_.last_tick_ms = ms;
     {

@@ -18,6 +18,7 @@
 #include "deimos/server/http_server.h"
 #include "deimos/server/protocol.h"
 #include "deimos/server/tick_pacer.h"
+#include "deimos/session/task_judge.h"
 #include "deimos/session/tick.h"
 
 namespace deimos::record {
@@ -85,6 +86,7 @@ class Room {
   bool recorder_active_ = false;          // an episode is being recorded
 
   // The tick thread's.
+  session::TaskProgress attempt_;  // the operator's attempt at the world's task
   std::unique_ptr<record::Recorder> recorder_;
   std::unique_ptr<session::Commander> autonomous_;  // the robot alone (ServerOptions::autonomous)
   int autonomous_idle_ = 0;                         // ticks since it was done

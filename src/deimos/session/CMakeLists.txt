@@ -5,7 +5,7 @@ deimos_add_library(session
   DEPS deimos::embody deimos::sim deimos::rig deimos::record
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
-deimos_add_test(session_test DEPS deimos::session deimos::testing_alloc)
+deimos_add_test(session_test DEPS deimos::session deimos::testing_alloc nlohmann_json::nlohmann_json)
 deimos_add_test(recording_test DEPS deimos::session deimos::record nlohmann_json::nlohmann_json)
 target_compile_definitions(recording_test PRIVATE DEIMOS_BINARY="$<TARGET_FILE:deimos>")
 add_dependencies(recording_test deimos)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "deimos/kinematics/forward_kinematics.h"
 
 namespace deimos::session {
@@ -56,6 +58,62 @@ std::vector<PlacementVerdict> JudgeTask(const Session& s) {
   if (!w.task) return out;
   for (const sim::Placement& place : w.task->places) out.push_back(JudgePlacement(s, place));
   return out;
+}
+
+void TaskProgress::Start(const Session& s) {
+  started_ = true;
+  started_at_ = s.world().time();
+  done_at_ = -1;
+  ticks_ = detaches_ = collisions_ = drops_ = 0;
+  judged_objects_.clear();
+  placed_.clear();
+  const sim::WorldModel& w = s.sim_model().world();
+  if (!w.task) return;
+  for (const sim::Placement& p : w.task->places) {
+    if (objects_.empty() || std::find(objects_.begin(), objects_.end(), p.object) != objects_.end()) {
+      judged_objects_.push_back(p.object);
+    }
+  }
+  placed_.assign(judged_objects_.size(), false);
+}
+
+bool TaskProgress::Update(const Session& s) {
+  if (!started_) return false;
+  for (const embody::Event& e : s.body_events()) detaches_ += e.type == embody::EventType::kDetached;
+  for (const sim::Event& e : s.world().events()) {
+    collisions_ += e.type == sim::EventType::kCollisionBegin;
+    drops_ += e.type == sim::EventType::kDropped || e.type == sim::EventType::kFellToFloor;
+  }
+  if (done() || judged_objects_.empty() || ++ticks_ % judge_every_ != 0) return false;
+  Judge(s);
+  if (std::find(placed_.begin(), placed_.end(), false) != placed_.end()) return false;
+  done_at_ = s.world().time();
+  return true;
+}
+
+void TaskProgress::Judge(const Session& s) {
+  const sim::WorldModel& w = s.sim_model().world();
+  for (size_t i = 0; i < judged_objects_.size(); ++i) {
+    if (const sim::Placement* p = w.task->PlaceOf(judged_objects_[i])) placed_[i] = JudgePlacement(s, *p).placed;
+  }
+}
+
+double TaskProgress::elapsed(const Session& s) const {
+  if (!started_) return 0;
+  return (done() ? done_at_ : s.world().time()) - started_at_;
+}
+
+std::string TaskProgress::ScoreJson(const Session& s) const {
+  const sim::WorldModel& w = s.sim_model().world();
+  return nlohmann::json{{"task", w.task ? w.task->name : ""},
+                        {"done", done()},
+                        {"seconds", elapsed(s)},
+                        {"placed", std::count(placed_.begin(), placed_.end(), true)},
+                        {"of", placed_.size()},
+                        {"detaches", detaches_},
+                        {"collisions", collisions_},
+                        {"drops", drops_}}
+      .dump();
 }
 
 }  // namespace deimos::session

@@ -7,6 +7,7 @@
 /// judges a person's episode the same way.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -32,5 +33,45 @@ PlacementVerdict JudgePlacement(const Session& session, const sim::Placement& pl
 
 /// Every place of the session's world's task, in the task's order; empty without a task.
 std::vector<PlacementVerdict> JudgeTask(const Session& session);
+
+/// One attempt at the world's task (a person's, in the task game), followed tick by tick: when
+/// it began, which places are done (judged every `judge_every` ticks: JudgePlacement runs the
+/// robot's forward kinematics), when all were, and the score's counts.
+class TaskProgress {
+ public:
+  /// `objects`: the places that count (empty: every place of the task).
+  explicit TaskProgress(std::vector<std::string> objects = {}, int judge_every = 9)
+      : objects_(std::move(objects)), judge_every_(judge_every) {}
+
+  /// Begins (again) now: nothing counted, nothing judged yet.
+  void Start(const Session& session);
+  /// After a tick of a started attempt: counts its detaches, collisions begun and drops, and
+  /// judges. True when the task became done at this tick (once per attempt).
+  bool Update(const Session& session);
+
+  bool started() const { return started_; }
+  bool done() const { return done_at_ >= 0; }
+  /// s since Start() (until done, then the time it took); 0 before Start().
+  double elapsed(const Session& session) const;
+  /// Per counted place, in the task's order: placed at the last judgement.
+  const std::vector<std::string>& objects() const { return judged_objects_; }
+  const std::vector<bool>& placed() const { return placed_; }
+  int detaches() const { return detaches_; }
+  int collisions() const { return collisions_; }
+  int drops() const { return drops_; }
+  /// {"task", "done", "seconds", "placed", "of", "detaches", "collisions", "drops"}.
+  std::string ScoreJson(const Session& session) const;
+
+ private:
+  void Judge(const Session& session);
+
+  std::vector<std::string> objects_;
+  int judge_every_;
+  bool started_ = false;
+  double started_at_ = 0, done_at_ = -1;
+  int ticks_ = 0, detaches_ = 0, collisions_ = 0, drops_ = 0;
+  std::vector<std::string> judged_objects_;
+  std::vector<bool> placed_;
+};
 
 }  // namespace deimos::session

@@ -8,11 +8,12 @@ const welcome: Welcome = {
   type: 'welcome', protocol: 1, role: 'operator', rate: 90,
   robot: { name: 'pr2', glb: '/robot.glb', dofs: [{ name: 'torso', lower: 0, upper: 0.33 }, { name: 'pan' }],
            arms: [{ name: 'right', hand: 'right', tip: 'r_wrist_roll_link' }], eye_link: 'head' },
-  world: { name: 'kitchen', glb: '/world.glb', objects: [{ name: 'cup', glb: '/objects/cup.glb' }], dofs: [] },
+  world: { name: 'kitchen', glb: '/world.glb', objects: [{ name: 'cup', glb: '/objects/cup.glb' }], dofs: [],
+           task: { name: 'breakfast', places: [{ object: 'cup', pose: [-1.3, 0, 0.92, 0, 0, 0, 1], upright: true }] } },
   stage: { p: [0, 0, 0], yaw: 0 },
 };
 const state: State = {
-  type: 'state', tick: 10, t: 0.1, input_seq: 3, operator: true, recording: 4, recording_state: 'buffering',
+  type: 'state', tick: 10, t: 0.1, input_seq: 3, operator: true, recording: 4, recording_state: 'buffering', task: null,
   base: [0, 0, 0, 0, 0, 0, 1], q: [0.33, 0], furniture_q: [], objects: [[1, 0, 1, 0, 0, 0, 1]],
   arms: [{ attached: false, error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
 };
@@ -34,4 +35,12 @@ test('the recording line says what the database is doing', () => {
   const paused = formatHud({ ...base, state: { ...state, recording: null, recording_state: 'paused' }, record: { available: true, on: false }, inXR: true }, 'operator');
   assert.match(paused, /recording paused \(hold the left grip resumes\)/);
   assert.doesNotMatch(paused, /WASD/, 'no desk controls in the headset');
+});
+
+test('the task line: how many objects are in place and the time, then the verdict of the simulation', () => {
+  const going = formatHud({ ...base, state: { ...state, task: { elapsed: 83.4, done: false, placed: [false, true, false] } } }, 'operator');
+  assert.match(going, /^breakfast: 1 of 3 in place · 1:23$/m);
+  const done = formatHud({ ...base, state: { ...state, task: { elapsed: 125, done: true, placed: [true, true, true] } } }, 'operator');
+  assert.match(done, /^breakfast: done in 2:05, judged by the simulation$/m);
+  assert.doesNotMatch(formatHud(base, 'operator'), /breakfast/, 'no attempt yet (nobody drives): no line');
 });

@@ -116,6 +116,8 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_GT(r["pixels"]["first_person_cup_red"].get<int>(), 200) << "first person: the red cup in view";
   EXPECT_GT(r["pixels"]["spectator_robot_blue"].get<int>(), 500) << "spectator: the PR2's blue shoulders";
   EXPECT_NE(r["hud"].get<std::string>().find("holding cup"), std::string::npos) << r["hud"];
+  // The task as the simulation judges it: the cup is in the hand, nothing is in place yet.
+  EXPECT_NE(r["hud"].get<std::string>().find("breakfast: 0 of 3 in place"), std::string::npos) << r["hud"];
 
   // Inside the headset: a brief squeeze of the right grip did nothing, holding it put a "mark"
   // into the episode being recorded, holding the left grip switched recording off.

@@ -121,6 +121,13 @@ TEST(ProtocolTest, WhatTheServerWritesFollowsTheSchema) {
     const json welcome = json::parse(WelcomeJson(*session, role));
     EXPECT_TRUE(Check("Welcome", welcome).empty()) << Lines(Check("Welcome", welcome));
     EXPECT_TRUE(Check("ServerMessage", welcome).empty());
+    // The task's places, in the world: the cup's on the island, 0.28 m in from its edge.
+    const json& places = welcome["world"]["task"]["places"];
+    ASSERT_EQ(places.size(), 3u);
+    EXPECT_EQ(places[1]["object"], "cup");
+    EXPECT_NEAR(places[1]["pose"][0].get<double>(), -1.30, 1e-6);
+    EXPECT_NEAR(places[1]["pose"][2].get<double>(), 0.92, 1e-6);
+    EXPECT_EQ(places[2]["upright"], false) << "the spoon lies";
   }
   const json error = json::parse(ErrorJson("hands[1].trigger: expected a number in 0 .. 1"));
   EXPECT_TRUE(Check("ErrorMessage", error).empty()) << Lines(Check("ErrorMessage", error));
@@ -131,11 +138,21 @@ TEST(ProtocolTest, WhatTheServerWritesFollowsTheSchema) {
   ASSERT_TRUE(script.ok());
   session::ScriptCommander commander(*script->op);
   std::string state;
-  int states = 0, with_events = 0, holding = 0;
+  int states = 0, with_events = 0, holding = 0, cup_placed = 0;
   std::vector<std::string> errors;
+  session::TaskProgress attempt;  // the operator's attempt at the breakfast, in every other state
+  attempt.Start(*session);
   session::Run(*session, commander, nullptr, [&](const session::Session& s) {
-    StateJson(s, static_cast<std::uint64_t>(s.ticks()), 7, true, state, states % 2 ? 3 : 0, states % 2 ? "recording" : "ready");
+    attempt.Update(s);
+    StateJson(s, static_cast<std::uint64_t>(s.ticks()), 7, true, state, states % 2 ? 3 : 0, states % 2 ? "recording" : "ready",
+              states % 2 ? &attempt : nullptr);
     const json j = json::parse(state);
+    if (states % 2) {
+      EXPECT_EQ(j["task"]["placed"].size(), 3u);
+      cup_placed += j["task"]["placed"][1].get<bool>();
+    } else {
+      EXPECT_TRUE(j["task"].is_null());
+    }
     if (errors.empty()) errors = Check("State", j);
     ++states;
     with_events += !j["events"].empty();
@@ -144,6 +161,7 @@ TEST(ProtocolTest, WhatTheServerWritesFollowsTheSchema) {
   EXPECT_TRUE(errors.empty()) << Lines(errors);
   EXPECT_GT(with_events, 0);
   EXPECT_GT(holding, 0) << "the states while the cup was held were checked too";
+  EXPECT_GT(cup_placed, 0) << "the state said when the simulation judged the cup placed";
 }
 
 // A valid input message with every optional field, the base of the refusals below.

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "deimos/common/testing.h"
 #include "deimos/common/test_robots.h"
@@ -179,6 +180,47 @@ TEST(TaskJudgeTest, TheCupPutOnItsPlaceIsPlacedAndWhatStayedOnTheCounterIsNot) {
       EXPECT_GT(v.distance, 2.0) << "still at the sink area";
     }
   }
+}
+
+// A task game's attempt followed tick by tick: "put the cup on the island" is done when the
+// simulation says the cup is placed (after the person let go and stepped away), not before; the
+// whole breakfast is not done while the bowl and the spoon are still on the counter.
+TEST(TaskJudgeTest, AnAttemptIsDoneWhenTheSimulationSaysSo) {
+  auto session = KitchenSession();
+  ASSERT_TRUE(session);
+  Session& s = *session;
+  auto parsed = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json",
+                                   s.sim_model().world().X_WB_start);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  TaskProgress cup({"cup"}), breakfast;
+  ScriptCommander commander(*parsed->op);
+  Command command;
+  double released = -1, done = -1;
+  cup.Start(s);
+  breakfast.Start(s);
+  EXPECT_EQ(breakfast.objects(), (std::vector<std::string>{"bowl", "cup", "spoon"}));
+  while (!commander.done()) {
+    commander.Next(s, command);
+    RunTick(s, command);
+    for (const auto& e : s.world().events()) {
+      if (e.type == EventType::kGraspEnd) released = e.time;
+    }
+    if (cup.Update(s)) done = s.world().time();
+    EXPECT_FALSE(breakfast.Update(s));
+  }
+  ASSERT_GT(released, 0);
+  ASSERT_GT(done, 0) << cup.ScoreJson(s);
+  EXPECT_GT(done, released) << "not while it was held";
+  EXPECT_TRUE(cup.done());
+  EXPECT_NEAR(cup.elapsed(s), done, 1.0 / 90 + 1e-9) << "the time it took, frozen when done";
+  EXPECT_FALSE(breakfast.done());
+  EXPECT_EQ(breakfast.placed(), (std::vector<bool>{false, true, false}));
+  const auto score = nlohmann::json::parse(cup.ScoreJson(s));
+  EXPECT_EQ(score["task"], "breakfast");
+  EXPECT_EQ(score["placed"], 1);
+  EXPECT_EQ(score["of"], 1);
+  EXPECT_EQ(score["drops"], 0);
+  EXPECT_EQ(score["detaches"].get<int>(), cup.detaches());
 }
 
 TEST(EpisodeTest, BowlToTheIslandWithTheLeftArm) {
