@@ -2,7 +2,7 @@
 /// @file
 /// The one tick of every session: command → (body mapping) → physics → record. `deimos serve`,
 /// `deimos sim`, the benches and the tests run it; they differ only in who commands the robot
-/// (a Commander: the network's latest input, an operator script, later the robot itself) and
+/// (a Commander: the network's inputs, an operator script, the robot itself) and
 /// in what they do with the result (broadcast a state, print events, measure).
 
 #include <functional>
