@@ -39,6 +39,7 @@ const status = {
   // drawn (ROS world frame), the last 2,000.
   trace: null as { at: number; tip: number[] }[] | null,
   drawDelayMs: 0,  // how far behind the newest state the robot is drawn (interpolate.ts)
+  noticeAccepted: false,  // the recording notice was read (or nothing is recorded): inputs may go
 };
 (window as unknown as { deimos: typeof status }).deimos = status;  // for tests and the console
 
@@ -143,8 +144,27 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
   },
 });
 setInterval(() => connection.send({ type: 'ping', t: performance.now() }), 1000);
+// Before the first episode: a notice that the session is recorded. Nothing is sent (so nothing
+// recorded) until the person starts, with recording or without; once per browser tab.
+const notice = document.getElementById('notice') as HTMLDivElement;
+function startSession(record: boolean) {
+  notice.hidden = true;
+  status.noticeAccepted = true;
+  sessionStorage.setItem('deimos-notice', 'seen');
+  if (!record && status.record.on) toggleRecording();
+}
+document.getElementById('notice-start')!.addEventListener('click', () => startSession(true));
+document.getElementById('notice-no-record')!.addEventListener('click', () => startSession(false));
 fetch('/api/recording' + (token ? `?token=${encodeURIComponent(token)}` : ''))
-  .then((r) => r.json()).then((j) => { status.record = { available: !!j.available, on: !!j.record }; }).catch(() => {});
+  .then((r) => r.json()).then((j) => {
+    status.record = { available: !!j.available, on: !!j.record };
+    if (role === 'operator' && status.record.available && sessionStorage.getItem('deimos-notice') !== 'seen') {
+      if (j.db) document.getElementById('notice-db')!.textContent = j.db;
+      notice.hidden = false;
+    } else {
+      status.noticeAccepted = true;
+    }
+  }).catch(() => { status.noticeAccepted = true; });
 function toggleRecording() {
   if (role !== 'operator' || !status.record.available) return;
   status.record.on = !status.record.on;
@@ -311,7 +331,7 @@ renderer.setAnimationLoop((time, frame) => {
   const now = performance.now();
   const dt = Math.min(0.1, (now - last) / 1000);
   last = now;
-  if (role === 'operator') {
+  if (role === 'operator' && status.noticeAccepted) {
     const message = frame ? xrInput(frame) : deskStep(desk, keys, dt, performance.now() / 1000);
     if (message) connection.input(message);
   }

@@ -23,6 +23,19 @@ async function open(query) {
   return page;
 }
 const state = (page) => page.evaluate(() => window.deimos.state);
+// The operator's page first says the session is recorded; nothing is sent until the person
+// starts. Waits 30 states with the notice up (no input applied meanwhile), then starts.
+async function startRecorded(page) {
+  await page.waitForSelector('#notice:not([hidden])', { timeout: 20000 });
+  const seq0 = (await state(page)).input_seq;
+  const states = await page.evaluate(() => window.deimos.states);
+  await page.waitForFunction((n) => window.deimos.states > n, states + 30, { timeout: 60000 });
+  const seq1 = (await state(page)).input_seq;
+  const text = await page.evaluate(() => document.getElementById('notice').textContent);
+  await page.click('#notice-start');
+  await page.waitForFunction((s) => window.deimos.state.input_seq > s, seq1, { timeout: 20000 });
+  return { shown: true, held: seq0 === seq1, text, hidden_after: await page.evaluate(() => document.getElementById('notice').hidden) };
+}
 // The page's state once `done(state)` holds, or the last one after `ms`: what the server did
 // with the input is judged by its states, not by how long a loaded machine took to get there.
 async function settle(page, done, ms = 20000) {
@@ -54,6 +67,7 @@ try {
   // --- Desktop: keyboard walks the base, the keyboard-driven hand moves the arm. -------------
   {
     const page = await open('');
+    result.notice = await startRecorded(page);
     await sleep(1500);
     // Held keys and buttons move the robot per rendered frame, which a loaded machine renders
     // fewer of: each is held until the server's states show its effect (or 20 s, then judged).
@@ -96,6 +110,7 @@ try {
   // --- A headset (IWER's Quest 3) and a spectator. ---------------------------------------------
   const spectator = await open('?role=spectator');
   const page = await open('?emulate');
+  await startRecorded(page);
   await page.waitForSelector('#enter-vr:not([hidden])', { timeout: 20000 });
   await page.click('#enter-vr');
   await page.waitForFunction(() => window.deimos.inXR, null, { timeout: 20000 });

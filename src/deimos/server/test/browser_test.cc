@@ -50,6 +50,13 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   ASSERT_NO_THROW(r = json::parse(line == std::string::npos ? out : out.substr(line + 1))) << run.out << run.err;
   ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
 
+  // Before the first episode the page said the session is recorded, and sent nothing until the
+  // person started.
+  EXPECT_TRUE(r["notice"]["shown"].get<bool>());
+  EXPECT_TRUE(r["notice"]["held"].get<bool>()) << "no input was applied while the notice was up";
+  EXPECT_TRUE(r["notice"]["hidden_after"].get<bool>());
+  EXPECT_NE(r["notice"]["text"].get<std::string>().find("This session is recorded"), std::string::npos);
+  EXPECT_NE(r["notice"]["text"].get<std::string>().find("episodes.db"), std::string::npos) << "it names the store";
   // Desktop: W walked the base forward (it starts at x = 0.4 facing +x), U raised the right hand.
   // (The keys are held until the server's states show the move, or 20 s: a loaded machine renders
   // fewer frames, so a fixed hold would move the robot less.)
