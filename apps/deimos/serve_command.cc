@@ -35,6 +35,7 @@ struct ServeArgs {
   double input_grace = 1.5;
   std::string spectator_token;
   int max_spectators = 64;
+  fs::path task_card;
 };
 
 server::Server* g_server = nullptr;
@@ -79,6 +80,15 @@ int Run(const ServeArgs& args) {
   if (!args.no_record) server_options.record_db = args.db;
   server_options.record = !args.paused;
   server_options.task = args.task;
+  if (!args.task_card.empty()) {
+    auto card = session::LoadTaskCard(args.task_card, (*session)->sim_model().world());
+    if (!card.ok()) {
+      std::cerr << "deimos serve: --task-card " << card.error().message << "\n";
+      return 1;
+    }
+    server_options.task_card = std::move(card).value();
+    if (server_options.task.empty()) server_options.task = server_options.task_card.name;
+  }
   server_options.spill_dir = args.spill_dir;
   server_options.software = std::string("deimos ") + DEIMOS_VERSION;
   server_options.tick_phase = args.tick_phase == "fixed" ? server::TickPhase::kFixed : server::TickPhase::kInput;
@@ -186,6 +196,8 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--autonomous", args->autonomous,
                   "a skill model (deimos learn): the robot does the world's task alone while nobody drives, run after run");
   cmd->add_option("--task", args->task, "the task label of the recorded episodes (the client can change it)");
+  cmd->add_option("--task-card", args->task_card,
+                  "what the operator is asked to do: a task card (worlds/kitchen/tasks/*.json; default: the world's whole task)");
   cmd->add_option("--tick-phase", args->tick_phase,
                   "input: a tick starts as the operator's input arrives (default); fixed: ticks on a fixed grid take "
                   "the newest input (up to a tick later)")

@@ -20,8 +20,8 @@ export function formatHud(status: HudStatus, role: string): string {
   if (w && st && w.world.task && st.task) {
     const done = st.task.placed.filter((p) => p).length, of = st.task.placed.length;
     const clock = `${Math.floor(st.task.elapsed / 60)}:${String(Math.floor(st.task.elapsed % 60)).padStart(2, '0')}`;
-    lines.push(st.task.done ? `${w.world.task.name}: done in ${clock}, judged by the simulation`
-      : `${w.world.task.name}: ${done} of ${of} in place · ${clock}`);
+    lines.push(st.task.done ? `${w.world.task.title}: done in ${clock}, judged by the simulation`
+      : `${w.world.task.title}: ${done} of ${of} in place · ${clock}`);
   }
   if (w && st) {
     st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${a.attached ? 'attached' : 'DETACHED'} · ${(a.error * 100).toFixed(1)} cm` +

@@ -108,9 +108,11 @@ export type Welcome = {
   };
 };
 
-/** the world's task: each object's place in the world (the client draws a ghost there) */
+/** the task card the operator is asked to do: its label, what they read, each object's place in the world (the client draws a ghost there) */
 export type TaskCard = {
   name: string;
+  title: string;
+  text: string;
   places: {
     object: string;
     pose: PoseArray;

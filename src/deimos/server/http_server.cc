@@ -37,6 +37,7 @@ Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<session::Session>
     if (!ctx.ok()) return ctx.error();
     impl->tls = std::move(ctx).value();
   }
+  if (options.task_card.name.empty()) options.task_card = session::WholeTask(session->sim_model().world());
   impl->options = options;
   impl->room = std::make_unique<internal::Room>(std::move(session), options, impl->stats);
   const session::Session& s = impl->room->session();
@@ -54,8 +55,8 @@ Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<session::Session>
     if (!glb.ok()) return glb.error();
     impl->assets["/objects/" + o.name + ".glb"] = std::move(glb).value();
   }
-  impl->welcome_operator = WelcomeJson(s, "operator");
-  impl->welcome_spectator = WelcomeJson(s, "spectator");
+  impl->welcome_operator = WelcomeJson(s, "operator", &options.task_card);
+  impl->welcome_spectator = WelcomeJson(s, "spectator", &options.task_card);
   // Bind now, so a port in use is an error here.
   boost::system::error_code ec;
   const auto address = net::ip::make_address(options.bind == "localhost" ? "127.0.0.1" : options.bind, ec);

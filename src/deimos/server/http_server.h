@@ -14,6 +14,7 @@
 
 #include "deimos/common/result.h"
 #include "deimos/session/session.h"
+#include "deimos/session/task_card.h"
 #include "deimos/session/tick.h"
 
 namespace deimos::server {
@@ -52,6 +53,9 @@ struct ServerOptions {
   /// run is an episode (task label `<task>-robot`), its decisions as annotations.
   std::function<Result<std::unique_ptr<session::Commander>>(const session::Session&)> autonomous;
   double autonomous_pause = 3.0;
+  /// What the operator is asked to do (judged by the simulation, shown as ghosts and on the
+  /// heads-up display); empty name: the world's whole task.
+  session::TaskCard task_card;
   TickPhase tick_phase = TickPhase::kInput;
   /// kInput: how long a tick waits for its input past its nominal time before the world goes
   /// on without it, in periods.

@@ -1,5 +1,7 @@
 #include "deimos/server/protocol.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -44,7 +46,7 @@ void AppendString(std::string& out, std::string_view s) {
 
 }  // namespace
 
-std::string WelcomeJson(const session::Session& session, std::string_view role) {
+std::string WelcomeJson(const session::Session& session, std::string_view role, const session::TaskCard* card) {
   const model::RobotModel& robot = session.mapping().robot();
   const sim::WorldModel& world = session.sim_model().world();
   json dofs = json::array();
@@ -67,16 +69,19 @@ std::string WelcomeJson(const session::Session& session, std::string_view role) 
   // The task's places in the world (what the client draws as ghosts), the object's own
   // orientation at its place.
   json task = nullptr;
-  if (world.task) {
+  const session::TaskCard whole = session::WholeTask(world);
+  if (!card) card = &whole;
+  if (world.task && !card->objects.empty()) {
     json places = json::array();
     for (const sim::Placement& p : world.task->places) {
+      if (std::find(card->objects.begin(), card->objects.end(), p.object) == card->objects.end()) continue;
       const RigidTransform X = world.task->to.X_WF * p.X_FO;
       const Eigen::Quaterniond q(X.linear());
       places.push_back({{"object", p.object},
                         {"pose", {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()}},
                         {"upright", p.upright}});
     }
-    task = {{"name", world.task->name}, {"places", places}};
+    task = {{"name", card->name}, {"title", card->title}, {"text", card->text}, {"places", places}};
   }
   const RigidTransform X_WS = world.X_WB_start;
   json j = {{"type", "welcome"},

@@ -12,13 +12,15 @@
 #include "deimos/common/result.h"
 #include "deimos/server/client_message.h"
 #include "deimos/session/session.h"
+#include "deimos/session/task_card.h"
 #include "deimos/session/task_judge.h"
 
 namespace deimos::server {
 
 /// The `welcome` message a client gets first: protocol version, its role, the robot's DOF
 /// names and limits, the profile's arms, the world's objects, the tick rate, the asset URLs.
-std::string WelcomeJson(const session::Session& session, std::string_view role);
+/// `card`: the task the operator is asked to do (null: the world's whole task).
+std::string WelcomeJson(const session::Session& session, std::string_view role, const session::TaskCard* card = nullptr);
 
 /// The `state` message of the last tick. `input_seq` is the last operator input applied.
 /// Allocates only for the tick's events (rare) once `out` has grown.

@@ -17,7 +17,8 @@ Room::Room(std::unique_ptr<session::Session> session, const ServerOptions& optio
       stats_(stats),
       session_(std::move(session)),
       pacer_(1.0 / session_->rate(), options.tick_phase, 0.0, options.input_grace),
-      task_(options.task) {
+      task_(options.task),
+      attempt_(options.task_card.objects) {
   stats_.record = options.record && !options.record_db.empty();
 }
 
@@ -244,7 +245,7 @@ void Room::Loop(Broadcast broadcast) {
     // The operator's attempt at the world's task: from their first input (or a reset) on,
     // judged by the simulation; when it is done, the score goes into the episode.
     if (drive && (!attempt_.started() || reset)) attempt_.Start(*session_);
-    if (!op && attempt_.started()) attempt_ = session::TaskProgress();
+    if (!op && attempt_.started()) attempt_ = session::TaskProgress(options_.task_card.objects);
     // No operator (or none sent yet): the robot stays, the world goes on, nothing is recorded.
     session::RunTick(*session_, command, recorder_.get(), notes);
     notes.clear();

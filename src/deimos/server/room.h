@@ -86,7 +86,7 @@ class Room {
   bool recorder_active_ = false;          // an episode is being recorded
 
   // The tick thread's.
-  session::TaskProgress attempt_;  // the operator's attempt at the world's task
+  session::TaskProgress attempt_;  // the operator's attempt at the task card (options_.task_card)
   std::unique_ptr<record::Recorder> recorder_;
   std::unique_ptr<session::Commander> autonomous_;  // the robot alone (ServerOptions::autonomous)
   int autonomous_idle_ = 0;                         // ticks since it was done

@@ -9,7 +9,7 @@ const welcome: Welcome = {
   robot: { name: 'pr2', glb: '/robot.glb', dofs: [{ name: 'torso', lower: 0, upper: 0.33 }, { name: 'pan' }],
            arms: [{ name: 'right', hand: 'right', tip: 'r_wrist_roll_link' }], eye_link: 'head' },
   world: { name: 'kitchen', glb: '/world.glb', objects: [{ name: 'cup', glb: '/objects/cup.glb' }], dofs: [],
-           task: { name: 'breakfast', places: [{ object: 'cup', pose: [-1.3, 0, 0.92, 0, 0, 0, 1], upright: true }] } },
+           task: { name: 'breakfast', title: 'breakfast', text: '', places: [{ object: 'cup', pose: [-1.3, 0, 0.92, 0, 0, 0, 1], upright: true }] } },
   stage: { p: [0, 0, 0], yaw: 0 },
 };
 const state: State = {

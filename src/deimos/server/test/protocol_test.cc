@@ -129,6 +129,14 @@ TEST(ProtocolTest, WhatTheServerWritesFollowsTheSchema) {
     EXPECT_NEAR(places[1]["pose"][2].get<double>(), 0.92, 1e-6);
     EXPECT_EQ(places[2]["upright"], false) << "the spoon lies";
   }
+  // A task card: only its places.
+  session::TaskCard card{"cup-to-island", "Put the cup on the island", "", {"cup"}};
+  const json carded = json::parse(WelcomeJson(*session, "operator", &card));
+  EXPECT_TRUE(Check("Welcome", carded).empty()) << Lines(Check("Welcome", carded));
+  EXPECT_EQ(carded["world"]["task"]["name"], "cup-to-island");
+  EXPECT_EQ(carded["world"]["task"]["title"], "Put the cup on the island");
+  ASSERT_EQ(carded["world"]["task"]["places"].size(), 1u);
+  EXPECT_EQ(carded["world"]["task"]["places"][0]["object"], "cup");
   const json error = json::parse(ErrorJson("hands[1].trigger: expected a number in 0 .. 1"));
   EXPECT_TRUE(Check("ErrorMessage", error).empty()) << Lines(Check("ErrorMessage", error));
   // Every state of a whole episode (grasps, supports, the cup carried), with and without a

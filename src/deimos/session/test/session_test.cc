@@ -15,6 +15,7 @@
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/session/session.h"
+#include "deimos/session/task_card.h"
 #include "deimos/session/task_judge.h"
 #include "deimos/session/demonstrations.h"
 #include "deimos/embody/profile.h"
@@ -221,6 +222,45 @@ TEST(TaskJudgeTest, AnAttemptIsDoneWhenTheSimulationSaysSo) {
   EXPECT_EQ(score["of"], 1);
   EXPECT_EQ(score["drops"], 0);
   EXPECT_EQ(score["detaches"].get<int>(), cup.detaches());
+}
+
+// Task cards: the kitchen's own load; a bad one is an error naming the file and the field.
+TEST(TaskCardTest, TheKitchensCardsLoadAndBadOnesNameTheirField) {
+  auto session = KitchenSession();
+  ASSERT_TRUE(session);
+  const sim::WorldModel& world = session->sim_model().world();
+  const fs::path tasks = deimos::testing::SourceDir() / "worlds/kitchen/tasks";
+  auto breakfast = LoadTaskCard(tasks / "breakfast.json", world);
+  ASSERT_TRUE(breakfast.ok()) << breakfast.error().message;
+  EXPECT_EQ(breakfast->name, "breakfast");
+  EXPECT_EQ(breakfast->title, "Set the breakfast table");
+  EXPECT_EQ(breakfast->objects, (std::vector<std::string>{"bowl", "cup", "spoon"}));
+  auto cup = LoadTaskCard(tasks / "cup_to_island.json", world);
+  ASSERT_TRUE(cup.ok()) << cup.error().message;
+  EXPECT_EQ(cup->objects, (std::vector<std::string>{"cup"}));
+  // In the task's order, whatever the card's.
+  auto reordered = ParseTaskCard(R"({"name": "two", "objects": ["spoon", "bowl"]})", "two.json", world);
+  ASSERT_TRUE(reordered.ok()) << reordered.error().message;
+  EXPECT_EQ(reordered->objects, (std::vector<std::string>{"bowl", "spoon"}));
+  EXPECT_EQ(reordered->title, "two");
+  const std::pair<const char*, const char*> bad[] = {
+      {"[1, 2]", "bad.json: expected a JSON object"},
+      {"{\"name\": ", "bad.json: not valid JSON"},
+      {R"({"objects": ["cup"]})", "bad.json: name: expected a non-empty string"},
+      {R"({"name": "x", "objects": []})", "bad.json: objects: expected a non-empty list of the world's task places (bowl, cup, spoon)"},
+      {R"({"name": "x", "objects": ["cup", "mug"]})", "bad.json: objects[1]: 'mug' is not a place of the world's task (bowl, cup, spoon)"},
+      {R"({"name": "x", "objects": ["cup", "cup"]})", "bad.json: objects[1]: 'cup' twice"},
+      {R"({"name": "x", "objects": ["cup"], "title": 3})", "bad.json: title: expected a string"},
+      {R"({"name": "x", "objects": ["cup"], "goal": "drawer"})", "bad.json: goal: not a task card field"},
+  };
+  for (const auto& [text, error] : bad) {
+    auto card = ParseTaskCard(text, "bad.json", world);
+    ASSERT_FALSE(card.ok()) << text;
+    EXPECT_NE(card.error().message.find(error), std::string::npos) << card.error().message;
+  }
+  EXPECT_FALSE(LoadTaskCard(tasks / "no_such_card.json", world).ok());
+  // The whole task, the server's default.
+  EXPECT_EQ(WholeTask(world).objects, (std::vector<std::string>{"bowl", "cup", "spoon"}));
 }
 
 TEST(EpisodeTest, BowlToTheIslandWithTheLeftArm) {
