@@ -57,7 +57,8 @@ export class Models {
   }
 
   /** Translucent copies of the objects at their task places (welcome.world.task): what the
-   *  person is to do. `placed(i)` hides place i's once the simulation says it is done. */
+   *  person is to do, one per place in its order (main.ts hides a place's once the state says
+   *  it is placed). Each object's glb is loaded again: a skinned model does not clone. */
   static async ghostsOf(scene: THREE.Scene, welcome: { world: { objects: { name: string; glb: string }[];
     task: { places: { object: string; pose: PoseArray }[] } | null } }, url: (path: string) => string): Promise<THREE.Object3D[]> {
     const ghosts: THREE.Object3D[] = [];

@@ -40,7 +40,8 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
   /// `refusal` (empty: accepted): why the connection is closed after its first message.
   void Accept(http::request<http::string_body> req, std::string first_message, std::string refusal) {
     const bool refuse = !refusal.empty();
-    close_reason_ = refusal.substr(refusal.find(": ") == std::string::npos ? 0 : refusal.find(": ") + 2, 120);
+    const size_t field = refusal.find(": ");  // the reason without its "role: "
+    close_reason_ = refusal.substr(field == std::string::npos ? 0 : field + 2, 120);
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     // Up to 1 MB is read and answered with an error (ParseClientMessage refuses more than
     // kMaxClientMessage); beyond that the connection is closed.

@@ -7,7 +7,7 @@
 namespace deimos::server::internal {
 
 TickPacer::TickPacer(double period, TickPhase phase, double now, double grace_periods)
-    : period_(period), phase_(phase), grace_(grace_periods), w0_(now), w0_start_(now), floor_base_(now), floor_since_(now) {}
+    : period_(period), phase_(phase), grace_(grace_periods), w0_(now), floor_base_(now), floor_since_(now) {}
 
 void TickPacer::Arrive(double now, std::int64_t next, ClientMessage message) {
   std::int64_t slot = next;

@@ -13,11 +13,12 @@
 /// fast), or at N_k + grace when none has (the client stalled; the world goes on). After each
 /// tick its own input started, the grid is slewed towards that input's arrival (a tenth of
 /// the difference, at most 1 % of a period per tick, so that it settles on the middle of a
-/// jittered or bunched stream; in all never more than 0.1 s plus 0.1 % of the time since the room began
-/// ahead of the wall clock, whatever a client does): the ticks lock onto the client's
-/// cadence, so the arrival of an input is the start of its tick. Which input a tick applies depends only on the
-/// inputs' `t`, never on when they arrived (Room::Loop: the first of slot k, else the last
-/// before it), so the same input stream gives the same episode however the network bunched it.
+/// jittered or bunched stream; in all never more than 0.1 s plus 0.1 % of the time since the
+/// room began ahead of the wall clock, whatever a client does): the ticks lock onto the
+/// client's cadence, so the arrival of an input is the start of its tick. Which input a tick
+/// applies depends only on the inputs' `t`, never on when they arrived (Start(): the first of
+/// slot k, else the last before it), so the same input stream gives the same episode however
+/// the network bunched it.
 
 #include <cstdint>
 #include <deque>
@@ -56,15 +57,10 @@ class TickPacer {
   /// ticks). Later slots wait. The pointer lives until the next call.
   const ClientMessage* Start(std::int64_t tick, double now);
 
-  /// Inputs that have come and wait for their tick.
-  size_t waiting() const { return inputs_.size(); }
-
   /// Ticks started by an input's arrival, and ticks that started at their deadline while an
   /// operator's inputs were locked (their input was late, or the client stalled).
   std::uint64_t input_ticks() const { return input_ticks_; }
   std::uint64_t late_ticks() const { return late_ticks_; }
-  /// The grid's offset from the wall-clock grid it started on, s (negative: ahead).
-  double offset() const { return w0_ - w0_start_; }
 
  private:
   double Nominal(std::int64_t k) const { return w0_ + static_cast<double>(k) * period_; }
@@ -90,7 +86,6 @@ class TickPacer {
   TickPhase phase_;
   double grace_;
   double w0_;              // N_k = w0_ + k·period
-  double w0_start_;        // w0_ at construction
   double floor_base_, floor_since_;  // the wall-clock grid (w0) and when it was set: start, or a fall far behind
   bool locked_ = false;
   double c0_ = 0;          // the client time of slot 0

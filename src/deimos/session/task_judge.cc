@@ -9,7 +9,19 @@
 
 namespace deimos::session {
 
-PlacementVerdict JudgePlacement(const Session& s, const sim::Placement& place) {
+namespace {
+
+// Where each gripper's palm is now (world), by one forward kinematics of the simulated robot.
+std::vector<Eigen::Vector3d> Palms(const Session& s) {
+  const model::RobotModel& robot = s.mapping().robot();
+  kinematics::KinematicsData fk(robot);
+  kinematics::ForwardKinematics(robot, fk, s.world().robot_q(), s.world().X_WB());
+  std::vector<Eigen::Vector3d> palms;
+  for (int g = 0; g < s.sim_model().num_grippers(); ++g) palms.push_back(fk.X_WL(s.sim_model().palm_link(g)).translation());
+  return palms;
+}
+
+PlacementVerdict VerdictOf(const Session& s, const sim::Placement& place, const std::vector<Eigen::Vector3d>& palms) {
   const sim::WorldModel& w = s.sim_model().world();
   const sim::WorldState& ws = s.world();
   PlacementVerdict v;
@@ -27,14 +39,11 @@ PlacementVerdict JudgePlacement(const Session& s, const sim::Placement& place) {
   v.distance = (X_WO.translation().head<2>() - goal.head<2>()).norm();
   const Eigen::Vector3d up = X_WO.linear() * (w.objects[i].X_WO_spawn.linear().transpose() * Eigen::Vector3d::UnitZ());
   v.tilt = std::acos(std::clamp(up.z(), -1.0, 1.0));
-  const model::RobotModel& robot = s.mapping().robot();
-  kinematics::KinematicsData fk(robot);
-  kinematics::ForwardKinematics(robot, fk, ws.robot_q(), ws.X_WB());
   double gripper_gap = INFINITY;
   bool held = false;
-  for (int g = 0; g < s.sim_model().num_grippers(); ++g) {
+  for (int g = 0; g < static_cast<int>(palms.size()); ++g) {
     held = held || ws.held_object(g) == i;
-    gripper_gap = std::min(gripper_gap, (fk.X_WL(s.sim_model().palm_link(g)).translation() - X_WO.translation()).norm());
+    gripper_gap = std::min(gripper_gap, (palms[g] - X_WO.translation()).norm());
   }
   const int link = ws.support(i).first;
   if (held) {
@@ -52,11 +61,16 @@ PlacementVerdict JudgePlacement(const Session& s, const sim::Placement& place) {
   return v;
 }
 
+}  // namespace
+
+PlacementVerdict JudgePlacement(const Session& s, const sim::Placement& place) { return VerdictOf(s, place, Palms(s)); }
+
 std::vector<PlacementVerdict> JudgeTask(const Session& s) {
   std::vector<PlacementVerdict> out;
   const sim::WorldModel& w = s.sim_model().world();
   if (!w.task) return out;
-  for (const sim::Placement& place : w.task->places) out.push_back(JudgePlacement(s, place));
+  const std::vector<Eigen::Vector3d> palms = Palms(s);
+  for (const sim::Placement& place : w.task->places) out.push_back(VerdictOf(s, place, palms));
   return out;
 }
 
@@ -93,8 +107,9 @@ bool TaskProgress::Update(const Session& s) {
 
 void TaskProgress::Judge(const Session& s) {
   const sim::WorldModel& w = s.sim_model().world();
+  const std::vector<Eigen::Vector3d> palms = Palms(s);  // once for every place
   for (size_t i = 0; i < judged_objects_.size(); ++i) {
-    if (const sim::Placement* p = w.task->PlaceOf(judged_objects_[i])) placed_[i] = JudgePlacement(s, *p).placed;
+    if (const sim::Placement* p = w.task->PlaceOf(judged_objects_[i])) placed_[i] = VerdictOf(s, *p, palms).placed;
   }
 }
 
