@@ -36,6 +36,10 @@ struct ServeArgs {
   std::string spectator_token;
   int max_spectators = 64;
   fs::path task_card;
+  std::vector<fs::path> room_worlds;
+  int max_rooms = 8;
+  double room_idle_close = 300;
+  int tick_threads = 0;
 };
 
 server::Server* g_server = nullptr;
@@ -57,12 +61,26 @@ int Run(const ServeArgs& args) {
   Diagnostics diagnostics;
   session::SessionOptions session_options;
   session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
-  auto session = session::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
-  if (!session.ok()) {
-    std::cerr << diagnostics.Format() << "deimos serve: " << session.error().message << "\n";
+  // What rooms are made of: the served robot; the served world and the others offered (the
+  // project's kitchen and its rearranged one by default); each world's task cards.
+  std::vector<fs::path> worlds = {world_path};
+  if (!args.room_worlds.empty()) {
+    worlds.insert(worlds.end(), args.room_worlds.begin(), args.room_worlds.end());
+  } else if (args.world.empty()) {
+    worlds.push_back(data / "worlds/kitchen/kitchen_rearranged.json");
+  }
+  auto catalog = session::Catalog::Load({{robot_path, profile_path}}, worlds, args.package_path, diagnostics, session_options);
+  if (!catalog.ok()) {
+    std::cerr << diagnostics.Format() << "deimos serve: " << catalog.error().message << "\n";
     return 1;
   }
-  const std::string robot_name = (*session)->mapping().robot().name(), world_name = (*session)->sim_model().world().name;
+  auto made = (*catalog)->Create("", "", "");
+  if (!made.ok()) {
+    std::cerr << "deimos serve: " << made.error().message << "\n";
+    return 1;
+  }
+  std::unique_ptr<session::Session> session = std::move(made->session);
+  const std::string robot_name = session->mapping().robot().name(), world_name = session->sim_model().world().name;
   if (!fs::is_regular_file(web / "index.html")) {
     std::cerr << "deimos serve: warning: no web client in " << web << " (scripts/setup builds it); serving the API and "
               << "the WebSocket only\n";
@@ -80,15 +98,20 @@ int Run(const ServeArgs& args) {
   if (!args.no_record) server_options.record_db = args.db;
   server_options.record = !args.paused;
   server_options.task = args.task;
+  server_options.task_card = made->task;  // the world's first task card
   if (!args.task_card.empty()) {
-    auto card = session::LoadTaskCard(args.task_card, (*session)->sim_model().world());
+    auto card = session::LoadTaskCard(args.task_card, session->sim_model().world());
     if (!card.ok()) {
       std::cerr << "deimos serve: --task-card " << card.error().message << "\n";
       return 1;
     }
     server_options.task_card = std::move(card).value();
-    if (server_options.task.empty()) server_options.task = server_options.task_card.name;
   }
+  if (server_options.task.empty()) server_options.task = server_options.task_card.name;
+  server_options.catalog = *catalog;
+  server_options.max_rooms = args.max_rooms;
+  server_options.room_idle_close = args.room_idle_close;
+  server_options.tick_threads = args.tick_threads;
   server_options.spill_dir = args.spill_dir;
   server_options.software = std::string("deimos ") + DEIMOS_VERSION;
   server_options.tick_phase = args.tick_phase == "fixed" ? server::TickPhase::kFixed : server::TickPhase::kInput;
@@ -109,7 +132,7 @@ int Run(const ServeArgs& args) {
       return std::unique_ptr<session::Commander>(std::move(e).value());
     };
   }
-  auto server = server::Server::Create(std::move(session).value(), server_options, diagnostics);
+  auto server = server::Server::Create(std::move(session), server_options, diagnostics);
   if (!server.ok()) {
     std::cerr << "deimos serve: " << server.error().message << "\n";
     return 1;
@@ -128,7 +151,9 @@ int Run(const ServeArgs& args) {
             << "  (a headset browser: Enter VR; a desktop browser: keyboard and mouse)\n"
             << "  spectators: " << scheme << "://" << host << ":" << (*server)->port() << "/"
             << (!args.spectator_token.empty() ? "?token=" + args.spectator_token + "&" : token.empty() ? "?" : token + "&")
-            << "role=spectator\n";
+            << "role=spectator\n"
+            << "  lobby (rooms of their own, up to " << args.max_rooms << "; the leaderboard): " << scheme << "://" << host << ":"
+            << (*server)->port() << "/lobby.html" << token << "\n";
   if (!(*server)->tls_fingerprint().empty()) {
     std::cout << "  self-signed certificate, SHA-256 " << (*server)->tls_fingerprint()
               << "\n  (the browser warns once; check this fingerprint in its certificate details, then proceed)\n";
@@ -205,6 +230,16 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--input-grace", args->input_grace,
                   "with --tick-phase input: how long a tick waits for its input past its time, in ticks (default 1.5)")
       ->check(CLI::Range(0.0, 90.0));
+  cmd->add_option("--room-world", args->room_worlds,
+                  "a world the lobby offers for new rooms, beside --world (repeatable; default: the project's kitchen "
+                  "and its rearranged one)");
+  cmd->add_option("--max-rooms", args->max_rooms, "rooms at most, the main one included; more are refused (default 8)")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--room-idle-close", args->room_idle_close,
+                  "a room made from the lobby closes when nobody has been in it this long, s (default 300)")
+      ->check(CLI::Range(0.0, 1e6));
+  cmd->add_option("--tick-threads", args->tick_threads, "the worker threads the rooms tick on (default: one per core)")
+      ->check(CLI::Range(0, 256));
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }
 

@@ -10,7 +10,7 @@ find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)
 
 deimos_add_library(server
-  SOURCES client_message.cc protocol.cc episodes_api.cc tick_pacer.cc room.cc tls.cc routes.cc connection.cc http_server.cc
+  SOURCES client_message.cc protocol.cc episodes_api.cc tick_pacer.cc tick_pool.cc room.cc rooms.cc tls.cc routes.cc connection.cc http_server.cc
   DEPS deimos::session
   PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
 
@@ -21,3 +21,4 @@ deimos_add_test(browser_test DEPS deimos::server nlohmann_json::nlohmann_json)
 target_compile_definitions(browser_test PRIVATE DEIMOS_BINARY_DIR="${CMAKE_BINARY_DIR}")
 deimos_add_test(protocol_test DEPS deimos::server deimos::record nlohmann_json::nlohmann_json)
 deimos_add_test(tick_pacer_test DEPS deimos::server)
+deimos_add_test(rooms_test DEPS deimos::server Boost::headers Threads::Threads nlohmann_json::nlohmann_json)

@@ -26,13 +26,15 @@ using tcp = net::ip::tcp;
 namespace internal {
 namespace {
 
+using internal::Access;
+
 // One WebSocket client: an operator or a spectator. Writes are queued; a state waiting to be
 // written is replaced by a newer one, so a slow client gets fewer states, never a growing queue.
 template <class Stream>
 class WsConnection : public Client, public std::enable_shared_from_this<WsConnection<Stream>> {
  public:
-  WsConnection(Stream&& stream, Server::Impl& server, bool is_operator)
-      : ws_(std::move(stream)), server_(server), operator_(is_operator) {}
+  WsConnection(Stream&& stream, Server::Impl& server, std::shared_ptr<RoomEntry> room, bool is_operator, bool may_note)
+      : ws_(std::move(stream)), server_(server), room_(std::move(room)), operator_(is_operator), may_note_(may_note) {}
   using std::enable_shared_from_this<WsConnection<Stream>>::shared_from_this;
 
   bool is_operator() const { return operator_; }
@@ -107,7 +109,7 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
         self->writing_ = false;
         return;
       }
-      self->server_.stats.bytes_sent += bytes;
+      self->room_->stats.bytes_sent += bytes;
       self->Write();
     });
   }
@@ -128,7 +130,7 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
   void OnMessage(const std::string& text) {
     auto message = ParseClientMessage(text);
     if (!message.ok()) {
-      ++server_.stats.rejected;
+      ++room_->stats.rejected;
       Queue(std::make_shared<const std::string>(ErrorJson(message.error().message)), false);
       return;
     }
@@ -138,42 +140,48 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
       Queue(std::make_shared<const std::string>(pong), false);
       return;
     }
-    if (message->type == ClientMessage::Type::kAnnotate) {  // anyone watching may note something
-      if (!server_.room->Annotate(message->text)) {  // said, not dropped in silence
+    if (message->type == ClientMessage::Type::kAnnotate) {  // anyone with a token of the room may note something
+      if (!may_note_) {
+        ++room_->stats.rejected;
+        Queue(std::make_shared<const std::string>(ErrorJson("annotate: a note needs a token of this room (?token=...)")), false);
+        return;
+      }
+      if (!room_->room->Annotate(message->text)) {  // said, not dropped in silence
         const std::string error = ErrorJson("annotate: no episode is being recorded, the note is not kept");
         Queue(std::make_shared<const std::string>(error), false);
       }
       return;
     }
     if (!operator_) {
-      ++server_.stats.rejected;
+      ++room_->stats.rejected;
       Queue(std::make_shared<const std::string>(ErrorJson("type: a spectator cannot drive the robot")), false);
       return;
     }
     if (message->type == ClientMessage::Type::kResetWorld) {
-      server_.room->RequestReset();
+      room_->room->RequestReset();
       return;
     }
     if (message->type == ClientMessage::Type::kRecording) {
-      server_.room->SetRecording(message->record, message->task);
+      room_->room->SetRecording(message->record, message->task);
       return;
     }
-    server_.room->Input(std::move(message).value());
-    ++server_.stats.inputs;
+    room_->room->Input(std::move(message).value());
+    ++room_->stats.inputs;
   }
 
   void Gone() {
     if (operator_) {
-      --server_.stats.operators;
-      server_.room->OperatorLeft();
+      --room_->stats.operators;
+      room_->room->OperatorLeft();
     } else {
-      --server_.stats.spectators;
+      --room_->stats.spectators;
     }
   }
 
   websocket::stream<Stream> ws_;
   Server::Impl& server_;
-  bool operator_;
+  std::shared_ptr<RoomEntry> room_;  // the room it is in (kept while it is open, even if the room closes)
+  bool operator_, may_note_;
   beast::flat_buffer buffer_;
   std::deque<std::shared_ptr<const std::string>> queue_;
   std::shared_ptr<const std::string> pending_state_;
@@ -235,7 +243,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection<Stream
     const bool keep = res->keep_alive();
     http::async_write(stream_, *res,
                        [self = shared_from_this(), keep, res](beast::error_code ec, size_t bytes) {
-                         self->server_.stats.bytes_sent += bytes;
+                         self->server_.main->stats.bytes_sent += bytes;
                          if (ec || !keep) {
                            beast::error_code ignored;
                            beast::get_lowest_layer(self->stream_).socket().shutdown(tcp::socket::shutdown_send, ignored);
@@ -250,13 +258,17 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection<Stream
     beast::get_lowest_layer(stream_).expires_never();
     const std::string role = Query(target, "role").empty() ? "spectator" : Query(target, "role");
     const bool known = role == "operator" || role == "spectator";
-    const bool allowed = server_.Authorized(target, role == "operator" ? Server::Impl::Access::kDrive : Server::Impl::Access::kWatch);
-    if (!known || !allowed) {
-      ++server_.stats.rejected;
-      http::response<http::string_body> res{http::status::forbidden, req.version()};
+    std::shared_ptr<RoomEntry> room = server_.RoomOf(target);
+    const Access access = room ? server_.AccessOf(room.get(), target) : Access::kNone;
+    const bool allowed = access >= (role == "operator" ? Access::kDrive : Access::kRead);
+    if (!known || !room || !allowed) {
+      ServerStats& stats = room ? room->stats : server_.main->stats;
+      ++stats.rejected;
+      http::response<http::string_body> res{!room ? http::status::not_found : http::status::forbidden, req.version()};
       res.set(http::field::content_type, "text/plain");
-      res.body() = !known                ? "role must be operator or spectator\n"
-                   : role == "operator" ? "the operator's token is needed: /ws?role=operator&token=...\n"
+      res.body() = !known               ? "role must be operator or spectator\n"
+                   : !room              ? "room: no room '" + Query(target, "room") + "' (GET /api/rooms lists them)\n"
+                   : role == "operator" ? "the operator's token of this room is needed: /ws?role=operator&token=...\n"
                                         : "a token is needed: /ws?token=...\n";
       res.prepare_payload();
       auto message = std::make_shared<http::response<http::string_body>>(std::move(res));
@@ -266,27 +278,29 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection<Stream
     std::lock_guard lock(server_.mu);
     const bool is_operator = role == "operator";
     std::string refusal;
-    if (is_operator && !server_.operator_connection.expired()) {
+    if (room->closed) {
+      refusal = "room: room '" + room->id + "' was closed; make another (the lobby, POST /api/rooms)";
+    } else if (is_operator && !room->operator_connection.expired()) {
       refusal = "role: an operator is already connected; join as a spectator (/ws?role=spectator)";
-    } else if (!is_operator && server_.stats.spectators.load() >= server_.options.max_spectators) {
+    } else if (!is_operator && room->stats.spectators.load() >= server_.options.max_spectators) {
       refusal = "role: the room is full (" + std::to_string(server_.options.max_spectators) +
                 " spectators, --max-spectators); try again later";
     }
     const bool refuse = !refusal.empty();
-    auto ws = std::make_shared<WsConnection<Stream>>(std::move(stream_), server_, is_operator && !refuse);
+    auto ws = std::make_shared<WsConnection<Stream>>(std::move(stream_), server_, room, is_operator && !refuse, access >= Access::kWatch);
     std::string first;
     if (refuse) {
-      ++server_.stats.rejected;
+      ++room->stats.rejected;
       first = ErrorJson(refusal);
     } else {
-      first = is_operator ? server_.welcome_operator : server_.welcome_spectator;
-      server_.clients.push_back(ws);
+      first = is_operator ? room->welcome_operator : room->welcome_spectator;
+      room->clients.push_back(ws);
       if (is_operator) {
-        server_.operator_connection = ws;
-        server_.room->OperatorJoined();
-        ++server_.stats.operators;
+        room->operator_connection = ws;
+        room->room->OperatorJoined();
+        ++room->stats.operators;
       } else {
-        ++server_.stats.spectators;
+        ++room->stats.spectators;
       }
     }
     ws->Accept(std::move(req), std::move(first), refusal);
@@ -317,20 +331,6 @@ void Server::Impl::Accept() {
       std::make_shared<internal::HttpConnection<beast::tcp_stream>>(beast::tcp_stream(std::move(socket)), *this)->Start();
     }
     Accept();
-  });
-}
-
-void Server::Impl::Broadcast(std::shared_ptr<const std::string> message) {
-  net::post(ioc, [this, message] {
-    std::lock_guard lock(mu);
-    for (auto it = clients.begin(); it != clients.end();) {
-      if (auto c = it->lock()) {
-        c->Queue(message, true);
-        ++it;
-      } else {
-        it = clients.erase(it);
-      }
-    }
   });
 }
 

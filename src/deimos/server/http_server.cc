@@ -3,7 +3,6 @@
 #include <boost/asio/post.hpp>
 #include <chrono>
 
-#include "deimos/rig/gltf_export.h"
 #include "deimos/server/protocol.h"
 #include "deimos/server/server_impl.h"
 
@@ -37,26 +36,25 @@ Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<session::Session>
     if (!ctx.ok()) return ctx.error();
     impl->tls = std::move(ctx).value();
   }
-  if (options.task_card.name.empty()) options.task_card = session::WholeTask(session->sim_model().world());
+  if (options.max_rooms < 1) return InvalidInput("--max-rooms: expected 1 or more (the main room is one)");
+  if (!(options.room_idle_close >= 0)) return InvalidInput("--room-idle-close: expected 0 s or more");
   impl->options = options;
-  impl->room = std::make_unique<internal::Room>(std::move(session), options, impl->stats);
-  const session::Session& s = impl->room->session();
-  // The assets, once; what the exporter says about them goes to `diagnostics`.
-  Diagnostics& d = diagnostics;
-  auto robot_glb = rig::ExportGlb(s.mapping().robot(), {}, d);
-  if (!robot_glb.ok()) return robot_glb.error();
-  impl->assets["/robot.glb"] = std::move(robot_glb).value();
-  const sim::WorldModel& world = s.sim_model().world();
-  auto world_glb = rig::ExportGlb(*world.furniture, {}, d);
-  if (!world_glb.ok()) return world_glb.error();
-  impl->assets["/world.glb"] = std::move(world_glb).value();
-  for (const sim::WorldObject& o : world.objects) {
-    auto glb = rig::ExportGlb(*o.model, {}, d);
-    if (!glb.ok()) return glb.error();
-    impl->assets["/objects/" + o.name + ".glb"] = std::move(glb).value();
+  impl->pool = std::make_unique<internal::TickPool>(options.tick_threads);
+  const std::string robot = session->mapping().robot().name();
+  std::string world = session->sim_model().world().name;
+  if (options.catalog) {  // the lobby's name for it
+    for (const session::Catalog::World& w : options.catalog->worlds()) {
+      if (w.model->name == world) {
+        world = w.name;
+        break;
+      }
+    }
   }
-  impl->welcome_operator = WelcomeJson(s, "operator", &options.task_card);
-  impl->welcome_spectator = WelcomeJson(s, "spectator", &options.task_card);
+  session::TaskCard task = options.task_card;
+  auto main = impl->MakeRoom(std::move(session), std::move(task), robot, world, diagnostics);
+  if (!main.ok()) return main.error();
+  (*main)->id = "main";
+  impl->main = *main;
   // Bind now, so a port in use is an error here.
   boost::system::error_code ec;
   const auto address = net::ip::make_address(options.bind == "localhost" ? "127.0.0.1" : options.bind, ec);
@@ -75,22 +73,36 @@ void Server::Start() {
   Impl& s = *impl_;
   s.running = true;
   s.Accept();
+  s.Reap();
+  s.OpenRoom(s.main);
   s.io_thread = std::thread([&s] { s.ioc.run(); });
-  s.room->Start([&s](std::shared_ptr<const std::string> state) { s.Broadcast(std::move(state)); });
 }
 
 void Server::Stop() {
   if (!impl_ || impl_->stopped.exchange(true)) return;
   Impl& s = *impl_;
   s.running = false;
-  s.room->Stop();
-  s.workers.join();
+  std::vector<std::shared_ptr<internal::RoomEntry>> rooms;
+  {
+    std::lock_guard lock(s.mu);
+    for (auto& [id, room] : s.rooms) rooms.push_back(room);
+  }
+  for (auto& room : rooms) room->room->Stop();
+  s.workers.join();  // the rooms being made or closed
+  {
+    std::lock_guard lock(s.mu);  // one made meanwhile
+    for (auto& [id, room] : s.rooms) rooms.push_back(room);
+  }
+  for (auto& room : rooms) room->room->Stop();
   net::post(s.ioc, [&s] {
     boost::system::error_code ec;
     s.acceptor.close(ec);
+    s.reaper.cancel();
     std::lock_guard lock(s.mu);
-    for (auto& w : s.clients) {
-      if (auto c = w.lock()) c->Close();
+    for (auto& [id, room] : s.rooms) {
+      for (auto& w : room->clients) {
+        if (auto c = w.lock()) c->Close();
+      }
     }
   });
   // Let the closes run, then stop.
@@ -111,10 +123,19 @@ unsigned short Server::port() const {
   return impl_->acceptor.local_endpoint(ec).port();
 }
 
-const ServerStats& Server::stats() const { return impl_->stats; }
+const ServerStats& Server::stats() const { return impl_->main->stats; }
 bool Server::tls() const { return impl_->tls != nullptr; }
 const std::string& Server::tls_fingerprint() const { return impl_->tls_fingerprint; }
 
-std::vector<double> Server::TickTimes() const { return impl_->room->TickTimes(); }
+std::vector<double> Server::TickTimes() const { return impl_->main->room->TickTimes(); }
+
+std::vector<std::string> Server::Rooms() const {
+  std::vector<std::string> ids = {"main"};
+  std::lock_guard lock(impl_->mu);
+  for (const auto& [id, room] : impl_->rooms) {
+    if (id != "main") ids.push_back(id);
+  }
+  return ids;
+}
 
 }  // namespace deimos::server

@@ -1,10 +1,14 @@
 #pragma once
 /// @file
-/// `deimos serve`: the session served over HTTP and WebSocket (Boost.Beast). One operator
-/// drives the robot, any number of spectators watch; the room (room.h) runs the session's
+/// `deimos serve`: rooms served over HTTP and WebSocket (Boost.Beast). A room is one robot in
+/// one world: one operator drives it, any number of spectators watch; it runs its session's
 /// fixed-step tick (operator input -> embody -> sim -> record -> state to every client), locked
-/// to the operator's inputs (tick_pacer.h), on its own thread, the network runs on another, the episodes API on a worker. Static files come from the built web client, the robot's, world's and
-/// objects' glb from the `rig` module (made once, kept in memory).
+/// to the operator's inputs (tick_pacer.h), on worker threads shared by every room
+/// (tick_pool.h). The server is made with one room (the main one, what the single-room URLs
+/// reach); more are made from a catalog (session/catalog.h) through the lobby and the API, and
+/// closed when left empty. The network runs on one thread, the store and the making of rooms
+/// on workers. Static files come from the built web client, the robot's, world's and objects'
+/// glb from the `rig` module (made once per robot and world, kept in memory).
 
 #include <atomic>
 #include <filesystem>
@@ -13,6 +17,7 @@
 #include <vector>
 
 #include "deimos/common/result.h"
+#include "deimos/session/catalog.h"
 #include "deimos/session/session.h"
 #include "deimos/session/task_card.h"
 #include "deimos/session/tick.h"
@@ -57,6 +62,11 @@ struct ServerOptions {
   /// heads-up display); empty name: the world's whole task.
   session::TaskCard task_card;
   TickPhase tick_phase = TickPhase::kInput;
+  /// What more rooms are made of (the lobby's choices); null: the main room only.
+  std::shared_ptr<const session::Catalog> catalog;
+  int max_rooms = 8;             ///< rooms at most, the main one included; more are refused, saying so
+  double room_idle_close = 300;  ///< a made room nobody has been in for this long (s) is closed
+  int tick_threads = 0;          ///< the worker threads the rooms tick on; 0: one per core
   /// kInput: how long a tick waits for its input past its nominal time before the world goes
   /// on without it, in periods.
   double input_grace = 1.5;
@@ -69,7 +79,7 @@ struct SelfSignedCertificate {
 };
 Result<SelfSignedCertificate> MakeSelfSignedCertificate(const std::vector<std::string>& hosts);
 
-/// Counters of a running server (read from any thread).
+/// Counters of a running room (read from any thread). Server::stats() is the main room's.
 struct ServerStats {
   std::atomic<std::uint64_t> ticks{0};
   std::atomic<std::uint64_t> inputs{0};     ///< operator inputs accepted
@@ -82,6 +92,7 @@ struct ServerStats {
   std::atomic<int> episodes_recorded{0};
   std::atomic<std::uint64_t> input_ticks{0};  ///< ticks started by their input's arrival (TickPhase::kInput)
   std::atomic<std::uint64_t> late_ticks{0};   ///< ticks that went on without their input (it was late)
+  std::atomic<std::uint64_t> missed_ticks{0};  ///< ticks not done before the next was due (a busy machine)
 };
 
 class Server {
@@ -105,14 +116,17 @@ class Server {
   void RequestStop() { stop_requested_ = true; }
 
   unsigned short port() const;
+  /// The main room's counters (the network's bytes for every HTTP reply included).
   const ServerStats& stats() const;
   /// True when serving HTTPS/WSS; the certificate's SHA-256 fingerprint (to check in the
   /// headset's browser) when it is self-signed.
   bool tls() const;
   const std::string& tls_fingerprint() const;
-  /// The durations of the ticks so far (ms: mapping, world, state message), at most the last
-  /// 100,000. Allocates.
+  /// The durations of the main room's ticks so far (ms: mapping, world, state message), at most
+  /// the last 100,000. Allocates.
   std::vector<double> TickTimes() const;
+  /// The rooms open now (ids), the main one first.
+  std::vector<std::string> Rooms() const;
 
   struct Impl;
 

@@ -24,13 +24,20 @@ Room::Room(std::unique_ptr<session::Session> session, const ServerOptions& optio
 
 Room::~Room() { Stop(); }
 
-void Room::Start(Broadcast broadcast) {
+void Room::Start(Broadcast broadcast, TickPool& pool) {
   {
     std::lock_guard lock(mu_);
     epoch_ = Clock::now();  // tick 0 now
   }
+  state_.reserve(4096);
+  {
+    std::lock_guard lock(times_mu_);
+    tick_ms_.reserve(kTickTimes);
+  }
+  broadcast_ = std::move(broadcast);
   running_ = true;
-  thread_ = std::thread([this, b = std::move(broadcast)] { Loop(b); });
+  pool_ = &pool;
+  pool_id_ = pool.Add([this] { return Step(); });
 }
 
 void Room::Stop() {
@@ -38,8 +45,8 @@ void Room::Stop() {
     std::lock_guard lock(mu_);
     running_ = false;
   }
-  wake_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  if (pool_) pool_->Remove(pool_id_);
+  pool_ = nullptr;
   if (recorder_) FinishRecording();
   for (Finisher& f : finishers_) f.thread.join();
   finishers_.clear();
@@ -52,7 +59,7 @@ void Room::OperatorJoined() {
     have_input_ = false;  // the robot waits for the new operator's first input
     pacer_.Unlock();      // their first input locks the ticks to their cadence
   }
-  wake_.notify_one();
+  WakeUp();
 }
 
 void Room::OperatorLeft() {
@@ -62,7 +69,7 @@ void Room::OperatorLeft() {
     have_input_ = false;  // the robot freezes until an operator sends again
     pacer_.Unlock();      // the world goes on at the wall clock's ticks
   }
-  wake_.notify_one();
+  WakeUp();
 }
 
 void Room::Input(ClientMessage message) {
@@ -71,26 +78,35 @@ void Room::Input(ClientMessage message) {
     if (!operator_) return;  // left meanwhile
     pacer_.Arrive(Now(), next_tick_, std::move(message));
   }
-  wake_.notify_one();
+  WakeUp();
 }
 
-bool Room::StartTick(std::unique_lock<std::mutex>& lock, std::int64_t tick, session::Command& command, std::uint64_t& input_seq) {
-  for (;;) {
-    if (!running_) return false;
-    const double at = pacer_.StartTime(tick);
+TickPool::Clock::time_point Room::Step() {
+  double due;
+  {
+    std::unique_lock lock(mu_);
+    if (!running_) return Clock::time_point::max();
+    due = pacer_.StartTime(tick_);
     const double now = Now();
-    if (now >= at) {
-      if (const ClientMessage* input = pacer_.Start(tick, now)) {
-        command.input = input->input;
-        input_seq = input->seq;
-        have_input_ = true;
-      }
-      stats_.input_ticks = pacer_.input_ticks();
-      stats_.late_ticks = pacer_.late_ticks();
-      return true;
+    if (now < due) return TimeAt(due);  // woken by an input that is not yet this tick's
+    if (const ClientMessage* input = pacer_.Start(tick_, now)) {
+      command_.input = input->input;
+      input_seq_ = input->seq;
+      have_input_ = true;
     }
-    wake_.wait_until(lock, epoch_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(at)));
+    stats_.input_ticks = pacer_.input_ticks();
+    stats_.late_ticks = pacer_.late_ticks();
+    next_tick_ = tick_ + 1;  // what comes while this one runs is for the next
+    op_ = operator_;
+    drive_ = op_ && have_input_;
+    reset_ = reset_requested_;
+    reset_requested_ = false;
   }
+  RunTick();
+  // Its deadline: done before the next is due (a worker that came late, a tick that took long).
+  if (Now() - due > 1.0 / session_->rate()) ++stats_.missed_ticks;
+  std::lock_guard lock(mu_);
+  return TimeAt(pacer_.StartTime(tick_));
 }
 
 void Room::RequestReset() {
@@ -160,118 +176,102 @@ void Room::FinishRecording() {
   ++stats_.episodes_recorded;
 }
 
-void Room::Loop(Broadcast broadcast) {
-  std::int64_t tick = 0;
-  std::uint64_t input_seq = 0;
-  std::string state;
-  state.reserve(4096);
+void Room::RunTick() {
+  const bool drive = drive_, op = op_;
+  bool reset = reset_;
+  std::int64_t& tick = tick_;
+  session::Command& command = command_;
+  std::vector<std::string>& notes = notes_;
+  std::string& state = state_;
+  // The robot alone, while nobody drives: a run from the world's start, a pause, again.
+  bool autonomous = false;
+  if (options_.autonomous && !drive) {
+    if (reset) autonomous_.reset();
+    if (autonomous_ && autonomous_->done()) {
+      if (++autonomous_idle_ > static_cast<int>(options_.autonomous_pause * session_->rate())) {
+        autonomous_.reset();
+        reset = true;  // a fresh world for the next run (and a new episode)
+      }
+    } else if (!autonomous_ && !reset) {
+      auto made = options_.autonomous(*session_);
+      if (made.ok()) {
+        autonomous_ = std::move(made).value();
+        autonomous_idle_ = 0;
+      } else if (autonomous_error_.empty()) {
+        autonomous_error_ = made.error().message;
+        std::fprintf(stderr, "deimos serve: the robot cannot act alone: %s\n", autonomous_error_.c_str());
+      }
+    }
+    autonomous = autonomous_ && !autonomous_->done();
+  }
+  if (autonomous && drive) autonomous = false;
+  const auto t0 = Clock::now();
+  // An episode per operator session: from the first input to the disconnect (or until
+  // recording is switched off). The store is opened by the recorder's own thread.
+  if (!options_.record_db.empty()) {
+    const bool want = (drive || autonomous) && stats_.record.load();
+    if (recorder_ && recording_autonomous_ != autonomous) FinishRecording();  // who drives changed: a new episode
+    recording_autonomous_ = autonomous;
+    if (want && !recorder_) {
+      StartRecording();
+    } else if (!want && recorder_) {
+      FinishRecording();
+    }
+  }
+  const char* recording_state = nullptr;
+  if (recorder_) {
+    const record::RecorderStatus rs = recorder_->status();
+    stats_.recording = rs.episode;
+    recording_state = rs.state == record::RecorderStatus::State::kRecording   ? (rs.episode > 0 ? "recording" : "starting")
+                      : rs.state == record::RecorderStatus::State::kBuffering ? "buffering"
+                                                                              : "spilled";
+  } else if (!options_.record_db.empty()) {
+    recording_state = stats_.record.load() ? "ready" : "paused";  // what a switch in the client shows
+  }
+  if (reset) {
+    if (recorder_) FinishRecording();  // a new world, a new episode (the tick count starts again)
+    session_->Reset();
+  }
+  // The session's clock, not the client's, times the mapping.
+  command.input.time = static_cast<double>(tick + 1) / session_->rate();
+  command.source = drive ? session::Command::Source::kOperator : session::Command::Source::kNone;
+  {
+    std::lock_guard lock(mu_);
+    notes.swap(annotations_);
+  }
+  if (autonomous) {
+    autonomous_->Next(*session_, command);  // sets kRobot and the robot's own command
+    autonomous_->TakeNotes(notes);
+  }
+  // The operator's attempt at the world's task: from their first input (or a reset) on,
+  // judged by the simulation; when it is done, the score goes into the episode.
+  if (drive && (!attempt_.started() || reset)) attempt_.Start(*session_);
+  if (!op && attempt_.started()) attempt_ = session::TaskProgress(options_.task_card.objects);
+  // No operator (or none sent yet): the robot stays, the world goes on, nothing is recorded.
+  session::RunTick(*session_, command, recorder_.get(), notes);
+  notes.clear();
+  if (drive && attempt_.Update(*session_)) {
+    std::lock_guard lock(mu_);
+    annotations_.push_back(attempt_.ScoreJson(*session_));  // the next tick's
+  }
+  ++tick;
+  {
+    std::lock_guard lock(mu_);
+    recorder_active_ = recorder_ != nullptr;
+  }
+  StateJson(*session_, tick, input_seq_, op, state, recorder_ ? stats_.recording.load() : 0, recording_state, &attempt_);
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  stats_.last_tick_ms = ms;
   {
     std::lock_guard lock(times_mu_);
-    tick_ms_.reserve(kTickTimes);
+    if (tick_ms_.size() < kTickTimes) {
+      tick_ms_.push_back(ms);
+    } else {
+      tick_ms_[static_cast<size_t>(tick) % kTickTimes] = ms;
+    }
   }
-  session::Command command;
-  std::vector<std::string> notes;
-  while (running_) {
-    bool drive = false, reset = false, op = false;
-    {
-      std::unique_lock lock(mu_);
-      if (!StartTick(lock, tick, command, input_seq)) break;
-      next_tick_ = tick + 1;  // what comes while this one runs is for the next
-      op = operator_;
-      drive = op && have_input_;
-      reset = reset_requested_;
-      reset_requested_ = false;
-    }
-    // The robot alone, while nobody drives: a run from the world's start, a pause, again.
-    bool autonomous = false;
-    if (options_.autonomous && !drive) {
-      if (reset) autonomous_.reset();
-      if (autonomous_ && autonomous_->done()) {
-        if (++autonomous_idle_ > static_cast<int>(options_.autonomous_pause * session_->rate())) {
-          autonomous_.reset();
-          reset = true;  // a fresh world for the next run (and a new episode)
-        }
-      } else if (!autonomous_ && !reset) {
-        auto made = options_.autonomous(*session_);
-        if (made.ok()) {
-          autonomous_ = std::move(made).value();
-          autonomous_idle_ = 0;
-        } else if (autonomous_error_.empty()) {
-          autonomous_error_ = made.error().message;
-          std::fprintf(stderr, "deimos serve: the robot cannot act alone: %s\n", autonomous_error_.c_str());
-        }
-      }
-      autonomous = autonomous_ && !autonomous_->done();
-    }
-    if (autonomous && drive) autonomous = false;
-    const auto t0 = Clock::now();
-    // An episode per operator session: from the first input to the disconnect (or until
-    // recording is switched off). The store is opened by the recorder's own thread.
-    if (!options_.record_db.empty()) {
-      const bool want = (drive || autonomous) && stats_.record.load();
-      if (recorder_ && recording_autonomous_ != autonomous) FinishRecording();  // who drives changed: a new episode
-      recording_autonomous_ = autonomous;
-      if (want && !recorder_) {
-        StartRecording();
-      } else if (!want && recorder_) {
-        FinishRecording();
-      }
-    }
-    const char* recording_state = nullptr;
-    if (recorder_) {
-      const record::RecorderStatus rs = recorder_->status();
-      stats_.recording = rs.episode;
-      recording_state = rs.state == record::RecorderStatus::State::kRecording   ? (rs.episode > 0 ? "recording" : "starting")
-                        : rs.state == record::RecorderStatus::State::kBuffering ? "buffering"
-                                                                                : "spilled";
-    } else if (!options_.record_db.empty()) {
-      recording_state = stats_.record.load() ? "ready" : "paused";  // what a switch in the client shows
-    }
-    if (reset) {
-      if (recorder_) FinishRecording();  // a new world, a new episode (the tick count starts again)
-      session_->Reset();
-    }
-    // The session's clock, not the client's, times the mapping.
-    command.input.time = static_cast<double>(tick + 1) / session_->rate();
-    command.source = drive ? session::Command::Source::kOperator : session::Command::Source::kNone;
-    {
-      std::lock_guard lock(mu_);
-      notes.swap(annotations_);
-    }
-    if (autonomous) {
-      autonomous_->Next(*session_, command);  // sets kRobot and the robot's own command
-      autonomous_->TakeNotes(notes);
-    }
-    // The operator's attempt at the world's task: from their first input (or a reset) on,
-    // judged by the simulation; when it is done, the score goes into the episode.
-    if (drive && (!attempt_.started() || reset)) attempt_.Start(*session_);
-    if (!op && attempt_.started()) attempt_ = session::TaskProgress(options_.task_card.objects);
-    // No operator (or none sent yet): the robot stays, the world goes on, nothing is recorded.
-    session::RunTick(*session_, command, recorder_.get(), notes);
-    notes.clear();
-    if (drive && attempt_.Update(*session_)) {
-      std::lock_guard lock(mu_);
-      annotations_.push_back(attempt_.ScoreJson(*session_));  // the next tick's
-    }
-    ++tick;
-    {
-      std::lock_guard lock(mu_);
-      recorder_active_ = recorder_ != nullptr;
-    }
-    StateJson(*session_, tick, input_seq, op, state, recorder_ ? stats_.recording.load() : 0, recording_state, &attempt_);
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    stats_.last_tick_ms = ms;
-    {
-      std::lock_guard lock(times_mu_);
-      if (tick_ms_.size() < kTickTimes) {
-        tick_ms_.push_back(ms);
-      } else {
-        tick_ms_[static_cast<size_t>(tick) % kTickTimes] = ms;
-      }
-    }
-    stats_.ticks = tick;
-    broadcast(std::make_shared<const std::string>(state));
-  }
+  stats_.ticks = tick;
+  broadcast_(std::make_shared<const std::string>(state));
 }
 
 }  // namespace deimos::server::internal

@@ -1,9 +1,10 @@
 #pragma once
 /// @file
-/// The room: one session ticked at its fixed step on its own thread, commanded by the
-/// operator's network inputs as they arrive (tick_pacer.h; or by nobody), recorded while recording is on, its state
-/// handed to a broadcast function every tick. No networking here: the connections (server
-/// internals) call the methods below from the network thread. Internal to the server module.
+/// The room: one session ticked at its fixed step on the server's worker threads (tick_pool.h),
+/// commanded by the operator's network inputs as they arrive (tick_pacer.h; or by nobody),
+/// recorded while recording is on, its state handed to a broadcast function every tick. No
+/// networking here: the connections (server internals) call the methods below from the network
+/// thread. Internal to the server module.
 
 #include <atomic>
 #include <chrono>
@@ -18,6 +19,7 @@
 #include "deimos/server/http_server.h"
 #include "deimos/server/protocol.h"
 #include "deimos/server/tick_pacer.h"
+#include "deimos/server/tick_pool.h"
 #include "deimos/session/task_judge.h"
 #include "deimos/session/tick.h"
 
@@ -35,9 +37,10 @@ class Room {
   Room(const Room&) = delete;
   Room& operator=(const Room&) = delete;
 
-  /// Starts the tick thread; each tick's state message goes to `broadcast` (from that thread).
-  void Start(Broadcast broadcast);
-  /// Stops the tick thread and finishes the episode being recorded (waits for its last commit).
+  /// Starts ticking on `pool`; each tick's state message goes to `broadcast` (from a worker).
+  void Start(Broadcast broadcast, TickPool& pool);
+  /// Stops ticking and finishes the episode being recorded (waits for its last commit).
+  /// Idempotent; the pool must outlive it.
   void Stop();
 
   const session::Session& session() const { return *session_; }
@@ -59,25 +62,31 @@ class Room {
   std::vector<double> TickTimes() const;
 
  private:
-  void Loop(Broadcast broadcast);
+  /// The pool's step: the tick when it is due; when to ask again.
+  TickPool::Clock::time_point Step();
+  void RunTick();  // one tick, its input taken (from the tick's worker)
   void StartRecording();
   void FinishRecording();
 
   using Clock = std::chrono::steady_clock;
   double Now() const { return std::chrono::duration<double>(Clock::now() - epoch_).count(); }
-  /// Under mu_: waits until tick `tick` may start (the pacer says when), then takes the input
-  /// it applies into `command` and `input_seq`; false when the room stops meanwhile.
-  bool StartTick(std::unique_lock<std::mutex>& lock, std::int64_t tick, session::Command& command, std::uint64_t& input_seq);
+  Clock::time_point TimeAt(double seconds) const {
+    return epoch_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  }
+  void WakeUp() {
+    if (pool_) pool_->Wake(pool_id_);
+  }
 
   ServerOptions options_;
   ServerStats& stats_;
   std::unique_ptr<session::Session> session_;
-  std::thread thread_;
+  TickPool* pool_ = nullptr;
+  std::uint64_t pool_id_ = 0;
+  Broadcast broadcast_;
   std::atomic<bool> running_{false};
   Clock::time_point epoch_ = Clock::now();  // the pacer's times are seconds since this
 
-  mutable std::mutex mu_;  // what the network thread and the tick thread share
-  std::condition_variable wake_;  // an input came, or the room stops
+  mutable std::mutex mu_;  // what the network thread and the tick's worker share
   TickPacer pacer_;               // the operator's inputs waiting for their ticks
   std::int64_t next_tick_ = 0;  // the tick to run next
   bool operator_ = false, have_input_ = false, reset_requested_ = false;
@@ -85,14 +94,20 @@ class Room {
   std::vector<std::string> annotations_;  // taken by the next tick
   bool recorder_active_ = false;          // an episode is being recorded
 
-  // The tick thread's.
+  // The tick's (one worker at a time).
+  std::int64_t tick_ = 0;     // ticks run
+  std::uint64_t input_seq_ = 0;  // the last input applied
+  std::string state_;
+  session::Command command_;
+  std::vector<std::string> notes_;
+  bool drive_ = false, reset_ = false, op_ = false;  // what the tick starting took from the network's side
   session::TaskProgress attempt_;  // the operator's attempt at the task card (options_.task_card)
   std::unique_ptr<record::Recorder> recorder_;
   std::unique_ptr<session::Commander> autonomous_;  // the robot alone (ServerOptions::autonomous)
   int autonomous_idle_ = 0;                         // ticks since it was done
   bool recording_autonomous_ = false;               // the episode being recorded is the robot's
   std::string autonomous_error_;
-  // Finishing waits for the last commit (or a database that is away): never on the tick thread.
+  // Finishing waits for the last commit (or a database that is away): never on a worker.
   struct Finisher {
     std::thread thread;
     std::shared_ptr<std::atomic<bool>> done;

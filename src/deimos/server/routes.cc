@@ -1,4 +1,6 @@
 // The HTTP routes of deimos serve: the assets, the client's files, the API.
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -41,6 +43,9 @@ Result<ClientMessage> PostedMessage(const std::string& text, const char* type, c
   return ParseClientMessage(body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
+using internal::Access;
+using internal::RoomEntry;
+
 Response Respond(const Request& req, http::status status, std::string_view type, std::string body) {
   Response res{status, req.version()};
   res.set(http::field::server, "deimos");
@@ -54,12 +59,6 @@ Response Respond(const Request& req, http::status status, std::string_view type,
 
 }  // namespace
 
-bool Server::Impl::Authorized(std::string_view target, Access access) const {
-  if (options.token.empty()) return true;
-  const std::string given = Query(target, "token");
-  return given == options.token || (access == Access::kWatch && !options.spectator_token.empty() && given == options.spectator_token);
-}
-
 Response Server::Impl::Handle(const Request& req) {
   try {
     return Route(req);
@@ -69,21 +68,112 @@ Response Server::Impl::Handle(const Request& req) {
   }
 }
 
+namespace {
+
+// The body of POST /api/rooms: what the new room is made of, by name (each may be left out).
+Result<session::Catalog::Made> MadeOf(const session::Catalog& catalog, const std::string& text) {
+  nlohmann::json body = text.empty() ? nlohmann::json::object() : nlohmann::json::parse(text, nullptr, false);
+  if (!body.is_object()) return InvalidInput("body: expected a JSON object {\"robot\", \"world\", \"task\"} (names from GET /api/rooms)");
+  std::string choice[3];
+  const char* keys[3] = {"robot", "world", "task"};
+  for (auto it = body.begin(); it != body.end(); ++it) {
+    const auto k = std::find_if(std::begin(keys), std::end(keys), [&](const char* key) { return it.key() == key; });
+    if (k == std::end(keys)) return InvalidInput(it.key() + ": not a field of a room (robot, world, task)");
+    if (!it->is_string() || it->get<std::string>().size() > 200) return InvalidInput(it.key() + ": expected a name (a string)");
+    choice[k - std::begin(keys)] = it->get<std::string>();
+  }
+  return catalog.Create(choice[0], choice[1], choice[2]);
+}
+
+}  // namespace
+
+Response Server::Impl::RoomsRoute(const Request& req, const std::string& target, const std::string& path) {
+  auto respond = [&](http::status status, nlohmann::json body) { return Respond(req, status, "application/json", body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)); };
+  auto refuse = [&](http::status status, const std::string& why) { return Respond(req, status, "application/json", ErrorJson(why)); };
+  if (path == "/api/rooms") {
+    const Access access = AccessOf(nullptr, target);
+    if (req.method() == http::verb::get) {
+      if (access < Access::kRead) return refuse(http::status::forbidden, "token: a token is needed: ?token=...");
+      return Respond(req, http::status::ok, "application/json", RoomsJson());
+    }
+    if (req.method() != http::verb::post) return refuse(http::status::method_not_allowed, "/api/rooms: GET lists the rooms, POST makes one");
+    if (access < Access::kDrive) return refuse(http::status::forbidden, "token: making a room needs the server's --token: ?token=...");
+    if (!options.catalog) return refuse(http::status::conflict, "rooms: this server makes no rooms (it was made without a catalog)");
+    {
+      std::lock_guard lock(mu);
+      if (static_cast<int>(rooms.size()) + rooms_starting >= options.max_rooms) {
+        return refuse(http::status::service_unavailable, "rooms: the server is full (" + std::to_string(options.max_rooms) +
+                                                             " rooms, --max-rooms); join one (GET /api/rooms) or try later");
+      }
+      ++rooms_starting;
+    }
+    Diagnostics d;
+    auto made = MadeOf(*options.catalog, req.body());
+    Result<std::shared_ptr<RoomEntry>> room = made.ok() ? MakeRoom(std::move(made->session), made->task, made->robot, made->world, d)
+                                                        : Result<std::shared_ptr<RoomEntry>>(made.error());
+    for (const auto& e : d.entries()) std::fprintf(stderr, "deimos serve: new room: warning: %s\n", e.message.c_str());
+    if (room.ok() && running) OpenRoom(*room);
+    {
+      std::lock_guard lock(mu);
+      --rooms_starting;
+    }
+    if (!room.ok()) return refuse(http::status::bad_request, room.error().message);
+    if (!running) return refuse(http::status::service_unavailable, "rooms: the server is stopping");
+    const RoomEntry& r = **room;
+    nlohmann::json j;
+    {
+      std::lock_guard lock(mu);
+      j = {{"room", RoomJson(r)},
+           {"token", r.operator_token},
+           {"spectator_token", r.spectator_token},
+           {"operator_url", "/?room=" + r.id + "&token=" + r.operator_token},
+           {"spectator_url", "/?room=" + r.id + "&token=" + r.spectator_token + "&role=spectator"}};
+    }
+    return respond(http::status::created, j);
+  }
+  const std::string id = path.substr(std::string("/api/rooms/").size());
+  auto room = RoomOf("?room=" + id);
+  if (!room || id.empty()) return refuse(http::status::not_found, "room: no room '" + id + "' (GET /api/rooms lists them)");
+  const Access access = AccessOf(room.get(), target);
+  if (req.method() == http::verb::get) {
+    if (access < Access::kRead) return refuse(http::status::forbidden, "token: this room's token is needed: ?token=...");
+    std::lock_guard lock(mu);
+    return respond(http::status::ok, RoomJson(*room));
+  }
+  if (req.method() != http::verb::delete_) return refuse(http::status::method_not_allowed, "/api/rooms/ID: GET shows it, DELETE closes it");
+  if (access < Access::kDrive) return refuse(http::status::forbidden, "token: closing a room needs its operator's token: ?token=...");
+  if (room == main) return refuse(http::status::conflict, "room: the main room closes only with the server");
+  CloseRoom(room);
+  return respond(http::status::ok, {{"closed", id}});
+}
+
 Response Server::Impl::Route(const Request& req) {
   const std::string target(req.target());
   const std::string path(internal::PathOf(target));
   auto respond = [&](http::status status, std::string_view type, std::string body) { return Respond(req, status, type, std::move(body)); };
+  if (path == "/api/rooms" || path.rfind("/api/rooms/", 0) == 0) return RoomsRoute(req, target, path);
+  // What belongs to one room (?room=ID; none: the main room): its API and its assets.
+  std::shared_ptr<RoomEntry> room;
+  if (path.rfind("/api/", 0) == 0 || path.ends_with(".glb")) {
+    room = RoomOf(target);
+    if (!room) {
+      return respond(http::status::not_found, "application/json",
+                     ErrorJson("room: no room '" + Query(target, "room") + "' (GET /api/rooms lists them; an empty room closes after " +
+                               std::to_string(static_cast<int>(options.room_idle_close)) + " s)"));
+    }
+  }
+  const Access access = room ? AccessOf(room.get(), target) : Access::kNone;
   if (path == "/api/annotation" && req.method() == http::verb::post) {
-    if (!Authorized(target, Access::kWatch)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    if (access < Access::kWatch) return respond(http::status::forbidden, "text/plain", "a token of this room is needed: ?token=...\n");
     auto m = PostedMessage(req.body(), "annotate", "{\"text\": ...}");
     if (!m.ok()) return respond(http::status::bad_request, "application/json", ErrorJson(m.error().message));
-    if (!room->Annotate(m->text)) {
+    if (!room->room->Annotate(m->text)) {
       return respond(http::status::conflict, "application/json", ErrorJson("annotation: no episode is being recorded"));
     }
-    return respond(http::status::ok, "application/json", nlohmann::json{{"episode", stats.recording.load()}}.dump());
+    return respond(http::status::ok, "application/json", nlohmann::json{{"episode", room->stats.recording.load()}}.dump());
   }
   if (path == "/api/recording" && req.method() == http::verb::post) {
-    if (!Authorized(target, Access::kDrive)) {
+    if (access < Access::kDrive) {
       return respond(http::status::forbidden, "text/plain", "the operator's token is needed: ?token=...\n");
     }
     auto m = PostedMessage(req.body(), "recording", "{\"record\": true|false, \"task\": ...}");
@@ -91,23 +181,31 @@ Response Server::Impl::Route(const Request& req) {
     if (options.record_db.empty() && m->record) {
       return respond(http::status::conflict, "application/json", ErrorJson("record: this server was started with --no-record"));
     }
-    room->SetRecording(m->record, m->task);
-    return respond(http::status::ok, "application/json", room->RecordingJson());
+    room->room->SetRecording(m->record, m->task);
+    return respond(http::status::ok, "application/json", room->room->RecordingJson());
   }
   if (req.method() != http::verb::get && req.method() != http::verb::head) {
-    return respond(http::status::method_not_allowed, "text/plain", "only GET (and POST /api/recording, /api/annotation)\n");
+    return respond(http::status::method_not_allowed, "text/plain",
+                   "only GET (and POST /api/recording, /api/annotation, /api/rooms; DELETE /api/rooms/ID)\n");
   }
-  if (auto it = assets.find(path); it != assets.end()) return respond(http::status::ok, "model/gltf-binary", it->second);
+  if (room) {
+    if (auto it = room->assets->find(path); it != room->assets->end()) return respond(http::status::ok, "model/gltf-binary", it->second);
+  }
   if (path.rfind("/api/", 0) == 0) {
-    if (!Authorized(target, Access::kWatch)) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
-    if (path == "/api/recording") return respond(http::status::ok, "application/json", room->RecordingJson());
-    if (path == "/api/episodes" || path.rfind("/api/episodes/", 0) == 0) {
-      const ApiReply r = EpisodesReply(options.record_db, room->session().mapping().robot(), path, target);
+    if (access < Access::kRead) return respond(http::status::forbidden, "text/plain", "a token is needed: ?token=...\n");
+    if (path == "/api/recording") return respond(http::status::ok, "application/json", room->room->RecordingJson());
+    if (path == "/api/episodes" || path.rfind("/api/episodes/", 0) == 0 || path == "/api/leaderboard") {
+      if (AccessOf(nullptr, target) < Access::kRead) {
+        return respond(http::status::forbidden, "text/plain", "the episodes need the server's token: ?token=...\n");
+      }
+      const ApiReply r = EpisodesReply(options.record_db, room->room->session().mapping().robot(), path, target);
       return respond(static_cast<http::status>(r.status), "application/json", r.body);
     }
     if (path == "/api/session") {
+      const ServerStats& stats = room->stats;
       nlohmann::json j = {{"protocol", kProtocolVersion},
-                          {"rate", room->session().rate()},
+                          {"room", room->id},
+                          {"rate", room->room->session().rate()},
                           {"ticks", stats.ticks.load()},
                           {"operator", stats.operators.load() > 0},
                           {"spectators", stats.spectators.load()},
@@ -118,11 +216,12 @@ Response Server::Impl::Route(const Request& req) {
                           {"last_tick_ms", stats.last_tick_ms.load()},
                           {"tick_phase", options.tick_phase == TickPhase::kInput ? "input" : "fixed"},
                           {"input_ticks", stats.input_ticks.load()},
-                          {"late_ticks", stats.late_ticks.load()}};
+                          {"late_ticks", stats.late_ticks.load()},
+                          {"missed_ticks", stats.missed_ticks.load()}};
       return respond(http::status::ok, "application/json", j.dump());
     }
     if (path == "/api/robot" || path == "/api/world" || path == "/api/welcome") {
-      nlohmann::json w = nlohmann::json::parse(welcome_spectator);
+      nlohmann::json w = nlohmann::json::parse(room->welcome_spectator);
       const std::string body = path == "/api/robot" ? w["robot"].dump() : path == "/api/world" ? w["world"].dump() : w.dump();
       return respond(http::status::ok, "application/json", body);
     }

@@ -1,7 +1,7 @@
 # One robot in one world: the tick (command -> embody -> sim -> record), world loading, the
 # recorder adapter. No networking: this target links neither Beast nor OpenSSL.
 deimos_add_library(session
-  SOURCES session.cc recording.cc tick.cc demonstrations.cc task_judge.cc task_card.cc
+  SOURCES session.cc recording.cc tick.cc demonstrations.cc task_judge.cc task_card.cc catalog.cc
   DEPS deimos::embody deimos::sim deimos::rig deimos::record
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 

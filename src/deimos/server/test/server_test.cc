@@ -44,76 +44,13 @@ namespace fs = std::filesystem;
 
 using testing::KitchenSession;
 
-struct Http {
-  int status = 0;
-  std::string body;
-};
-
-// One HTTP/1.1 request on a connection of its own; a body makes it a JSON POST.
-Http Request(unsigned short port, http::verb verb, const std::string& target, const std::string* body = nullptr) {
-  net::io_context ioc;
-  tcp::resolver resolver(ioc);
-  beast::tcp_stream stream(ioc);
-  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-  http::request<http::string_body> req{verb, target, 11};
-  req.set(http::field::host, "localhost");
-  if (body) {
-    req.set(http::field::content_type, "application/json");
-    req.body() = *body;
-    req.prepare_payload();
-  }
-  http::write(stream, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(stream, buffer, res);
-  return {static_cast<int>(res.result_int()), res.body()};
-}
-
-Http Get(unsigned short port, const std::string& target) { return Request(port, http::verb::get, target); }
-
-Http Post(unsigned short port, const std::string& target, const std::string& body) {
-  return Request(port, http::verb::post, target, &body);
-}
-
-// A blocking WebSocket client.
-class Client {
- public:
-  Client(unsigned short port, const std::string& target) : ws_(ioc_) {
-    tcp::resolver resolver(ioc_);
-    net::connect(beast::get_lowest_layer(ws_), resolver.resolve("127.0.0.1", std::to_string(port)));
-    ws_.handshake("localhost", target);
-  }
-  void Send(const std::string& text) {
-    ws_.text(true);
-    ws_.write(net::buffer(text));
-  }
-  json Read() {
-    beast::flat_buffer buffer;
-    ws_.read(buffer);
-    return json::parse(beast::buffers_to_string(buffer.data()));
-  }
-  // Reads until a message of `type` comes.
-  json ReadType(const std::string& type) {
-    for (int i = 0; i < 10000; ++i) {
-      json j = Read();
-      if (j["type"] == type) return j;
-    }
-    return {};
-  }
-  void Close() { ws_.close(websocket::close_code::normal); }
-
- private:
-  net::io_context ioc_;
-  websocket::stream<tcp::socket> ws_;
-};
-
-// An operator's input: standing at the stage origin, the right hand at p_S (stage frame, z up).
-std::string Input(std::uint64_t seq, const Eigen::Vector3d& p_S, double trigger = 0) {
-  json hand = {{"p", {p_S.x(), p_S.y(), p_S.z()}}, {"q", {0, 0, 0, 1}}, {"trigger", trigger}};
-  return json{{"type", "input"}, {"seq", seq}, {"t", seq / 90.0},
-              {"head", {{"p", {0, 0, 1.64}}, {"q", {0, 0, 0, 1}}}},
-              {"hands", {nullptr, hand}}}.dump();
-}
+using testing::Client;
+using testing::Get;
+using testing::Http;
+using testing::Input;
+using testing::Post;
+using testing::Request;
+using testing::StateAfter;
 
 class ServerTest : public ::testing::Test {
  protected:
@@ -143,17 +80,6 @@ int Pr2Dofs() {
   options.resolve_resources = false;
   Diagnostics d;
   return (*model::LoadUrdfFile(deimos::testing::SourceDir() / "robots/pr2/pr2.urdf", options, d))->num_dofs();
-}
-
-// Reads states until the one that applied input `seq`, then `more`.
-json StateAfter(Client& c, std::uint64_t seq, int more = 5) {
-  json state;
-  for (int i = 0; i < 2000; ++i) {
-    state = c.ReadType("state");
-    if (state["input_seq"] == seq) break;
-  }
-  for (int i = 0; i < more; ++i) state = c.ReadType("state");
-  return state;
 }
 
 TEST_F(ServerTest, ServesTheClientTheAssetsAndTheApi) {

@@ -1,9 +1,18 @@
 #pragma once
 // What the server module's tests share: a server made from a session, failing the test on any
-// warning its assets give (the project's own models must load clean).
+// warning its assets give (the project's own models must load clean); blocking HTTP and
+// WebSocket clients (Beast) and an operator's input message.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
 
 #include "deimos/server/http_server.h"
 #include "deimos/session/test/kitchen.h"
@@ -18,6 +27,95 @@ inline Result<std::unique_ptr<Server>> CreateServer(std::unique_ptr<session::Ses
   auto server = Server::Create(std::move(session), std::move(options), d);
   EXPECT_TRUE(d.empty()) << d.Format();
   return server;
+}
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using nlohmann::json;
+
+struct Http {
+  int status = 0;
+  std::string body;
+};
+
+// One HTTP/1.1 request on a connection of its own; a body makes it a JSON POST.
+inline Http Request(unsigned short port, http::verb verb, const std::string& target, const std::string* body = nullptr) {
+  net::io_context ioc;
+  tcp::resolver resolver(ioc);
+  beast::tcp_stream stream(ioc);
+  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+  http::request<http::string_body> req{verb, target, 11};
+  req.set(http::field::host, "localhost");
+  if (body) {
+    req.set(http::field::content_type, "application/json");
+    req.body() = *body;
+    req.prepare_payload();
+  }
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  return {static_cast<int>(res.result_int()), res.body()};
+}
+
+inline Http Get(unsigned short port, const std::string& target) { return Request(port, http::verb::get, target); }
+
+inline Http Post(unsigned short port, const std::string& target, const std::string& body) {
+  return Request(port, http::verb::post, target, &body);
+}
+
+// A blocking WebSocket client.
+class Client {
+ public:
+  Client(unsigned short port, const std::string& target) : ws_(ioc_) {
+    tcp::resolver resolver(ioc_);
+    net::connect(beast::get_lowest_layer(ws_), resolver.resolve("127.0.0.1", std::to_string(port)));
+    ws_.handshake("localhost", target);
+  }
+  void Send(const std::string& text) {
+    ws_.text(true);
+    ws_.write(net::buffer(text));
+  }
+  json Read() {
+    beast::flat_buffer buffer;
+    ws_.read(buffer);
+    return json::parse(beast::buffers_to_string(buffer.data()));
+  }
+  // Reads until a message of `type` comes.
+  json ReadType(const std::string& type) {
+    for (int i = 0; i < 10000; ++i) {
+      json j = Read();
+      if (j["type"] == type) return j;
+    }
+    return {};
+  }
+  void Close() { ws_.close(websocket::close_code::normal); }
+
+ private:
+  net::io_context ioc_;
+  websocket::stream<tcp::socket> ws_;
+};
+
+// An operator's input: standing at the stage origin, the right hand at p_S (stage frame, z up).
+inline std::string Input(std::uint64_t seq, const Eigen::Vector3d& p_S, double trigger = 0) {
+  json hand = {{"p", {p_S.x(), p_S.y(), p_S.z()}}, {"q", {0, 0, 0, 1}}, {"trigger", trigger}};
+  return json{{"type", "input"}, {"seq", seq}, {"t", seq / 90.0},
+              {"head", {{"p", {0, 0, 1.64}}, {"q", {0, 0, 0, 1}}}},
+              {"hands", {nullptr, hand}}}.dump();
+}
+
+// Reads states until the one that applied input `seq`, then `more`.
+inline json StateAfter(Client& c, std::uint64_t seq, int more = 5) {
+  json state;
+  for (int i = 0; i < 2000; ++i) {
+    state = c.ReadType("state");
+    if (state["input_seq"] == seq) break;
+  }
+  for (int i = 0; i < more; ++i) state = c.ReadType("state");
+  return state;
 }
 
 }  // namespace deimos::server::testing

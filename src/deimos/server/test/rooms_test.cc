@@ -1,0 +1,224 @@
+// Many rooms in one `deimos serve`: made from the catalog through the API, listed, refused when
+// the server is full, closed when left empty; a hostile client in one room never reaches another.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "deimos/common/testing.h"
+#include "deimos/server/test/serving.h"
+
+namespace deimos::server {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::Client;
+using testing::Get;
+using testing::Http;
+using testing::Input;
+using testing::KitchenSession;
+using testing::Post;
+using testing::Request;
+using testing::StateAfter;
+using testing::http::verb;
+using testing::json;
+
+// The project's PR2 and both of its kitchens, with their task cards.
+std::shared_ptr<const session::Catalog> KitchenCatalog() {
+  const fs::path src = deimos::testing::SourceDir();
+  Diagnostics d;
+  auto catalog = session::Catalog::Load({{src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json"}},
+                                        {src / "worlds/kitchen/kitchen.json", src / "worlds/kitchen/kitchen_rearranged.json"}, {}, d);
+  EXPECT_TRUE(catalog.ok()) << catalog.error().message;
+  EXPECT_TRUE(d.empty()) << d.Format();
+  return catalog.ok() ? *catalog : nullptr;
+}
+
+std::unique_ptr<Server> RoomServer(ServerOptions options) {
+  options.port = 0;
+  options.catalog = KitchenCatalog();
+  auto server = testing::CreateServer(KitchenSession(), options);
+  EXPECT_TRUE(server.ok()) << server.error().message;
+  if (!server.ok()) return nullptr;
+  (*server)->Start();
+  return std::move(server).value();
+}
+
+json Rooms(unsigned short port) { return json::parse(Get(port, "/api/rooms").body); }
+
+bool Listed(unsigned short port, const std::string& id) {
+  const Http list = Get(port, "/api/rooms");
+  EXPECT_EQ(list.status, 200) << list.body;
+  const json rooms = json::parse(list.body);
+  for (const json& r : rooms["rooms"]) {
+    if (r["id"] == id) return true;
+  }
+  return false;
+}
+
+// Waits (by asking the server, at most a minute) until room `id` is listed or not.
+bool WaitListed(unsigned short port, const std::string& id, bool listed) {
+  for (int i = 0; i < 1200; ++i) {
+    if (Listed(port, id) == listed) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+TEST(RoomsTest, RoomsAreMadeFromTheCatalogListedRefusedWhenFullAndClosedWhenLeftEmpty) {
+  ServerOptions options;
+  options.max_rooms = 3;
+  options.room_idle_close = 0.5;
+  auto server = RoomServer(options);
+  ASSERT_TRUE(server);
+  const unsigned short port = server->port();
+
+  // What the lobby offers: the robot, both kitchens, their task cards.
+  json rooms = Rooms(port);
+  ASSERT_EQ(rooms["rooms"].size(), 1u);
+  EXPECT_EQ(rooms["rooms"][0]["id"], "main");
+  EXPECT_EQ(rooms["max_rooms"], 3);
+  EXPECT_EQ(rooms["catalog"]["robots"][0]["name"], "pr2");
+  ASSERT_EQ(rooms["catalog"]["worlds"].size(), 2u);
+  EXPECT_EQ(rooms["catalog"]["worlds"][1]["name"], "kitchen_rearranged");
+  std::vector<std::string> tasks;
+  for (const json& t : rooms["catalog"]["worlds"][0]["tasks"]) tasks.push_back(t["name"]);
+  EXPECT_EQ(tasks, (std::vector<std::string>{"breakfast", "cup-to-island"}));
+
+  // A choice that is not there says what is.
+  Http bad = Post(port, "/api/rooms", R"({"world": "nowhere"})");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_NE(bad.body.find("world: 'nowhere' is not one of this server's (kitchen, kitchen_rearranged)"), std::string::npos) << bad.body;
+  bad = Post(port, "/api/rooms", R"({"task": "juggle"})");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_NE(bad.body.find("breakfast, cup-to-island"), std::string::npos) << bad.body;
+  bad = Post(port, "/api/rooms", R"({"colour": "red"})");
+  EXPECT_NE(bad.body.find("colour: not a field of a room"), std::string::npos) << bad.body;
+
+  Http made = Post(port, "/api/rooms", R"({"task": "cup-to-island"})");
+  ASSERT_EQ(made.status, 201) << made.body;
+  const json a = json::parse(made.body);
+  const std::string id_a = a["room"]["id"], token_a = a["token"];
+  EXPECT_EQ(a["room"]["task"]["name"], "cup-to-island");
+  EXPECT_EQ(a["operator_url"], "/?room=" + id_a + "&token=" + token_a);
+  made = Post(port, "/api/rooms", R"({"world": "kitchen_rearranged"})");
+  ASSERT_EQ(made.status, 201) << made.body;
+  const std::string id_b = json::parse(made.body)["room"]["id"];
+  EXPECT_NE(id_a, id_b);
+  // The main room and two more: full, and it says so.
+  Http full = Post(port, "/api/rooms", "{}");
+  EXPECT_EQ(full.status, 503);
+  EXPECT_NE(full.body.find("the server is full (3 rooms, --max-rooms)"), std::string::npos) << full.body;
+
+  // Each room is its own: its world, its task, its assets; an unknown one is a clear 404.
+  const json welcome_b = json::parse(Get(port, "/api/welcome?room=" + id_b).body);
+  EXPECT_EQ(welcome_b["world"]["task"]["name"], "breakfast");
+  EXPECT_EQ(Get(port, "/robot.glb?room=" + id_b).status, 200);
+  Http none = Get(port, "/api/session?room=zz");
+  EXPECT_EQ(none.status, 404);
+  EXPECT_NE(none.body.find("no room 'zz'"), std::string::npos);
+
+  // Driving room A needs its token; with it, A's robot follows and the main room has no operator.
+  EXPECT_ANY_THROW(Client(port, "/ws?room=" + id_a + "&role=operator"));
+  {
+    Client op(port, "/ws?room=" + id_a + "&role=operator&token=" + token_a);
+    const json w = op.ReadType("welcome");
+    EXPECT_EQ(w["role"], "operator");
+    EXPECT_EQ(w["world"]["task"]["name"], "cup-to-island");
+    for (std::uint64_t seq = 1; seq <= 20; ++seq) op.Send(Input(seq, {0.5, -0.3, 1.0}));
+    const json state = StateAfter(op, 20);
+    EXPECT_EQ(state["input_seq"], 20);
+    EXPECT_TRUE(state["operator"]);
+    const json session_a = json::parse(Get(port, "/api/session?room=" + id_a).body);
+    EXPECT_EQ(session_a["inputs"], 20);
+    EXPECT_EQ(session_a["room"], id_a);
+    const json main = json::parse(Get(port, "/api/session").body);
+    EXPECT_EQ(main["inputs"], 0);
+    EXPECT_FALSE(main["operator"]);
+    // While someone is in it, a room stays.
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    EXPECT_TRUE(Listed(port, id_a));
+    op.Close();
+  }
+  // Left empty: both made rooms close (B was never entered), the main one stays, and a room can
+  // be made again.
+  EXPECT_TRUE(WaitListed(port, id_a, false));
+  EXPECT_TRUE(WaitListed(port, id_b, false));
+  EXPECT_TRUE(Listed(port, "main"));
+  EXPECT_EQ(Get(port, "/api/session?room=" + id_a).status, 404);
+  made = Post(port, "/api/rooms", "{}");
+  EXPECT_EQ(made.status, 201) << made.body;
+  // The main room closes only with the server.
+  EXPECT_EQ(Request(port, verb::delete_, "/api/rooms/main").status, 409);
+  const std::string id_c = json::parse(made.body)["room"]["id"], token_c = json::parse(made.body)["token"];
+  EXPECT_EQ(Request(port, verb::delete_, "/api/rooms/" + id_c).status, 403);  // not its token
+  EXPECT_EQ(Request(port, verb::delete_, "/api/rooms/" + id_c + "?token=" + token_c).status, 200);
+  EXPECT_FALSE(Listed(port, id_c));
+  server->Stop();
+}
+
+TEST(RoomsTest, AHostileClientInOneRoomNeverAffectsAnother) {
+  const fs::path dir = deimos::testing::TempDir("rooms_hostile");
+  ServerOptions options;
+  options.record_db = (dir / "episodes.db").string();
+  auto server = RoomServer(options);
+  ASSERT_TRUE(server);
+  const unsigned short port = server->port();
+  const json a = json::parse(Post(port, "/api/rooms", "{}").body), b = json::parse(Post(port, "/api/rooms", "{}").body);
+  const std::string id_a = a["room"]["id"], token_a = a["token"], id_b = b["room"]["id"], token_b = b["token"];
+
+  // B: an operator driving, a spectator with B's own spectator token watching.
+  Client op_b(port, "/ws?room=" + id_b + "&role=operator&token=" + token_b);
+  Client watch_b(port, "/ws?room=" + id_b + "&token=" + std::string(b["spectator_token"]));
+  std::uint64_t seq_b = 0;
+  for (; seq_b < 30; ++seq_b) op_b.Send(Input(seq_b + 1, {0.5, -0.3, 1.0}));
+  json state_b = StateAfter(op_b, seq_b);
+  const auto episode_b = state_b["recording"];
+  ASSERT_TRUE(episode_b.is_number()) << state_b.dump();
+
+  // A's operator, hostile: junk, huge and non-finite messages, a reset, recording off, in its own room.
+  Client hostile(port, "/ws?room=" + id_a + "&role=operator&token=" + token_a);
+  hostile.ReadType("welcome");
+  for (const std::string& junk : {std::string("not json"), std::string("{}"), std::string(200000, '['),
+                                  std::string(R"({"type":"input","seq":1,"t":0,"head":{"p":[NaN,0,0],"q":[0,0,0,1]}})"),
+                                  std::string(R"({"type":"reset_world"})"), std::string(R"({"type":"recording","record":false})"),
+                                  std::string(R"({"type":"input","seq":2,"t":0.1,"head":{"p":[0,0,1e308],"q":[0,0,0,1]},"hands":[null,null]})")}) {
+    hostile.Send(junk);
+  }
+  // ... and then at B with A's token: it may watch (an open server) but never drive, note, switch or close.
+  EXPECT_ANY_THROW(Client(port, "/ws?room=" + id_b + "&role=operator&token=" + token_a));
+  Client peek(port, "/ws?room=" + id_b + "&token=" + token_a);
+  peek.ReadType("welcome");
+  peek.Send(R"({"type":"input","seq":999,"t":0,"head":{"p":[0,0,1.6],"q":[0,0,0,1]},"hands":[null,null]})");
+  peek.Send(R"({"type":"reset_world"})");
+  peek.Send(R"({"type":"annotate","text":"hostile"})");
+  EXPECT_NE(peek.ReadType("error")["message"].get<std::string>().find("a spectator cannot drive"), std::string::npos);
+  EXPECT_EQ(Post(port, "/api/recording?room=" + id_b + "&token=" + token_a, R"({"record": false})").status, 403);
+  EXPECT_EQ(Post(port, "/api/annotation?room=" + id_b + "&token=" + token_a, R"({"text": "hostile"})").status, 403);
+  EXPECT_EQ(Request(port, verb::delete_, "/api/rooms/" + id_b + "?token=" + token_a).status, 403);
+  for (const char* id : {"..%2Fmain", "main%00", "r999", "%ff"}) EXPECT_EQ(Get(port, std::string("/api/session?room=") + id).status, 404);
+
+  // B went on untouched: every one of its inputs applied in order, the same episode, recording on.
+  for (; seq_b < 60; ++seq_b) op_b.Send(Input(seq_b + 1, {0.5, -0.3, 1.0 + 0.002 * seq_b}));
+  state_b = StateAfter(op_b, seq_b);
+  EXPECT_EQ(state_b["input_seq"], 60);
+  EXPECT_EQ(state_b["recording"], episode_b);
+  EXPECT_EQ(state_b["recording_state"], "recording");
+  const json session_b = json::parse(Get(port, "/api/session?room=" + id_b).body);
+  EXPECT_EQ(session_b["inputs"], 60);
+  const json session_a = json::parse(Get(port, "/api/session?room=" + id_a).body);
+  EXPECT_GE(session_a["rejected"].get<int>(), 4);  // A's junk is A's
+  const json recording_b = json::parse(Get(port, "/api/recording?room=" + id_b).body);
+  EXPECT_TRUE(recording_b["record"]);
+  // The spectator of B saw B's states throughout, never an error.
+  EXPECT_EQ(watch_b.Read()["type"], "welcome");
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(watch_b.Read()["type"], "state");
+  op_b.Close();
+  watch_b.Close();
+  peek.Close();
+  hostile.Close();
+  server->Stop();
+}
+
+}  // namespace
+}  // namespace deimos::server
