@@ -19,6 +19,7 @@ const std::map<std::string, std::function<int(const BenchArgs&, const fs::path&)
       {"embody", BenchEmbody},
       {"sim", BenchSim},
       {"serve", BenchServe},
+      {"rooms", BenchRooms},
       {"record", BenchRecord},
       {"act", BenchAct},
   };
@@ -46,12 +47,13 @@ int Run(const BenchArgs& args) {
 void AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "Measure an area against the reference (see docs/benchmarks.md)");
-  cmd->add_option("area", args->area, "what to measure: model, ik, export, embody, sim, serve, record, act")->required();
+  cmd->add_option("area", args->area, "what to measure: model, ik, export, embody, sim, serve, rooms, record, act")->required();
   cmd->add_flag("--json", args->json, "one JSON object per line (fields in docs/benchmarks.md)");
   cmd->add_option("--shared", args->shared, "the shared data folder (default: ../shared beside the repository)");
   cmd->add_option("--repeat", args->repeat, "repetitions where the area repeats a measurement (sim: runs of each episode, default 3)");
   cmd->add_option("--targets", args->targets, "ik: random targets per chain (default 10000)");
-  cmd->add_option("--seconds", args->seconds, "ik: length of the 90 Hz stream test, s (default 60); serve: length of the run (default 20); record: (default 5)");
+  cmd->add_option("--seconds", args->seconds, "ik: length of the 90 Hz stream test, s (default 60); serve: length of the run (default 20); rooms: of each step (default 10); record: (default 5)");
+  cmd->add_option("--rooms", args->rooms, "rooms: the most rooms to try (default 10)")->check(CLI::Range(1, 64));
   cmd->add_option("--db", args->db, "record: the PostgreSQL database to measure (default: a cluster started by scripts/postgres)");
   cmd->add_option("--chain", args->only, "ik: only these chains (repeatable)");
   cmd->add_option("--trace", args->trace, "ik: write every stream frame to this CSV file (chain, solver, frame, "

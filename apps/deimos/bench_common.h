@@ -23,6 +23,7 @@ struct BenchArgs {
   std::vector<std::string> solvers;  ///< ik: restrict to these solvers
   std::filesystem::path trace;       ///< ik: write every stream frame here (CSV)
   std::string db;                    ///< record: a PostgreSQL URL (default: scripts/postgres's "bench" cluster)
+  int rooms = 0;                     ///< rooms: the most rooms to try (0: 10)
 };
 
 using BenchClock = std::chrono::steady_clock;
@@ -50,6 +51,7 @@ int BenchEmbody(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchSim(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchServe(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchRecord(const BenchArgs& args, const std::filesystem::path& shared);
+int BenchRooms(const BenchArgs& args, const std::filesystem::path& shared);
 int BenchAct(const BenchArgs& args, const std::filesystem::path& shared);
 
 }  // namespace deimos::app

@@ -1,10 +1,6 @@
 // deimos bench serve: the server on loopback with plain WebSocket clients: how long an
 // operator's input takes to come back in a state, the tick time with one operator and four
 // spectators, and the bytes each client receives per second.
-#include <boost/asio/connect.hpp>
-#include <boost/asio/ip/tcp.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/websocket.hpp>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -12,6 +8,7 @@
 #include <mutex>
 #include <thread>
 
+#include "bench_clients.h"
 #include "bench_common.h"
 #include "deimos/embody/profile.h"
 #include "deimos/model/urdf_loader.h"
@@ -20,23 +17,8 @@
 namespace deimos::app {
 
 namespace fs = std::filesystem;
-namespace beast = boost::beast;
-namespace websocket = beast::websocket;
-namespace net = boost::asio;
-using tcp = net::ip::tcp;
 
 namespace {
-
-struct Client {
-  net::io_context ioc;
-  websocket::stream<tcp::socket> ws{ioc};
-  Client(unsigned short port, const std::string& target) {
-    tcp::resolver resolver(ioc);
-    net::connect(beast::get_lowest_layer(ws), resolver.resolve("127.0.0.1", std::to_string(port)));
-    beast::get_lowest_layer(ws).set_option(tcp::no_delay(true));  // as browsers do for a WebSocket
-    ws.handshake("localhost", target);
-  }
-};
 
 // One mode's figures.
 struct ServeRun {
@@ -66,84 +48,28 @@ Result<ServeRun> RunServe(server::TickPhase phase, double seconds) {
   constexpr int kSpectators = 4;
   std::vector<std::uint64_t> spectator_bytes(kSpectators, 0);
   std::vector<std::thread> spectators;
-  for (int i = 0; i < kSpectators; ++i) {
-    spectators.emplace_back([&, i] {
-      Client c(port, "/ws?role=spectator");
-      beast::flat_buffer buffer;
-      while (running) {
-        beast::error_code read_error;
-        c.ws.read(buffer, read_error);
-        if (read_error) break;  // the server stopped
-        spectator_bytes[i] += buffer.size();
-        buffer.consume(buffer.size());
-      }
-      beast::error_code ec;
-      c.ws.close(websocket::close_code::normal, ec);
-    });
-  }
-  // The operator: an input every 11 ms (the hand moving), its seq timed until a state applies it.
-  Client op(port, "/ws?role=operator");
-  std::map<std::uint64_t, BenchClock::time_point> sent;
-  std::vector<double> latency_ms;
-  std::uint64_t operator_bytes = 0;
-  // One thread writes and reads (a Beast stream takes no concurrent synchronous calls): send an
-  // input every 11.1 ms, read whatever states have come in between.
-  auto read_available = [&] {
-    beast::flat_buffer buffer;
-    while (beast::get_lowest_layer(op.ws).available() > 0) {
-      beast::error_code ec;
-      op.ws.read(buffer, ec);
-      if (ec) return;
-      const auto now = BenchClock::now();
-      operator_bytes += buffer.size();
-      const std::string text = beast::buffers_to_string(buffer.data());
-      buffer.consume(buffer.size());
-      const size_t at = text.find("\"input_seq\":");
-      if (at == std::string::npos) continue;
-      const std::uint64_t applied = std::stoull(text.substr(at + 12));
-      for (auto it = sent.begin(); it != sent.end() && it->first <= applied;) {  // this one and any skipped
-        if (it->first == applied) latency_ms.push_back(std::chrono::duration<double, std::milli>(now - it->second).count());
-        it = sent.erase(it);
-      }
-    }
-  };
-  const auto start = BenchClock::now();
-  std::uint64_t seq = 0;
-  auto next_input = start;
-  while (Seconds(BenchClock::now() - start) < seconds) {
-    if (BenchClock::now() >= next_input) {
-      ++seq;
-      const double t = Seconds(BenchClock::now() - start);
-      const double y = -0.25 + 0.1 * std::sin(t);
-      char input[512];
-      std::snprintf(input, sizeof input,
-                    "{\"type\":\"input\",\"seq\":%llu,\"t\":%.4f,\"head\":{\"p\":[0,0,1.64],\"q\":[0,0,0,1]},"
-                    "\"hands\":[null,{\"p\":[0.6,%.4f,1.0],\"q\":[0,0,0,1],\"trigger\":0}]}",
-                    static_cast<unsigned long long>(seq), t, y);
-      sent[seq] = BenchClock::now();
-      op.ws.text(true);
-      op.ws.write(net::buffer(std::string(input)));
-      next_input += std::chrono::microseconds(11111);
-    }
-    read_available();
-    std::this_thread::sleep_for(std::chrono::microseconds(200));
-  }
-  const double elapsed = Seconds(BenchClock::now() - start);
-  // While the operator sent (after it, the ticks go on without input: late ones).
-  const std::uint64_t input_ticks = (*server)->stats().input_ticks.load(), late_ticks = (*server)->stats().late_ticks.load();
+  for (int i = 0; i < kSpectators; ++i) spectators.push_back(Spectate(port, "/ws?role=spectator", running, spectator_bytes[i]));
+  // The operator; the counters are read while it still sends (after it, the ticks go on without
+  // input: late ones).
+  std::uint64_t input_ticks = 0, late_ticks = 0;
+  OperatorRun op = DriveOperator(port, "/ws?role=operator", seconds, [&] {
+    input_ticks = (*server)->stats().input_ticks.load();
+    late_ticks = (*server)->stats().late_ticks.load();
+  });
+  const double elapsed = op.seconds;
   running = false;
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   (*server)->Stop();
   for (auto& t : spectators) t.join();
   ServeRun run;
   run.seconds = elapsed;
-  run.inputs = seq;
-  run.latency_ms = std::move(latency_ms);
+  run.inputs = op.inputs;
+  run.latency_ms = std::move(op.latency_ms);
   run.tick_ms = (*server)->TickTimes();
   std::uint64_t spectator_total = 0;
   for (auto b : spectator_bytes) spectator_total += b;
   run.kbs_spectator = spectator_total / static_cast<double>(kSpectators) / elapsed / 1000;
-  run.kbs_operator = operator_bytes / elapsed / 1000;
+  run.kbs_operator = op.bytes / elapsed / 1000;
   run.input_ticks = input_ticks;
   run.late_ticks = late_ticks;
   return run;

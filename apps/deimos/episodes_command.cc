@@ -12,6 +12,7 @@
 #include "deimos/embody/profile.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/record/export.h"
+#include "deimos/record/leaderboard.h"
 #include "deimos/record/store.h"
 
 namespace deimos::app {
@@ -34,6 +35,7 @@ struct EpisodesArgs {
   int port = 8080;
   std::string task;        ///< list: only episodes with this task label
   bool complete = false;   ///< list: only complete episodes (not cut off)
+  std::string outcome;     ///< list: only episodes with this outcome (success, unfinished, none)
 };
 
 // A progress bar on standard error when it is a terminal (long exports), nothing otherwise.
@@ -158,13 +160,15 @@ int List(const EpisodesArgs& args) {
     std::cerr << "deimos episodes: " << list.error().message << "\n";
     return 1;
   }
-  std::printf("%4s  %-19s  %8s  %7s  %6s  %9s  %-10s  %-16s  %s\n", "id", "started", "duration", "frames", "events", "size", "robot",
-              "world", "task");
+  std::printf("%4s  %-19s  %8s  %7s  %6s  %9s  %-10s  %-16s  %-14s  %-10s  %s\n", "id", "started", "duration", "frames", "events", "size",
+              "robot", "world", "task", "outcome", "player");
   for (const auto& e : *list) {
     if ((!args.task.empty() && e.task != args.task) || (args.complete && !e.complete)) continue;
-    std::printf("%4lld  %-19s  %7.1fs  %7lld  %6lld  %7.1fMB  %-10s  %-16s  %s%s\n", static_cast<long long>(e.id), Time(e.started).c_str(),
-                e.frames / std::max(1.0, e.rate), static_cast<long long>(e.frames), static_cast<long long>(e.events),
-                store->Bytes(e.id) / 1e6, e.robot.c_str(), e.world.c_str(), e.task.c_str(), e.complete ? "" : "  (cut off)");
+    if (!args.outcome.empty() && e.outcome != (args.outcome == "none" ? "" : args.outcome)) continue;
+    std::printf("%4lld  %-19s  %7.1fs  %7lld  %6lld  %7.1fMB  %-10s  %-16s  %-14s  %-10s  %s%s\n", static_cast<long long>(e.id),
+                Time(e.started).c_str(), e.frames / std::max(1.0, e.rate), static_cast<long long>(e.frames),
+                static_cast<long long>(e.events), store->Bytes(e.id) / 1e6, e.robot.c_str(), e.world.c_str(), e.task.c_str(),
+                e.outcome.empty() ? "-" : e.outcome.c_str(), e.player.c_str(), e.complete ? "" : "  (cut off)");
   }
   return 0;
 }
@@ -184,6 +188,22 @@ std::string Stance(const record::Pose7& base, const record::Pose7& object, const
   return line;
 }
 
+int Leaderboard(const EpisodesArgs& args) {
+  auto store = Open(args);
+  if (!store) return 1;
+  auto list = store->List();
+  if (!list.ok()) return Fail(list.error());
+  const std::vector<record::LeaderboardRow> rows = record::Leaderboard(*list, args.task);
+  std::printf("%s: %zu players with a success judged by the simulation\n%4s  %-32s  %8s  %8s  %10s  %5s  %8s  %s\n", args.task.c_str(),
+              rows.size(), "rank", "player", "time", "detaches", "collisions", "drops", "episode", "successes / attempts");
+  int rank = 0;
+  for (const record::LeaderboardRow& r : rows) {
+    std::printf("%4d  %-32s  %7.1fs  %8d  %10d  %5d  %8lld  %d / %d\n", ++rank, r.player.empty() ? "(no name)" : r.player.c_str(),
+                r.seconds, r.detaches, r.collisions, r.drops, static_cast<long long>(r.episode), r.successes, r.attempts);
+  }
+  return 0;
+}
+
 int Show(const EpisodesArgs& args) {
   auto store = Open(args);
   if (!store) return 1;
@@ -194,6 +214,8 @@ int Show(const EpisodesArgs& args) {
             << e->frames << " frames (" << e->frames / std::max(1.0, e->rate) << " s), "
             << (e->complete ? "complete" : "cut off (the recording did not end cleanly)") << "\n";
   if (!e->calibration.empty()) std::cout << "  calibration " << e->calibration << "\n";
+  if (!e->player.empty()) std::cout << "  player " << e->player << "\n";
+  if (!e->outcome.empty()) std::cout << "  outcome " << e->outcome << (e->score.empty() ? "" : ", score " + e->score) << "\n";
   auto events = store->Events(args.id);
   if (!events.ok()) return Fail(events.error());
   for (const auto& ev : *events) {
@@ -317,7 +339,7 @@ int Copy(const EpisodesArgs& args) {
   auto done = record::AppendEpisode(*from, args.id, **to, *id, [&](std::int64_t n) { progress(n, e->frames); });
   if (!done.ok()) return Fail(done.error());
   if (e->complete) {
-    if (Status s = (*to)->EndEpisode(*id, e->ended); !s.ok()) return Fail(s.error());
+    if (Status s = (*to)->EndEpisode(*id, e->ended, e->outcome, e->score); !s.ok()) return Fail(s.error());
   }
   std::cout << "copied episode " << args.id << " (" << *done << " frames, " << e->events << " events) to "
             << (*to)->Where() << " as episode " << *id << "\n";
@@ -357,7 +379,12 @@ void AddEpisodesCommand(CLI::App& app) {
   CLI::App* list = cmd->add_subcommand("list", "every episode: when, how long, frames, events, size, task");
   list->add_option("--task", args->task, "only the episodes with this task label");
   list->add_flag("--complete", args->complete, "only complete episodes (not cut off)");
+  list->add_option("--outcome", args->outcome, "only the episodes whose task attempt ended so (judged by the simulation)")
+      ->check(CLI::IsMember({"success", "unfinished", "none"}));
   list->callback([args] { throw ExitCode{List(*args)}; });
+  CLI::App* board = cmd->add_subcommand("leaderboard", "a task's leaderboard: per pseudonym, the fastest success");
+  board->add_option("--task", args->task, "the task (an episode's task label, e.g. breakfast)")->required();
+  board->callback([args] { throw ExitCode{Leaderboard(*args)}; });
   CLI::App* show = cmd->add_subcommand("show", "one episode's metadata and events");
   show->add_option("id", args->id, "episode id")->required();
   show->callback([args] { throw ExitCode{Show(*args)}; });

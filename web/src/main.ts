@@ -17,6 +17,13 @@ import { Edge, GripHold, handFromController } from './xr_input';
 const params = new URLSearchParams(location.search);
 const role = params.get('role') === 'spectator' ? 'spectator' : 'operator';
 const token = params.get('token');
+const room = params.get('room');  // a room of the server's (the lobby); none: its main room
+/** A path of the server's with what it needs to know: the room, the token. */
+function withQuery(path: string, more = ''): string {
+  const q = [room ? `room=${encodeURIComponent(room)}` : '', token ? `token=${encodeURIComponent(token)}` : '', more]
+    .filter((s) => s).join('&');
+  return q ? `${path}?${q}` : path;
+}
 if (params.has('emulate')) await import('./emulate');
 
 // --- What the server said: its messages' types come from the protocol's schema (protocol.ts). ---
@@ -70,7 +77,7 @@ let robot: Rig | null = null;
 let ghosts: THREE.Object3D[] = [];  // the task's places: where each object is to go
 
 async function load(welcome: Welcome) {
-  const url = (path: string) => path + (token ? `?token=${encodeURIComponent(token)}` : '');
+  const url = (path: string) => withQuery(path);
   models = await Models.load(scene, welcome, welcome.robot.arms.length, url);
   robot = models.robot;
   robot.hidePartOf(welcome.robot.eye_link);  // the operator looks out of the head, not at its inside
@@ -121,13 +128,16 @@ const controllerModels = ['left', 'right'].map(() => {
 });
 
 // --- The connection (in a worker: connection.ts). ----------------------------------------------------
-const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws?role=${role}` +
-  (token ? `&token=${encodeURIComponent(token)}` : ''), {
+const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}` +
+  withQuery('/ws', `role=${role}`), {
   open: () => { status.connected = true; },
   closed: () => { status.connected = false; },
   message: (msg: ServerMessage) => {
     if (msg.type === 'welcome') {
       status.welcome = msg;
+      // The pseudonym chosen before (this tab's), for the episodes of this connection.
+      const player = sessionStorage.getItem('deimos-player');
+      if (role === 'operator' && player) connection.send({ type: 'player', name: player });
       if (!status.ready) void load(msg);
     } else if (msg.type === 'state') {
       status.state = msg;
@@ -149,13 +159,18 @@ setInterval(() => connection.send({ type: 'ping', t: performance.now() }), 1000)
 const notice = document.getElementById('notice') as HTMLDivElement;
 function startSession(record: boolean) {
   notice.hidden = true;
+  const player = (document.getElementById('notice-player') as HTMLInputElement).value.trim().slice(0, 32);
+  if (player) {
+    sessionStorage.setItem('deimos-player', player);
+    connection.send({ type: 'player', name: player });  // before any input: the first episode has it
+  }
   status.noticeAccepted = true;
   sessionStorage.setItem('deimos-notice', 'seen');
   if (!record && status.record.on) toggleRecording();
 }
 document.getElementById('notice-start')!.addEventListener('click', () => startSession(true));
 document.getElementById('notice-no-record')!.addEventListener('click', () => startSession(false));
-fetch('/api/recording' + (token ? `?token=${encodeURIComponent(token)}` : ''))
+fetch(withQuery('/api/recording'))
   .then((r) => r.json()).then((j) => {
     status.record = { available: !!j.available, on: !!j.record };
     if (role === 'operator' && status.record.available && sessionStorage.getItem('deimos-notice') !== 'seen') {

@@ -64,7 +64,13 @@ export type AnnotateMessage = {
   [key: string]: unknown;
 };
 
-export type ClientMessage = InputMessage | ResetWorldMessage | PingMessage | RecordingMessage | AnnotateMessage;
+export type PlayerMessage = {
+  type: "player";
+  name: string;
+  [key: string]: unknown;
+};
+
+export type ClientMessage = InputMessage | ResetWorldMessage | PingMessage | RecordingMessage | AnnotateMessage | PlayerMessage;
 
 export type Dof = {
   name: string;

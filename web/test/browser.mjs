@@ -263,6 +263,36 @@ try {
     before: recordingBefore, after: (await state(page)).recording, marks_after_brief: marksAfterBrief,
     marks_after_hold: marksAfterHold, hud: await page.evaluate(() => document.getElementById('hud').textContent),
   };
+
+  // The lobby: what rooms are made of, the rooms open, a room of one's own (a second person at
+  // the same time), with a pseudonym given on the notice; the first room goes on meanwhile.
+  const lobby = await context.newPage();
+  lobby.on('pageerror', (e) => result.errors.push(`lobby: ${e.message}`));
+  await lobby.goto(`${base}/lobby.html`);
+  await lobby.waitForFunction(() => window.deimosLobby?.ready, null, { timeout: 30000 });
+  await lobby.selectOption('#task', 'cup-to-island');
+  await lobby.screenshot({ path: join(out, 'lobby.png') });
+  const listed = await lobby.evaluate(() => window.deimosLobby.rooms.map((r) => r.id));
+  const tasks = await lobby.evaluate(() => [...document.querySelectorAll('#task option')].map((o) => o.value));
+  const mainTick = (await state(page)).tick;
+  await Promise.all([lobby.waitForURL(/room=/, { timeout: 30000 }), lobby.click('#make')]);
+  await lobby.waitForFunction(() => window.deimos?.ready && window.deimos.states > 20, null, { timeout: 60000 });
+  await lobby.waitForSelector('#notice:not([hidden])', { timeout: 20000 });
+  await lobby.fill('#notice-player', 'test-heron');
+  await lobby.click('#notice-start');
+  await lobby.waitForFunction(() => window.deimos.state.operator && window.deimos.state.input_seq > 0, null, { timeout: 30000 });
+  await lobby.waitForFunction(() => window.deimos.state.recording !== null, null, { timeout: 30000 }).catch(() => {});
+  await lobby.waitForFunction(() => document.getElementById('hud').textContent.includes(' in place'), null, { timeout: 30000 })
+    .catch(() => {});
+  const own = await state(lobby);
+  result.lobby = {
+    listed, tasks, url: lobby.url(),
+    task: await lobby.evaluate(() => window.deimos.welcome.world.task.name),
+    operator: own.operator, recording: own.recording, hud: await lobby.evaluate(() => document.getElementById('hud').textContent),
+    main_went_on: (await settle(page, (v) => v.tick > mainTick + 90)).tick - mainTick,
+    rooms: await (await fetch(`${base}/api/rooms`)).json(),
+  };
+  await lobby.close();
 } catch (e) {
   result.errors.push(String(e?.stack || e));
 } finally {

@@ -6,7 +6,7 @@ pkg_check_modules(LIBBSON REQUIRED IMPORTED_TARGET GLOBAL libbson-1.0)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)
 
 deimos_add_library(record
-  SOURCES codec.cc store.cc sqlite_store.cc postgres_store.cc recorder.cc pick_and_place.cc ontology.cc neem.cc hdf5.cc jsonl.cc
+  SOURCES codec.cc store.cc leaderboard.cc sqlite_store.cc postgres_store.cc recorder.cc pick_and_place.cc ontology.cc neem.cc hdf5.cc jsonl.cc
   DEPS deimos::common nlohmann_json::nlohmann_json
   PRIVATE_DEPS SQLite::SQLite3 PkgConfig::LIBPQ PkgConfig::LIBBSON PkgConfig::HDF5 Threads::Threads)
 

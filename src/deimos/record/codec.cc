@@ -88,7 +88,8 @@ Result<EpisodeInfo> UnpackInfo(const std::function<std::string(int)>& text, cons
                                const std::string& where) {
   static const char* kColumns[] = {"id",     "robot",          "profile", "world",      "task",   "software", "rate",
                                    "started", "ended",         "complete", "calibration", "dofs", "links",    "objects",
-                                   "furniture_dofs", "arms",   "robot_urdf", "frames",  "events", "last t"};
+                                   "furniture_dofs", "arms",   "robot_urdf", "frames",  "events", "last t",
+                                   "player", "outcome",        "score"};
   EpisodeInfo i;
   i.id = static_cast<std::int64_t>(number(0));
   const std::string at = where + ": episode " + std::to_string(i.id);
@@ -138,6 +139,9 @@ Result<EpisodeInfo> UnpackInfo(const std::function<std::string(int)>& text, cons
   i.frames = static_cast<std::int64_t>(number(17));
   i.events = static_cast<std::int64_t>(number(18));
   if (!i.complete) i.ended = i.started + get_number(19);  // as far as it got
+  i.player = get_text(20);
+  i.outcome = get_text(21);
+  i.score = get_text(22);
   if (error) return *error;
   return i;
 }

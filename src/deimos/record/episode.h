@@ -25,6 +25,13 @@ struct EpisodeInfo {
   std::vector<std::string> arms;       ///< arm names: the order of Frame::arms
   std::string robot_urdf;       ///< the robot's URDF file, to derive link poses later
   bool complete = false;        ///< ended cleanly (false: still recording, or cut off)
+  /// The pseudonym the person chose (the leaderboard's name); empty: none given.
+  std::string player;
+  /// How the attempt at the task ended, judged by the simulation (EpisodeStore::EndEpisode):
+  /// "success", "unfinished" (left or reset before it was done), or empty (not judged: a
+  /// recording without a task attempt, the robot's own runs, an episode cut off).
+  std::string outcome;
+  std::string score;            ///< JSON: time, detaches, collisions, drops, placed (with an outcome)
   std::int64_t frames = 0;      ///< filled by List()/Get()
   std::int64_t events = 0;
 };

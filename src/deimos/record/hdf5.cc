@@ -139,6 +139,7 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
     IntAttribute(demo, "num_samples", n);
     IntAttribute(demo, "episode", info->id);
     StringAttribute(demo, "task", info->task);
+    StringAttribute(demo, "outcome", info->outcome);  // "" when not judged
     StringAttribute(demo, "robot_urdf", info->robot_urdf);
     auto events = store.Events(info->id);
     if (!events.ok()) return events.error();

@@ -20,7 +20,8 @@ Status ExportJsonLines(EpisodeStore& store, std::int64_t episode, std::ostream& 
   const json meta = {{"type", "episode"}, {"id", e->id},         {"task", e->task},         {"robot", e->robot},
                      {"world", e->world}, {"rate", e->rate},     {"started", e->started},   {"complete", e->complete},
                      {"dofs", e->dofs},   {"objects", e->objects}, {"arms", e->arms},       {"furniture_dofs", e->furniture_dofs},
-                     {"links", e->links}};
+                     {"links", e->links}, {"outcome", e->outcome.empty() ? json() : json(e->outcome)},
+                     {"score", e->score.empty() ? json() : json::parse(e->score, nullptr, false)}};
   out << meta.dump() << "\n";
   auto events = store.Events(episode);
   if (!events.ok()) return events.error();

@@ -207,7 +207,7 @@ Status Recorder::MergeSpill(double ended) {
   auto merged = AppendEpisode(*spill_, spill_episode_, *store_, episode_);
   const std::int64_t copied = merged.ok() ? *merged : 0;
   Status s = merged.ok() ? Status{} : Status(merged.error());
-  if (s.ok()) s = store_->EndEpisode(episode_, ended);
+  if (s.ok()) s = EndIn(*store_, episode_, ended);
   if (!s.ok()) {
     Warn("the spilled part of episode " + std::to_string(episode_) + " stays in " + file + " (" + s.error().message +
          "); bring it back with: deimos episodes --db " + file + " copy " + std::to_string(spill_episode_) + " --to " +
@@ -257,11 +257,27 @@ Status Recorder::Finish(double ended) {
   }
   if (error_) return *error_;
   if (spill_) {
-    if (Status s = spill_->EndEpisode(spill_episode_, ended); !s.ok()) return s;
+    if (Status s = EndIn(*spill_, spill_episode_, ended); !s.ok()) return s;
     return MergeSpill(ended);
   }
   if (!store_) return {};  // never opened, and nothing came
-  return store_->EndEpisode(episode_, ended);
+  return EndIn(*store_, episode_, ended);
+}
+
+void Recorder::SetOutcome(std::string outcome, std::string score) {
+  std::lock_guard lock(mu_);
+  outcome_ = std::move(outcome);
+  score_ = std::move(score);
+}
+
+Status Recorder::EndIn(EpisodeStore& store, std::int64_t episode, double ended) {
+  std::string outcome, score;
+  {
+    std::lock_guard lock(mu_);
+    outcome = outcome_;
+    score = score_;
+  }
+  return store.EndEpisode(episode, ended, outcome, score);
 }
 
 Recorder::~Recorder() {

@@ -61,6 +61,9 @@ class Recorder {
   /// the spill file removed; otherwise the spill file keeps it (and says so). Returns the first
   /// error that lost frames, if any.
   Status Finish(double ended);
+  /// How the attempt at the episode's task ended and its score (EpisodeStore::EndEpisode),
+  /// written when it finishes. From any thread.
+  void SetOutcome(std::string outcome, std::string score);
   /// The episode's id in the store (0 until the store is open).
   std::int64_t episode() const;
   std::int64_t frames_written() const;
@@ -73,6 +76,7 @@ class Recorder {
   bool Flush(bool last);
   void Spill(const std::string& why);
   Status MergeSpill(double ended);
+  Status EndIn(EpisodeStore& store, std::int64_t episode, double ended);  // with the outcome
   void Warn(const std::string& message);
   // Opens the store and begins the episode, if not done yet; false while it cannot.
   Status EnsureOpen();
@@ -80,6 +84,7 @@ class Recorder {
   std::unique_ptr<EpisodeStore> store_;
   std::unique_ptr<EpisodeStore> spill_;  // once spilled, the rest of the episode goes here
   EpisodeInfo info_;
+  std::string outcome_, score_;  // under mu_
   std::int64_t episode_ = 0, spill_episode_ = 0;
   RecorderOptions options_;
   mutable std::mutex mu_;

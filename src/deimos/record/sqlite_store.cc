@@ -81,10 +81,12 @@ class SqliteStore : public EpisodeStore {
     }
     if (tables == 0) {
       auto s = store->Exec(
-          "PRAGMA application_id=1145392467; PRAGMA user_version=1;"
+          "PRAGMA application_id=1145392467; PRAGMA user_version=2;"
           "CREATE TABLE episodes(id INTEGER PRIMARY KEY, robot TEXT NOT NULL, profile TEXT, world TEXT NOT NULL, task TEXT,"
           " software TEXT, rate REAL, started REAL, ended REAL, complete INTEGER NOT NULL DEFAULT 0, calibration TEXT,"
-          " dofs TEXT, links TEXT, objects TEXT, furniture_dofs TEXT, arms TEXT, robot_urdf TEXT);"
+          " dofs TEXT, links TEXT, objects TEXT, furniture_dofs TEXT, arms TEXT, robot_urdf TEXT,"
+          " player TEXT, outcome TEXT, score TEXT);"
+          "CREATE INDEX episodes_by_task ON episodes(task, outcome);"
           "CREATE TABLE frames(episode INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE, tick INTEGER NOT NULL,"
           " t REAL NOT NULL, input BLOB, base BLOB, q BLOB, objects BLOB, furniture_q BLOB, arms BLOB,"
           " PRIMARY KEY(episode, tick));"
@@ -95,6 +97,12 @@ class SqliteStore : public EpisodeStore {
           "CREATE INDEX events_by_time ON events(episode, t);"
           "CREATE INDEX events_by_subject ON events(episode, subject, t);"
           "CREATE INDEX events_by_kind ON events(episode, kind, t);");
+      if (!s.ok()) return s.error();
+    } else if (version < 2) {  // schema 1 (before rooms): the columns of the task game
+      auto s = store->Exec(
+          "BEGIN; ALTER TABLE episodes ADD COLUMN player TEXT; ALTER TABLE episodes ADD COLUMN outcome TEXT;"
+          " ALTER TABLE episodes ADD COLUMN score TEXT; CREATE INDEX episodes_by_task ON episodes(task, outcome);"
+          " PRAGMA user_version=2; COMMIT;");
       if (!s.ok()) return s.error();
     }
     return std::unique_ptr<EpisodeStore>(std::move(store));
@@ -131,7 +139,7 @@ class SqliteStore : public EpisodeStore {
   Result<std::int64_t> DoBegin(const EpisodeInfo& info) override {
     Statement s(db_,
                 "INSERT INTO episodes(robot, profile, world, task, software, rate, started, ended, complete, calibration,"
-                " dofs, links, objects, furniture_dofs, arms, robot_urdf) VALUES(?,?,?,?,?,?,?,0,0,?,?,?,?,?,?,?)");
+                " dofs, links, objects, furniture_dofs, arms, robot_urdf, player) VALUES(?,?,?,?,?,?,?,0,0,?,?,?,?,?,?,?,?)");
     if (!s.ok()) return Fail("preparing the episode");
     int k = 1;
     auto text = [&](const std::string& v) { sqlite3_bind_text(s.get(), k++, v.c_str(), -1, SQLITE_TRANSIENT); };
@@ -147,6 +155,7 @@ class SqliteStore : public EpisodeStore {
       text(codec::NamesJson(*names));
     }
     text(info.robot_urdf);
+    text(info.player);
     if (sqlite3_step(s.get()) != SQLITE_DONE) return Fail("starting an episode");
     return sqlite3_last_insert_rowid(db_);
   }
@@ -202,10 +211,19 @@ class SqliteStore : public EpisodeStore {
     return Exec("COMMIT");
   }
 
-  Status DoEnd(std::int64_t episode, double ended) override {
-    Statement s(db_, "UPDATE episodes SET ended = ?, complete = 1 WHERE id = ?");
+  Status DoEnd(std::int64_t episode, double ended, const std::string& outcome, const std::string& score) override {
+    Statement s(db_, "UPDATE episodes SET ended = ?, complete = 1, outcome = ?, score = ? WHERE id = ?");
     sqlite3_bind_double(s.get(), 1, ended);
-    sqlite3_bind_int64(s.get(), 2, episode);
+    auto text_or_null = [&](int k, const std::string& v) {
+      if (v.empty()) {
+        sqlite3_bind_null(s.get(), k);
+      } else {
+        sqlite3_bind_text(s.get(), k, v.c_str(), -1, SQLITE_TRANSIENT);
+      }
+    };
+    text_or_null(2, outcome);
+    text_or_null(3, score);
+    sqlite3_bind_int64(s.get(), 4, episode);
     if (sqlite3_step(s.get()) != SQLITE_DONE) return Fail("ending the episode");
     if (sqlite3_changes(db_) == 0) return NotFound(file_ + ": no episode " + std::to_string(episode));
     return {};
@@ -216,7 +234,7 @@ class SqliteStore : public EpisodeStore {
                 "SELECT id, robot, profile, world, task, software, rate, started, ended, complete, calibration, dofs, links,"
                 " objects, furniture_dofs, arms, robot_urdf,"
                 " (SELECT count(*) FROM frames f WHERE f.episode = e.id), (SELECT count(*) FROM events v WHERE v.episode = e.id),"
-                " (SELECT max(t) FROM frames f WHERE f.episode = e.id)"
+                " (SELECT max(t) FROM frames f WHERE f.episode = e.id), player, outcome, score"
                 " FROM episodes e ORDER BY id");
     if (!s.ok()) return Fail("listing the episodes");
     std::vector<EpisodeInfo> out;

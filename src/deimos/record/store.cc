@@ -45,7 +45,16 @@ Status EpisodeStore::Append(std::int64_t episode, std::span<const Frame> frames,
   return DoAppend(episode, frames, events);
 }
 
-Status EpisodeStore::EndEpisode(std::int64_t episode, double ended) { return DoEnd(episode, ended); }
+Status EpisodeStore::EndEpisode(std::int64_t episode, double ended, const std::string& outcome, const std::string& score) {
+  if (!outcome.empty() && outcome != "success" && outcome != "unfinished") {
+    return InvalidInput("outcome: '" + outcome + "' is not one (success, unfinished, or none)");
+  }
+  if (!score.empty()) {
+    const nlohmann::json j = nlohmann::json::parse(score, nullptr, false);
+    if (!j.is_object()) return InvalidInput("score: expected a JSON object");
+  }
+  return DoEnd(episode, ended, outcome, score);
+}
 
 Status EpisodeStore::Resume(std::int64_t episode) {
   auto info = Get(episode);

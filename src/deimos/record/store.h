@@ -31,8 +31,10 @@ class EpisodeStore {
   Result<std::int64_t> BeginEpisode(const EpisodeInfo& info);
   /// Appends frames (each with as many q, objects, arms as the episode's names) and events.
   Status Append(std::int64_t episode, std::span<const Frame> frames, std::span<const EventRecord> events);
-  /// Marks the episode complete at `ended` (s since the epoch).
-  Status EndEpisode(std::int64_t episode, double ended);
+  /// Marks the episode complete at `ended` (s since the epoch), with how the attempt at its
+  /// task ended (EpisodeInfo::outcome: "success", "unfinished" or empty) and its score (a JSON
+  /// object, or empty). Errors: another outcome, a score that is not a JSON object.
+  Status EndEpisode(std::int64_t episode, double ended, const std::string& outcome = "", const std::string& score = "");
   /// Lets Append() go on with an episode begun elsewhere (a cut-off one, to add what was
   /// spilled): frames must come after its last tick. Errors: no such episode.
   Status Resume(std::int64_t episode);
@@ -53,7 +55,7 @@ class EpisodeStore {
  private:
   virtual Result<std::int64_t> DoBegin(const EpisodeInfo& info) = 0;
   virtual Status DoAppend(std::int64_t episode, std::span<const Frame> frames, std::span<const EventRecord> events) = 0;
-  virtual Status DoEnd(std::int64_t episode, double ended) = 0;
+  virtual Status DoEnd(std::int64_t episode, double ended, const std::string& outcome, const std::string& score) = 0;
   virtual Result<std::vector<EpisodeInfo>> DoList() = 0;
   virtual Result<std::vector<Frame>> DoFrames(std::int64_t episode, std::int64_t first, std::int64_t last,
                                               std::int64_t limit) = 0;

@@ -1,5 +1,7 @@
 #include "deimos/server/client_message.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -83,7 +85,7 @@ Result<ClientMessage> ParseClientMessage(std::string_view text) {
   json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return InvalidInput("message: not valid JSON");
   if (!j.is_object()) return InvalidInput("message: expected a JSON object");
-  if (!j.contains("type") || !j["type"].is_string()) return Bad("type", "expected \"input\", \"reset_world\", \"recording\", \"annotate\" or \"ping\"");
+  if (!j.contains("type") || !j["type"].is_string()) return Bad("type", "expected \"input\", \"reset_world\", \"recording\", \"annotate\", \"player\" or \"ping\"");
   const std::string type = j["type"];
   ClientMessage m;
   if (type == "ping") {
@@ -116,8 +118,19 @@ Result<ClientMessage> ParseClientMessage(std::string_view text) {
     m.text = j["text"];
     return m;
   }
+  if (type == "player") {
+    m.type = ClientMessage::Type::kPlayer;
+    const bool text = j.contains("name") && j["name"].is_string();
+    const std::string name = text ? j["name"].get<std::string>() : "";
+    if (!text || name.size() > 32 ||
+        std::any_of(name.begin(), name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
+      return Bad("name", "expected a pseudonym of up to 32 characters, no control characters (empty: none)");
+    }
+    m.text = name;
+    return m;
+  }
   if (type != "input") {
-    return Bad("type", "expected \"input\", \"reset_world\", \"recording\", \"annotate\" or \"ping\", got \"" +
+    return Bad("type", "expected \"input\", \"reset_world\", \"recording\", \"annotate\", \"player\" or \"ping\", got \"" +
                            type.substr(0, 40) + "\"");
   }
   if (j.contains("seq")) {

@@ -20,11 +20,11 @@ inline constexpr size_t kMaxClientMessage = 16 * 1024;
 
 /// What a client can say.
 struct ClientMessage {
-  enum class Type { kInput, kResetWorld, kPing, kRecording, kAnnotate };
+  enum class Type { kInput, kResetWorld, kPing, kRecording, kAnnotate, kPlayer };
   Type type = Type::kInput;
   bool record = true;           ///< recording: start (true) or stop (false) recording
   std::string task;             ///< recording: the task label of the episodes to come (optional)
-  std::string text;             ///< annotate: a note for the episode being recorded
+  std::string text;             ///< annotate: a note for the episode being recorded; player: the pseudonym
   std::uint64_t seq = 0;        ///< input: the client's counter, echoed in the state (latency)
   embody::OperatorInput input;  ///< input: the person (time is the client's clock, s)
   double client_time = 0;       ///< ping: echoed

@@ -165,6 +165,10 @@ class WsConnection : public Client, public std::enable_shared_from_this<WsConnec
       room_->room->SetRecording(message->record, message->task);
       return;
     }
+    if (message->type == ClientMessage::Type::kPlayer) {
+      room_->room->SetPlayer(message->text);
+      return;
+    }
     room_->room->Input(std::move(message).value());
     ++room_->stats.inputs;
   }

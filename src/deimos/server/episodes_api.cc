@@ -1,6 +1,7 @@
 #include "deimos/server/episodes_api.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
@@ -8,6 +9,7 @@
 
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/record/export.h"
+#include "deimos/record/leaderboard.h"
 #include "deimos/record/store.h"
 #include "deimos/server/protocol.h"
 
@@ -23,7 +25,21 @@ std::string Query(std::string_view target, std::string_view key) {
     const size_t amp = rest.find('&');
     const std::string_view item = rest.substr(0, amp);
     const size_t eq = item.find('=');
-    if (item.substr(0, eq) == key) return std::string(eq == std::string_view::npos ? std::string_view() : item.substr(eq + 1));
+    if (item.substr(0, eq) == key) {
+      // Percent-decoded ("%20", "+": a space); a broken escape stays as it is.
+      const std::string_view v = eq == std::string_view::npos ? std::string_view() : item.substr(eq + 1);
+      std::string out;
+      for (size_t i = 0; i < v.size(); ++i) {
+        const auto hex = [](char c) { return std::isxdigit(static_cast<unsigned char>(c)) != 0; };
+        if (v[i] == '%' && i + 2 < v.size() && hex(v[i + 1]) && hex(v[i + 2])) {
+          out += static_cast<char>(std::stoi(std::string(v.substr(i + 1, 2)), nullptr, 16));
+          i += 2;
+        } else {
+          out += v[i] == '+' ? ' ' : v[i];
+        }
+      }
+      return out;
+    }
     if (amp == std::string_view::npos) break;
     rest = rest.substr(amp + 1);
   }
@@ -36,16 +52,26 @@ ApiReply Reply(const std::string& db, const model::RobotModel& robot, const std:
   auto fail = [](int status, const std::string& m) { return ApiReply{status, ErrorJson(m)}; };
   if (db.empty()) return fail(404, "episodes: this server keeps none (--no-record)");
   if (!record::IsDatabaseUrl(db) && !fs::exists(db)) {
+    if (path == "/api/leaderboard") return {200, record::LeaderboardJson({}, Query(target, "task"))};
     return {200, path == "/api/episodes" ? "[]" : ErrorJson("episodes: none recorded yet")};
   }
   auto store = record::OpenStore(db);
   if (!store.ok()) return fail(503, store.error().message);
   auto info_json = [](const record::EpisodeInfo& e) {
-    return nlohmann::json{{"id", e.id}, {"task", e.task}, {"robot", e.robot}, {"world", e.world}, {"rate", e.rate},
+    return nlohmann::json{{"id", e.id}, {"task", e.task}, {"player", e.player}, {"outcome", e.outcome.empty() ? nlohmann::json() : nlohmann::json(e.outcome)},
+                          {"score", e.score.empty() ? nlohmann::json() : nlohmann::json::parse(e.score, nullptr, false)},
+                          {"robot", e.robot}, {"world", e.world}, {"rate", e.rate},
                           {"started", e.started}, {"ended", e.ended}, {"complete", e.complete}, {"frames", e.frames},
                           {"events", e.events}, {"dofs", e.dofs}, {"objects", e.objects}, {"arms", e.arms},
                           {"furniture_dofs", e.furniture_dofs}};
   };
+  if (path == "/api/leaderboard") {
+    const std::string task = Query(target, "task");
+    if (task.empty()) return fail(400, "task: which task's leaderboard (?task=breakfast)");
+    auto list = (*store)->List();
+    if (!list.ok()) return fail(500, list.error().message);
+    return {200, record::LeaderboardJson(record::Leaderboard(*list, task), task)};
+  }
   if (path == "/api/episodes") {
     auto list = (*store)->List();
     if (!list.ok()) return fail(500, list.error().message);

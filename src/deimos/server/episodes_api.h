@@ -25,7 +25,7 @@ struct ApiReply {
 /// message naming it; never throws.
 ApiReply EpisodesReply(const std::string& db, const model::RobotModel& robot, const std::string& path, std::string_view target);
 
-/// The query parameter `key` of a request target, or "".
+/// The query parameter `key` of a request target, percent-decoded, or "".
 std::string Query(std::string_view target, std::string_view key);
 
 }  // namespace deimos::server

@@ -51,6 +51,11 @@ Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<session::Session>
     }
   }
   session::TaskCard task = options.task_card;
+  if (task.name.empty() && options.catalog) {  // the world's first card (the whole task, in words)
+    for (const session::Catalog::World& w : options.catalog->worlds()) {
+      if (w.name == world && !w.tasks.empty()) task = w.tasks.front();
+    }
+  }
   auto main = impl->MakeRoom(std::move(session), std::move(task), robot, world, diagnostics);
   if (!main.ok()) return main.error();
   (*main)->id = "main";

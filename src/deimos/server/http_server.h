@@ -67,6 +67,9 @@ struct ServerOptions {
   int max_rooms = 8;             ///< rooms at most, the main one included; more are refused, saying so
   double room_idle_close = 300;  ///< a made room nobody has been in for this long (s) is closed
   int tick_threads = 0;          ///< the worker threads the rooms tick on; 0: one per core
+  /// Each operator's turn begins in a fresh world (the rooms made from the lobby: a task for
+  /// each person); false: the world stays as the last one left it (the main room).
+  bool fresh_world_per_operator = false;
   /// kInput: how long a tick waits for its input past its nominal time before the world goes
   /// on without it, in periods.
   double input_grace = 1.5;

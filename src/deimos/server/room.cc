@@ -56,6 +56,7 @@ void Room::OperatorJoined() {
   {
     std::lock_guard lock(mu_);
     operator_ = true;
+    ++operator_joins_;
     have_input_ = false;  // the robot waits for the new operator's first input
     pacer_.Unlock();      // their first input locks the ticks to their cadence
   }
@@ -66,6 +67,7 @@ void Room::OperatorLeft() {
   {
     std::lock_guard lock(mu_);
     operator_ = false;
+    player_.clear();
     have_input_ = false;  // the robot freezes until an operator sends again
     pacer_.Unlock();      // the world goes on at the wall clock's ticks
   }
@@ -86,9 +88,10 @@ TickPool::Clock::time_point Room::Step() {
   {
     std::unique_lock lock(mu_);
     if (!running_) return Clock::time_point::max();
-    due = pacer_.StartTime(tick_);
+    const double start = pacer_.StartTime(tick_);
     const double now = Now();
-    if (now < due) return TimeAt(due);  // woken by an input that is not yet this tick's
+    if (now < start) return TimeAt(start);  // woken by an input that is not yet this tick's
+    due = pacer_.DueTime(tick_);
     if (const ClientMessage* input = pacer_.Start(tick_, now)) {
       command_.input = input->input;
       input_seq_ = input->seq;
@@ -98,6 +101,7 @@ TickPool::Clock::time_point Room::Step() {
     stats_.late_ticks = pacer_.late_ticks();
     next_tick_ = tick_ + 1;  // what comes while this one runs is for the next
     op_ = operator_;
+    turn_ = operator_joins_;
     drive_ = op_ && have_input_;
     reset_ = reset_requested_;
     reset_requested_ = false;
@@ -107,6 +111,11 @@ TickPool::Clock::time_point Room::Step() {
   if (Now() - due > 1.0 / session_->rate()) ++stats_.missed_ticks;
   std::lock_guard lock(mu_);
   return TimeAt(pacer_.StartTime(tick_));
+}
+
+void Room::SetPlayer(const std::string& name) {
+  std::lock_guard lock(mu_);
+  player_ = name;
 }
 
 void Room::RequestReset() {
@@ -148,13 +157,16 @@ void Room::StartRecording() {
   record::RecorderOptions o;
   o.spill = options_.spill_dir / ("deimos-spill-" + std::to_string(std::time(nullptr)) + ".db");
   o.warn = [](const std::string& m) { std::fprintf(stderr, "deimos serve: recording: %s\n", m.c_str()); };
-  std::string label;
+  std::string label, player;
   {
     std::lock_guard lock(mu_);
     label = task_;
     if (recording_autonomous_) label = label.empty() ? "robot" : label + "-robot";
+    if (!recording_autonomous_) player = player_;
   }
-  recorder_ = record::Recorder::Open(options_.record_db, session::EpisodeInfoOf(*session_, label, options_.software), std::move(o));
+  record::EpisodeInfo info = session::EpisodeInfoOf(*session_, label, options_.software);
+  info.player = player;
+  recorder_ = record::Recorder::Open(options_.record_db, info, std::move(o));
 }
 
 void Room::FinishRecording() {
@@ -164,6 +176,11 @@ void Room::FinishRecording() {
     f.thread.join();
     return true;
   });
+  // An attempt at the task that was not done by the end of its episode (the operator left, the
+  // world was reset, recording was switched off): its outcome says so, with the score so far.
+  if (!recording_autonomous_ && attempt_.started() && !attempt_.done() && !attempt_.already_done()) {
+    recorder_->SetOutcome("unfinished", attempt_.ScoreJson(*session_));
+  }
   auto done = std::make_shared<std::atomic<bool>>(false);
   finishers_.push_back({std::thread([r = std::move(recorder_), now, done] {
                           if (Status s = r->Finish(now); !s.ok()) {
@@ -206,6 +223,14 @@ void Room::RunTick() {
   }
   if (autonomous && drive) autonomous = false;
   const auto t0 = Clock::now();
+  // Another operator's turn (one left and the next came between two ticks): their own episode
+  // and their own attempt at the task.
+  if (turn_ != last_turn_) {
+    if (recorder_ && !recording_autonomous_) FinishRecording();
+    attempt_ = session::TaskProgress(options_.task_card.objects);
+    if (options_.fresh_world_per_operator && last_turn_ > 0) session_->Reset();  // a kitchen as it was, for them
+    last_turn_ = turn_;
+  }
   // An episode per operator session: from the first input to the disconnect (or until
   // recording is switched off). The store is opened by the recorder's own thread.
   if (!options_.record_db.empty()) {
@@ -251,8 +276,10 @@ void Room::RunTick() {
   session::RunTick(*session_, command, recorder_.get(), notes);
   notes.clear();
   if (drive && attempt_.Update(*session_)) {
+    const std::string score = attempt_.ScoreJson(*session_);
+    if (recorder_) recorder_->SetOutcome("success", score);  // judged by the simulation
     std::lock_guard lock(mu_);
-    annotations_.push_back(attempt_.ScoreJson(*session_));  // the next tick's
+    annotations_.push_back(score);  // the next tick's
   }
   ++tick;
   {

@@ -54,6 +54,9 @@ class Room {
   void RequestReset();
   /// Recording on or off (and the task label of the episodes to come, when not empty).
   void SetRecording(bool on, const std::string& task);
+  /// The operator's pseudonym (the leaderboard's name) for the episodes to come; empty: none.
+  /// The operator leaving clears it.
+  void SetPlayer(const std::string& name);
   /// A note for the episode being recorded; false (nothing kept) when none is.
   bool Annotate(const std::string& text);
   /// {"available", "record", "episode", "task", "episodes_recorded", "db"}.
@@ -90,7 +93,8 @@ class Room {
   TickPacer pacer_;               // the operator's inputs waiting for their ticks
   std::int64_t next_tick_ = 0;  // the tick to run next
   bool operator_ = false, have_input_ = false, reset_requested_ = false;
-  std::string task_;
+  std::uint64_t operator_joins_ = 0;  // operators that joined so far: who drives, by their turn
+  std::string task_, player_;
   std::vector<std::string> annotations_;  // taken by the next tick
   bool recorder_active_ = false;          // an episode is being recorded
 
@@ -101,6 +105,7 @@ class Room {
   session::Command command_;
   std::vector<std::string> notes_;
   bool drive_ = false, reset_ = false, op_ = false;  // what the tick starting took from the network's side
+  std::uint64_t turn_ = 0, last_turn_ = 0;  // operator_joins_ at this tick and at the last one
   session::TaskProgress attempt_;  // the operator's attempt at the task card (options_.task_card)
   std::unique_ptr<record::Recorder> recorder_;
   std::unique_ptr<session::Commander> autonomous_;  // the robot alone (ServerOptions::autonomous)

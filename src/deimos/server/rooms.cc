@@ -62,6 +62,7 @@ Result<std::shared_ptr<RoomEntry>> Server::Impl::MakeRoom(std::unique_ptr<sessio
   if (made) {
     room->options.task = task.name;        // its episodes are labelled with its task
     room->options.autonomous = nullptr;    // the robot alone: the main room's only
+    room->options.fresh_world_per_operator = true;
   }
   room->robot = robot;
   room->world = world;

@@ -40,6 +40,12 @@ void TickPacer::Unlock() {
 
 double TickPacer::StartTime(std::int64_t tick) const { return Ready(tick) ? Earliest(tick) : Deadline(tick); }
 
+double TickPacer::DueTime(std::int64_t tick) const {
+  if (!Ready(tick)) return Deadline(tick);
+  const auto first = std::find_if(inputs_.begin(), inputs_.end(), [&](const Pending& p) { return p.slot >= tick; });
+  return std::max(Earliest(tick), first->arrived);
+}
+
 const ClientMessage* TickPacer::Start(std::int64_t tick, double now) {
   const bool ready = Ready(tick);
   const auto own = std::find_if(inputs_.begin(), inputs_.end(), [&](const Pending& p) { return p.slot == tick; });

@@ -51,6 +51,9 @@ class TickPacer {
   /// later one has (the stream is in order, so every earlier one has too), but not before
   /// N_k − period; at N_k + grace when none has (kFixed, or nothing locked: at N_k).
   double StartTime(std::int64_t tick) const;
+  /// When tick `tick` became due: StartTime(), or later when the input that lets it start
+  /// came later than that (what a tick's deadline counts from: it should be done a period after).
+  double DueTime(std::int64_t tick) const;
   /// Tick `tick` starts at `now`: the input it applies, or null to keep the last one. kFixed:
   /// the newest that came. kInput: the first of its slot; without one, the last of the slots
   /// before (a late one, or the second of a slot when the client sends faster than the

@@ -78,6 +78,7 @@ void TaskProgress::Start(const Session& s) {
   started_ = true;
   started_at_ = s.world().time();
   done_at_ = -1;
+  already_done_ = false;
   ticks_ = detaches_ = collisions_ = drops_ = 0;
   judged_objects_.clear();
   placed_.clear();
@@ -89,6 +90,12 @@ void TaskProgress::Start(const Session& s) {
     }
   }
   placed_.assign(judged_objects_.size(), false);
+  // A world where the task is done already (someone did it, and the world was not reset): the
+  // attempt cannot be judged; it never becomes done.
+  if (!judged_objects_.empty()) {
+    Judge(s);
+    already_done_ = std::find(placed_.begin(), placed_.end(), false) == placed_.end();
+  }
 }
 
 bool TaskProgress::Update(const Session& s) {
@@ -98,7 +105,7 @@ bool TaskProgress::Update(const Session& s) {
     collisions_ += e.type == sim::EventType::kCollisionBegin;
     drops_ += e.type == sim::EventType::kDropped || e.type == sim::EventType::kFellToFloor;
   }
-  if (done() || judged_objects_.empty() || ++ticks_ % judge_every_ != 0) return false;
+  if (done() || already_done_ || judged_objects_.empty() || ++ticks_ % judge_every_ != 0) return false;
   Judge(s);
   if (std::find(placed_.begin(), placed_.end(), false) != placed_.end()) return false;
   done_at_ = s.world().time();

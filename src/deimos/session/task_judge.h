@@ -51,6 +51,9 @@ class TaskProgress {
 
   bool started() const { return started_; }
   bool done() const { return done_at_ >= 0; }
+  /// The task was done already when the attempt began (the world not reset since): it is not
+  /// judged and never becomes done.
+  bool already_done() const { return already_done_; }
   /// s since Start() (until done, then the time it took); 0 before Start().
   double elapsed(const Session& session) const;
   /// Per counted place, in the task's order: placed at the last judgement.
@@ -67,7 +70,7 @@ class TaskProgress {
 
   std::vector<std::string> objects_;
   int judge_every_;
-  bool started_ = false;
+  bool started_ = false, already_done_ = false;
   double started_at_ = 0, done_at_ = -1;
   int ticks_ = 0, detaches_ = 0, collisions_ = 0, drops_ = 0;
   std::vector<std::string> judged_objects_;

@@ -7,6 +7,8 @@
 #include <mutex>
 #include <numeric>
 #include <sqlite3.h>
+
+#include <nlohmann/json.hpp>
 #include <thread>
 #include <unistd.h>
 
@@ -110,6 +112,67 @@ TEST_P(StoreTest, AnEpisodeComesBackAsItWasWritten) {
   ASSERT_TRUE((*again)->Delete(*id).ok());
   EXPECT_TRUE((*again)->List()->empty());
   EXPECT_EQ((*again)->Delete(*id).error().code, ErrorCode::kNotFound);
+}
+
+TEST_P(StoreTest, AnOutcomeScoreAndPlayerComeBackAndOnlyKnownOutcomesGoIn) {
+  const std::string where = Where("outcome");
+  ASSERT_FALSE(where.empty());
+  auto store = OpenStore(where);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  EpisodeInfo info = Info();
+  info.player = "blue-heron";
+  auto won = (*store)->BeginEpisode(info), left = (*store)->BeginEpisode(Info());
+  ASSERT_TRUE(won.ok() && left.ok());
+  EXPECT_NE((*store)->EndEpisode(*won, 1, "won", "{}").error().message.find("outcome: 'won' is not one"), std::string::npos);
+  EXPECT_NE((*store)->EndEpisode(*won, 1, "success", "[1]").error().message.find("score: expected a JSON object"), std::string::npos);
+  ASSERT_TRUE((*store)->EndEpisode(*won, 1, "success", R"({"seconds": 42.5, "detaches": 1})").ok());
+  ASSERT_TRUE((*store)->EndEpisode(*left, 2).ok());
+  store->reset();
+  auto again = OpenStore(where);
+  ASSERT_TRUE(again.ok());
+  auto list = (*again)->List();
+  ASSERT_TRUE(list.ok());
+  ASSERT_EQ(list->size(), 2u);
+  EXPECT_EQ((*list)[0].player, "blue-heron");
+  EXPECT_EQ((*list)[0].outcome, "success");
+  EXPECT_EQ(nlohmann::json::parse((*list)[0].score)["seconds"], 42.5);
+  EXPECT_EQ((*list)[1].player, "");
+  EXPECT_EQ((*list)[1].outcome, "") << "not judged";
+  EXPECT_EQ((*list)[1].score, "");
+}
+
+TEST(SqliteStoreTest, AFileOfTheFirstSchemaGainsTheOutcomeColumnsAndKeepsItsEpisodes) {
+  const fs::path file = deimos::testing::TempDir("schema1") / "old.db";
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+    // The schema as Deimos wrote it before rooms (version 1), with one episode.
+    const char* v1 =
+        "PRAGMA application_id=1145392467; PRAGMA user_version=1;"
+        "CREATE TABLE episodes(id INTEGER PRIMARY KEY, robot TEXT NOT NULL, profile TEXT, world TEXT NOT NULL, task TEXT,"
+        " software TEXT, rate REAL, started REAL, ended REAL, complete INTEGER NOT NULL DEFAULT 0, calibration TEXT,"
+        " dofs TEXT, links TEXT, objects TEXT, furniture_dofs TEXT, arms TEXT, robot_urdf TEXT);"
+        "CREATE TABLE frames(episode INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE, tick INTEGER NOT NULL,"
+        " t REAL NOT NULL, input BLOB, base BLOB, q BLOB, objects BLOB, furniture_q BLOB, arms BLOB, PRIMARY KEY(episode, tick));"
+        "CREATE TABLE events(episode INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE, seq INTEGER NOT NULL,"
+        " t REAL NOT NULL, kind TEXT NOT NULL, subject TEXT, other TEXT, value REAL, json TEXT, PRIMARY KEY(episode, seq))"
+        " WITHOUT ROWID;"
+        "INSERT INTO episodes VALUES(1, 'pr2', 'pr2.json', 'kitchen', 'breakfast', 'deimos 0.1', 90, 1000, 1010, 1, '',"
+        " '[\"a\"]', '[]', '[]', '[]', '[]', 'pr2.urdf');";
+    ASSERT_EQ(sqlite3_exec(db, v1, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  auto store = OpenSqliteStore(file);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto list = (*store)->List();
+  ASSERT_TRUE(list.ok()) << list.error().message;
+  ASSERT_EQ(list->size(), 1u);
+  EXPECT_EQ((*list)[0].task, "breakfast");
+  EXPECT_EQ((*list)[0].outcome, "");
+  auto id = (*store)->BeginEpisode(Info());
+  ASSERT_TRUE(id.ok());
+  EXPECT_TRUE((*store)->EndEpisode(*id, 5, "unfinished", "{}").ok());
+  EXPECT_EQ((*(*store)->List())[1].outcome, "unfinished");
 }
 
 TEST_P(StoreTest, FramesThatDoNotFitTheEpisodeAreRefused) {
@@ -539,10 +602,10 @@ TEST_F(DamagedRowTest, ANaNInAFrame) {
 }
 
 TEST_F(DamagedRowTest, AMissingColumn) {
-  Sql("ALTER TABLE episodes DROP COLUMN task");
+  Sql("ALTER TABLE episodes DROP COLUMN software");
   const std::string error = ListError();
   EXPECT_EQ(error.rfind(file_.string() + ": listing the episodes: ", 0), 0u) << error;
-  EXPECT_NE(error.find("no such column: task"), std::string::npos) << error;
+  EXPECT_NE(error.find("no such column: software"), std::string::npos) << error;
 }
 
 TEST_F(DamagedRowTest, AFileFromANewerSchema) {

@@ -34,6 +34,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   server_options.port = 0;
   server_options.web_root = web / "dist";
   server_options.record_db = db.string();
+  server_options.catalog = testing::KitchenCatalog();  // the lobby's
   auto server = testing::CreateServer(std::move(session), server_options);
   ASSERT_TRUE(server.ok()) << server.error().message;
   (*server)->Start();
@@ -124,7 +125,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_GT(r["pixels"]["spectator_robot_blue"].get<int>(), 500) << "spectator: the PR2's blue shoulders";
   EXPECT_NE(r["hud"].get<std::string>().find("holding cup"), std::string::npos) << r["hud"];
   // The task as the simulation judges it: the cup is in the hand, nothing is in place yet.
-  EXPECT_NE(r["hud"].get<std::string>().find("breakfast: 0 of 3 in place"), std::string::npos) << r["hud"];
+  EXPECT_NE(r["hud"].get<std::string>().find("Set the breakfast table: 0 of 3 in place"), std::string::npos) << r["hud"];
 
   // Inside the headset: a brief squeeze of the right grip did nothing, holding it put a "mark"
   // into the episode being recorded, holding the left grip switched recording off.
@@ -156,6 +157,23 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
       fs::copy_file(shots / f, images / f, fs::copy_options::overwrite_existing);
     }
   }
+  // The lobby offered the kitchens' task cards, made a room for the second browser, which drove
+  // its own robot (recorded, with its pseudonym) while the main room went on.
+  const json& lobby = r["lobby"];
+  ASSERT_TRUE(lobby.is_object()) << r.dump(1);
+  EXPECT_EQ(lobby["listed"], json::array({"main"}));
+  EXPECT_EQ(lobby["tasks"], json::array({"breakfast", "cup-to-island"}));
+  EXPECT_NE(lobby["url"].get<std::string>().find("room=r1&token="), std::string::npos) << lobby["url"];
+  EXPECT_EQ(lobby["task"], "cup-to-island");
+  EXPECT_TRUE(lobby["operator"].get<bool>());
+  EXPECT_NE(lobby["hud"].get<std::string>().find("Put the cup on the island"), std::string::npos) << lobby["hud"];
+  EXPECT_GT(lobby["main_went_on"].get<int>(), 90) << "the main room ticked on while the other was made and driven";
+  EXPECT_EQ(lobby["rooms"]["rooms"].size(), 2u);
+  auto recorded = record::OpenStore(db.string());
+  ASSERT_TRUE(recorded.ok());
+  bool theirs = false;
+  for (const record::EpisodeInfo& e : *(*recorded)->List()) theirs |= e.player == "test-heron" && e.task == "cup-to-island";
+  EXPECT_TRUE(theirs) << "the second room's episode, labelled with its task and the pseudonym";
 }
 
 // The replay page: an episode recorded from the scripted cup run, served by the real server,

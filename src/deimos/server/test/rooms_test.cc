@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <thread>
 
 #include "deimos/common/testing.h"
+#include "deimos/embody/script.h"
+#include "deimos/record/store.h"
 #include "deimos/server/test/serving.h"
 
 namespace deimos::server {
@@ -22,17 +25,7 @@ using testing::Request;
 using testing::StateAfter;
 using testing::http::verb;
 using testing::json;
-
-// The project's PR2 and both of its kitchens, with their task cards.
-std::shared_ptr<const session::Catalog> KitchenCatalog() {
-  const fs::path src = deimos::testing::SourceDir();
-  Diagnostics d;
-  auto catalog = session::Catalog::Load({{src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json"}},
-                                        {src / "worlds/kitchen/kitchen.json", src / "worlds/kitchen/kitchen_rearranged.json"}, {}, d);
-  EXPECT_TRUE(catalog.ok()) << catalog.error().message;
-  EXPECT_TRUE(d.empty()) << d.Format();
-  return catalog.ok() ? *catalog : nullptr;
-}
+using testing::KitchenCatalog;
 
 std::unique_ptr<Server> RoomServer(ServerOptions options) {
   options.port = 0;
@@ -217,6 +210,102 @@ TEST(RoomsTest, AHostileClientInOneRoomNeverAffectsAnother) {
   watch_b.Close();
   peek.Close();
   hostile.Close();
+  server->Stop();
+}
+
+// Runs worlds/kitchen/scripts/SCRIPT.json over the operator's WebSocket, an input per state (the
+// ticks follow the inputs), until the state says the task is done or the script ends; returns
+// the last state.
+json DriveScript(Client& op, const std::string& script, const RigidTransform& X_WS, std::uint64_t& seq) {
+  auto s = embody::LoadScript(deimos::testing::SourceDir() / ("worlds/kitchen/scripts/" + script + ".json"), X_WS);
+  EXPECT_TRUE(s.ok()) << s.error().message;
+  json state;
+  if (!s.ok()) return state;
+  const std::uint64_t first = seq;
+  while (!s->op->done()) {
+    ++seq;
+    op.Send(testing::InputMessage(seq, static_cast<double>(seq - first) / 90.0, s->op->Next()));
+    state = op.ReadType("state");
+    if (state["task"].is_object() && state["task"]["done"] == true) break;
+  }
+  return state;
+}
+
+TEST(RoomsTest, ATaskDoneInARoomIsAnEpisodeWithItsOutcomeScoreAndPlayerOnTheLeaderboard) {
+  const fs::path dir = deimos::testing::TempDir("rooms_task");
+  const std::string db = (dir / "episodes.db").string();
+  ServerOptions options;
+  options.record_db = db;
+  auto server = RoomServer(options);
+  ASSERT_TRUE(server);
+  const unsigned short port = server->port();
+  const json made = json::parse(Post(port, "/api/rooms", R"({"task": "cup-to-island"})").body);
+  const std::string id = made["room"]["id"], token = made["token"];
+  const RigidTransform X_WS = KitchenCatalog()->worlds()[0].model->X_WB_start;
+  {
+    Client op(port, "/ws?room=" + id + "&role=operator&token=" + token);
+    op.ReadType("welcome");
+    op.Send(R"({"type":"player","name":"blue-heron"})");
+    std::uint64_t seq = 0;
+    const json state = DriveScript(op, "cup_to_island", X_WS, seq);
+    ASSERT_TRUE(state["task"].is_object()) << state.dump();
+    EXPECT_EQ(state["task"]["done"], true) << "the cup is on its place on the island, as the simulation judges it";
+    op.Close();
+  }
+  // A second attempt that is left before it is done: its episode says so.
+  {
+    Client op(port, "/ws?room=" + id + "&role=operator&token=" + token);
+    op.ReadType("welcome");
+    op.Send(R"({"type":"player","name":"bad\u0001name"})");
+    EXPECT_NE(op.ReadType("error")["message"].get<std::string>().find("name: expected a pseudonym"), std::string::npos);
+    for (std::uint64_t seq = 1; seq <= 30; ++seq) op.Send(Input(seq, {0.5, -0.3, 1.0}));
+    const json state = StateAfter(op, 30);
+    EXPECT_EQ(state["input_seq"], 30) << state.dump();
+    op.Close();
+  }
+  // Both episodes in the store, labelled: task, outcome, score, player.
+  std::vector<record::EpisodeInfo> episodes;
+  for (int i = 0; i < 600; ++i) {  // the second one's last commit
+    auto store = record::OpenStore(db);
+    ASSERT_TRUE(store.ok());
+    auto list = (*store)->List();
+    ASSERT_TRUE(list.ok());
+    episodes = *list;
+    if (episodes.size() == 2 && episodes[1].complete) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(episodes.size(), 2u);
+  EXPECT_EQ(episodes[0].task, "cup-to-island");
+  EXPECT_EQ(episodes[0].outcome, "success");
+  EXPECT_EQ(episodes[0].player, "blue-heron");
+  const json score = json::parse(episodes[0].score);
+  EXPECT_EQ(score["done"], true);
+  EXPECT_EQ(score["placed"], 1);
+  EXPECT_GT(score["seconds"].get<double>(), 1.0);
+  EXPECT_EQ(episodes[1].outcome, "unfinished");
+  EXPECT_EQ(episodes[1].player, "") << "a refused name is no name";
+  // The leaderboard from the store, and the same through the CLI's list.
+  const json board = json::parse(Get(port, "/api/leaderboard?task=cup-to-island").body);
+  ASSERT_EQ(board["rows"].size(), 1u) << board.dump();
+  EXPECT_EQ(board["rows"][0]["player"], "blue-heron");
+  EXPECT_EQ(board["rows"][0]["attempts"], 1) << board.dump();
+  EXPECT_DOUBLE_EQ(board["rows"][0]["seconds"].get<double>(), score["seconds"].get<double>());
+  EXPECT_EQ(json::parse(Get(port, "/api/leaderboard?task=breakfast").body)["rows"].size(), 0u);
+  // What a learner selects: the successes of the task, from the command line.
+  auto run = [&](const std::string& args) {
+    std::string out;
+    FILE* p = popen((std::string(DEIMOS_BINARY) + " episodes --db " + db + " " + args + " 2>&1").c_str(), "r");
+    char buf[4096];
+    while (p && fgets(buf, sizeof buf, p)) out += buf;
+    if (p) pclose(p);
+    return out;
+  };
+  const std::string successes = run("list --task cup-to-island --outcome success");
+  EXPECT_NE(successes.find("blue-heron"), std::string::npos) << successes;
+  EXPECT_EQ(successes.find("unfinished"), std::string::npos) << successes;
+  EXPECT_NE(run("list --outcome unfinished").find("unfinished"), std::string::npos);
+  const std::string board_text = run("leaderboard --task cup-to-island");
+  EXPECT_NE(board_text.find("   1  blue-heron"), std::string::npos) << board_text;
   server->Stop();
 }
 

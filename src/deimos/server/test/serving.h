@@ -29,6 +29,17 @@ inline Result<std::unique_ptr<Server>> CreateServer(std::unique_ptr<session::Ses
   return server;
 }
 
+// The project's PR2 and both of its kitchens, with their task cards.
+inline std::shared_ptr<const session::Catalog> KitchenCatalog() {
+  const std::filesystem::path src = deimos::testing::SourceDir();
+  Diagnostics d;
+  auto catalog = session::Catalog::Load({{src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json"}},
+                                        {src / "worlds/kitchen/kitchen.json", src / "worlds/kitchen/kitchen_rearranged.json"}, {}, d);
+  EXPECT_TRUE(catalog.ok()) << catalog.error().message;
+  EXPECT_TRUE(d.empty()) << d.Format();
+  return catalog.ok() ? *catalog : nullptr;
+}
+
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
@@ -105,6 +116,32 @@ inline std::string Input(std::uint64_t seq, const Eigen::Vector3d& p_S, double t
   return json{{"type", "input"}, {"seq", seq}, {"t", seq / 90.0},
               {"head", {{"p", {0, 0, 1.64}}, {"q", {0, 0, 0, 1}}}},
               {"hands", {nullptr, hand}}}.dump();
+}
+
+// An operator's input message from a scripted operator's input (the stage frame, z up), at `t`.
+inline std::string InputMessage(std::uint64_t seq, double t, const embody::OperatorInput& in) {
+  auto pose = [](const RigidTransform& X) {
+    const Eigen::Quaterniond q(X.linear());
+    return json{{"p", {X.translation().x(), X.translation().y(), X.translation().z()}}, {"q", {q.x(), q.y(), q.z(), q.w()}}};
+  };
+  json hands = json::array();
+  for (const embody::ControllerInput& c : in.hands) {
+    if (!c.connected) {
+      hands.push_back(nullptr);
+      continue;
+    }
+    json h = pose(c.X_SG);
+    h["trigger"] = c.trigger;
+    h["grip"] = c.grip;
+    h["stick"] = {c.thumbstick.x(), c.thumbstick.y()};
+    h["a"] = c.button_a;
+    h["b"] = c.button_b;
+    h["stick_press"] = c.thumbstick_press;
+    hands.push_back(h);
+  }
+  json m = {{"type", "input"}, {"seq", seq}, {"t", t}, {"hands", hands}, {"reset_arms", in.reset_arms}, {"calibrate", in.calibrate}};
+  m["head"] = in.headset_connected ? pose(in.X_SH) : json(nullptr);
+  return m.dump();
 }
 
 // Reads states until the one that applied input `seq`, then `more`.

@@ -177,5 +177,26 @@ TEST(TickPacerTest, AStalledClientLetsTheWorldGoOnAndLocksAgainWhenItComesBack) 
   EXPECT_LE(Quantile(after, 1.0), 0.4e-3 + 1e-9) << "locked again to the client's new phase";
 }
 
+TEST(TickPacerTest, ATickIsDueWhenItsInputCameOrAtItsDeadline) {
+  TickPacer pacer(kPeriod, TickPhase::kInput, 0.0);
+  // Nothing locked: on the wall clock's grid.
+  EXPECT_DOUBLE_EQ(pacer.DueTime(3), 3 * kPeriod);
+  ClientMessage m;
+  m.seq = 1;
+  m.input.time = 50.0;
+  pacer.Arrive(0.0, 0, m);  // locks: slot 0 starts now
+  ASSERT_NE(pacer.Start(0, 0.0), nullptr);
+  // Tick 1: due when its input comes (after the earliest it may start), not at that earliest.
+  m.seq = 2;
+  m.input.time = 50.0 + kPeriod;
+  pacer.Arrive(0.9 * kPeriod, 1, m);
+  EXPECT_DOUBLE_EQ(pacer.StartTime(1), 0.0);  // N_1 − period
+  EXPECT_DOUBLE_EQ(pacer.DueTime(1), 0.9 * kPeriod);
+  ASSERT_NE(pacer.Start(1, 0.9 * kPeriod), nullptr);
+  // Tick 2 without an input: due at its deadline, N_2 + grace.
+  EXPECT_NEAR(pacer.DueTime(2), pacer.StartTime(2), 1e-12);
+  EXPECT_GT(pacer.DueTime(2), 2 * kPeriod);
+}
+
 }  // namespace
 }  // namespace deimos::server::internal

@@ -1,0 +1,65 @@
+#include "deimos/record/leaderboard.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+
+namespace deimos::record {
+
+std::vector<LeaderboardRow> Leaderboard(const std::vector<EpisodeInfo>& episodes, const std::string& task) {
+  std::map<std::string, LeaderboardRow> by_player;
+  for (const EpisodeInfo& e : episodes) {
+    if (e.task != task || e.outcome.empty()) continue;
+    LeaderboardRow& row = by_player[e.player];
+    row.player = e.player;
+    ++row.attempts;
+    if (e.outcome != "success") continue;
+    const nlohmann::json score = nlohmann::json::parse(e.score, nullptr, false);
+    if (!score.is_object() || !score.contains("seconds") || !score["seconds"].is_number()) continue;
+    const double seconds = score["seconds"];
+    if (!std::isfinite(seconds)) continue;
+    auto count = [&](const char* key) { return score.contains(key) && score[key].is_number_integer() ? score[key].get<int>() : 0; };
+    LeaderboardRow candidate = row;
+    candidate.seconds = seconds;
+    candidate.detaches = count("detaches");
+    candidate.collisions = count("collisions");
+    candidate.drops = count("drops");
+    candidate.episode = e.id;
+    const auto key = [](const LeaderboardRow& r) { return std::make_tuple(r.seconds, r.detaches + r.collisions + r.drops, r.episode); };
+    if (row.successes == 0 || key(candidate) < key(row)) {
+      const int successes = row.successes;
+      row = candidate;
+      row.successes = successes;
+    }
+    ++row.successes;
+  }
+  std::vector<LeaderboardRow> rows;
+  for (auto& [player, row] : by_player) {
+    if (row.successes > 0) rows.push_back(row);
+  }
+  std::sort(rows.begin(), rows.end(), [](const LeaderboardRow& a, const LeaderboardRow& b) {
+    return std::make_tuple(a.seconds, a.detaches + a.collisions + a.drops, a.episode) <
+           std::make_tuple(b.seconds, b.detaches + b.collisions + b.drops, b.episode);
+  });
+  return rows;
+}
+
+std::string LeaderboardJson(const std::vector<LeaderboardRow>& rows, const std::string& task) {
+  nlohmann::json out = nlohmann::json::array();
+  int rank = 0;
+  for (const LeaderboardRow& r : rows) {
+    out.push_back({{"rank", ++rank},
+                   {"player", r.player},
+                   {"seconds", r.seconds},
+                   {"detaches", r.detaches},
+                   {"collisions", r.collisions},
+                   {"drops", r.drops},
+                   {"episode", r.episode},
+                   {"successes", r.successes},
+                   {"attempts", r.attempts}});
+  }
+  return nlohmann::json{{"task", task}, {"rows", out}}.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+}  // namespace deimos::record
