@@ -119,6 +119,11 @@ export type TaskCard = {
   name: string;
   title: string;
   text: string;
+  goals: {
+    joint: string;
+    at_least: unknown;
+    at_most: unknown;
+  }[];
   places: {
     object: string;
     pose: PoseArray;
@@ -126,7 +131,7 @@ export type TaskCard = {
   }[];
 };
 
-/** the operator's attempt, judged by the simulation: s since it began (frozen when done), each place of welcome.world.task placed or not */
+/** the operator's attempt, judged by the simulation: s since it began (frozen when done), each place of welcome.world.task placed or not, then each of its goals reached or not */
 export type TaskState = {
   elapsed: number;
   done: boolean;

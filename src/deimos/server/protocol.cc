@@ -71,9 +71,13 @@ std::string WelcomeJson(const session::Session& session, std::string_view role, 
   json task = nullptr;
   const session::TaskCard whole = session::WholeTask(world);
   if (!card) card = &whole;
-  if (world.task && !card->objects.empty()) {
-    json places = json::array();
-    for (const sim::Placement& p : world.task->places) {
+  if ((world.task && !card->objects.empty()) || !card->joints.empty()) {
+    json places = json::array(), goals = json::array();
+    for (const session::JointGoal& g : card->joints) {
+      goals.push_back({{"joint", g.joint}, {"at_least", g.at_least > -1e299 ? json(g.at_least) : json()},
+                       {"at_most", g.at_most < 1e299 ? json(g.at_most) : json()}});
+    }
+    for (const sim::Placement& p : world.task ? world.task->places : std::vector<sim::Placement>{}) {
       if (std::find(card->objects.begin(), card->objects.end(), p.object) == card->objects.end()) continue;
       const RigidTransform X = world.task->to.X_WF * p.X_FO;
       const Eigen::Quaterniond q(X.linear());
@@ -81,7 +85,7 @@ std::string WelcomeJson(const session::Session& session, std::string_view role, 
                         {"pose", {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()}},
                         {"upright", p.upright}});
     }
-    task = {{"name", card->name}, {"title", card->title}, {"text", card->text}, {"places", places}};
+    task = {{"name", card->name}, {"title", card->title}, {"text", card->text}, {"places", places}, {"goals", goals}};
   }
   const RigidTransform X_WS = world.X_WB_start;
   json j = {{"type", "welcome"},

@@ -18,7 +18,7 @@ Room::Room(std::unique_ptr<session::Session> session, const ServerOptions& optio
       session_(std::move(session)),
       pacer_(1.0 / session_->rate(), options.tick_phase, 0.0, options.input_grace),
       task_(options.task),
-      attempt_(options.task_card.objects) {
+      attempt_(session::TaskProgress::Of(options.task_card)) {
   stats_.record = options.record && !options.record_db.empty();
 }
 
@@ -227,7 +227,7 @@ void Room::RunTick() {
   // and their own attempt at the task.
   if (turn_ != last_turn_) {
     if (recorder_ && !recording_autonomous_) FinishRecording();
-    attempt_ = session::TaskProgress(options_.task_card.objects);
+    attempt_ = session::TaskProgress::Of(options_.task_card);
     if (options_.fresh_world_per_operator && last_turn_ > 0) session_->Reset();  // a kitchen as it was, for them
     last_turn_ = turn_;
   }
@@ -271,7 +271,7 @@ void Room::RunTick() {
   // The operator's attempt at the world's task: from their first input (or a reset) on,
   // judged by the simulation; when it is done, the score goes into the episode.
   if (drive && (!attempt_.started() || reset)) attempt_.Start(*session_);
-  if (!op && attempt_.started()) attempt_ = session::TaskProgress(options_.task_card.objects);
+  if (!op && attempt_.started()) attempt_ = session::TaskProgress::Of(options_.task_card);
   // No operator (or none sent yet): the robot stays, the world goes on, nothing is recorded.
   session::RunTick(*session_, command, recorder_.get(), notes);
   notes.clear();

@@ -1,6 +1,7 @@
 #include "deimos/session/task_card.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -32,9 +33,10 @@ Result<TaskCard> ParseTaskCard(const std::string& text, const std::filesystem::p
   json j = json::parse(text, nullptr, false);
   if (j.is_discarded()) return InvalidInput(file + ": not valid JSON");
   if (!j.is_object()) return InvalidInput(file + ": expected a JSON object (name, title, text, objects)");
-  if (!world.task) return InvalidInput(file + ": the world '" + world.name + "' has no task to take places from");
   std::string places;
-  for (const sim::Placement& p : world.task->places) places += (places.empty() ? "" : ", ") + p.object;
+  if (world.task) {
+    for (const sim::Placement& p : world.task->places) places += (places.empty() ? "" : ", ") + p.object;
+  }
   TaskCard card;
   if (!j.contains("name") || !j["name"].is_string() || j["name"].get<std::string>().empty()) {
     return field_error("name", "expected a non-empty string (the episodes' task label)");
@@ -46,11 +48,47 @@ Result<TaskCard> ParseTaskCard(const std::string& text, const std::filesystem::p
   }
   card.title = j.value("title", card.name);
   card.text = j.value("text", "");
-  if (!j.contains("objects") || !j["objects"].is_array() || j["objects"].empty()) {
-    return field_error("objects", "expected a non-empty list of the world's task places (" + places + ")");
+  // Goals on the furniture's joints: {"joint": NAME, "at_least": X, "at_most": Y} (one bound at least).
+  if (j.contains("joints")) {
+    if (!j["joints"].is_array()) return field_error("joints", "expected a list of {\"joint\", \"at_least\", \"at_most\"}");
+    std::string dofs;
+    for (const model::Dof& d : world.furniture->dofs()) dofs += (dofs.empty() ? "" : ", ") + d.name;
+    for (size_t i = 0; i < j["joints"].size(); ++i) {
+      const json& g = j["joints"][i];
+      const std::string at = "joints[" + std::to_string(i) + "]";
+      if (!g.is_object() || !g.contains("joint") || !g["joint"].is_string()) return field_error(at, "expected {\"joint\": NAME, ...}");
+      JointGoal goal;
+      goal.joint = g["joint"];
+      const auto& fd = world.furniture->dofs();
+      if (std::none_of(fd.begin(), fd.end(), [&](const model::Dof& d) { return d.name == goal.joint; })) {
+        return field_error(at + ".joint", "'" + goal.joint + "' is not a moving joint of the furniture (" + (dofs.empty() ? "it has none" : dofs) + ")");
+      }
+      for (auto [key, out] : {std::pair<const char*, double*>{"at_least", &goal.at_least}, {"at_most", &goal.at_most}}) {
+        if (!g.contains(key)) continue;
+        if (!g[key].is_number() || !std::isfinite(g[key].get<double>())) return field_error(at + "." + key, "expected a number (m or rad)");
+        *out = g[key];
+      }
+      if (!g.contains("at_least") && !g.contains("at_most")) return field_error(at, "expected a bound: at_least, at_most or both");
+      if (goal.at_least > goal.at_most) return field_error(at, "at_least is above at_most");
+      for (auto it = g.begin(); it != g.end(); ++it) {
+        if (it.key() != "joint" && it.key() != "at_least" && it.key() != "at_most") return field_error(at + "." + it.key(), "not a field of a joint goal (joint, at_least, at_most)");
+      }
+      card.joints.push_back(goal);
+    }
   }
-  for (size_t i = 0; i < j["objects"].size(); ++i) {
-    const json& o = j["objects"][i];
+  const bool has_objects = j.contains("objects");
+  if (has_objects && (!j["objects"].is_array() || (j["objects"].empty() && card.joints.empty()))) {
+    return field_error("objects", "expected a non-empty list of the world's task places (" + places + "), or joints");
+  }
+  if (!has_objects && card.joints.empty()) {
+    return field_error("objects", "expected a non-empty list of the world's task places (" + places + "), or joints");
+  }
+  if (has_objects && !j["objects"].empty() && !world.task) {
+    return InvalidInput(file + ": the world '" + world.name + "' has no task to take places from");
+  }
+  const json objects = has_objects ? j["objects"] : json::array();
+  for (size_t i = 0; i < objects.size(); ++i) {
+    const json& o = objects[i];
     const std::string at = "objects[" + std::to_string(i) + "]";
     if (!o.is_string()) return field_error(at, "expected an object's name");
     if (!world.task->PlaceOf(o.get<std::string>())) {
@@ -63,13 +101,14 @@ Result<TaskCard> ParseTaskCard(const std::string& text, const std::filesystem::p
   }
   // In the task's order (the state's `placed` follows it).
   std::vector<std::string> ordered;
-  for (const sim::Placement& p : world.task->places) {
+  for (const sim::Placement& p : world.task ? world.task->places : std::vector<sim::Placement>{}) {
     if (std::find(card.objects.begin(), card.objects.end(), p.object) != card.objects.end()) ordered.push_back(p.object);
   }
   card.objects = std::move(ordered);
   for (auto it = j.begin(); it != j.end(); ++it) {
-    if (it.key() != "name" && it.key() != "title" && it.key() != "text" && it.key() != "objects" && it.key() != "$comment") {
-      return field_error(it.key(), "not a task card field (name, title, text, objects)");
+    if (it.key() != "name" && it.key() != "title" && it.key() != "text" && it.key() != "objects" && it.key() != "joints" &&
+        it.key() != "$comment") {
+      return field_error(it.key(), "not a task card field (name, title, text, objects, joints)");
     }
   }
   return card;

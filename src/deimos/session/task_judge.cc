@@ -82,12 +82,23 @@ void TaskProgress::Start(const Session& s) {
   ticks_ = detaches_ = collisions_ = drops_ = 0;
   judged_objects_.clear();
   placed_.clear();
+  joint_dofs_.clear();
+  last_q_.clear();
   const sim::WorldModel& w = s.sim_model().world();
-  if (!w.task) return;
-  for (const sim::Placement& p : w.task->places) {
-    if (objects_.empty() || std::find(objects_.begin(), objects_.end(), p.object) != objects_.end()) {
-      judged_objects_.push_back(p.object);
+  if (w.task) {
+    for (const sim::Placement& p : w.task->places) {
+      if ((objects_.empty() && joints_.empty()) || std::find(objects_.begin(), objects_.end(), p.object) != objects_.end()) {
+        judged_objects_.push_back(p.object);
+      }
     }
+  }
+  places_ = judged_objects_.size();
+  const auto& dofs = w.furniture->dofs();
+  for (const JointGoal& g : joints_) {
+    const auto it = std::find_if(dofs.begin(), dofs.end(), [&](const model::Dof& d) { return d.name == g.joint; });
+    if (it == dofs.end()) continue;  // the card was checked against another world
+    joint_dofs_.push_back(static_cast<int>(it - dofs.begin()));
+    judged_objects_.push_back(g.joint);
   }
   placed_.assign(judged_objects_.size(), false);
   // A world where the task is done already (someone did it, and the world was not reset): the
@@ -114,10 +125,24 @@ bool TaskProgress::Update(const Session& s) {
 
 void TaskProgress::Judge(const Session& s) {
   const sim::WorldModel& w = s.sim_model().world();
-  const std::vector<Eigen::Vector3d> palms = Palms(s);  // once for every place
-  for (size_t i = 0; i < judged_objects_.size(); ++i) {
-    if (const sim::Placement* p = w.task->PlaceOf(judged_objects_[i])) placed_[i] = VerdictOf(s, *p, palms).placed;
+  if (places_ > 0) {
+    const std::vector<Eigen::Vector3d> palms = Palms(s);  // once for every place
+    for (size_t i = 0; i < places_; ++i) {
+      if (const sim::Placement* p = w.task->PlaceOf(judged_objects_[i])) placed_[i] = VerdictOf(s, *p, palms).placed;
+    }
   }
+  if (joint_dofs_.empty()) return;
+  // A joint goal: within its bounds, still since the last judgement (1 mm or 0.01 rad), and no
+  // gripper holding the furniture (the person let go of the handle).
+  s.world().FurnitureConfiguration(furniture_q_);
+  bool held = false;
+  for (int g = 0; g < static_cast<int>(s.mapping().profile().arms.size()); ++g) held |= s.world().held_furniture(g) >= 0;
+  for (size_t k = 0; k < joint_dofs_.size(); ++k) {
+    const double q = furniture_q_[static_cast<size_t>(joint_dofs_[k])];
+    const bool still = !last_q_.empty() && std::abs(q - last_q_[static_cast<size_t>(joint_dofs_[k])]) < 1e-3;
+    placed_[places_ + k] = !held && still && q >= joints_[k].at_least && q <= joints_[k].at_most;
+  }
+  last_q_ = furniture_q_;
 }
 
 double TaskProgress::elapsed(const Session& s) const {

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "deimos/session/session.h"
+#include "deimos/session/task_card.h"
 
 namespace deimos::session {
 
@@ -39,9 +40,12 @@ std::vector<PlacementVerdict> JudgeTask(const Session& session);
 /// robot's forward kinematics), when all were, and the score's counts.
 class TaskProgress {
  public:
-  /// `objects`: the places that count (empty: every place of the task).
-  explicit TaskProgress(std::vector<std::string> objects = {}, int judge_every = 9)
-      : objects_(std::move(objects)), judge_every_(judge_every) {}
+  /// `objects`: the places that count (empty, and no `joints`: every place of the task);
+  /// `joints`: goals on the furniture's joints, judged after the places.
+  explicit TaskProgress(std::vector<std::string> objects = {}, int judge_every = 9, std::vector<JointGoal> joints = {})
+      : objects_(std::move(objects)), joints_(std::move(joints)), judge_every_(judge_every) {}
+  /// A task card's places and joint goals.
+  static TaskProgress Of(const TaskCard& card) { return TaskProgress(card.objects, 9, card.joints); }
 
   /// Begins (again) now: nothing counted, nothing judged yet.
   void Start(const Session& session);
@@ -56,7 +60,8 @@ class TaskProgress {
   bool already_done() const { return already_done_; }
   /// s since Start() (until done, then the time it took); 0 before Start().
   double elapsed(const Session& session) const;
-  /// Per counted place, in the task's order: placed at the last judgement.
+  /// Per counted place, in the task's order, then per joint goal (its joint's name): placed (or
+  /// reached, held still, let go) at the last judgement.
   const std::vector<std::string>& objects() const { return judged_objects_; }
   const std::vector<bool>& placed() const { return placed_; }
   int detaches() const { return detaches_; }
@@ -69,11 +74,15 @@ class TaskProgress {
   void Judge(const Session& session);
 
   std::vector<std::string> objects_;
+  std::vector<JointGoal> joints_;
+  std::vector<int> joint_dofs_;    // per joint goal: its index among the furniture's DOFs
+  std::vector<double> furniture_q_, last_q_;  // judged now, and at the last judgement (still?)
   int judge_every_;
   bool started_ = false, already_done_ = false;
   double started_at_ = 0, done_at_ = -1;
   int ticks_ = 0, detaches_ = 0, collisions_ = 0, drops_ = 0;
   std::vector<std::string> judged_objects_;
+  size_t places_ = 0;  // of judged_objects_, the places (the joint goals follow)
   std::vector<bool> placed_;
 };
 

@@ -162,7 +162,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   const json& lobby = r["lobby"];
   ASSERT_TRUE(lobby.is_object()) << r.dump(1);
   EXPECT_EQ(lobby["listed"], json::array({"main"}));
-  EXPECT_EQ(lobby["tasks"], json::array({"breakfast", "cup-to-island"}));
+  EXPECT_EQ(lobby["tasks"], json::array({"breakfast", "cup-to-island", "open-drawer"}));
   EXPECT_NE(lobby["url"].get<std::string>().find("room=r1&token="), std::string::npos) << lobby["url"];
   EXPECT_EQ(lobby["task"], "cup-to-island");
   EXPECT_TRUE(lobby["operator"].get<bool>());
@@ -171,8 +171,10 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_EQ(lobby["rooms"]["rooms"].size(), 2u);
   auto recorded = record::OpenStore(db.string());
   ASSERT_TRUE(recorded.ok());
+  auto listed = (*recorded)->List();
+  ASSERT_TRUE(listed.ok());
   bool theirs = false;
-  for (const record::EpisodeInfo& e : *(*recorded)->List()) theirs |= e.player == "test-heron" && e.task == "cup-to-island";
+  for (const record::EpisodeInfo& e : *listed) theirs |= e.player == "test-heron" && e.task == "cup-to-island";
   EXPECT_TRUE(theirs) << "the second room's episode, labelled with its task and the pseudonym";
 }
 

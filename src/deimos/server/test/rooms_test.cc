@@ -76,7 +76,7 @@ TEST(RoomsTest, RoomsAreMadeFromTheCatalogListedRefusedWhenFullAndClosedWhenLeft
   EXPECT_EQ(rooms["catalog"]["worlds"][1]["name"], "kitchen_rearranged");
   std::vector<std::string> tasks;
   for (const json& t : rooms["catalog"]["worlds"][0]["tasks"]) tasks.push_back(t["name"]);
-  EXPECT_EQ(tasks, (std::vector<std::string>{"breakfast", "cup-to-island"}));
+  EXPECT_EQ(tasks, (std::vector<std::string>{"breakfast", "cup-to-island", "open-drawer"}));
 
   // A choice that is not there says what is.
   Http bad = Post(port, "/api/rooms", R"({"world": "nowhere"})");

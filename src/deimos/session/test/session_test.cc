@@ -224,6 +224,43 @@ TEST(TaskJudgeTest, AnAttemptIsDoneWhenTheSimulationSaysSo) {
   EXPECT_EQ(score["detaches"].get<int>(), cup.detaches());
 }
 
+// "Open the drawer": a goal on a furniture joint, done when the drawer is open far enough, still,
+// and let go of; the scripted person opening it does it.
+TEST(TaskJudgeTest, TheDrawerIsOpenWhenTheSimulationSaysSo) {
+  auto session = KitchenSession();
+  ASSERT_TRUE(session);
+  Session& s = *session;
+  auto card = LoadTaskCard(deimos::testing::SourceDir() / "worlds/kitchen/tasks/open_drawer.json", s.sim_model().world());
+  ASSERT_TRUE(card.ok()) << card.error().message;
+  ASSERT_EQ(card->joints.size(), 1u);
+  EXPECT_TRUE(card->objects.empty());
+  auto parsed = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/open_drawer.json",
+                                   s.sim_model().world().X_WB_start);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  TaskProgress drawer = TaskProgress::Of(*card), cup({"cup"});
+  drawer.Start(s);
+  cup.Start(s);
+  EXPECT_EQ(drawer.objects(), (std::vector<std::string>{"drawer_joint"}));
+  ScriptCommander commander(*parsed->op);
+  Command command;
+  double done = -1;
+  std::vector<double> q;
+  while (!commander.done()) {
+    commander.Next(s, command);
+    RunTick(s, command);
+    if (drawer.Update(s)) {
+      done = s.world().time();
+      s.world().FurnitureConfiguration(q);
+      EXPECT_GE(q[0], 0.2) << "open far enough";
+      EXPECT_LT(s.world().held_furniture(0) + s.world().held_furniture(1), -1) << "let go of";
+    }
+    EXPECT_FALSE(cup.Update(s));
+  }
+  s.world().FurnitureConfiguration(q);
+  ASSERT_GT(done, 0) << "drawer at " << q[0] << " m: " << drawer.ScoreJson(s);
+  EXPECT_EQ(nlohmann::json::parse(drawer.ScoreJson(s))["placed"], 1);
+}
+
 // Task cards: the kitchen's own load; a bad one is an error naming the file and the field.
 TEST(TaskCardTest, TheKitchensCardsLoadAndBadOnesNameTheirField) {
   auto session = KitchenSession();
@@ -252,6 +289,11 @@ TEST(TaskCardTest, TheKitchensCardsLoadAndBadOnesNameTheirField) {
       {R"({"name": "x", "objects": ["cup", "cup"]})", "bad.json: objects[1]: 'cup' twice"},
       {R"({"name": "x", "objects": ["cup"], "title": 3})", "bad.json: title: expected a string"},
       {R"({"name": "x", "objects": ["cup"], "goal": "drawer"})", "bad.json: goal: not a task card field"},
+      {R"({"name": "x", "joints": [{"joint": "door", "at_least": 0.2}]})",
+       "bad.json: joints[0].joint: 'door' is not a moving joint of the furniture (drawer_joint)"},
+      {R"({"name": "x", "joints": [{"joint": "drawer_joint"}]})", "bad.json: joints[0]: expected a bound"},
+      {R"({"name": "x", "joints": [{"joint": "drawer_joint", "at_least": "far"}]})", "bad.json: joints[0].at_least: expected a number"},
+      {R"({"name": "x", "joints": [{"joint": "drawer_joint", "at_least": 0.3, "at_most": 0.1}]})", "bad.json: joints[0]: at_least is above"},
   };
   for (const auto& [text, error] : bad) {
     auto card = ParseTaskCard(text, "bad.json", world);
