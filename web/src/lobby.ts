@@ -1,12 +1,11 @@
 // The lobby (lobby.html): what rooms can be made of (the server's catalog: robot, world, task
 // card), the rooms open now (drive a free one, watch any), and each task's leaderboard from the
 // store. Everything comes from /api/rooms and /api/leaderboard; a room is made with POST /api/rooms.
+import { withQuery } from './query';
+
 const params = new URLSearchParams(location.search);
 const token = params.get('token');
-const withToken = (path: string, more = '') => {
-  const q = [token ? `token=${encodeURIComponent(token)}` : '', more].filter((s) => s).join('&');
-  return q ? `${path}?${q}` : path;
-};
+const withToken = (path: string, more = '') => withQuery(path, { token }, more);
 
 interface TaskCard { name: string; title: string; text: string; objects: string[] }
 interface Catalog { robots: { name: string }[]; worlds: { name: string; tasks: TaskCard[] }[] }

@@ -11,6 +11,7 @@ import { formatHud } from './hud';
 import { Interpolator } from './interpolate';
 import type { Event, Hand, InputMessage, ServerMessage, State, Welcome } from './protocol';
 import type { Rig } from './robot_rig';
+import { withQuery } from './query';
 import { makeStage, Models, type Moment } from './scene';
 import { Edge, GripHold, handFromController } from './xr_input';
 
@@ -19,11 +20,7 @@ const role = params.get('role') === 'spectator' ? 'spectator' : 'operator';
 const token = params.get('token');
 const room = params.get('room');  // a room of the server's (the lobby); none: its main room
 /** A path of the server's with what it needs to know: the room, the token. */
-function withQuery(path: string, more = ''): string {
-  const q = [room ? `room=${encodeURIComponent(room)}` : '', token ? `token=${encodeURIComponent(token)}` : '', more]
-    .filter((s) => s).join('&');
-  return q ? `${path}?${q}` : path;
-}
+const withRoom = (path: string, more = '') => withQuery(path, { room, token }, more);
 if (params.has('emulate')) await import('./emulate');
 
 // --- What the server said: its messages' types come from the protocol's schema (protocol.ts). ---
@@ -77,7 +74,7 @@ let robot: Rig | null = null;
 let ghosts: THREE.Object3D[] = [];  // the task's places: where each object is to go
 
 async function load(welcome: Welcome) {
-  const url = (path: string) => withQuery(path);
+  const url = (path: string) => withRoom(path);
   models = await Models.load(scene, welcome, welcome.robot.arms.length, url);
   robot = models.robot;
   robot.hidePartOf(welcome.robot.eye_link);  // the operator looks out of the head, not at its inside
@@ -129,7 +126,7 @@ const controllerModels = ['left', 'right'].map(() => {
 
 // --- The connection (in a worker: connection.ts). ----------------------------------------------------
 const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}` +
-  withQuery('/ws', `role=${role}`), {
+  withRoom('/ws', `role=${role}`), {
   open: () => { status.connected = true; },
   closed: () => { status.connected = false; },
   message: (msg: ServerMessage) => {
@@ -170,7 +167,7 @@ function startSession(record: boolean) {
 }
 document.getElementById('notice-start')!.addEventListener('click', () => startSession(true));
 document.getElementById('notice-no-record')!.addEventListener('click', () => startSession(false));
-fetch(withQuery('/api/recording'))
+fetch(withRoom('/api/recording'))
   .then((r) => r.json()).then((j) => {
     status.record = { available: !!j.available, on: !!j.record };
     if (role === 'operator' && status.record.available && sessionStorage.getItem('deimos-notice') !== 'seen') {

@@ -6,11 +6,12 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import uPlot from 'uplot';
 import { rosToThree, type PoseArray } from './frames';
 import type { Episode, Frames, PickAndPlace, Welcome } from './protocol';
+import { withQuery } from './query';
 import { makeStage, Models } from './scene';
 
 const params = new URLSearchParams(location.search);
 const token = params.get('token');
-const withToken = (path: string, more = '') => path + (token ? `?token=${encodeURIComponent(token)}${more ? '&' + more : ''}` : (more ? '?' + more : ''));
+const withToken = (path: string, more = '') => withQuery(path, { token }, more);
 
 // The replay API's answers, typed from the protocol's schema (protocol.ts); the frames as the
 // page keeps them: the columns of every page fetched, joined.

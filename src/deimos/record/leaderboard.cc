@@ -3,9 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 namespace deimos::record {
+
+namespace {
+
+// Best first: the fastest, then the fewest detaches, collisions and drops, then the earliest.
+auto Rank(const LeaderboardRow& r) { return std::make_tuple(r.seconds, r.detaches + r.collisions + r.drops, r.episode); }
+
+}  // namespace
 
 std::vector<LeaderboardRow> Leaderboard(const std::vector<EpisodeInfo>& episodes, const std::string& task) {
   std::map<std::string, LeaderboardRow> by_player;
@@ -26,22 +34,18 @@ std::vector<LeaderboardRow> Leaderboard(const std::vector<EpisodeInfo>& episodes
     candidate.collisions = count("collisions");
     candidate.drops = count("drops");
     candidate.episode = e.id;
-    const auto key = [](const LeaderboardRow& r) { return std::make_tuple(r.seconds, r.detaches + r.collisions + r.drops, r.episode); };
-    if (row.successes == 0 || key(candidate) < key(row)) {
-      const int successes = row.successes;
+    ++candidate.successes;
+    if (row.successes == 0 || Rank(candidate) < Rank(row)) {
       row = candidate;
-      row.successes = successes;
+    } else {
+      ++row.successes;
     }
-    ++row.successes;
   }
   std::vector<LeaderboardRow> rows;
   for (auto& [player, row] : by_player) {
     if (row.successes > 0) rows.push_back(row);
   }
-  std::sort(rows.begin(), rows.end(), [](const LeaderboardRow& a, const LeaderboardRow& b) {
-    return std::make_tuple(a.seconds, a.detaches + a.collisions + a.drops, a.episode) <
-           std::make_tuple(b.seconds, b.detaches + b.collisions + b.drops, b.episode);
-  });
+  std::sort(rows.begin(), rows.end(), [](const LeaderboardRow& a, const LeaderboardRow& b) { return Rank(a) < Rank(b); });
   return rows;
 }
 

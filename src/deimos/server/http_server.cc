@@ -42,19 +42,15 @@ Result<std::unique_ptr<Server>> Server::Create(std::unique_ptr<session::Session>
   impl->pool = std::make_unique<internal::TickPool>(options.tick_threads);
   const std::string robot = session->mapping().robot().name();
   std::string world = session->sim_model().world().name;
-  if (options.catalog) {  // the lobby's name for it
-    for (const session::Catalog::World& w : options.catalog->worlds()) {
-      if (w.model->name == world) {
-        world = w.name;
-        break;
-      }
-    }
-  }
   session::TaskCard task = options.task_card;
-  if (task.name.empty() && options.catalog) {  // the world's first card (the whole task, in words)
-    for (const session::Catalog::World& w : options.catalog->worlds()) {
-      if (w.name == world && !w.tasks.empty()) task = w.tasks.front();
-    }
+  // The served world as the catalog has it: the lobby's name for it, its first card (the whole
+  // task, in words) when none was given.
+  static const std::vector<session::Catalog::World> kNone;  // no catalog: nothing to go through
+  for (const session::Catalog::World& w : options.catalog ? options.catalog->worlds() : kNone) {
+    if (w.model->name != world) continue;
+    world = w.name;
+    if (task.name.empty() && !w.tasks.empty()) task = w.tasks.front();
+    break;
   }
   auto main = impl->MakeRoom(std::move(session), std::move(task), robot, world, diagnostics);
   if (!main.ok()) return main.error();

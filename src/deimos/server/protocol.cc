@@ -77,7 +77,8 @@ std::string WelcomeJson(const session::Session& session, std::string_view role, 
       goals.push_back({{"joint", g.joint}, {"at_least", g.at_least > -1e299 ? json(g.at_least) : json()},
                        {"at_most", g.at_most < 1e299 ? json(g.at_most) : json()}});
     }
-    for (const sim::Placement& p : world.task ? world.task->places : std::vector<sim::Placement>{}) {
+    static const std::vector<sim::Placement> kNone;  // a world without a task: no places
+    for (const sim::Placement& p : world.task ? world.task->places : kNone) {
       if (std::find(card->objects.begin(), card->objects.end(), p.object) == card->objects.end()) continue;
       const RigidTransform X = world.task->to.X_WF * p.X_FO;
       const Eigen::Quaterniond q(X.linear());

@@ -101,7 +101,8 @@ Result<TaskCard> ParseTaskCard(const std::string& text, const std::filesystem::p
   }
   // In the task's order (the state's `placed` follows it).
   std::vector<std::string> ordered;
-  for (const sim::Placement& p : world.task ? world.task->places : std::vector<sim::Placement>{}) {
+  static const std::vector<sim::Placement> kNone;  // a world without a task: no places
+  for (const sim::Placement& p : world.task ? world.task->places : kNone) {
     if (std::find(card.objects.begin(), card.objects.end(), p.object) != card.objects.end()) ordered.push_back(p.object);
   }
   card.objects = std::move(ordered);
