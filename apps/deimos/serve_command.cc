@@ -37,6 +37,7 @@ struct ServeArgs {
   int max_spectators = 64;
   fs::path task_card;
   std::vector<fs::path> room_worlds;
+  std::vector<std::string> room_robots;  // URDF or URDF=PROFILE
   int max_rooms = 8;
   double room_idle_close = 300;
   int tick_threads = 0;
@@ -69,7 +70,21 @@ int Run(const ServeArgs& args) {
   } else if (args.world.empty()) {
     worlds.push_back(data / "worlds/kitchen/kitchen_rearranged.json");
   }
-  auto catalog = session::Catalog::Load({{robot_path, profile_path}}, worlds, args.package_path, diagnostics, session_options);
+  // And the robots: the served one, then each --room-robot (its profile given, or the project's
+  // profiles/<the URDF's file name>.json).
+  std::vector<session::CatalogRobot> robots = {{robot_path, profile_path}};
+  for (const std::string& r : args.room_robots) {
+    const size_t eq = r.find('=');
+    const fs::path urdf = r.substr(0, eq);
+    fs::path profile = eq == std::string::npos ? data / "profiles" / (urdf.stem().string() + ".json") : fs::path(r.substr(eq + 1));
+    if (eq == std::string::npos && !fs::is_regular_file(profile)) {
+      std::cerr << "deimos serve: --room-robot " << r << ": the project has no profile " << profile.string()
+                << "; give one: --room-robot " << r << "=PROFILE.json (docs/profiles.md)\n";
+      return 2;
+    }
+    robots.push_back({urdf, profile});
+  }
+  auto catalog = session::Catalog::Load(robots, worlds, args.package_path, diagnostics, session_options);
   if (!catalog.ok()) {
     std::cerr << diagnostics.Format() << "deimos serve: " << catalog.error().message << "\n";
     return 1;
@@ -233,6 +248,9 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--room-world", args->room_worlds,
                   "a world the lobby offers for new rooms, beside --world (repeatable; default: the project's kitchen "
                   "and its rearranged one)");
+  cmd->add_option("--room-robot", args->room_robots,
+                  "a robot the lobby offers for new rooms, beside --robot: URDF=PROFILE, or URDF alone with the project's "
+                  "profiles/<its file name>.json (repeatable; its meshes' packages in --package-path)");
   cmd->add_option("--max-rooms", args->max_rooms, "rooms at most, the main one included; more are refused (default 8)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--room-idle-close", args->room_idle_close,

@@ -20,7 +20,7 @@ export function formatHud(status: HudStatus, role: string): string {
   if (w && st && w.world.task && st.task) {
     const done = st.task.placed.filter((p) => p).length, of = st.task.placed.length;
     const clock = `${Math.floor(st.task.elapsed / 60)}:${String(Math.floor(st.task.elapsed % 60)).padStart(2, '0')}`;
-    lines.push(st.task.done ? `${w.world.task.title}: done in ${clock}, judged by the simulation`
+    lines.push(st.task.done ? `${w.world.task.title}: done in ${clock}, judged by the simulation (on the lobby's leaderboard once you leave)`
       : `${w.world.task.title}: ${done} of ${of} in place · ${clock}`);
   }
   if (w && st) {
@@ -39,7 +39,7 @@ export function formatHud(status: HudStatus, role: string): string {
     if (status.inXR && status.record.available) lines.push('hold left grip: recording on/off · right grip: mark');
   }
   if (role === 'operator' && !status.inXR) {
-    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · left button/Space squeeze, F open · R reset · T view · P recording · N note');
+    lines.push('click to look · WASD walk · Q/E turn · 1/2 hand · IJKL UO or right-drag move it · G point down · Z/X roll · Shift+key fine step · left button/Space squeeze, F open · R reset · T view · P recording · N note');
   }
   return lines.join('\n');
 }

@@ -6,7 +6,7 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
 import { rosPoseToThree, rosToThree, threeToRos, xrToStage, type PoseArray } from './frames';
 import { Connection } from './connection';
-import { deskStep, newDesk } from './desk_input';
+import { deskNudge, deskPointDown, deskStep, newDesk } from './desk_input';
 import { formatHud } from './hud';
 import { Interpolator } from './interpolate';
 import type { Event, Hand, InputMessage, ServerMessage, State, Welcome } from './protocol';
@@ -207,9 +207,12 @@ function vibrate(hand: string | undefined, intensity: number, ms: number) {
 
 // --- The person at a desk: keyboard and mouse. ------------------------------------------------------
 const desk = newDesk();
+(window as unknown as { deimosDesk: typeof desk }).deimosDesk = desk;  // the person at the desk, for tests
 const keys = new Set<string>();
 window.addEventListener('keydown', (e) => {
-  keys.add(e.code);
+  if (e.shiftKey && deskNudge(desk, e.code)) return;  // a fine step, not a held key
+  if (!e.repeat) keys.add(e.code);
+  if (e.code === 'KeyG' && !e.repeat) deskPointDown(desk);
   if (e.code === 'Digit1') desk.selected = 0;
   if (e.code === 'Digit2') desk.selected = 1;
   if (e.code === 'KeyR') desk.reset = true;

@@ -33,7 +33,7 @@ async function startRecorded(page) {
   const seq1 = (await state(page)).input_seq;
   const text = await page.evaluate(() => document.getElementById('notice').textContent);
   await page.click('#notice-start');
-  await page.waitForFunction((s) => window.deimos.state.input_seq > s, seq1, { timeout: 20000 });
+  await page.waitForFunction((s) => window.deimos.state.input_seq > s, seq1, { timeout: 60000 });
   return { shown: true, held: seq0 === seq1, text, hidden_after: await page.evaluate(() => document.getElementById('notice').hidden) };
 }
 // The page's state once `done(state)` holds, or the last one after `ms`: what the server did

@@ -831,9 +831,9 @@ void Executor::Next(const session::Session& session, session::Command& command) 
     }
   }
   if (m.stage == Impl::Stage::kStart && runs_.empty() && m.traj.empty()) {
-    // First tick: from the configuration the world spawned the robot in (which may be inside
-    // the furniture: the PR2's zero configuration stretches the arms forward) straight to the
-    // travel posture, unchecked; then the first object.
+    // First tick: from the configuration the robot stands in (which may be inside the
+    // furniture: a rest posture with the arms forward, in a world that puts the robot close to
+    // a counter) straight to the travel posture, unchecked; then the first object.
     // If that configuration is in the furniture, the base first backs straight out (the arms
     // slide out level, under whatever stands on the furniture), so that the arms do not sweep
     // the objects off it.

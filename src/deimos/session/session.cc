@@ -74,6 +74,7 @@ Result<std::unique_ptr<Session>> Session::Load(const std::filesystem::path& robo
 void Session::Reset() {
   state_ = mapping_->MakeState();
   world_ = std::make_unique<sim::WorldState>(sim_);
+  world_->PlaceRobot(world_->X_WB(), state_.last().q);  // standing at rest until someone drives
   ticks_ = 0;
   mapped_ = driven_ = false;
   if (!fk_) fk_ = std::make_unique<kinematics::KinematicsData>(*robot_);

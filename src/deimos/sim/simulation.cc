@@ -305,6 +305,18 @@ void WorldState::Reset() {
   mj_forward(m_, data_);
 }
 
+void WorldState::PlaceRobot(const RigidTransform& X_WB, std::span<const double> q) {
+  SetRobotTarget(X_WB, q);  // checks
+  X_WB_from_ = X_WB_to_;
+  std::copy(q_to_.begin(), q_to_.end(), q_from_.begin());
+  for (int g = 0; g < model_->num_grippers(); ++g) {
+    held_[g] = Held{};
+    held_[g].closure_from = held_[g].closure_to = Closure(g, q);
+  }
+  ApplyRobot(1.0);
+  mj_forward(m_, data_);
+}
+
 double WorldState::Closure(int g, std::span<const double> q) const {
   const GripperSpec& spec = model_->grippers_[g].spec;
   const double range = spec.closed[0] - spec.open[0];

@@ -182,6 +182,10 @@ class WorldState {
   /// the object go.
   /// @throws std::invalid_argument without a robot, or for a wrong size or non-finite values.
   void SetRobotTarget(const RigidTransform& X_WB, std::span<const double> q);
+  /// Puts the robot there at once, at rest (a world's start: a robot standing in its rest
+  /// posture, not in its zero configuration with the arms through the furniture). Nothing held.
+  /// @throws std::invalid_argument as SetRobotTarget.
+  void PlaceRobot(const RigidTransform& X_WB, std::span<const double> q);
 
   /// Advances by `seconds` in physics steps (MjcfOptions::timestep each). Never allocates.
   void Step(double seconds);

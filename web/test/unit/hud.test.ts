@@ -41,6 +41,6 @@ test('the task line: how many objects are in place and the time, then the verdic
   const going = formatHud({ ...base, state: { ...state, task: { elapsed: 83.4, done: false, placed: [false, true, false] } } }, 'operator');
   assert.match(going, /^breakfast: 1 of 3 in place · 1:23$/m);
   const done = formatHud({ ...base, state: { ...state, task: { elapsed: 125, done: true, placed: [true, true, true] } } }, 'operator');
-  assert.match(done, /^breakfast: done in 2:05, judged by the simulation$/m);
+  assert.match(done, /^breakfast: done in 2:05, judged by the simulation \(on the lobby.s leaderboard once you leave\)$/m);
   assert.doesNotMatch(formatHud(base, 'operator'), /breakfast/, 'no attempt yet (nobody drives): no line');
 });

@@ -1,7 +1,8 @@
 // The desktop and headset input code: what a key, a mouse or a controller becomes on the wire.
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { deskStep, newDesk, WALK_SPEED } from '../../src/desk_input';
+import { deskNudge, deskPointDown, deskStep, newDesk, NUDGE_HAND, NUDGE_WALK, WALK_SPEED } from '../../src/desk_input';
+import * as THREE from 'three';
 import { Edge, GripHold, handFromController } from '../../src/xr_input';
 
 test('W walks forward along the heading, one second at the walking speed', () => {
@@ -22,6 +23,36 @@ test('the selected hand moves and closes; the message carries both hands in the 
   assert.equal(m.hands![1]!.trigger, 0);
   assert.ok(Math.abs((m.hands![0]!.p as number[])[0] - (0.6 + 0.15)) < 1e-9, 'I pushes the hand forward');
   assert.deepEqual(m.head!.p, [0, 0, 1.64]);
+});
+
+test('Shift+key steps by a fixed amount per press, whatever the frame rate; other keys are not steps', () => {
+  const desk = newDesk();
+  desk.yaw = Math.PI / 2;
+  for (let i = 0; i < 3; ++i) assert.equal(deskNudge(desk, 'KeyW'), true);
+  assert.ok(Math.abs(desk.y - 3 * NUDGE_WALK) < 1e-12 && Math.abs(desk.x) < 1e-12, `${desk.x}, ${desk.y}`);
+  deskNudge(desk, 'KeyO');
+  assert.ok(Math.abs(desk.hands[1]!.z - (1.0 - NUDGE_HAND)) < 1e-12, 'the selected (right) hand goes down');
+  assert.equal(desk.hands[0]!.z, 1.0);
+  assert.equal(deskNudge(desk, 'KeyP'), false);
+  assert.equal(deskNudge(desk, 'Space'), false);
+});
+
+test('G points the selected gripper down, fingers closing along the heading, and back', () => {
+  const desk = newDesk();
+  const axis = (m: ReturnType<typeof deskStep>, v: THREE.Vector3) => {
+    const q = m.hands![1]!.q as number[];
+    return v.applyQuaternion(new THREE.Quaternion(q[0], q[1], q[2], q[3]));
+  };
+  const close = (a: THREE.Vector3, b: number[]) => a.distanceTo(new THREE.Vector3(...b)) < 1e-9;
+  assert.ok(close(axis(deskStep(desk, new Set(), 0.01, 0), new THREE.Vector3(1, 0, 0)), [1, 0, 0]), 'forward at first');
+  deskPointDown(desk);
+  const down = deskStep(desk, new Set(), 0.01, 0);
+  assert.ok(close(axis(down, new THREE.Vector3(1, 0, 0)), [0, 0, -1]), 'the gripper points down');
+  assert.ok(close(axis(down, new THREE.Vector3(0, 1, 0)), [1, 0, 0]), 'its fingers close along the heading');
+  deskStep(desk, new Set(['KeyX']), 0.5, 0.01);
+  assert.ok(Math.abs(desk.hands[1]!.roll - (Math.PI / 2 + 0.6)) < 1e-9, 'X rolls it');
+  deskPointDown(desk);
+  assert.ok(close(axis(deskStep(desk, new Set(), 0.01, 0), new THREE.Vector3(1, 0, 0)), [1, 0, 0]), 'forward again');
 });
 
 test('reset and calibrate are sent for one frame only', () => {

@@ -24,31 +24,42 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
+// Serves the project's kitchen, recording into `db`, with the lobby's catalog, and runs
+// web/test/SCRIPT against it in Chromium; returns the measurements the script prints as its
+// last line (on failure, an object whose "errors" say why).
+json RunInChromium(const std::string& script, const fs::path& db) {
   const fs::path web = deimos::testing::SourceDir() / "web";
-  ASSERT_TRUE(fs::is_regular_file(web / "dist/index.html")) << "build the client first: node web/build.mjs (scripts/setup does)";
+  auto failed = [](const std::string& why) { return json{{"errors", json::array({why})}}; };
+  if (!fs::is_regular_file(web / "dist/lobby.html")) return failed("build the client first: node web/build.mjs (scripts/setup does)");
   auto session = testing::KitchenSession();
-  ASSERT_TRUE(session);
-  const fs::path db = deimos::testing::TempDir("browser_test") / "episodes.db";
-  ServerOptions server_options;
-  server_options.port = 0;
-  server_options.web_root = web / "dist";
-  server_options.record_db = db.string();
-  server_options.catalog = testing::KitchenCatalog();  // the lobby's
-  auto server = testing::CreateServer(std::move(session), server_options);
-  ASSERT_TRUE(server.ok()) << server.error().message;
+  if (!session) return failed("the kitchen session did not load");
+  ServerOptions options;
+  options.port = 0;
+  options.web_root = web / "dist";
+  options.record_db = db.string();
+  options.catalog = testing::KitchenCatalog();  // the lobby's
+  auto server = testing::CreateServer(std::move(session), options);
+  if (!server.ok()) return failed(server.error().message);
   (*server)->Start();
   const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
   const std::string url = "http://127.0.0.1:" + std::to_string((*server)->port());
-  const auto run = deimos::testing::RunCommand("cd " + web.string() + " && node test/browser.mjs " + url + " " + shots.string());
+  const auto run = deimos::testing::RunCommand("cd " + web.string() + " && node test/" + script + " " + url + " " + shots.string());
   (*server)->Stop();
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  // The script's last line is its measurements.
+  if (run.exit_code != 0) return failed(script + " exited with " + std::to_string(run.exit_code) + ": " + run.err);
   std::string out = run.out;
   while (!out.empty() && out.back() == '\n') out.pop_back();
   const size_t line = out.find_last_of('\n');
-  json r;
-  ASSERT_NO_THROW(r = json::parse(line == std::string::npos ? out : out.substr(line + 1))) << run.out << run.err;
+  try {
+    return json::parse(line == std::string::npos ? out : out.substr(line + 1));
+  } catch (const json::exception&) {
+    return failed(script + " printed no measurements: " + run.out + run.err);
+  }
+}
+
+TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
+  const fs::path db = deimos::testing::TempDir("browser_test") / "episodes.db";
+  const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
+  json r = RunInChromium("browser.mjs", db);
   ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
 
   // Before the first episode the page said the session is recorded, and sent nothing until the
@@ -176,6 +187,51 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   bool theirs = false;
   for (const record::EpisodeInfo& e : *listed) theirs |= e.player == "test-heron" && e.task == "cup-to-island";
   EXPECT_TRUE(theirs) << "the second room's episode, labelled with its task and the pseudonym";
+}
+
+// The "done when": a newcomer opens the lobby, makes a "set the breakfast table" room, and
+// does the whole task at the desk with keyboard and mouse (web/test/desk_breakfast.mjs) until the
+// simulation judges it done; the episode is stored as a success with their pseudonym and is on
+// the leaderboard, while a second browser drove the main room.
+TEST(BrowserTest, TheWholeBreakfastAtTheDeskToAJudgedSuccess) {
+  const fs::path db = deimos::testing::TempDir("desk_breakfast") / "episodes.db";
+  json r = RunInChromium("desk_breakfast.mjs", db);
+  ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2) << "\nsteps: " << r["steps"].dump();
+  EXPECT_EQ(r["task"], "breakfast");
+  EXPECT_TRUE(r["pointer_locked"].get<bool>());
+  // Each object was grasped by the hand that went for it and let go at its place.
+  ASSERT_EQ(r["steps"].size(), 3u) << r.dump(1);
+  for (const json& step : r["steps"]) EXPECT_GT(step["placed_at"].get<int>(), step["grasped_at"].get<int>()) << step;
+  // The simulation judged the breakfast done: all three in place, the HUD says so.
+  const json& done = r["done"];
+  EXPECT_TRUE(done["task"]["done"].get<bool>());
+  EXPECT_EQ(done["task"]["placed"], json::array({true, true, true}));
+  EXPECT_NE(done["hud"].get<std::string>().find("Set the breakfast table: done in"), std::string::npos) << done["hud"];
+  std::printf("the whole breakfast at the desk: %d ticks (%.0f s of the simulation's clock)\n", done["ticks"].get<int>(),
+              done["ticks"].get<double>() / 90.0);
+  // The second browser drove the main room meanwhile.
+  EXPECT_TRUE(r["other"]["operator"].get<bool>());
+  EXPECT_TRUE(r["other"]["room"].is_null()) << "the main room, by the old URL";
+  EXPECT_GT(r["other"]["input_seq"].get<int>(), 100);
+  // The store: a success, with the task, the pseudonym and a score; on the leaderboard.
+  auto store = record::OpenStore(db.string());
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto listed = (*store)->List();
+  ASSERT_TRUE(listed.ok()) << listed.error().message;
+  int successes = 0;
+  for (const record::EpisodeInfo& e : *listed) {
+    if (e.player != "test-wren") continue;
+    EXPECT_EQ(e.task, "breakfast");
+    if (e.outcome != "success") continue;
+    ++successes;
+    const json score = json::parse(e.score);
+    EXPECT_GT(score["seconds"].get<double>(), 10.0) << e.score;
+  }
+  EXPECT_EQ(successes, 1) << "one success episode for test-wren";
+  ASSERT_TRUE(r["board"].is_array()) << r.dump(1);
+  ASSERT_FALSE(r["board"].empty());
+  EXPECT_EQ(r["board"][0]["player"], "test-wren");
+  EXPECT_EQ(r["board"][0]["rank"], 1);
 }
 
 // The replay page: an episode recorded from the scripted cup run, served by the real server,

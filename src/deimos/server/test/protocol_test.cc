@@ -130,7 +130,7 @@ TEST(ProtocolTest, WhatTheServerWritesFollowsTheSchema) {
     EXPECT_EQ(places[2]["upright"], false) << "the spoon lies";
   }
   // A task card: only its places.
-  session::TaskCard card{"cup-to-island", "Put the cup on the island", "", {"cup"}};
+  session::TaskCard card{"cup-to-island", "Put the cup on the island", "", {"cup"}, {}};
   const json carded = json::parse(WelcomeJson(*session, "operator", &card));
   EXPECT_TRUE(Check("Welcome", carded).empty()) << Lines(Check("Welcome", carded));
   EXPECT_EQ(carded["world"]["task"]["name"], "cup-to-island");

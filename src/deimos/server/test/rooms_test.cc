@@ -1,11 +1,18 @@
 // Many rooms in one `deimos serve`: made from the catalog through the API, listed, refused when
-// the server is full, closed when left empty; a hostile client in one room never reaches another.
+// the server is full, closed when left empty; a hostile client in one room never reaches another;
+// two `deimos serve` processes recording into one PostgreSQL database share its leaderboard.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
+#include <set>
 #include <thread>
 
+#include "deimos/common/test_robots.h"
 #include "deimos/common/testing.h"
 #include "deimos/embody/script.h"
 #include "deimos/record/store.h"
@@ -307,6 +314,166 @@ TEST(RoomsTest, ATaskDoneInARoomIsAnEpisodeWithItsOutcomeScoreAndPlayerOnTheLead
   const std::string board_text = run("leaderboard --task cup-to-island");
   EXPECT_NE(board_text.find("   1  blue-heron"), std::string::npos) << board_text;
   server->Stop();
+}
+
+// A `deimos serve` process of its own (the real binary), on a free port it prints; stopped as
+// Ctrl+C stops it (SIGTERM), which finishes what it records.
+class ServeProcess {
+ public:
+  explicit ServeProcess(const std::vector<std::string>& args) {
+    int out[2];
+    if (::pipe(out) != 0) return;
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlives a test that crashed
+      ::dup2(out[1], 1);
+      ::close(out[0]);
+      ::close(out[1]);
+      std::vector<std::string> all{DEIMOS_BINARY, "serve"};
+      all.insert(all.end(), args.begin(), args.end());
+      std::vector<char*> argv;
+      for (std::string& a : all) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(DEIMOS_BINARY, argv.data());
+      ::_exit(127);
+    }
+    ::close(out[1]);
+    out_ = ::fdopen(out[0], "r");
+    char line[4096];
+    const std::string open = "open http://localhost:";
+    while (out_ && std::fgets(line, sizeof line, out_)) {
+      printed_ += line;
+      const std::string l(line);
+      if (const size_t k = l.find(open); k != std::string::npos) {
+        port_ = static_cast<unsigned short>(std::stoi(l.substr(k + open.size())));
+        break;
+      }
+    }
+  }
+  ~ServeProcess() { Stop(); }
+  unsigned short port() const { return port_; }
+  const std::string& printed() const { return printed_; }
+  // Its exit status (-1 if it was not running); what it printed is in printed().
+  int Stop() {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    char line[4096];
+    while (out_ && std::fgets(line, sizeof line, out_)) printed_ += line;
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    if (out_) std::fclose(out_);
+    out_ = nullptr;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+
+ private:
+  pid_t pid_ = -1;
+  FILE* out_ = nullptr;
+  unsigned short port_ = 0;
+  std::string printed_;
+};
+
+// A collection week: two `deimos serve` processes on their own ports record into one PostgreSQL
+// database at the same time, a person in a room of their own on each doing the same task. The
+// episodes' ids never collide, each server's leaderboard shows both people, and the command line
+// selects the successes of the task.
+TEST(RoomsTest, TwoServeProcessesRecordIntoOnePostgresqlDatabaseAndShareItsLeaderboard) {
+  const std::string db = deimos::testing::StoreFor("postgresql", "rooms_processes");
+  ASSERT_FALSE(db.empty()) << "the test script starts PostgreSQL (scripts/postgres start main)";
+  std::vector<std::unique_ptr<ServeProcess>> stations;
+  // The second one also offers TIAGo dual (a shared robot, with the project's profile for it).
+  const fs::path shared = deimos::testing::SharedDir();
+  for (int i = 0; i < 2; ++i) {
+    std::vector<std::string> args{"--port", "0", "--db", db, "--tick-threads", "1"};
+    if (i == 1) {
+      args.insert(args.end(), {"--room-robot", (shared / deimos::testing::kSharedRobots[5].path).string(), "--package-path",
+                               (shared / "robots").string()});
+    }
+    stations.push_back(std::make_unique<ServeProcess>(args));
+    ASSERT_GT(stations.back()->port(), 0) << "deimos serve did not start:\n" << stations.back()->printed();
+  }
+  const RigidTransform X_WS = KitchenCatalog()->worlds()[0].model->X_WB_start;
+  const std::vector<std::string> players{"station-a-heron", "station-b-otter"};
+  std::vector<json> last(2);
+  std::vector<std::thread> operators;
+  for (int i = 0; i < 2; ++i) {
+    operators.emplace_back([&, i] {
+      const unsigned short port = stations[i]->port();
+      const json made = json::parse(Post(port, "/api/rooms", R"({"task": "cup-to-island"})").body);
+      Client op(port, "/ws?room=" + made["room"]["id"].get<std::string>() + "&role=operator&token=" + made["token"].get<std::string>());
+      op.ReadType("welcome");
+      op.Send(json{{"type", "player"}, {"name", players[i]}}.dump());
+      std::uint64_t seq = 0;
+      last[i] = DriveScript(op, "cup_to_island", X_WS, seq);
+      op.Close();  // the turn ends: the episode is finished
+    });
+  }
+  for (auto& t : operators) t.join();
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(last[i]["task"]["done"], true) << "station " << i << ": " << last[i].dump();
+  // Both episodes complete in the one database (each server commits its own in the background).
+  std::vector<record::EpisodeInfo> episodes;
+  for (int i = 0; i < 600; ++i) {
+    auto store = record::OpenStore(db);
+    ASSERT_TRUE(store.ok()) << store.error().message;
+    episodes.clear();
+    auto list = (*store)->List();
+    ASSERT_TRUE(list.ok()) << list.error().message;
+    for (const record::EpisodeInfo& e : *list) {
+      if (e.complete && e.outcome == "success") episodes.push_back(e);
+    }
+    if (episodes.size() == 2) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(episodes.size(), 2u);
+  EXPECT_NE(episodes[0].id, episodes[1].id) << "no two episodes share an id";
+  std::set<std::string> who;
+  for (const record::EpisodeInfo& e : episodes) {
+    who.insert(e.player);
+    EXPECT_EQ(e.task, "cup-to-island");
+  }
+  EXPECT_EQ(who, (std::set<std::string>{players.begin(), players.end()}));
+  // Each server's leaderboard reads the shared store: both people, whichever server is asked.
+  for (const auto& station : stations) {
+    const json board = json::parse(Get(station->port(), "/api/leaderboard?task=cup-to-island").body);
+    std::set<std::string> ranked;
+    for (const json& row : board["rows"]) ranked.insert(row["player"].get<std::string>());
+    EXPECT_EQ(ranked, who) << board.dump();
+  }
+  // What a learner selects from the command line: the task's successes, both stations'.
+  const auto listed = deimos::testing::RunCommand(std::string(DEIMOS_BINARY) + " episodes --db '" + db +
+                                                  "' list --task cup-to-island --outcome success");
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  for (const std::string& p : players) EXPECT_NE(listed.out.find(p), std::string::npos) << listed.out;
+  // The lobby of the second offers both robots, and a room of TIAGo dual is made on request.
+  std::vector<std::string> robots;
+  const json offered = Rooms(stations[1]->port());
+  for (const json& r : offered["catalog"]["robots"]) robots.push_back(r["name"]);
+  EXPECT_EQ(robots, (std::vector<std::string>{"pr2", "tiago_dual"}));
+  EXPECT_EQ(Rooms(stations[0]->port())["catalog"]["robots"].size(), 1u);
+  const Http tiago = Post(stations[1]->port(), "/api/rooms", R"({"robot": "tiago_dual", "task": "open-drawer"})");
+  ASSERT_EQ(tiago.status, 201) << tiago.body;
+  const json room = json::parse(tiago.body);
+  EXPECT_EQ(room["room"]["robot"], "tiago_dual");
+  {
+    Client watch(stations[1]->port(), "/ws?room=" + room["room"]["id"].get<std::string>() + "&role=spectator&token=" +
+                                          room["spectator_token"].get<std::string>());
+    const json welcome = watch.ReadType("welcome");
+    EXPECT_EQ(welcome["robot"]["name"], "tiago_dual");
+    EXPECT_EQ(welcome["world"]["task"]["name"], "open-drawer");
+    const std::string in_room = "?room=" + room["room"]["id"].get<std::string>() + "&token=" + room["spectator_token"].get<std::string>();
+    const Http body = Get(stations[1]->port(), welcome["robot"]["glb"].get<std::string>() + in_room);
+    EXPECT_EQ(body.status, 200) << "its body is served";
+    EXPECT_NE(body.body, Get(stations[1]->port(), "/robot.glb").body) << "TIAGo's, not the main room's PR2";
+    watch.Close();
+  }
+  const auto bad = deimos::testing::RunCommand(std::string(DEIMOS_BINARY) + " serve --port 0 --no-record --room-robot /tmp/nowhere/robot.urdf");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--room-robot /tmp/nowhere/robot.urdf: the project has no profile"), std::string::npos) << bad.err;
+  for (auto& station : stations) {
+    EXPECT_EQ(station->Stop(), 0) << station->printed();
+    EXPECT_NE(station->printed().find("deimos serve: stopped after"), std::string::npos) << station->printed();
+  }
 }
 
 }  // namespace

@@ -479,7 +479,9 @@ TEST(ServerInputTest, TheSameInputStreamPacedOrBunchedIsTheSameEpisode) {
   for (int k = 0; k < kInputs; ++k) {
     SCOPED_TRACE(k);
     ASSERT_EQ(paced[k].input, bunched[k].input) << "tick " << k << " applied the same input";
-    if (k > 0) ASSERT_NE(paced[k].input, paced[k - 1].input) << "each tick its own input: none skipped";
+    if (k > 0) {
+      ASSERT_NE(paced[k].input, paced[k - 1].input) << "each tick its own input: none skipped";
+    }
     ASSERT_EQ(paced[k].q.size(), bunched[k].q.size());
     for (size_t i = 0; i < paced[k].q.size(); ++i) ASSERT_NEAR(paced[k].q[i], bunched[k].q[i], 1e-9);
   }
