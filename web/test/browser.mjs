@@ -192,7 +192,10 @@ try {
   const steps = [];
   for (let i = 0; i < 10; ++i) {
     const y = i % 2 === 0 ? -0.21 : -0.25;
-    const before = await page.evaluate(() => window.deimos.trace.at(-1)?.tip);
+    // Where the arm was last drawn (after a frame has been drawn since the trace began: a loaded
+    // machine may not have drawn one yet).
+    await page.waitForFunction(() => window.deimos.trace.length > 0, null, { timeout: 30000 });
+    const before = await page.evaluate(() => window.deimos.trace.at(-1).tip);
     const pose = controllerFor('right', toXr([0.6, y, 1.0]));
     const t0 = await page.evaluate((pose) => {
       const c = window.deimosXR.controllers.right;
