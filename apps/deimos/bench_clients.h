@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "bench_common.h"
+#include "deimos/server/http_client.h"
 
 namespace deimos::app {
 
@@ -126,23 +127,8 @@ inline std::thread Spectate(unsigned short port, const std::string& target, cons
 
 /// One HTTP request to the server on loopback (a body makes it a JSON POST): status and body.
 inline std::pair<int, std::string> HttpRequest(unsigned short port, const std::string& target, const std::string* body = nullptr) {
-  namespace http = boost::beast::http;
-  boost::asio::io_context ioc;
-  boost::asio::ip::tcp::resolver resolver(ioc);
-  boost::beast::tcp_stream stream(ioc);
-  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-  http::request<http::string_body> req{body ? http::verb::post : http::verb::get, target, 11};
-  req.set(http::field::host, "localhost");
-  if (body) {
-    req.set(http::field::content_type, "application/json");
-    req.body() = *body;
-    req.prepare_payload();
-  }
-  http::write(stream, req);
-  boost::beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(stream, buffer, res);
-  return {static_cast<int>(res.result_int()), res.body()};
+  server::HttpReply r = server::LoopbackRequest(port, body ? boost::beast::http::verb::post : boost::beast::http::verb::get, target, body);
+  return {r.status, std::move(r.body)};
 }
 
 }  // namespace deimos::app

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "deimos/server/http_client.h"
 #include "deimos/server/http_server.h"
 #include "deimos/session/test/kitchen.h"
 
@@ -47,29 +48,11 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 using nlohmann::json;
 
-struct Http {
-  int status = 0;
-  std::string body;
-};
+using Http = HttpReply;
 
 // One HTTP/1.1 request on a connection of its own; a body makes it a JSON POST.
 inline Http Request(unsigned short port, http::verb verb, const std::string& target, const std::string* body = nullptr) {
-  net::io_context ioc;
-  tcp::resolver resolver(ioc);
-  beast::tcp_stream stream(ioc);
-  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-  http::request<http::string_body> req{verb, target, 11};
-  req.set(http::field::host, "localhost");
-  if (body) {
-    req.set(http::field::content_type, "application/json");
-    req.body() = *body;
-    req.prepare_payload();
-  }
-  http::write(stream, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(stream, buffer, res);
-  return {static_cast<int>(res.result_int()), res.body()};
+  return LoopbackRequest(port, verb, target, body);
 }
 
 inline Http Get(unsigned short port, const std::string& target) { return Request(port, http::verb::get, target); }
