@@ -29,6 +29,7 @@ int BenchSim(const BenchArgs& args, const fs::path& shared) {
       {"bowl_to_island", {}, "bowl_to_island.json"},
       {"spoon_to_island", {}, "spoon_to_island.json"},
       {"open_drawer", {}, "open_drawer.json"},
+      {"cup_in_drawer", {}, "cup_in_drawer.json"},
       {"base_into_island", {}, "base_into_island.json"},
       {"iai_kitchen_walk", shared / "worlds/iai_kitchen/urdf/IAI_kitchen.urdf", "base_into_island.json"},
   };

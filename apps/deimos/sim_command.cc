@@ -14,6 +14,8 @@
 #include "deimos/record/store.h"
 #include "deimos/session/recording.h"
 #include "deimos/session/session.h"
+#include "deimos/session/task_card.h"
+#include "deimos/session/task_judge.h"
 #include "deimos/session/tick.h"
 
 namespace deimos::app {
@@ -23,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SimArgs {
-  fs::path world, robot, profile, script, mjcf;
+  fs::path world, robot, profile, script, mjcf, task_card;
   std::string record;
   std::string task;
   bool realtime = false;
@@ -77,6 +79,18 @@ int Run(const SimArgs& args) {
     op = std::make_unique<embody::ScriptedOperator>(embody::VirtualPerson{}, args.rate);  // a person standing still
   }
   if (args.duration > 0) op->Wait(args.duration);
+  // A task card judges the run as the task game would (when it became done, and how it ends).
+  std::optional<session::TaskCard> card;
+  if (!args.task_card.empty()) {
+    auto loaded = session::LoadTaskCard(args.task_card, *world);
+    if (!loaded.ok()) {
+      std::cerr << "deimos sim: " << loaded.error().message << "\n";
+      return 1;
+    }
+    card = std::move(loaded).value();
+  }
+  session::TaskProgress attempt = card ? session::TaskProgress::Of(*card) : session::TaskProgress();
+  if (card) attempt.Start(s);
   PrintDiagnostics(diagnostics);
   std::unique_ptr<record::Recorder> recorder;
   if (!args.record.empty()) {
@@ -122,6 +136,13 @@ int Run(const SimArgs& args) {
     }
     for (const auto& e : done.body().events) print(e);
     for (const auto& e : done.world().events()) print(e);
+    if (card && attempt.Update(done)) {
+      if (args.json) {
+        std::cout << Json{{"time", done.world().time()}, {"event", "task_done"}, {"task", card->name}}.dump() << "\n";
+      } else {
+        std::printf("%9.3f  task_done  %s\n", done.world().time(), card->name.c_str());
+      }
+    }
   });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (recorder) {
@@ -151,6 +172,33 @@ int Run(const SimArgs& args) {
                        {"on", on},
                        {"held_by", w.holder(o) >= 0 ? s.sim_model().gripper(w.holder(o)).name : std::string()}});
   }
+  Json furniture = Json::object();
+  std::vector<double> furniture_q;
+  w.FurnitureConfiguration(furniture_q);
+  for (size_t k = 0; k < furniture_q.size(); ++k) furniture[world->furniture->dofs()[k].name] = furniture_q[k];
+  // The card's verdict at the end, per place and goal, with the first condition that fails.
+  Json task = nullptr;
+  if (card) {
+    Json verdicts = Json::array();
+    for (const sim::Placement& p : world->task ? world->task->places : std::vector<sim::Placement>{}) {
+      if (std::find(card->objects.begin(), card->objects.end(), p.object) == card->objects.end()) continue;
+      const session::PlacementVerdict v = session::JudgePlacement(s, p);
+      verdicts.push_back({{"object", v.object}, {"placed", v.placed}, {"reason", v.reason}, {"distance", v.distance}});
+    }
+    for (const session::LinkPlace& p : card->places) {
+      const session::PlacementVerdict v = session::JudgePlacement(s, p);
+      verdicts.push_back({{"object", v.object}, {"on", p.link}, {"placed", v.placed}, {"reason", v.reason}, {"distance", v.distance}});
+    }
+    // The joint goals as last judged (they follow the places in the attempt's list).
+    Json goals = Json::array();
+    const size_t first_goal = attempt.placed().size() - card->joints.size();
+    for (size_t k = 0; k < card->joints.size() && first_goal + k < attempt.placed().size(); ++k) {
+      goals.push_back({{"joint", card->joints[k].joint}, {"reached", static_cast<bool>(attempt.placed()[first_goal + k])},
+                       {"at", s.world().JointPosition(card->joints[k].joint)}});
+    }
+    task = {{"name", card->name}, {"done", attempt.done()}, {"seconds", attempt.elapsed(s)}, {"places", verdicts}, {"goals", goals},
+            {"score", Json::parse(attempt.ScoreJson(s))}};
+  }
   const std::vector<std::string> warnings = w.Warnings();
   if (args.json) {
     Json summary = {{"summary",
@@ -160,7 +208,9 @@ int Run(const SimArgs& args) {
                       {"wall_s", wall},
                       {"tick_p50_ms", percentile(0.5)},
                       {"tick_p99_ms", percentile(0.99)},
-                      {"objects", objects}}}};
+                      {"objects", objects},
+                      {"furniture", furniture},
+                      {"task", task}}}};
     std::cout << summary.dump() << "\n";
     return 0;
   }
@@ -174,6 +224,20 @@ int Run(const SimArgs& args) {
                 !o["held_by"].get<std::string>().empty() ? ("held by the " + o["held_by"].get<std::string>() + " gripper").c_str()
                 : !o["on"].get<std::string>().empty()   ? ("on " + o["on"].get<std::string>()).c_str()
                                                          : "on nothing");
+  }
+  for (auto it = furniture.begin(); it != furniture.end(); ++it) std::printf("  %-8s at %.3f\n", it.key().c_str(), it.value().get<double>());
+  if (card) {
+    std::printf("task %s: %s", card->name.c_str(), attempt.done() ? "done" : "not done");
+    if (attempt.done()) std::printf(" in %.2f s", attempt.elapsed(s));
+    std::printf("\n");
+    for (const Json& v : task["places"]) {
+      std::printf("  %-8s %s%s\n", v["object"].get<std::string>().c_str(), v["placed"].get<bool>() ? "placed" : "not placed: ",
+                  v["reason"].get<std::string>().c_str());
+    }
+    for (const Json& g : task["goals"]) {
+      std::printf("  %-8s %s at %.3f\n", g["joint"].get<std::string>().c_str(), g["reached"].get<bool>() ? "reached" : "not reached",
+                  g["at"].get<double>());
+    }
   }
   return 0;
 }
@@ -193,6 +257,7 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--mjcf", args->mjcf, "also write the generated MuJoCo model (MJCF) to this file");
   cmd->add_option("--record", args->record, "record the episode into this SQLite file or postgresql://... database (docs/recording.md)");
   cmd->add_option("--task", args->task, "the episode's task label (default: the script's name)");
+  cmd->add_option("--task-card", args->task_card, "judge the run against this task card (worlds/*/tasks/*.json), as the task game does");
   cmd->add_flag("--realtime", args->realtime, "tick at the real rate instead of as fast as possible");
   cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
   cmd->add_flag("--json", args->json, "one JSON object per event, then a summary (fields in docs/cli.md)");

@@ -19,6 +19,13 @@ export function rosPoseToThree(p: PoseArray, out = new THREE.Matrix4()): THREE.M
   return out.copy(R_THREE_ROS).multiply(m).multiply(R_ROS_THREE);
 }
 
+/** A ROS-frame pose in a link's frame as the matrix of a glb model (y up) placed under that
+ *  link's node: `deimos export`'s link nodes are in ROS axes, under the root's rotation. */
+export function rosPoseUnderLink(p: PoseArray, out = new THREE.Matrix4()): THREE.Matrix4 {
+  out.compose(new THREE.Vector3(p[0], p[1], p[2]), new THREE.Quaternion(p[3], p[4], p[5], p[6]), new THREE.Vector3(1, 1, 1));
+  return out.multiply(R_ROS_THREE);
+}
+
 /** A point in ROS coordinates to three.js coordinates. */
 export function rosToThree(x: number, y: number, z: number): THREE.Vector3 {
   return new THREE.Vector3(x, z, -y);

@@ -46,6 +46,11 @@ const status = {
   noticeAccepted: false,  // the recording notice was read (or nothing is recorded): inputs may go
 };
 (window as unknown as { deimos: typeof status }).deimos = status;  // for tests and the console
+// Where each ghost (a task place) is drawn now, in the world's ROS frame, and whether it shows: for tests.
+(window as unknown as { deimosGhosts: () => { p: number[]; visible: boolean }[] }).deimosGhosts = () => ghosts.map((g) => {
+  g.updateWorldMatrix(true, false);
+  return { p: threeToRos(new THREE.Vector3().setFromMatrixPosition(g.matrixWorld)), visible: g.visible };
+});
 
 // --- Rendering. -------------------------------------------------------------------------------
 const canvas = document.getElementById('view') as HTMLCanvasElement;
@@ -78,7 +83,7 @@ async function load(welcome: Welcome) {
   models = await Models.load(scene, welcome, welcome.robot.arms.length, url);
   robot = models.robot;
   robot.hidePartOf(welcome.robot.eye_link);  // the operator looks out of the head, not at its inside
-  ghosts = await Models.ghostsOf(scene, welcome, url);
+  ghosts = await Models.ghostsOf(scene, welcome, url, models.world);
   // A mirror, so the person can see their robot body.
   const mirror = new Reflector(new THREE.PlaneGeometry(1.0, 2.0), {
     textureWidth: 512, textureHeight: 1024, color: 0xb8bcc0,

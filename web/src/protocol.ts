@@ -114,7 +114,7 @@ export type Welcome = {
   };
 };
 
-/** the task card the operator is asked to do: its label, what they read, each object's place in the world (the client draws a ghost there) */
+/** the task card the operator is asked to do: its label, what they read, each object's place in the world (the client draws a ghost there; a place on a moving furniture link also gives the link and its pose in the link's frame, and its ghost moves with the link) */
 export type TaskCard = {
   name: string;
   title: string;
@@ -128,6 +128,8 @@ export type TaskCard = {
     object: string;
     pose: PoseArray;
     upright: boolean;
+    link?: string;
+    link_pose?: PoseArray;
   }[];
 };
 

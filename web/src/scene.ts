@@ -2,7 +2,7 @@
 // from the server's glb models, and a ghost gripper per arm at the hand's target when it is
 // detached; and one moment of them (a state, or a recorded frame).
 import * as THREE from 'three';
-import { rosPoseToThree, type PoseArray } from './frames';
+import { rosPoseToThree, rosPoseUnderLink, type PoseArray } from './frames';
 import { Rig } from './robot_rig';
 
 export interface ModelUrls {
@@ -58,9 +58,12 @@ export class Models {
 
   /** Translucent copies of the objects at their task places (welcome.world.task): what the
    *  person is to do, one per place in its order (main.ts hides a place's once the state says
-   *  it is placed). Each object's glb is loaded again: a skinned model does not clone. */
+   *  it is placed). A place on a moving link of the world (the drawer's bottom) is a child of
+   *  that link's node, so its ghost slides out with the drawer. Each object's glb is loaded
+   *  again: a skinned model does not clone. */
   static async ghostsOf(scene: THREE.Scene, welcome: { world: { objects: { name: string; glb: string }[];
-    task: { places: { object: string; pose: PoseArray }[] } | null } }, url: (path: string) => string): Promise<THREE.Object3D[]> {
+    task: { places: { object: string; pose: PoseArray; link?: string; link_pose?: PoseArray }[] } | null } },
+  url: (path: string) => string, world: Rig): Promise<THREE.Object3D[]> {
     const ghosts: THREE.Object3D[] = [];
     for (const place of welcome.world.task?.places ?? []) {
       const asset = welcome.world.objects.find((o) => o.name === place.object);
@@ -71,8 +74,15 @@ export class Models {
         if (!mesh.isMesh) return;
         mesh.material = new THREE.MeshStandardMaterial({ color: 0x4fc3a1, transparent: true, opacity: 0.35, depthWrite: false });
       });
-      rig.setBase(place.pose);
-      scene.add(rig.root);
+      const link = place.link !== undefined ? world.links.get(place.link) : undefined;
+      if (link && place.link_pose) {
+        rosPoseUnderLink(place.link_pose, rig.root.matrix);
+        rig.root.matrixWorldNeedsUpdate = true;
+        link.add(rig.root);
+      } else {
+        rig.setBase(place.pose);
+        scene.add(rig.root);
+      }
       ghosts.push(rig.root);
     }
     return ghosts;

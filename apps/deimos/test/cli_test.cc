@@ -250,6 +250,37 @@ TEST(CliSimTest, JsonIsOneObjectPerEventThenASummary) {
   EXPECT_EQ(summary["objects"][0]["on"], "sink_area");
 }
 
+// --task-card judges the run as the task game does: when it became done, each place's verdict,
+// the furniture's joints at the end.
+TEST(CliSimTest, ATaskCardJudgesTheRun) {
+  const std::string card = (deimos::testing::SourceDir() / "worlds/kitchen/tasks/open_drawer.json").string();
+  CliRun r = Deimos("sim --json --script " + Script("open_drawer.json") + " --task-card " + card);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<json> lines;
+  std::istringstream in(r.out);
+  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+  ASSERT_GT(lines.size(), 2u);
+  int done = 0;
+  for (const json& line : lines) done += line.value("event", "") == "task_done";
+  EXPECT_EQ(done, 1);
+  const json& summary = lines.back()["summary"];
+  EXPECT_NEAR(summary["furniture"]["drawer_joint"].get<double>(), 0.29, 0.03);
+  EXPECT_EQ(summary["task"]["name"], "open-drawer");
+  EXPECT_TRUE(summary["task"]["done"].get<bool>());
+  EXPECT_EQ(summary["task"]["score"]["placed"], 1);
+  // The same as text; a card that is not the world's is an error naming its file and field.
+  CliRun text = Deimos("sim --script " + Script("cup_to_island.json") + " --task-card " +
+                       (deimos::testing::SourceDir() / "worlds/kitchen/tasks/cup_in_drawer.json").string());
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("task cup-in-drawer: not done"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("cup      not placed: placed_out_of_place"), std::string::npos) << text.out;
+  const fs::path dir = deimos::testing::TempDir("cli_sim_card");
+  std::ofstream(dir / "card.json") << R"({"name": "x", "places": [{"object": "cup", "link": "shelf", "xyz": [0, 0, 0]}]})";
+  CliRun bad = Deimos("sim --task-card " + (dir / "card.json").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find((dir / "card.json").string() + ": places[0].link: 'shelf' is not a link of the furniture"), std::string::npos) << bad.err;
+}
+
 TEST(CliSimTest, BadInputIsAClearError) {
   const fs::path dir = deimos::testing::TempDir("cli_sim");
   std::ofstream(dir / "bad.json") << R"({"steps": [{"do": "walk_to", "xy": [1, 2]}]})";
@@ -266,7 +297,7 @@ TEST(CliSimTest, BenchSimPrintsTheDocumentedFields) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto objects = JsonLines(r.out, {"area", "scenario", "world", "ticks", "geoms", "events", "world_p50_us", "world_p99_us",
                                          "world_max_us", "session_p50_us", "session_p99_us", "goal_p99_us", "goal_met"});
-  EXPECT_EQ(objects.size(), 6u);
+  EXPECT_EQ(objects.size(), 7u);
   for (const json& j : objects) EXPECT_GT(j["world_p50_us"].get<double>(), 0);
 }
 

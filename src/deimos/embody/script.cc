@@ -126,7 +126,7 @@ Result<OperatorScript> ParseScript(const std::string& text, const std::filesyste
       if (auto e = p.Vector<2>(s, f, "xy", xy, true)) return *e;
       if (auto e = p.Number(s, f, "yaw", yaw, true)) return *e;
       const Eigen::Vector3d S = p.Planar(xy.x(), xy.y(), yaw);
-      op.WalkTo(S.x(), S.y(), S.z());
+      op.WalkTo(S.x(), S.y(), S.z(), duration);
     } else if (what == "look_at") {
       Eigen::Vector3d xyz;
       if (auto e = p.Vector<3>(s, f, "xyz", xyz, true)) return *e;

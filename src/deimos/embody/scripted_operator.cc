@@ -49,18 +49,18 @@ double ScriptedOperator::Noise() {
   return person_.hand_noise * std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
 }
 
-ScriptedOperator& ScriptedOperator::WalkTo(double x, double y, double yaw) {
+ScriptedOperator& ScriptedOperator::WalkTo(double x, double y, double yaw, double seconds) {
   // The duration follows from the distance and the turn, known only when the walk starts, so
-  // the activity sizes itself then.
+  // the activity sizes itself then (unless it is given: a slow push of a drawer).
   auto from = std::make_shared<std::array<double, 3>>();
   auto duration = std::make_shared<double>(0);
   Activity a;
   a.duration = dt_;
-  a.start = [this, from, x, y, yaw, duration](double) {
+  a.start = [this, from, x, y, yaw, duration, seconds](double) {
     *from = {x_, y_, yaw_};
     const double d = std::hypot(x - x_, y - y_);
     const double turn = std::abs(std::remainder(yaw - yaw_, 2 * std::numbers::pi));
-    *duration = std::max(d / person_.walking_speed, turn / person_.turning_speed) + dt_;
+    *duration = seconds >= 0 ? std::max(seconds, dt_) : std::max(d / person_.walking_speed, turn / person_.turning_speed) + dt_;
     queue_.front().duration = *duration;
   };
   a.update = [this, from, x, y, yaw](double s) {

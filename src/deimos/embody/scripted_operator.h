@@ -27,7 +27,8 @@ class ScriptedOperator {
   explicit ScriptedOperator(VirtualPerson person = {}, double rate = 90.0);
 
   /// Activities run one after another; each returns *this to chain them.
-  ScriptedOperator& WalkTo(double x, double y, double yaw);  ///< the feet, in the stage frame
+  /// The feet, in the stage frame; `seconds` < 0: at the person's walking and turning speeds.
+  ScriptedOperator& WalkTo(double x, double y, double yaw, double seconds = -1);
   ScriptedOperator& LookAt(const Eigen::Vector3d& p_S, double duration = 0.5);
   ScriptedOperator& LookAhead(double duration = 0.3);
   /// Moves the grip of `hand` (0 left, 1 right) to X_SG (stage frame) on a minimum-jerk path.

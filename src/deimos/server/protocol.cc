@@ -71,7 +71,7 @@ std::string WelcomeJson(const session::Session& session, std::string_view role, 
   json task = nullptr;
   const session::TaskCard whole = session::WholeTask(world);
   if (!card) card = &whole;
-  if ((world.task && !card->objects.empty()) || !card->joints.empty()) {
+  if ((world.task && !card->objects.empty()) || !card->joints.empty() || !card->places.empty()) {
     json places = json::array(), goals = json::array();
     for (const session::JointGoal& g : card->joints) {
       goals.push_back({{"joint", g.joint}, {"at_least", g.at_least > -1e299 ? json(g.at_least) : json()},
@@ -85,6 +85,18 @@ std::string WelcomeJson(const session::Session& session, std::string_view role, 
       places.push_back({{"object", p.object},
                         {"pose", {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()}},
                         {"upright", p.upright}});
+    }
+    // A place on a furniture link moves with it: its pose in the link's frame too, and where
+    // the link is now.
+    for (const session::LinkPlace& p : card->places) {
+      const RigidTransform X = session::PlaceInWorld(session, p);
+      const Eigen::Quaterniond q(X.linear()), q_L(p.X_LO.linear());
+      const Eigen::Vector3d& t_L = p.X_LO.translation();
+      places.push_back({{"object", p.object},
+                        {"pose", {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()}},
+                        {"upright", p.upright},
+                        {"link", p.link},
+                        {"link_pose", {t_L.x(), t_L.y(), t_L.z(), q_L.x(), q_L.y(), q_L.z(), q_L.w()}}});
     }
     task = {{"name", card->name}, {"title", card->title}, {"text", card->text}, {"places", places}, {"goals", goals}};
   }

@@ -76,12 +76,60 @@ Result<TaskCard> ParseTaskCard(const std::string& text, const std::filesystem::p
       card.joints.push_back(goal);
     }
   }
-  const bool has_objects = j.contains("objects");
-  if (has_objects && (!j["objects"].is_array() || (j["objects"].empty() && card.joints.empty()))) {
-    return field_error("objects", "expected a non-empty list of the world's task places (" + places + "), or joints");
+  // Places of the card's own, on a furniture link: {"object", "link", "xyz", "yaw", "upright", "within"}.
+  if (j.contains("places")) {
+    if (!j["places"].is_array()) return field_error("places", "expected a list of {\"object\", \"link\", \"xyz\"}");
+    std::string objects, links;
+    for (const sim::WorldObject& o : world.objects) objects += (objects.empty() ? "" : ", ") + o.name;
+    for (int l = 0; l < world.furniture->num_links(); ++l) links += (links.empty() ? "" : ", ") + world.furniture->link(l).name;
+    for (size_t i = 0; i < j["places"].size(); ++i) {
+      const json& p = j["places"][i];
+      const std::string at = "places[" + std::to_string(i) + "]";
+      if (!p.is_object()) return field_error(at, "expected {\"object\": NAME, \"link\": NAME, \"xyz\": [x, y, z]}");
+      for (auto it = p.begin(); it != p.end(); ++it) {
+        static const char* const kFields[] = {"object", "link", "xyz", "yaw", "upright", "within"};
+        if (std::none_of(std::begin(kFields), std::end(kFields), [&](const char* f) { return it.key() == f; })) {
+          return field_error(at + "." + it.key(), "not a field of a place (object, link, xyz, yaw, upright, within)");
+        }
+      }
+      LinkPlace place;
+      if (!p.contains("object") || !p["object"].is_string()) return field_error(at + ".object", "expected an object's name (" + objects + ")");
+      place.object = p["object"];
+      if (world.FindObject(place.object) < 0) return field_error(at + ".object", "'" + place.object + "' is not an object of the world (" + objects + ")");
+      if (!p.contains("link") || !p["link"].is_string()) return field_error(at + ".link", "expected a furniture link's name");
+      place.link = p["link"];
+      place.link_index = world.furniture->FindLink(place.link).value_or(-1);
+      if (place.link_index < 0) return field_error(at + ".link", "'" + place.link + "' is not a link of the furniture (" + links + ")");
+      if (!p.contains("xyz") || !p["xyz"].is_array() || p["xyz"].size() != 3 ||
+          std::any_of(p["xyz"].begin(), p["xyz"].end(), [](const json& v) { return !v.is_number() || !std::isfinite(v.get<double>()); })) {
+        return field_error(at + ".xyz", "expected [x, y, z] (m, in the link's frame: where the object's origin rests)");
+      }
+      double yaw = 0;
+      if (p.contains("yaw")) {
+        if (!p["yaw"].is_number() || !std::isfinite(p["yaw"].get<double>())) return field_error(at + ".yaw", "expected a number (rad)");
+        yaw = p["yaw"];
+      }
+      place.X_LO = YawFrame(Eigen::Vector3d(p["xyz"][0], p["xyz"][1], p["xyz"][2]), yaw);
+      if (p.contains("upright")) {
+        if (!p["upright"].is_boolean()) return field_error(at + ".upright", "expected true or false");
+        place.upright = p["upright"];
+      }
+      if (p.contains("within")) {
+        if (!p["within"].is_number() || !(p["within"].get<double>() > 0) || !std::isfinite(p["within"].get<double>())) {
+          return field_error(at + ".within", "expected a distance > 0 (m)");
+        }
+        place.within = p["within"];
+      }
+      for (const LinkPlace& other : card.places) {
+        if (other.object == place.object) return field_error(at + ".object", "'" + place.object + "' twice");
+      }
+      card.places.push_back(std::move(place));
+    }
   }
-  if (!has_objects && card.joints.empty()) {
-    return field_error("objects", "expected a non-empty list of the world's task places (" + places + "), or joints");
+  const bool has_objects = j.contains("objects");
+  const bool has_goals = !card.joints.empty() || !card.places.empty();
+  if ((has_objects && (!j["objects"].is_array() || (j["objects"].empty() && !has_goals))) || (!has_objects && !has_goals)) {
+    return field_error("objects", "expected a non-empty list of the world's task places (" + places + "), or places, or joints");
   }
   if (has_objects && !j["objects"].empty() && !world.task) {
     return InvalidInput(file + ": the world '" + world.name + "' has no task to take places from");
@@ -97,6 +145,9 @@ Result<TaskCard> ParseTaskCard(const std::string& text, const std::filesystem::p
     if (std::find(card.objects.begin(), card.objects.end(), o.get<std::string>()) != card.objects.end()) {
       return field_error(at, "'" + o.get<std::string>() + "' twice");
     }
+    if (std::any_of(card.places.begin(), card.places.end(), [&](const LinkPlace& p) { return p.object == o.get<std::string>(); })) {
+      return field_error(at, "'" + o.get<std::string>() + "' has a place in `places` too");
+    }
     card.objects.push_back(o);
   }
   // In the task's order (the state's `placed` follows it).
@@ -108,8 +159,8 @@ Result<TaskCard> ParseTaskCard(const std::string& text, const std::filesystem::p
   card.objects = std::move(ordered);
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (it.key() != "name" && it.key() != "title" && it.key() != "text" && it.key() != "objects" && it.key() != "joints" &&
-        it.key() != "$comment") {
-      return field_error(it.key(), "not a task card field (name, title, text, objects, joints)");
+        it.key() != "places" && it.key() != "$comment") {
+      return field_error(it.key(), "not a task card field (name, title, text, objects, places, joints)");
     }
   }
   return card;

@@ -21,21 +21,21 @@ std::vector<Eigen::Vector3d> Palms(const Session& s) {
   return palms;
 }
 
-PlacementVerdict VerdictOf(const Session& s, const sim::Placement& place, const std::vector<Eigen::Vector3d>& palms) {
+// An object's verdict against a goal: resting on `target_link` within `within` of `goal`
+// (horizontally), upright if it should be, let go of, no gripper near, still.
+PlacementVerdict VerdictAt(const Session& s, const std::string& object, int target_link, const Eigen::Vector3d& goal, bool upright,
+                           double within, const std::vector<Eigen::Vector3d>& palms) {
   const sim::WorldModel& w = s.sim_model().world();
   const sim::WorldState& ws = s.world();
   PlacementVerdict v;
-  v.object = place.object;
-  const int i = w.FindObject(place.object);
-  if (i < 0 || !w.task) {
+  v.object = object;
+  const int i = w.FindObject(object);
+  if (i < 0) {
     v.reason = "placed_out_of_place";
     return v;
   }
-  const sim::Task& task = *w.task;
-  const int target_link = w.furniture->FindLink(task.to.link).value_or(-1);
   const RigidTransform X_WO = ws.ObjectPose(i);
   v.end = X_WO.translation();
-  const Eigen::Vector3d goal = (task.to.X_WF * place.X_FO).translation();
   v.distance = (X_WO.translation().head<2>() - goal.head<2>()).norm();
   const Eigen::Vector3d up = X_WO.linear() * (w.objects[i].X_WO_spawn.linear().transpose() * Eigen::Vector3d::UnitZ());
   v.tilt = std::acos(std::clamp(up.z(), -1.0, 1.0));
@@ -48,9 +48,9 @@ PlacementVerdict VerdictOf(const Session& s, const sim::Placement& place, const 
   const int link = ws.support(i).first;
   if (held) {
     v.reason = "not released";
-  } else if (link != target_link || v.distance > 0.05) {
+  } else if (link < 0 || link != target_link || v.distance > within) {
     v.reason = "placed_out_of_place";
-  } else if (place.upright && v.tilt > 20 * M_PI / 180) {
+  } else if (upright && v.tilt > 20 * M_PI / 180) {
     v.reason = "tipped_over";
   } else if (gripper_gap < 0.1) {
     v.reason = "gripper_too_close";
@@ -61,9 +61,45 @@ PlacementVerdict VerdictOf(const Session& s, const sim::Placement& place, const 
   return v;
 }
 
+PlacementVerdict VerdictOf(const Session& s, const sim::Placement& place, const std::vector<Eigen::Vector3d>& palms) {
+  const sim::WorldModel& w = s.sim_model().world();
+  if (!w.task) {
+    PlacementVerdict v;
+    v.object = place.object;
+    v.reason = "placed_out_of_place";
+    return v;
+  }
+  const int target_link = w.furniture->FindLink(w.task->to.link).value_or(-1);
+  return VerdictAt(s, place.object, target_link, (w.task->to.X_WF * place.X_FO).translation(), place.upright, 0.05, palms);
+}
+
+// The furniture's links where the simulation has them now (the furniture stands at the origin).
+class FurnitureNow {
+ public:
+  explicit FurnitureNow(const Session& s) : furniture_(*s.sim_model().world().furniture), fk_(furniture_) {
+    s.world().FurnitureConfiguration(q_);
+    kinematics::ForwardKinematics(furniture_, fk_, q_, RigidTransform::Identity());
+  }
+  RigidTransform X_WL(int link) const { return fk_.X_WL(link); }
+
+ private:
+  const model::RobotModel& furniture_;
+  kinematics::KinematicsData fk_;
+  std::vector<double> q_;
+};
+
+PlacementVerdict VerdictOf(const Session& s, const LinkPlace& place, const FurnitureNow& furniture, const std::vector<Eigen::Vector3d>& palms) {
+  const Eigen::Vector3d goal = (furniture.X_WL(place.link_index) * place.X_LO).translation();
+  return VerdictAt(s, place.object, place.link_index, goal, place.upright, place.within, palms);
+}
+
 }  // namespace
 
 PlacementVerdict JudgePlacement(const Session& s, const sim::Placement& place) { return VerdictOf(s, place, Palms(s)); }
+
+PlacementVerdict JudgePlacement(const Session& s, const LinkPlace& place) { return VerdictOf(s, place, FurnitureNow(s), Palms(s)); }
+
+RigidTransform PlaceInWorld(const Session& s, const LinkPlace& place) { return FurnitureNow(s).X_WL(place.link_index) * place.X_LO; }
 
 std::vector<PlacementVerdict> JudgeTask(const Session& s) {
   std::vector<PlacementVerdict> out;
@@ -87,12 +123,19 @@ void TaskProgress::Start(const Session& s) {
   const sim::WorldModel& w = s.sim_model().world();
   if (w.task) {
     for (const sim::Placement& p : w.task->places) {
-      if ((objects_.empty() && joints_.empty()) || std::find(objects_.begin(), objects_.end(), p.object) != objects_.end()) {
+      const bool whole = objects_.empty() && joints_.empty() && link_places_.empty();
+      if (whole || std::find(objects_.begin(), objects_.end(), p.object) != objects_.end()) {
         judged_objects_.push_back(p.object);
       }
     }
   }
   places_ = judged_objects_.size();
+  // (a card checked against another world: its places on links this furniture lacks do not count)
+  std::erase_if(link_places_, [&](const LinkPlace& p) {
+    return p.link_index < 0 || p.link_index >= w.furniture->num_links() || w.furniture->link(p.link_index).name != p.link ||
+           w.FindObject(p.object) < 0;
+  });
+  for (const LinkPlace& p : link_places_) judged_objects_.push_back(p.object);
   const auto& dofs = w.furniture->dofs();
   for (const JointGoal& g : joints_) {
     const auto it = std::find_if(dofs.begin(), dofs.end(), [&](const model::Dof& d) { return d.name == g.joint; });
@@ -125,10 +168,14 @@ bool TaskProgress::Update(const Session& s) {
 
 void TaskProgress::Judge(const Session& s) {
   const sim::WorldModel& w = s.sim_model().world();
-  if (places_ > 0) {
+  if (places_ > 0 || !link_places_.empty()) {
     const std::vector<Eigen::Vector3d> palms = Palms(s);  // once for every place
     for (size_t i = 0; i < places_; ++i) {
       if (const sim::Placement* p = w.task->PlaceOf(judged_objects_[i])) placed_[i] = VerdictOf(s, *p, palms).placed;
+    }
+    if (!link_places_.empty()) {
+      const FurnitureNow furniture(s);
+      for (size_t k = 0; k < link_places_.size(); ++k) placed_[places_ + k] = VerdictOf(s, link_places_[k], furniture, palms).placed;
     }
   }
   if (joint_dofs_.empty()) return;
@@ -140,7 +187,7 @@ void TaskProgress::Judge(const Session& s) {
   for (size_t k = 0; k < joint_dofs_.size(); ++k) {
     const double q = furniture_q_[static_cast<size_t>(joint_dofs_[k])];
     const bool still = !last_q_.empty() && std::abs(q - last_q_[static_cast<size_t>(joint_dofs_[k])]) < 1e-3;
-    placed_[places_ + k] = !held && still && q >= joints_[k].at_least && q <= joints_[k].at_most;
+    placed_[places_ + link_places_.size() + k] = !held && still && q >= joints_[k].at_least && q <= joints_[k].at_most;
   }
   last_q_ = furniture_q_;
 }

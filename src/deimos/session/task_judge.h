@@ -32,6 +32,12 @@ struct PlacementVerdict {
 /// How `place` (one of the session's world's task places) stands now.
 PlacementVerdict JudgePlacement(const Session& session, const sim::Placement& place);
 
+/// How a card's place on a furniture link stands now, against where the link is now: resting
+/// on that link, within the place's `within`, the rest as above.
+PlacementVerdict JudgePlacement(const Session& session, const LinkPlace& place);
+/// Where that place is in the world now (it moves with its link).
+RigidTransform PlaceInWorld(const Session& session, const LinkPlace& place);
+
 /// Every place of the session's world's task, in the task's order; empty without a task.
 std::vector<PlacementVerdict> JudgeTask(const Session& session);
 
@@ -40,12 +46,14 @@ std::vector<PlacementVerdict> JudgeTask(const Session& session);
 /// robot's forward kinematics), when all were, and the score's counts.
 class TaskProgress {
  public:
-  /// `objects`: the places that count (empty, and no `joints`: every place of the task);
-  /// `joints`: goals on the furniture's joints, judged after the places.
-  explicit TaskProgress(std::vector<std::string> objects = {}, int judge_every = 9, std::vector<JointGoal> joints = {})
-      : objects_(std::move(objects)), joints_(std::move(joints)), judge_every_(judge_every) {}
+  /// `objects`: the world task's places that count (empty, and no `joints` or `places`: every
+  /// place of the task); `places`: places on furniture links, judged after those; `joints`:
+  /// goals on the furniture's joints, judged last.
+  explicit TaskProgress(std::vector<std::string> objects = {}, int judge_every = 9, std::vector<JointGoal> joints = {},
+                        std::vector<LinkPlace> places = {})
+      : objects_(std::move(objects)), link_places_(std::move(places)), joints_(std::move(joints)), judge_every_(judge_every) {}
   /// A task card's places and joint goals.
-  static TaskProgress Of(const TaskCard& card) { return TaskProgress(card.objects, 9, card.joints); }
+  static TaskProgress Of(const TaskCard& card) { return TaskProgress(card.objects, 9, card.joints, card.places); }
 
   /// Begins (again) now: nothing counted, nothing judged yet.
   void Start(const Session& session);
@@ -60,7 +68,7 @@ class TaskProgress {
   bool already_done() const { return already_done_; }
   /// s since Start() (until done, then the time it took); 0 before Start().
   double elapsed(const Session& session) const;
-  /// Per counted place, in the task's order, then per joint goal (its joint's name): placed (or
+  /// Per counted place, in the task's order, then per place on a link (its object's name), then per joint goal (its joint's name): placed (or
   /// reached, held still, let go) at the last judgement.
   const std::vector<std::string>& objects() const { return judged_objects_; }
   const std::vector<bool>& placed() const { return placed_; }
@@ -74,6 +82,7 @@ class TaskProgress {
   void Judge(const Session& session);
 
   std::vector<std::string> objects_;
+  std::vector<LinkPlace> link_places_;
   std::vector<JointGoal> joints_;
   std::vector<int> joint_dofs_;    // per joint goal: its index among the furniture's DOFs
   std::vector<double> furniture_q_, last_q_;  // judged now, and at the last judgement (still?)
@@ -82,7 +91,7 @@ class TaskProgress {
   double started_at_ = 0, done_at_ = -1;
   int ticks_ = 0, detaches_ = 0, collisions_ = 0, drops_ = 0;
   std::vector<std::string> judged_objects_;
-  size_t places_ = 0;  // of judged_objects_, the places (the joint goals follow)
+  size_t places_ = 0;  // of judged_objects_, the world task's places (the link places, then the joint goals follow)
   std::vector<bool> placed_;
 };
 

@@ -270,6 +270,7 @@ WorldState::WorldState(std::shared_ptr<const SimModel> model) : model_(std::move
   finger_push_.assign(fingers, Eigen::Vector3d::Zero());
   contacts_.reserve(64);
   previous_contacts_.reserve(64);
+  part_contacts_.reserve(64);
   supports_.reserve(2 * n + 8);
   seen_.reserve(2 * n + 8);
   events_.reserve(64);
@@ -295,6 +296,7 @@ void WorldState::Reset() {
   pulled_ = false;
   std::fill(std::begin(warning_time_), std::end(warning_time_), -1.0);
   contacts_.clear();
+  part_contacts_.clear();
   supports_.clear();
   events_.clear();
   if (const model::RobotModel* robot = model_->robot()) {
@@ -570,6 +572,7 @@ int WorldState::holder(int i) const {
 
 void WorldState::Step(double seconds) {
   events_.clear();
+  part_contacts_.clear();
   for (int g = 0; g < model_->num_grippers(); ++g) {
     if (held_[g].release) Release(g);  // SetRobotTarget already gave the fingers the command
   }
@@ -609,7 +612,10 @@ void WorldState::Step(double seconds) {
       }
     }
     mj_step(m_, data_);
-    if (robot) DetectGrasps(s);
+    if (robot) {
+      DetectGrasps(s);
+      if (i + 1 < steps) PartContacts(part_contacts_);  // (the last step's are the tick's own)
+    }
   }
   for (int w = 0; w < mjNWARNING && w < 8; ++w) {
     if (data_->warning[w].number > 0 && warning_time_[w] < 0) warning_time_[w] = data_->time;
@@ -829,10 +835,8 @@ void AddContact(std::vector<RobotContact>& out, int robot_link, int furniture_li
 
 }  // namespace
 
-void WorldState::StaticContacts() {
-  contacts_.clear();
+void WorldState::PartContacts(std::vector<RobotContact>& out) const {
   if (!model_->robot()) return;
-  // Against the furniture's moving parts (drawers, doors): MuJoCo's own contacts.
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& con = data_->contact[c];
     const int b1 = m_->geom_bodyid[con.geom1], b2 = m_->geom_bodyid[con.geom2];
@@ -850,8 +854,17 @@ void WorldState::StaticContacts() {
         model_->body_part_[held_[g].furniture_body] == model_->body_part_[furniture_body]) {
       continue;
     }
-    AddContact(contacts_, robot_link, furniture_link, -con.dist);
+    AddContact(out, robot_link, furniture_link, -con.dist);
   }
+}
+
+void WorldState::StaticContacts() {
+  contacts_.clear();
+  if (!model_->robot()) return;
+  // Against the furniture's moving parts (drawers, doors): MuJoCo's own contacts, now and at any
+  // physics step of the tick (a base that knocks the drawer's handle for two steps did move it).
+  contacts_.assign(part_contacts_.begin(), part_contacts_.end());
+  PartContacts(contacts_);
   // Against static furniture, which MuJoCo does not collide with mocap bodies: bounding boxes,
   // then MuJoCo's own narrow phase for the pairs that overlap.
   mjContact* buffer = reinterpret_cast<mjContact*>(narrow_.data());

@@ -199,8 +199,9 @@ class WorldState {
 
   /// The events of the last Step() (cleared by each Step).
   const std::vector<Event>& events() const { return events_; }
-  /// The robot–furniture contacts of the last step (deepest per link pair). Does not allocate
-  /// once `out` has grown.
+  /// The robot–furniture contacts of the last Step (deepest per link pair): with the moving
+  /// parts, at any of its physics steps (a knock shorter than a tick counts); with static
+  /// furniture, at its end. Does not allocate once `out` has grown.
   void RobotFurnitureContacts(std::vector<RobotContact>& out) const;
 
   /// World pose of robot link `l` as MuJoCo has it after the last step (for checks: a
@@ -245,7 +246,8 @@ class WorldState {
  private:
   friend class CollisionChecker;
   void ApplyRobot(double s);  // robot at fraction s of the way from the last to the target pose
-  void StaticContacts();      // robot against static furniture, into contacts_
+  void StaticContacts();      // robot against the furniture (static and moving), into contacts_
+  void PartContacts(std::vector<RobotContact>& out) const;  // robot against moving parts, MuJoCo's contacts now
   void PlaceHeld(double dt);  // held objects follow their palms (needs current kinematics)
   void PullFurniture(double dt);  // held furniture is pulled towards the palm (needs current kinematics)
   void DetectGrasps(double s);
@@ -281,6 +283,7 @@ class WorldState {
   std::vector<Eigen::Vector3d> finger_push_;  // scratch: per finger, the contact normal into that object
   std::vector<Event> events_;
   std::vector<RobotContact> contacts_, previous_contacts_;
+  std::vector<RobotContact> part_contacts_;  // against moving parts, at the tick's earlier physics steps
   struct Support {
     int object, furniture_link, on_object;
     double last_seen = 0;  // s

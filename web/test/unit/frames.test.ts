@@ -2,7 +2,7 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import * as THREE from 'three';
-import { rosToThree, stagePose, threeToRos, xrToStage } from '../../src/frames';
+import { rosPoseToThree, rosPoseUnderLink, rosToThree, stagePose, threeToRos, xrToStage } from '../../src/frames';
 
 const near = (a: number[], b: number[], eps = 1e-9) =>
   assert.ok(a.every((v, i) => Math.abs(v - b[i]) < eps), `${JSON.stringify(a)} != ${JSON.stringify(b)}`);
@@ -35,4 +35,22 @@ test('stagePose: yaw turns about z, pitch looks down', () => {
   const forward = new THREE.Vector3(1, 0, 0).applyMatrix4(R);
   near([forward.x, forward.y], [0, Math.cos(0.3)], 1e-9);
   assert.ok(forward.z < 0, 'a positive pitch looks down');
+});
+
+test('a model under a link node (ROS axes, under the glb root rotation) is where its pose in the link frame puts it', () => {
+  // The link at X_WL (ROS): a drawer pulled 0.3 m along -x, turned 30 degrees; its node's world
+  // matrix is the glb root's rotation times X_WL.
+  const q_WL = new THREE.Quaternion().setFromAxisAngle(new THREE.Vector3(0, 0, 1), Math.PI / 6);
+  const X_WL = new THREE.Matrix4().compose(new THREE.Vector3(1.15, -0.05, 0.63), q_WL, new THREE.Vector3(1, 1, 1));
+  const node = new THREE.Matrix4().makeRotationX(-Math.PI / 2).multiply(X_WL);
+  const X_LO = [-0.15, 0.02, -0.055, 0, 0, Math.sin(0.2), Math.cos(0.2)];
+  const under = new THREE.Matrix4().copy(node).multiply(rosPoseUnderLink(X_LO));
+  // The same as placing the model at X_WL * X_LO in the world.
+  const m = new THREE.Matrix4().compose(new THREE.Vector3(X_LO[0], X_LO[1], X_LO[2]),
+    new THREE.Quaternion(X_LO[3], X_LO[4], X_LO[5], X_LO[6]), new THREE.Vector3(1, 1, 1));
+  const X_WO = new THREE.Matrix4().copy(X_WL).multiply(m);
+  const p = new THREE.Vector3(), q = new THREE.Quaternion();
+  X_WO.decompose(p, q, new THREE.Vector3());
+  const world = rosPoseToThree([p.x, p.y, p.z, q.x, q.y, q.z, q.w]);
+  near(under.elements, world.elements);
 });

@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
+#include <functional>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -26,8 +29,12 @@ using nlohmann::json;
 
 // Serves the project's kitchen, recording into `db`, with the lobby's catalog, and runs
 // web/test/SCRIPT against it in Chromium; returns the measurements the script prints as its
-// last line (on failure, an object whose "errors" say why).
-json RunInChromium(const std::string& script, const fs::path& db) {
+// last line (on failure, an object whose "errors" say why). `before(port)`, if given, prepares
+// the server and returns more arguments for the script; `alongside(port, stop)` runs on a
+// thread of its own while the script runs, until it returns or `stop` is set (the script ended).
+using Before = std::function<std::string(unsigned short)>;
+using Alongside = std::function<void(unsigned short, const std::atomic<bool>&)>;
+json RunInChromium(const std::string& script, const fs::path& db, const Before& before = {}, const Alongside& alongside = {}) {
   const fs::path web = deimos::testing::SourceDir() / "web";
   auto failed = [](const std::string& why) { return json{{"errors", json::array({why})}}; };
   if (!fs::is_regular_file(web / "dist/lobby.html")) return failed("build the client first: node web/build.mjs (scripts/setup does)");
@@ -41,9 +48,16 @@ json RunInChromium(const std::string& script, const fs::path& db) {
   auto server = testing::CreateServer(std::move(session), options);
   if (!server.ok()) return failed(server.error().message);
   (*server)->Start();
+  const unsigned short port = (*server)->port();
   const fs::path shots = fs::path(DEIMOS_BINARY_DIR) / "screenshots";
-  const std::string url = "http://127.0.0.1:" + std::to_string((*server)->port());
-  const auto run = deimos::testing::RunCommand("cd " + web.string() + " && node test/" + script + " " + url + " " + shots.string());
+  const std::string url = "http://127.0.0.1:" + std::to_string(port);
+  const std::string more = before ? " " + before(port) : "";
+  std::atomic<bool> stop = false;
+  std::thread beside;
+  if (alongside) beside = std::thread([&] { alongside(port, stop); });
+  const auto run = deimos::testing::RunCommand("cd " + web.string() + " && node test/" + script + " " + url + " " + shots.string() + more);
+  stop = true;
+  if (beside.joinable()) beside.join();
   (*server)->Stop();
   if (run.exit_code != 0) return failed(script + " exited with " + std::to_string(run.exit_code) + ": " + run.err);
   std::string out = run.out;
@@ -173,7 +187,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   const json& lobby = r["lobby"];
   ASSERT_TRUE(lobby.is_object()) << r.dump(1);
   EXPECT_EQ(lobby["listed"], json::array({"main"}));
-  EXPECT_EQ(lobby["tasks"], json::array({"breakfast", "cup-to-island", "open-drawer"}));
+  EXPECT_EQ(lobby["tasks"], json::array({"breakfast", "cup-in-drawer", "cup-to-island", "open-drawer"}));
   EXPECT_NE(lobby["url"].get<std::string>().find("room=r1&token="), std::string::npos) << lobby["url"];
   EXPECT_EQ(lobby["task"], "cup-to-island");
   EXPECT_TRUE(lobby["operator"].get<bool>());
@@ -232,6 +246,69 @@ TEST(BrowserTest, TheWholeBreakfastAtTheDeskToAJudgedSuccess) {
   ASSERT_FALSE(r["board"].empty());
   EXPECT_EQ(r["board"][0]["player"], "test-wren");
   EXPECT_EQ(r["board"][0]["rank"], 1);
+}
+
+// "Put the cup in the drawer", watched by a spectator in Chromium (web/test/drawer.mjs) while the
+// scripted person does it over the operator's WebSocket: the cup's ghost is a child of the
+// drawer, so it slid out with the drawer and back in; the simulation judged the task done, the
+// HUD said so, and the store holds the success.
+TEST(BrowserTest, ASpectatorSeesTheCupsGhostMoveWithTheDrawerUntilTheTaskIsDone) {
+  const fs::path db = deimos::testing::TempDir("browser_drawer") / "episodes.db";
+  std::string room, token;
+  json last;  // the operator's last state
+  const Before make_room = [&](unsigned short port) {
+    const json made = json::parse(testing::Post(port, "/api/rooms", R"({"task": "cup-in-drawer"})").body);
+    room = made["room"]["id"];
+    token = made["token"];
+    return room + " " + token;
+  };
+  const Alongside drive = [&](unsigned short port, const std::atomic<bool>& stop) {
+    testing::Client op(port, "/ws?room=" + room + "&role=operator&token=" + token);
+    op.ReadType("welcome");
+    op.Send(R"({"type":"player","name":"test-otter"})");
+    // Waits for the spectator's page before the person starts (the page loads the models first).
+    for (int i = 0; i < 2400 && !stop; ++i) {
+      const json session = json::parse(testing::Get(port, "/api/session?room=" + room).body);
+      if (session["spectators"].get<int>() > 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    std::uint64_t seq = 0;
+    last = testing::DriveScript(op, "cup_in_drawer", testing::KitchenCatalog()->worlds()[0].model->X_WB_start, seq);
+    // Stays (the attempt ends when the operator leaves) until the page has seen the end.
+    while (!stop) op.ReadType("state");
+    op.Close();
+  };
+  json r = RunInChromium("drawer.mjs", db, make_room, drive);
+  ASSERT_TRUE(r["errors"].empty()) << r["errors"].dump(2);
+  ASSERT_TRUE(last["task"].is_object()) << last.dump();
+  EXPECT_EQ(last["task"]["done"], true) << "the simulation judged it done: " << last["task"].dump();
+  // The page drew the ghost in the open drawer, where the drawer had it: 0.15 m in from the
+  // drawer's origin (x 1.45 shut, out by how far it is open), on its bottom (z 0.575).
+  const json& open = r["open"];
+  ASSERT_TRUE(open.is_object()) << r.dump(1);
+  EXPECT_GT(open["q"].get<double>(), 0.3);
+  EXPECT_TRUE(open["visible"].get<bool>()) << "not placed yet";
+  EXPECT_NEAR(open["ghost"][0].get<double>(), 1.45 - open["q"].get<double>() - 0.15, 0.005);
+  EXPECT_NEAR(open["ghost"][1].get<double>(), -0.05, 0.005);
+  EXPECT_NEAR(open["ghost"][2].get<double>(), 0.575, 0.005);
+  // Shut again, the cup in it: the ghost went back in with the drawer, and is hidden (placed).
+  const json& shut = r["shut"];
+  EXPECT_LT(shut["q"].get<double>(), 0.02);
+  EXPECT_NEAR(shut["ghost"][0].get<double>(), 1.45 - shut["q"].get<double>() - 0.15, 0.005);
+  EXPECT_GT(open["q"].get<double>() - shut["q"].get<double>(), 0.3);
+  EXPECT_FALSE(shut["visible"].get<bool>());
+  EXPECT_EQ(shut["task"]["placed"], json::array({true, true}));
+  EXPECT_NE(shut["hud"].get<std::string>().find("Put the cup in the drawer: done in"), std::string::npos) << shut["hud"];
+  // The store: the attempt is a success of the cup-in-drawer task, with its pseudonym.
+  bool stored = false;
+  for (int i = 0; i < 600 && !stored; ++i) {
+    auto store = record::OpenStore(db.string());
+    ASSERT_TRUE(store.ok()) << store.error().message;
+    const std::vector<record::EpisodeInfo> listed = (*store)->List().value();
+    for (const record::EpisodeInfo& e : listed) stored |= e.player == "test-otter" && e.task == "cup-in-drawer" && e.outcome == "success";
+    if (!stored) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_TRUE(stored) << "a success episode of cup-in-drawer for test-otter";
 }
 
 // The replay page: an episode recorded from the scripted cup run, served by the real server,

@@ -51,15 +51,19 @@ void Validate(const json& s, const json& v, const std::string& path, std::vector
   if (s.contains("const") && v != s["const"]) fail("expected " + s["const"].dump());
   if (s.contains("enum") && std::find(s["enum"].begin(), s["enum"].end(), v) == s["enum"].end()) fail("not one of " + s["enum"].dump());
   if (!s.contains("type")) return;
-  const std::string type = s["type"];
-  const bool ok = type == "null"      ? v.is_null()
-                  : type == "boolean" ? v.is_boolean()
-                  : type == "string"  ? v.is_string()
-                  : type == "integer" ? v.is_number_integer() || (v.is_number_float() && v.get<double>() == std::floor(v.get<double>()))
-                  : type == "number"  ? v.is_number()
-                  : type == "array"   ? v.is_array()
-                  : type == "object"  ? v.is_object()
-                                      : false;
+  // One type, or a list of them ({"type": ["number", "null"]}).
+  auto is = [&](const std::string& type) {
+    return type == "null"      ? v.is_null()
+           : type == "boolean" ? v.is_boolean()
+           : type == "string"  ? v.is_string()
+           : type == "integer" ? v.is_number_integer() || (v.is_number_float() && v.get<double>() == std::floor(v.get<double>()))
+           : type == "number"  ? v.is_number()
+           : type == "array"   ? v.is_array()
+           : type == "object"  ? v.is_object()
+                               : false;
+  };
+  const std::string type = s["type"].is_array() ? s["type"].dump() : s["type"].get<std::string>();
+  const bool ok = s["type"].is_array() ? std::any_of(s["type"].begin(), s["type"].end(), [&](const json& t) { return is(t); }) : is(type);
   if (!ok) {
     fail("expected " + type + ", got " + v.dump().substr(0, 40));
     return;
@@ -130,13 +134,29 @@ TEST(ProtocolTest, WhatTheServerWritesFollowsTheSchema) {
     EXPECT_EQ(places[2]["upright"], false) << "the spoon lies";
   }
   // A task card: only its places.
-  session::TaskCard card{"cup-to-island", "Put the cup on the island", "", {"cup"}, {}};
+  session::TaskCard card{"cup-to-island", "Put the cup on the island", "", {"cup"}, {}, {}};
   const json carded = json::parse(WelcomeJson(*session, "operator", &card));
   EXPECT_TRUE(Check("Welcome", carded).empty()) << Lines(Check("Welcome", carded));
   EXPECT_EQ(carded["world"]["task"]["name"], "cup-to-island");
   EXPECT_EQ(carded["world"]["task"]["title"], "Put the cup on the island");
   ASSERT_EQ(carded["world"]["task"]["places"].size(), 1u);
   EXPECT_EQ(carded["world"]["task"]["places"][0]["object"], "cup");
+  // A place on the drawer: in the world where the drawer is now, and in the drawer's frame (the
+  // client's ghost moves with it); then the goal on the drawer's joint.
+  auto in_drawer = session::LoadTaskCard(deimos::testing::SourceDir() / "worlds/kitchen/tasks/cup_in_drawer.json",
+                                         session->sim_model().world());
+  ASSERT_TRUE(in_drawer.ok()) << in_drawer.error().message;
+  const json drawer = json::parse(WelcomeJson(*session, "operator", &*in_drawer));
+  EXPECT_TRUE(Check("Welcome", drawer).empty()) << Lines(Check("Welcome", drawer));
+  const json& drawer_places = drawer["world"]["task"]["places"];
+  ASSERT_EQ(drawer_places.size(), 1u);
+  EXPECT_EQ(drawer_places[0]["link"], "drawer");
+  EXPECT_NEAR(drawer_places[0]["link_pose"][0].get<double>(), -0.15, 1e-12);
+  EXPECT_NEAR(drawer_places[0]["pose"][0].get<double>(), 1.45 - 0.15, 1e-9) << "the drawer shut: its origin at x 1.45";
+  EXPECT_NEAR(drawer_places[0]["pose"][2].get<double>(), 0.63 - 0.055, 1e-9);
+  EXPECT_EQ(drawer["world"]["task"]["goals"][0]["joint"], "drawer_joint");
+  EXPECT_TRUE(drawer["world"]["task"]["goals"][0]["at_least"].is_null());
+  EXPECT_EQ(drawer["world"]["task"]["goals"][0]["at_most"], 0.02);
   const json error = json::parse(ErrorJson("hands[1].trigger: expected a number in 0 .. 1"));
   EXPECT_TRUE(Check("ErrorMessage", error).empty()) << Lines(Check("ErrorMessage", error));
   // Every state of a whole episode (grasps, supports, the cup carried), with and without a

@@ -23,6 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::Client;
+using testing::DriveScript;
 using testing::Get;
 using testing::Http;
 using testing::Input;
@@ -83,7 +84,7 @@ TEST(RoomsTest, RoomsAreMadeFromTheCatalogListedRefusedWhenFullAndClosedWhenLeft
   EXPECT_EQ(rooms["catalog"]["worlds"][1]["name"], "kitchen_rearranged");
   std::vector<std::string> tasks;
   for (const json& t : rooms["catalog"]["worlds"][0]["tasks"]) tasks.push_back(t["name"]);
-  EXPECT_EQ(tasks, (std::vector<std::string>{"breakfast", "cup-to-island", "open-drawer"}));
+  EXPECT_EQ(tasks, (std::vector<std::string>{"breakfast", "cup-in-drawer", "cup-to-island", "open-drawer"}));
 
   // A choice that is not there says what is.
   Http bad = Post(port, "/api/rooms", R"({"world": "nowhere"})");
@@ -91,7 +92,7 @@ TEST(RoomsTest, RoomsAreMadeFromTheCatalogListedRefusedWhenFullAndClosedWhenLeft
   EXPECT_NE(bad.body.find("world: 'nowhere' is not one of this server's (kitchen, kitchen_rearranged)"), std::string::npos) << bad.body;
   bad = Post(port, "/api/rooms", R"({"task": "juggle"})");
   EXPECT_EQ(bad.status, 400);
-  EXPECT_NE(bad.body.find("breakfast, cup-to-island"), std::string::npos) << bad.body;
+  EXPECT_NE(bad.body.find("breakfast, cup-in-drawer, cup-to-island, open-drawer"), std::string::npos) << bad.body;
   bad = Post(port, "/api/rooms", R"({"colour": "red"})");
   EXPECT_NE(bad.body.find("colour: not a field of a room"), std::string::npos) << bad.body;
 
@@ -218,24 +219,6 @@ TEST(RoomsTest, AHostileClientInOneRoomNeverAffectsAnother) {
   peek.Close();
   hostile.Close();
   server->Stop();
-}
-
-// Runs worlds/kitchen/scripts/SCRIPT.json over the operator's WebSocket, an input per state (the
-// ticks follow the inputs), until the state says the task is done or the script ends; returns
-// the last state.
-json DriveScript(Client& op, const std::string& script, const RigidTransform& X_WS, std::uint64_t& seq) {
-  auto s = embody::LoadScript(deimos::testing::SourceDir() / ("worlds/kitchen/scripts/" + script + ".json"), X_WS);
-  EXPECT_TRUE(s.ok()) << s.error().message;
-  json state;
-  if (!s.ok()) return state;
-  const std::uint64_t first = seq;
-  while (!s->op->done()) {
-    ++seq;
-    op.Send(testing::InputMessage(seq, static_cast<double>(seq - first) / 90.0, s->op->Next()));
-    state = op.ReadType("state");
-    if (state["task"].is_object() && state["task"]["done"] == true) break;
-  }
-  return state;
 }
 
 TEST(RoomsTest, ATaskDoneInARoomIsAnEpisodeWithItsOutcomeScoreAndPlayerOnTheLeaderboard) {

@@ -138,4 +138,25 @@ inline json StateAfter(Client& c, std::uint64_t seq, int more = 5) {
   return state;
 }
 
+// Runs worlds/kitchen/scripts/SCRIPT.json over the operator's WebSocket until the state says the
+// task is done or the script ends; returns the last state. Each input waits for the state that
+// applied it: on a loaded machine the person is slower, never faster than the room's ticks (a
+// backlog of inputs applied in one tick would squeeze a half-second grasp into a few ticks).
+inline json DriveScript(Client& op, const std::string& script, const RigidTransform& X_WS, std::uint64_t& seq) {
+  auto s = embody::LoadScript(deimos::testing::SourceDir() / ("worlds/kitchen/scripts/" + script + ".json"), X_WS);
+  EXPECT_TRUE(s.ok()) << s.error().message;
+  json state;
+  if (!s.ok()) return state;
+  const std::uint64_t first = seq;
+  while (!s->op->done()) {
+    ++seq;
+    op.Send(InputMessage(seq, static_cast<double>(seq - first) / 90.0, s->op->Next()));
+    do {
+      state = op.ReadType("state");
+    } while (state["input_seq"].is_number() && state["input_seq"].get<std::uint64_t>() < seq);
+    if (state["task"].is_object() && state["task"]["done"] == true) break;
+  }
+  return state;
+}
+
 }  // namespace deimos::server::testing

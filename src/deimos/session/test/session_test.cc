@@ -261,6 +261,114 @@ TEST(TaskJudgeTest, TheDrawerIsOpenWhenTheSimulationSaysSo) {
   EXPECT_EQ(nlohmann::json::parse(drawer.ScoreJson(s))["placed"], 1);
 }
 
+// "Put the cup in the drawer": a place on a surface that moves. The cup's place is in the
+// drawer's frame, so it slides out with the drawer and is judged where the drawer is now; the
+// card is done when the cup stands in the drawer and the drawer is shut again, let go of.
+TEST(TaskJudgeTest, TheCupIsInTheDrawerWhenTheSimulationSaysSo) {
+  auto session = KitchenSession();
+  ASSERT_TRUE(session);
+  Session& s = *session;
+  const sim::WorldModel& world = s.sim_model().world();
+  auto card = LoadTaskCard(deimos::testing::SourceDir() / "worlds/kitchen/tasks/cup_in_drawer.json", world);
+  ASSERT_TRUE(card.ok()) << card.error().message;
+  ASSERT_EQ(card->places.size(), 1u);
+  ASSERT_EQ(card->joints.size(), 1u);
+  EXPECT_TRUE(card->objects.empty()) << "no place of the world's task";
+  const LinkPlace& place = card->places[0];
+  EXPECT_EQ(place.object, "cup");
+  EXPECT_EQ(world.furniture->link(place.link_index).name, "drawer");
+  auto parsed = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_in_drawer.json", world.X_WB_start);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  TaskProgress drawer = TaskProgress::Of(*card), island({"cup"});
+  drawer.Start(s);
+  island.Start(s);
+  EXPECT_EQ(drawer.objects(), (std::vector<std::string>{"cup", "drawer_joint"}));
+  const Eigen::Vector3d closed_place = PlaceInWorld(s, place).translation();
+  ScriptCommander commander(*parsed->op);
+  Command command;
+  std::vector<double> q;
+  double put_in = -1, done = -1;
+  Eigen::Vector3d open_place = Eigen::Vector3d::Zero();
+  while (!commander.done()) {
+    commander.Next(s, command);
+    RunTick(s, command);
+    const bool now_done = drawer.Update(s);
+    s.world().FurnitureConfiguration(q);
+    // The cup is put in while the drawer is open: that place is judged (placed), the drawer not yet.
+    if (put_in < 0 && drawer.placed()[0]) {
+      put_in = s.world().time();
+      open_place = PlaceInWorld(s, place).translation();
+      EXPECT_GT(q[0], 0.3) << "the drawer is open";
+      EXPECT_FALSE(drawer.placed()[1]) << "the drawer is not shut yet";
+      EXPECT_EQ(s.world().support(world.FindObject("cup")).first, place.link_index);
+      // The place moved with the drawer: out by as far as it is open.
+      EXPECT_NEAR((open_place - closed_place).x(), -q[0], 1e-9);
+      EXPECT_NEAR((open_place - closed_place).head<2>().y(), 0, 1e-9);
+    }
+    if (now_done) {
+      done = s.world().time();
+      EXPECT_LE(q[0], 0.02) << "shut";
+      EXPECT_LT(s.world().held_furniture(0) + s.world().held_furniture(1), -1) << "let go of";
+    }
+    EXPECT_FALSE(island.Update(s));
+  }
+  ASSERT_GT(put_in, 0) << "the cup never stood in the drawer: " << drawer.ScoreJson(s);
+  ASSERT_GT(done, put_in) << "drawer at " << q[0] << " m: " << drawer.ScoreJson(s);
+  // At the end the cup is still in its place, judged where the shut drawer has it; a place fixed
+  // in the world where the cup was put in would say it is 0.3 m out of place.
+  const PlacementVerdict v = JudgePlacement(s, place);
+  EXPECT_TRUE(v.placed) << v.reason;
+  EXPECT_LT(v.distance, place.within);
+  EXPECT_GT((v.end - open_place).head<2>().norm(), 0.25);
+  const auto score = nlohmann::json::parse(drawer.ScoreJson(s));
+  EXPECT_EQ(score["placed"], 2);
+  EXPECT_EQ(score["of"], 2);
+  EXPECT_EQ(score["drops"], 0);
+  // The breakfast's island place for the cup is not done by this.
+  EXPECT_EQ(JudgeTask(s)[1].reason, "placed_out_of_place");
+}
+
+// The base that knocks the open drawer's handle touches it for two physics steps inside one tick
+// and sends the drawer shut; that is a collision event, though the tick ends with nothing
+// touching (found writing cup_in_drawer.json: the walk sideways, the base turned 32 degrees
+// after the person's look, closed the drawer and no event said why).
+TEST(EpisodeTest, AKnockOnTheDrawerInsideATickIsACollision) {
+  auto session = KitchenSession();
+  ASSERT_TRUE(session);
+  Session& s = *session;
+  auto parsed = embody::ParseScript(R"({"person": {"height": 1.75, "seed": 5}, "steps": [
+      {"do": "walk_to", "xy": [0.7, 0.14], "yaw": 0},
+      {"do": "look_at", "xyz": [1.16, -0.05, 0.65]},
+      {"do": "reach", "hand": "right", "xyz": [1.06, -0.05, 0.65], "rpy": [1.5708, 0, 0], "duration": 1.5},
+      {"do": "reach", "hand": "right", "xyz": [1.16, -0.05, 0.65], "rpy": [1.5708, 0, 0], "duration": 0.8},
+      {"do": "squeeze", "hand": "right", "trigger": 1.0, "duration": 0.5},
+      {"do": "walk_to", "xy": [0.35, 0.14], "yaw": 0},
+      {"do": "squeeze", "hand": "right", "trigger": 0.0, "duration": 0.4},
+      {"do": "reach", "hand": "right", "xyz": [0.7, -0.1, 0.75], "rpy": [1.5708, 0, 0], "duration": 0.8},
+      {"do": "rest", "hand": "right"},
+      {"do": "walk_to", "xy": [0.35, -0.83], "yaw": 0}
+  ]})", "kick.json", s.sim_model().world().X_WB_start);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  ScriptCommander commander(*parsed->op);
+  Command command;
+  std::vector<double> q;
+  double opened = 0, knocked = -1;
+  const int handle = s.sim_model().world().furniture->FindLink("drawer_handle").value();
+  const int base = s.mapping().robot().FindLink("base_link").value();
+  while (!commander.done()) {
+    commander.Next(s, command);
+    RunTick(s, command);
+    s.world().FurnitureConfiguration(q);
+    opened = std::max(opened, q[0]);
+    for (const auto& e : s.world().events()) {
+      if (e.type == EventType::kCollisionBegin && e.furniture_link == handle && e.robot_link == base && knocked < 0) knocked = e.time;
+    }
+  }
+  EXPECT_GT(opened, 0.3);
+  EXPECT_LT(q[0], 0.1) << "the knock sent the drawer shut";
+  EXPECT_GT(knocked, 5.0) << "and it is a collision of the base with the handle";
+}
+
 // Task cards: the kitchen's own load; a bad one is an error naming the file and the field.
 TEST(TaskCardTest, TheKitchensCardsLoadAndBadOnesNameTheirField) {
   auto session = KitchenSession();
@@ -272,6 +380,13 @@ TEST(TaskCardTest, TheKitchensCardsLoadAndBadOnesNameTheirField) {
   EXPECT_EQ(breakfast->name, "breakfast");
   EXPECT_EQ(breakfast->title, "Set the breakfast table");
   EXPECT_EQ(breakfast->objects, (std::vector<std::string>{"bowl", "cup", "spoon"}));
+  auto in_drawer = LoadTaskCard(tasks / "cup_in_drawer.json", world);
+  ASSERT_TRUE(in_drawer.ok()) << in_drawer.error().message;
+  ASSERT_EQ(in_drawer->places.size(), 1u);
+  EXPECT_EQ(in_drawer->places[0].link, "drawer");
+  EXPECT_NEAR(in_drawer->places[0].X_LO.translation().x(), -0.15, 1e-12);
+  EXPECT_DOUBLE_EQ(in_drawer->places[0].within, 0.15);
+  EXPECT_TRUE(in_drawer->places[0].upright);
   auto cup = LoadTaskCard(tasks / "cup_to_island.json", world);
   ASSERT_TRUE(cup.ok()) << cup.error().message;
   EXPECT_EQ(cup->objects, (std::vector<std::string>{"cup"}));
@@ -294,6 +409,20 @@ TEST(TaskCardTest, TheKitchensCardsLoadAndBadOnesNameTheirField) {
       {R"({"name": "x", "joints": [{"joint": "drawer_joint"}]})", "bad.json: joints[0]: expected a bound"},
       {R"({"name": "x", "joints": [{"joint": "drawer_joint", "at_least": "far"}]})", "bad.json: joints[0].at_least: expected a number"},
       {R"({"name": "x", "joints": [{"joint": "drawer_joint", "at_least": 0.3, "at_most": 0.1}]})", "bad.json: joints[0]: at_least is above"},
+      {R"({"name": "x", "places": [{"object": "mug", "link": "drawer", "xyz": [0, 0, 0]}]})",
+       "bad.json: places[0].object: 'mug' is not an object of the world (cup, bowl, spoon)"},
+      {R"({"name": "x", "places": [{"object": "cup", "link": "shelf", "xyz": [0, 0, 0]}]})",
+       "bad.json: places[0].link: 'shelf' is not a link of the furniture (room, sink_area, drawer, drawer_handle, island"},
+      {R"({"name": "x", "places": [{"object": "cup", "link": "drawer", "xyz": [0, 0]}]})", "bad.json: places[0].xyz: expected [x, y, z]"},
+      {R"({"name": "x", "places": [{"object": "cup", "link": "drawer", "xyz": [0, 0, 0], "within": 0}]})",
+       "bad.json: places[0].within: expected a distance > 0"},
+      {R"({"name": "x", "places": [{"object": "cup", "link": "drawer", "xyz": [0, 0, 0], "height": 1}]})",
+       "bad.json: places[0].height: not a field of a place"},
+      {R"({"name": "x", "places": [{"object": "cup", "link": "drawer", "xyz": [0, 0, 0]}, {"object": "cup", "link": "island", "xyz": [0, 0, 0]}]})",
+       "bad.json: places[1].object: 'cup' twice"},
+      {R"({"name": "x", "objects": ["cup"], "places": [{"object": "cup", "link": "drawer", "xyz": [0, 0, 0]}]})",
+       "bad.json: objects[0]: 'cup' has a place in `places` too"},
+      {R"({"name": "x", "places": {"object": "cup"}})", "bad.json: places: expected a list"},
   };
   for (const auto& [text, error] : bad) {
     auto card = ParseTaskCard(text, "bad.json", world);
@@ -417,6 +546,27 @@ TEST(ScriptTest, WorldCoordinatesBecomeStageCoordinates) {
   embody::OperatorInput in;
   while (!s->op->done()) in = s->op->Next();
   EXPECT_LT(((X_WS * in.hands[1].X_SG).translation() - Eigen::Vector3d(1.2, -0.3, 1.0)).norm(), 0.005);
+}
+
+// A walk takes the duration the script gives it (a slow push of a drawer), else the distance at
+// the person's walking speed; it goes the same way either way.
+TEST(ScriptTest, AWalkTakesTheDurationItIsGiven) {
+  auto ticks = [](const std::string& step) {
+    auto s = embody::ParseScript(R"({"person": {"walking_speed": 1.0}, "steps": [)" + step + "]}", "s.json", RigidTransform::Identity());
+    EXPECT_TRUE(s.ok()) << s.error().message;
+    int n = 0;
+    embody::OperatorInput in;
+    while (s.ok() && !s->op->done()) {
+      in = s->op->Next();
+      ++n;
+    }
+    return std::pair{n, in.X_SH.translation().x()};
+  };
+  const auto [brisk, brisk_x] = ticks(R"({"do": "walk_to", "xy": [0.5, 0], "yaw": 0})");
+  const auto [slow, slow_x] = ticks(R"({"do": "walk_to", "xy": [0.5, 0], "yaw": 0, "duration": 2.0})");
+  EXPECT_NEAR(brisk, 0.5 * 90, 2) << "0.5 m at 1 m/s";
+  EXPECT_NEAR(slow, 2.0 * 90, 2);
+  EXPECT_NEAR(brisk_x, slow_x, 0.005) << "to the same place (the head sways a little)";
 }
 
 }  // namespace

@@ -192,6 +192,9 @@ TEST(RobotSimulationTest, ThePr2StandsInTheKitchenTouchingNothing) {
   auto robot = ProjectPr2();
   auto sim = MakeWorld(w, robot);
   ASSERT_TRUE(sim);
+  // Placed there at once (a step from the zero configuration, arms forward, would swing them
+  // through the drawer: contacts of that step).
+  sim->PlaceRobot(w.X_WB_start, Tucked(*robot));
   sim->SetRobotTarget(w.X_WB_start, Tucked(*robot));
   sim->Step(1.0);
   std::vector<RobotContact> contacts;
@@ -264,6 +267,7 @@ TEST(RobotSimulationTest, DrivingIntoTheIslandIsACollisionOfTheBase) {
   auto sim = MakeWorld(w, robot);
   ASSERT_TRUE(sim);
   const std::vector<double> q = Tucked(*robot);
+  sim->PlaceRobot(Base(0.4, 0, 3.14159), q);  // tucked from the start (not swung in through the drawer)
   std::vector<RobotContact> contacts;
   // Backwards towards the island (its front face at x = -1.02 m), the base box 0.334 m from its
   // centre: it touches at x = -0.686 m.
@@ -331,6 +335,7 @@ TEST(SimulationEventsTest, CollisionsBeginAndEndWithTheRobotPart) {
   auto sim = MakeWorld(w, robot);
   ASSERT_TRUE(sim);
   const std::vector<double> q = Tucked(*robot);
+  sim->PlaceRobot(Base(0.4, 0, 3.14159), q);  // tucked from the start (not swung in through the drawer)
   std::vector<Event> all;
   auto drive = [&](double from, double to) {
     const double step = from < to ? 0.02 : -0.02;
