@@ -53,6 +53,7 @@ struct ExitCode {
 };
 
 void AddInspectCommand(CLI::App& app);
+void AddProfileCommand(CLI::App& app);
 void AddSimplifyCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);

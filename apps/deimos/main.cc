@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("deimos ") + DEIMOS_VERSION);
   deimos::app::AddInspectCommand(app);
+  deimos::app::AddProfileCommand(app);
   deimos::app::AddSimplifyCommand(app);
   deimos::app::AddExportCommand(app);
   deimos::app::AddServeCommand(app);

@@ -1,5 +1,6 @@
 // deimos serve: the person steps inside the robot (the server of issue 7).
 #include <csignal>
+#include <fstream>
 #include <iostream>
 
 #include "cli_common.h"
@@ -7,6 +8,7 @@
 #include "deimos/learn/skill_model.h"
 #include "deimos/record/store.h"
 #include "deimos/embody/profile.h"
+#include "deimos/embody/profile_guess.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/server/http_server.h"
 
@@ -49,11 +51,48 @@ void OnSignal(int) {
   if (g_server) g_server->RequestStop();
 }
 
+// Proposes a profile for `urdf` (embody::ProposeProfile), prints its findings and writes it to
+// a temporary file; returns the file.
+Result<fs::path> ProposeProfileFile(const fs::path& urdf, const std::vector<fs::path>& package_path) {
+  model::UrdfLoadOptions options;
+  options.package_path = package_path;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto robot = model::LoadUrdfFile(urdf, options, d);
+  if (!robot.ok()) return robot.error();
+  auto proposed = embody::ProposeProfile(**robot);
+  if (!proposed.ok()) return proposed.error();
+  const fs::path file = fs::temp_directory_path() / ("deimos-proposed-" + (*robot)->name() + ".json");
+  std::ofstream out(file);
+  out << proposed->json;
+  if (!out.flush()) return Error{ErrorCode::kIo, "cannot write " + file.string()};
+  std::cout << "deimos serve: no profile for " << (*robot)->name() << "; using the one deimos profile proposes (" << file.string()
+            << "):\n";
+  for (const embody::ProfileFinding& f : proposed->findings) {
+    std::cout << "  " << f.part << ": " << f.choice << "  [" << f.confidence << "]\n";
+  }
+  return file;
+}
+
 int Run(const ServeArgs& args) {
   const fs::path data = DataDir();
   const fs::path world_path = args.world.empty() ? data / "worlds/kitchen/kitchen.json" : args.world;
   const fs::path robot_path = args.robot.empty() ? data / "robots/pr2/pr2.urdf" : args.robot;
-  const fs::path profile_path = args.profile.empty() ? data / "profiles/pr2.json" : args.profile;
+  // The profile: given; else the project's for this robot (profiles/<its file name>.json);
+  // else the one `deimos profile` proposes from its URDF, written beside the other temporary files.
+  fs::path profile_path = args.profile;
+  if (profile_path.empty()) {
+    profile_path = args.robot.empty() ? data / "profiles/pr2.json" : data / "profiles" / (robot_path.stem().string() + ".json");
+  }
+  if (args.profile.empty() && !fs::is_regular_file(profile_path)) {
+    auto proposed = ProposeProfileFile(robot_path, args.package_path);
+    if (!proposed.ok()) {
+      std::cerr << "deimos serve: --robot " << robot_path.string() << ": no profile given or in the project (" << profile_path.string()
+                << "), and none could be proposed: " << proposed.error().message << "\n";
+      return 2;
+    }
+    profile_path = *proposed;
+  }
   const fs::path web = args.web.empty() ? data / "web/dist" : args.web;
   if (args.port < 0 || args.port > 65535) {
     std::cerr << "deimos serve: --port " << args.port << ": expected 0 .. 65535\n";
@@ -212,7 +251,7 @@ void AddServeCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("serve", "Serve the robot in its world to WebXR and desktop browsers (docs/protocol.md)");
   cmd->add_option("--world", args->world, "world file or furniture URDF (default: the project's kitchen)");
   cmd->add_option("--robot", args->robot, "robot URDF (default: the project's PR2)");
-  cmd->add_option("--profile", args->profile, "robot profile (default: profiles/pr2.json)");
+  cmd->add_option("--profile", args->profile, "robot profile (default: the project's profiles/<the URDF's file name>.json, else the one deimos profile proposes)");
   cmd->add_option("--package-path", args->package_path, "folders holding ROS packages, for package:// URIs (repeatable)");
   cmd->add_option("--bind", args->bind, "address to listen on (default 127.0.0.1; others need TLS and --token, see README)");
   cmd->add_option("--tls-cert", args->tls_cert, "serve HTTPS/WSS with this PEM certificate chain (with --tls-key)");

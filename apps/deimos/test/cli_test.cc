@@ -281,6 +281,29 @@ TEST(CliSimTest, ATaskCardJudgesTheRun) {
   EXPECT_NE(bad.err.find((dir / "card.json").string() + ": places[0].link: 'shelf' is not a link of the furniture"), std::string::npos) << bad.err;
 }
 
+// deimos profile: what it found and how sure, then the profile (here written with -o, and loaded
+// back by `deimos sim`, which drives the PR2 with it); a URDF without an arm is a clear error.
+TEST(CliProfileTest, ProposesAProfileThatServesAndSaysHowSureItIs) {
+  const fs::path dir = deimos::testing::TempDir("cli_profile");
+  const std::string pr2 = (deimos::testing::SourceDir() / "robots/pr2/pr2.urdf").string();
+  CliRun r = Deimos("profile " + pr2 + " -o " + (dir / "pr2.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("arm right: torso_lift_link -> r_wrist_roll_link (7 joints)  [sure:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("torso: torso_lift_joint  [sure:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("rest: the middle of each arm joint's range  [guess:"), std::string::npos) << r.out;
+  CliRun sim = Deimos("sim --duration 0.5 --profile " + (dir / "pr2.json").string());
+  EXPECT_EQ(sim.exit_code, 0) << sim.err;
+  CliRun j = Deimos("profile --json " + pr2);
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  const json out = json::parse(j.out);
+  EXPECT_EQ(out["profile"]["arms"].size(), 2u);
+  EXPECT_EQ(out["findings"][0]["part"], "base");
+  const std::string kitchen = (deimos::testing::SourceDir() / "worlds/kitchen/kitchen.urdf").string();
+  CliRun none = Deimos("profile " + kitchen);
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.err.find(kitchen + ": robot 'deimos_kitchen' has no arm"), std::string::npos) << none.err;
+}
+
 TEST(CliSimTest, BadInputIsAClearError) {
   const fs::path dir = deimos::testing::TempDir("cli_sim");
   std::ofstream(dir / "bad.json") << R"({"steps": [{"do": "walk_to", "xy": [1, 2]}]})";

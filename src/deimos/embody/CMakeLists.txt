@@ -7,7 +7,7 @@ if(DEIMOS_FUZZ_ONLY)
 endif()
 
 deimos_add_library(embody
-  SOURCES profile.cc mapping.cc scripted_operator.cc script.cc
+  SOURCES profile.cc profile_guess.cc mapping.cc scripted_operator.cc script.cc
   DEPS deimos::kinematics
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 

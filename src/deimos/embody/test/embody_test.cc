@@ -2,12 +2,14 @@
 // TIAGo dual (nothing robot-specific in the code), plus profile errors pinned.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <numbers>
 
 #include "deimos/common/test_robots.h"
 #include "deimos/common/testing.h"
 #include "deimos/common/testing_alloc.h"
 #include "deimos/embody/mapping.h"
+#include "deimos/embody/profile_guess.h"
 #include "deimos/embody/script.h"
 #include "deimos/embody/scripted_operator.h"
 #include "deimos/model/urdf_loader.h"
@@ -330,6 +332,123 @@ TEST(ProfileTest, ShippedProfilesLoad) {
   auto p = LoadProfile(deimos::testing::SourceDir() / "profiles/pr2.json", **full);
   ASSERT_TRUE(p.ok()) << p.error().message;
   EXPECT_TRUE(BodyMapping::Create(*full, *p).ok());
+}
+
+// `deimos profile`: on the PR2 and TIAGo dual the proposal makes the hand-written profiles'
+// choices: the arms (side, root, tip), their grippers (joints, which limit is open), the head
+// (pan, tilt, camera) and the torso.
+TEST(ProposedProfileTest, OnThePr2AndTiagoItChoosesWhatTheWrittenProfilesDo) {
+  for (const Body& b : kBodies) {
+    SCOPED_TRACE(b.name);
+    auto robot = Robot(b);
+    auto proposed = ProposeProfile(*robot);
+    ASSERT_TRUE(proposed.ok()) << proposed.error().message;
+    auto guess = ParseProfile(proposed->json, "proposed.json", *robot);
+    ASSERT_TRUE(guess.ok()) << guess.error().message;
+    auto written = LoadProfile(deimos::testing::SourceDir() / b.profile, *robot);
+    ASSERT_TRUE(written.ok()) << written.error().message;
+    EXPECT_EQ(guess->torso_dof, written->torso_dof);
+    EXPECT_EQ(guess->head_pan_dof, written->head_pan_dof);
+    EXPECT_EQ(guess->head_tilt_dof, written->head_tilt_dof);
+    EXPECT_EQ(robot->link(guess->eye_link).name, robot->link(written->eye_link).name);
+    std::vector<std::string> ge = guess->envelopes, we = written->envelopes;
+    std::sort(ge.begin(), ge.end());
+    std::sort(we.begin(), we.end());
+    EXPECT_EQ(ge, we);
+    EXPECT_EQ(guess->footprint.empty(), written->footprint.empty()) << "a mobile base";
+    ASSERT_EQ(guess->arms.size(), written->arms.size()) << proposed->json;
+    for (size_t a = 0; a < written->arms.size(); ++a) {
+      const ArmProfile& g = guess->arms[a];
+      const ArmProfile& w = written->arms[a];
+      EXPECT_EQ(g.name, w.name);
+      EXPECT_EQ(g.hand, w.hand);
+      EXPECT_EQ(g.root, w.root);
+      EXPECT_EQ(g.tip, w.tip);
+      std::vector<int> gd = g.gripper.dofs, wd = w.gripper.dofs;
+      std::sort(gd.begin(), gd.end());
+      std::sort(wd.begin(), wd.end());
+      EXPECT_EQ(gd, wd) << proposed->json;
+      EXPECT_EQ(g.gripper.open.size(), w.gripper.open.size());
+      for (size_t k = 0; k < g.gripper.dofs.size() && k < w.gripper.dofs.size(); ++k) {
+        const size_t in_w = std::find(w.gripper.dofs.begin(), w.gripper.dofs.end(), g.gripper.dofs[k]) - w.gripper.dofs.begin();
+        if (in_w < w.gripper.dofs.size()) {
+          EXPECT_EQ(g.gripper.open[k], w.gripper.open[in_w]) << robot->dofs()[g.gripper.dofs[k]].name;
+        }
+      }
+    }
+    // It says what it found and how sure it is.
+    ASSERT_FALSE(proposed->findings.empty());
+    for (const ProfileFinding& f : proposed->findings) {
+      EXPECT_TRUE(f.confidence == "sure" || f.confidence == "likely" || f.confidence == "guess") << f.part;
+      EXPECT_FALSE(f.why.empty()) << f.part;
+    }
+  }
+}
+
+// On robots without a written profile it gives one that loads and drives a body: Fetch (one arm
+// on a mobile base, a torso lift, a pan/tilt head, two finger joints), Panda, UR5, Kinova (no
+// gripper joints: its fingers are fixed) and Baxter (two arms on a fixed base, a pan head).
+TEST(ProposedProfileTest, OtherRobotsGetAProfileThatDrivesABody) {
+  struct Case {
+    const char* path;
+    size_t arms;
+    bool torso, head, gripper, mobile;
+  };
+  const Case cases[] = {
+      {"robots/fetch_description/robots/fetch.urdf", 1, true, true, true, true},
+      {deimos::testing::kSharedRobots[1].path, 1, false, false, true, false},  // Panda
+      {deimos::testing::kSharedRobots[2].path, 1, false, false, false, false},  // UR5
+      {deimos::testing::kSharedRobots[4].path, 1, false, false, false, false},  // Kinova
+      {deimos::testing::kSharedRobots[3].path, 2, false, true, true, false},  // Baxter (one finger joint each)
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.path);
+    model::UrdfLoadOptions options;
+    options.resolve_resources = false;
+    Diagnostics d;
+    auto robot = model::LoadUrdfFile(deimos::testing::SharedDir() / c.path, options, d);
+    ASSERT_TRUE(robot.ok()) << robot.error().message;
+    auto proposed = ProposeProfile(**robot);
+    ASSERT_TRUE(proposed.ok()) << proposed.error().message;
+    auto p = ParseProfile(proposed->json, "proposed.json", **robot);
+    ASSERT_TRUE(p.ok()) << p.error().message;
+    EXPECT_EQ(p->arms.size(), c.arms) << proposed->json;
+    EXPECT_EQ(p->torso_dof >= 0, c.torso) << proposed->json;
+    EXPECT_EQ(p->head_pan_dof >= 0, c.head) << proposed->json;
+    EXPECT_EQ(!p->footprint.empty(), c.mobile) << proposed->json;
+    for (const ArmProfile& arm : p->arms) EXPECT_EQ(!arm.gripper.dofs.empty(), c.gripper) << proposed->json;
+    auto mapping = BodyMapping::Create(*robot, *p);
+    ASSERT_TRUE(mapping.ok()) << mapping.error().message;
+  }
+  // Fetch's arm: from its torso lift to the wrist roll, seven joints; the two fingers open at
+  // their upper limits; the head camera's colour frame is the eye.
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto fetch = model::LoadUrdfFile(deimos::testing::SharedDir() / cases[0].path, options, d);
+  ASSERT_TRUE(fetch.ok());
+  auto p = ParseProfile(ProposeProfile(**fetch)->json, "fetch.json", **fetch);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->arms[0].root, "torso_lift_link");
+  EXPECT_EQ(p->arms[0].tip, "wrist_roll_link");
+  EXPECT_EQ(p->arms[0].gripper.dofs.size(), 2u);
+  EXPECT_EQ(p->arms[0].gripper.open[0], (*fetch)->dofs()[p->arms[0].gripper.dofs[0]].upper);
+  EXPECT_EQ((*fetch)->link(p->eye_link).name, "head_camera_rgb_frame");
+  EXPECT_EQ((*fetch)->dofs()[p->torso_dof].name, "torso_lift_joint");
+}
+
+// A robot without an arm: a clear message, no profile.
+TEST(ProposedProfileTest, ARobotWithoutAnArmIsAClearError) {
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto kitchen = model::LoadUrdfFile(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.urdf", options, d);
+  ASSERT_TRUE(kitchen.ok());
+  auto proposed = ProposeProfile(**kitchen);
+  ASSERT_FALSE(proposed.ok());
+  EXPECT_EQ(proposed.error().message,
+            "robot 'deimos_kitchen' has no arm: no serial chain of 4 or more revolute joints (it has no revolute joint outside a hand); "
+            "write a profile by hand (docs/profiles.md)");
 }
 
 TEST(ProfileTest, ErrorsNameTheField) {

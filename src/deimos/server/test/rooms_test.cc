@@ -361,6 +361,24 @@ class ServeProcess {
 // database at the same time, a person in a room of their own on each doing the same task. The
 // episodes' ids never collide, each server's leaderboard shows both people, and the command line
 // selects the successes of the task.
+// `deimos serve --robot R` for a robot the project has no profile for: it serves the profile
+// `deimos profile` proposes (Fetch: one arm on a mobile base, a torso lift and a pan/tilt head)
+// and says so.
+TEST(RoomsTest, ServeWithoutAProfileServesTheProposedOne) {
+  const fs::path shared = deimos::testing::SharedDir() / "robots";
+  ServeProcess fetch({"--port", "0", "--no-record", "--tick-threads", "1", "--robot",
+                      (shared / "fetch_description/robots/fetch.urdf").string(), "--package-path", shared.string()});
+  ASSERT_GT(fetch.port(), 0) << fetch.printed();
+  EXPECT_NE(fetch.printed().find("no profile for fetch; using the one deimos profile proposes"), std::string::npos) << fetch.printed();
+  EXPECT_NE(fetch.printed().find("arm arm: torso_lift_link -> wrist_roll_link (7 joints)"), std::string::npos) << fetch.printed();
+  const json welcome = json::parse(Get(fetch.port(), "/api/welcome").body);
+  EXPECT_EQ(welcome["robot"]["name"], "fetch");
+  ASSERT_EQ(welcome["robot"]["arms"].size(), 1u);
+  EXPECT_EQ(welcome["robot"]["arms"][0]["tip"], "wrist_roll_link");
+  EXPECT_EQ(welcome["robot"]["eye_link"], "head_camera_rgb_frame");
+  EXPECT_EQ(fetch.Stop(), 0);
+}
+
 TEST(RoomsTest, TwoServeProcessesRecordIntoOnePostgresqlDatabaseAndShareItsLeaderboard) {
   const std::string db = deimos::testing::StoreFor("postgresql", "rooms_processes");
   ASSERT_FALSE(db.empty()) << "the test script starts PostgreSQL (scripts/postgres start main)";
