@@ -110,16 +110,21 @@ int Run(const ServeArgs& args) {
     worlds.push_back(data / "worlds/kitchen/kitchen_rearranged.json");
   }
   // And the robots: the served one, then each --room-robot (its profile given, or the project's
-  // profiles/<the URDF's file name>.json).
+  // profiles/<the URDF's file name>.json, or the one deimos profile proposes).
   std::vector<session::CatalogRobot> robots = {{robot_path, profile_path}};
   for (const std::string& r : args.room_robots) {
     const size_t eq = r.find('=');
     const fs::path urdf = r.substr(0, eq);
     fs::path profile = eq == std::string::npos ? data / "profiles" / (urdf.stem().string() + ".json") : fs::path(r.substr(eq + 1));
     if (eq == std::string::npos && !fs::is_regular_file(profile)) {
-      std::cerr << "deimos serve: --room-robot " << r << ": the project has no profile " << profile.string()
-                << "; give one: --room-robot " << r << "=PROFILE.json (docs/profiles.md)\n";
-      return 2;
+      auto proposed = ProposeProfileFile(urdf, args.package_path);
+      if (!proposed.ok()) {
+        std::cerr << "deimos serve: --room-robot " << r << ": the project has no profile " << profile.string()
+                  << ", and none could be proposed (" << proposed.error().message << "); give one: --room-robot " << r
+                  << "=PROFILE.json (docs/profiles.md)\n";
+        return 2;
+      }
+      profile = *proposed;
     }
     robots.push_back({urdf, profile});
   }

@@ -373,6 +373,16 @@ TEST(RoomsTest, ServeWithoutAProfileServesTheProposedOne) {
   EXPECT_NE(fetch.printed().find("arm arm: torso_lift_link -> wrist_roll_link (7 joints)"), std::string::npos) << fetch.printed();
   const json welcome = json::parse(Get(fetch.port(), "/api/welcome").body);
   EXPECT_EQ(welcome["robot"]["name"], "fetch");
+  // A --room-robot without one is offered in the lobby the same way (Panda beside the PR2).
+  ServeProcess panda({"--port", "0", "--no-record", "--tick-threads", "1", "--room-robot",
+                      (deimos::testing::SharedDir() / deimos::testing::kSharedRobots[1].path).string(), "--package-path", shared.string()});
+  ASSERT_GT(panda.port(), 0) << panda.printed();
+  EXPECT_NE(panda.printed().find("no profile for panda; using the one deimos profile proposes"), std::string::npos) << panda.printed();
+  const json rooms = json::parse(Get(panda.port(), "/api/rooms").body);
+  std::vector<std::string> robots;
+  for (const json& r : rooms["catalog"]["robots"]) robots.push_back(r["name"]);
+  EXPECT_EQ(robots, (std::vector<std::string>{"pr2", "panda"}));
+  EXPECT_EQ(panda.Stop(), 0);
   ASSERT_EQ(welcome["robot"]["arms"].size(), 1u);
   EXPECT_EQ(welcome["robot"]["arms"][0]["tip"], "wrist_roll_link");
   EXPECT_EQ(welcome["robot"]["eye_link"], "head_camera_rgb_frame");
@@ -471,6 +481,7 @@ TEST(RoomsTest, TwoServeProcessesRecordIntoOnePostgresqlDatabaseAndShareItsLeade
   const auto bad = deimos::testing::RunCommand(std::string(DEIMOS_BINARY) + " serve --port 0 --no-record --room-robot /tmp/nowhere/robot.urdf");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--room-robot /tmp/nowhere/robot.urdf: the project has no profile"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find(", and none could be proposed (/tmp/nowhere/robot.urdf"), std::string::npos) << bad.err;
   for (auto& station : stations) {
     EXPECT_EQ(station->Stop(), 0) << station->printed();
     EXPECT_NE(station->printed().find("deimos serve: stopped after"), std::string::npos) << station->printed();
