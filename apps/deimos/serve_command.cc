@@ -74,6 +74,14 @@ Result<fs::path> ProposeProfileFile(const fs::path& urdf, const std::vector<fs::
   return file;
 }
 
+// A robot's profile when none is given: the project's profiles/<the URDF's file name>.json, else
+// the proposal (ProposeProfileFile). `looked` is set to the project's file looked for.
+Result<fs::path> ProfileOf(const fs::path& urdf, const fs::path& data, const std::vector<fs::path>& package_path, fs::path& looked) {
+  looked = data / "profiles" / (urdf.stem().string() + ".json");
+  if (fs::is_regular_file(looked)) return looked;
+  return ProposeProfileFile(urdf, package_path);
+}
+
 int Run(const ServeArgs& args) {
   const fs::path data = DataDir();
   const fs::path world_path = args.world.empty() ? data / "worlds/kitchen/kitchen.json" : args.world;
@@ -82,16 +90,14 @@ int Run(const ServeArgs& args) {
   // else the one `deimos profile` proposes from its URDF, written beside the other temporary files.
   fs::path profile_path = args.profile;
   if (profile_path.empty()) {
-    profile_path = args.robot.empty() ? data / "profiles/pr2.json" : data / "profiles" / (robot_path.stem().string() + ".json");
-  }
-  if (args.profile.empty() && !fs::is_regular_file(profile_path)) {
-    auto proposed = ProposeProfileFile(robot_path, args.package_path);
-    if (!proposed.ok()) {
-      std::cerr << "deimos serve: --robot " << robot_path.string() << ": no profile given or in the project (" << profile_path.string()
-                << "), and none could be proposed: " << proposed.error().message << "\n";
+    fs::path looked;
+    auto found = ProfileOf(robot_path, data, args.package_path, looked);
+    if (!found.ok()) {
+      std::cerr << "deimos serve: --robot " << robot_path.string() << ": no profile given or in the project (" << looked.string()
+                << "), and none could be proposed: " << found.error().message << "\n";
       return 2;
     }
-    profile_path = *proposed;
+    profile_path = *found;
   }
   const fs::path web = args.web.empty() ? data / "web/dist" : args.web;
   if (args.port < 0 || args.port > 65535) {
@@ -115,16 +121,17 @@ int Run(const ServeArgs& args) {
   for (const std::string& r : args.room_robots) {
     const size_t eq = r.find('=');
     const fs::path urdf = r.substr(0, eq);
-    fs::path profile = eq == std::string::npos ? data / "profiles" / (urdf.stem().string() + ".json") : fs::path(r.substr(eq + 1));
-    if (eq == std::string::npos && !fs::is_regular_file(profile)) {
-      auto proposed = ProposeProfileFile(urdf, args.package_path);
-      if (!proposed.ok()) {
-        std::cerr << "deimos serve: --room-robot " << r << ": the project has no profile " << profile.string()
-                  << ", and none could be proposed (" << proposed.error().message << "); give one: --room-robot " << r
+    fs::path profile = eq == std::string::npos ? fs::path() : fs::path(r.substr(eq + 1));
+    if (profile.empty()) {
+      fs::path looked;
+      auto found = ProfileOf(urdf, data, args.package_path, looked);
+      if (!found.ok()) {
+        std::cerr << "deimos serve: --room-robot " << r << ": the project has no profile " << looked.string()
+                  << ", and none could be proposed (" << found.error().message << "); give one: --room-robot " << r
                   << "=PROFILE.json (docs/profiles.md)\n";
         return 2;
       }
-      profile = *proposed;
+      profile = *found;
     }
     robots.push_back({urdf, profile});
   }
