@@ -57,7 +57,8 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--db", args->db, "record: the PostgreSQL database to measure (default: a cluster started by scripts/postgres)");
   cmd->add_option("--chain", args->only, "ik: only these chains (repeatable)");
   cmd->add_option("--trace", args->trace, "ik: write every stream frame to this CSV file (chain, solver, frame, "
-                                           "converged, jump, then q and the true q)");
+                                           "converged, jump, then q and the true q); embody: every arm of every frame (attached, "
+                                           "near an object, residuals, detach reason, target)");
   cmd->add_option("--solver", args->solvers, "ik: only these solvers (repeatable: deimos, kdl, kdl-restarts)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }

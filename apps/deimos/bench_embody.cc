@@ -1,7 +1,10 @@
 // deimos bench embody: per-frame mapping time (both arms) and how much of a table-setting
 // session the grippers stay attached, for the PR2 and TIAGo dual.
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <sstream>
 
 #include "bench_common.h"
 #include "deimos/embody/mapping.h"
@@ -21,23 +24,63 @@ RigidTransform Grip(double x, double y, double z, double pitch_down = 0.0) {
   return X;
 }
 
+// The script's phases (label = trip * 10 + phase); grasp, lift and place are the ones near an object.
+enum TripPhase { kWalk = 1, kGrasp, kLift, kCarry, kPlace, kRest };
+constexpr int kTrips = 3;
+int Label(int trip, TripPhase phase) { return 10 * trip + phase; }
+
+struct Trip {
+  int hand;
+  RigidTransform pick, carry, place;  // grips, stage frame (the stage is the world here)
+};
+
+std::vector<Trip> Trips() {
+  std::vector<Trip> trips;
+  const int hands[kTrips] = {1, 0, 1};
+  for (int trip = 0; trip < kTrips; ++trip) {
+    const int h = hands[trip];
+    const double side = h == 1 ? -0.25 : 0.25;
+    trips.push_back({h, Grip(0.95, 0.2 * trip + side, 0.95, 0.6), Grip(0.7, 0.2 * trip + side, 1.1),
+                     Grip(-0.95, 0.2 * trip - side, 0.95, 0.6)});
+  }
+  return trips;
+}
+
 // Setting a breakfast table: three trips from the counter (x = 1) to the island (x = -1), each
 // picking an object with one hand, carrying it, placing it; a person of 1.75 m, walking speed,
 // hand tremor.
 void TableSetting(embody::ScriptedOperator& op) {
   op.Wait(0.5).Calibrate().Wait(0.3);
-  const int hands[] = {1, 0, 1};
-  for (int trip = 0; trip < 3; ++trip) {
-    const int h = hands[trip];
-    const double side = h == 1 ? -0.25 : 0.25;
-    op.WalkTo(0.3, 0.2 * trip, 0.0).LookAt({1.0, 0.2 * trip + side, 0.85}, 0.6);
-    op.Reach(h, Grip(0.95, 0.2 * trip + side, 0.95, 0.6), 1.2).Squeeze(h, 1.0, 0.4);
-    op.Reach(h, Grip(0.7, 0.2 * trip + side, 1.1), 0.8);
-    op.WalkTo(-0.3, 0.2 * trip, 3.14159).LookAt({-1.0, 0.2 * trip - side, 0.85}, 0.6);
-    op.Reach(h, Grip(-0.95, 0.2 * trip - side, 0.95, 0.6), 1.2).Squeeze(h, 0.0, 0.4);
-    op.Rest(h, 0.8);
+  const std::vector<Trip> trips = Trips();
+  for (int trip = 0; trip < kTrips; ++trip) {
+    const Trip& t = trips[trip];
+    const double y = 0.2 * trip;
+    op.Phase(Label(trip, kWalk)).WalkTo(0.3, y, 0.0).LookAt({1.0, t.pick.translation().y(), 0.85}, 0.6);
+    op.Phase(Label(trip, kGrasp)).Reach(t.hand, t.pick, 1.2).Squeeze(t.hand, 1.0, 0.4);
+    op.Phase(Label(trip, kLift)).Reach(t.hand, t.carry, 0.8);
+    op.Phase(Label(trip, kCarry)).WalkTo(-0.3, y, 3.14159).LookAt({-1.0, t.place.translation().y(), 0.85}, 0.6);
+    op.Phase(Label(trip, kPlace)).Reach(t.hand, t.place, 1.2).Squeeze(t.hand, 0.0, 0.4);
+    op.Phase(Label(trip, kRest)).Rest(t.hand, 0.8);
   }
-  op.Wait(0.5);
+  op.Phase(0).Wait(0.5);
+}
+
+// What a session would give the mapping as things to reach for: each object where it stands
+// (the pick until it is lifted, the place once it is let go of) and, while it is carried, its
+// place on the island.
+void Interest(int label, const std::vector<Trip>& trips, std::vector<Eigen::Vector3d>& points) {
+  points.clear();
+  const int now = label / 10, phase = label % 10;
+  for (int trip = 0; trip < kTrips; ++trip) {
+    const bool lifted = trip < now || (trip == now && phase >= kLift);
+    // Before it is lifted it stands at the pick; after, its place is where it goes (and then is).
+    points.push_back(lifted ? trips[trip].place.translation() : trips[trip].pick.translation());
+  }
+}
+
+bool NearAnObject(int label) {
+  const int phase = label % 10;
+  return label > 0 && (phase == kGrasp || phase == kLift || phase == kPlace);
 }
 
 }  // namespace
@@ -53,19 +96,39 @@ int BenchEmbody(const BenchArgs& args, const fs::path& shared) {
        fs::path(DEIMOS_SOURCE_DIR) / "profiles/tiago_dual.json"},
   };
   struct Mode {
-    const char* name;
+    const char* arms;
     bool scaled;
+    const char* reach;
+    embody::ReachModel model;
   };
-  const Mode modes[] = {{"1:1", false}, {"scaled", true}};
+  const Mode modes[] = {{"1:1", false, "strict", embody::ReachModel::kStrict},
+                        {"1:1", false, "nearest", embody::ReachModel::kNearestFeasible},
+                        {"scaled", true, "strict", embody::ReachModel::kStrict},
+                        {"scaled", true, "nearest", embody::ReachModel::kNearestFeasible}};
+  const embody::DetachReason reasons[] = {embody::DetachReason::kBeyondReach, embody::DetachReason::kNearObject,
+                                          embody::DetachReason::kOffTheArm, embody::DetachReason::kRefolding};
   if (!args.json) {
     std::cout << "deimos bench embody: per-frame mapping (base, torso, head, both arms by IK, grippers) on a "
                  "scripted table-setting session at 90 Hz\n"
-                 "goal: p99 <= 0.5 ms per frame; attached = frames with the arm on the hand (not detached)\n\n"
-              << std::left << std::setw(12) << "robot" << std::setw(8) << "arms" << std::right << std::setw(8) << "frames" << std::setw(10)
-              << "p50 us" << std::setw(10) << "p99 us" << std::setw(10) << "max us" << std::setw(12) << "attached%"
-              << std::setw(10) << "detaches" << "\n";
+                 "goal: p99 <= 0.5 ms per frame; attached >= 90 % of the session, >= 99 % near an object "
+                 "(grasp, lift, place)\n"
+                 "reach: strict = detach beyond detach_* anywhere (the 2020 reference); nearest = strict near "
+                 "an object, elsewhere attached at the nearest pose within follow_*\n"
+                 "err = the tool centre's distance from the hand while attached (p50 / p95, cm); detaches by "
+                 "reason: beyond reach / near object / off the arm / refolding\n\n"
+              << std::left << std::setw(12) << "robot" << std::setw(8) << "arms" << std::setw(9) << "reach" << std::right
+              << std::setw(7) << "frames" << std::setw(9) << "p50 us" << std::setw(9) << "p99 us" << std::setw(10)
+              << "attached%" << std::setw(8) << "near%" << std::setw(13) << "err cm" << std::setw(10) << "detaches"
+              << "  by reason" << "\n";
   }
   int failures = 0;
+  const std::vector<Trip> trips = Trips();
+  std::ofstream trace;
+  if (!args.trace.empty()) {
+    trace.open(args.trace);
+    trace << "robot,arms,reach,frame,t,phase,arm,attached,near_object,position_error,orientation_error,reason,"
+             "target_x,target_y,target_z,q\n";
+  }
   for (const Subject& s : subjects) {
    for (const Mode& mode : modes) {
     model::UrdfLoadOptions options;
@@ -85,6 +148,7 @@ int BenchEmbody(const BenchArgs& args, const fs::path& shared) {
     }
     embody::MappingOptions mapping_options;
     mapping_options.scaled_arms = mode.scaled;
+    mapping_options.reach = mode.model;
     auto mapping = embody::BodyMapping::Create(*robot, *profile, mapping_options);
     if (!mapping.ok()) {
       std::cerr << mapping.error().message << "\n";
@@ -94,34 +158,70 @@ int BenchEmbody(const BenchArgs& args, const fs::path& shared) {
     embody::ScriptedOperator op;
     TableSetting(op);
     std::vector<embody::OperatorInput> inputs;
-    while (!op.done()) inputs.push_back(op.Next());
+    std::vector<int> labels;
+    while (!op.done()) {
+      inputs.push_back(op.Next());
+      labels.push_back(op.phase());
+    }
     embody::MappingState state = (*mapping)->MakeState();
-    std::vector<double> times;
-    int attached = 0, arm_frames = 0, detaches = 0;
-    for (const auto& in : inputs) {
+    std::vector<double> times, errors;
+    std::vector<Eigen::Vector3d> points;
+    points.reserve(kTrips);
+    int attached = 0, arm_frames = 0, near_attached = 0, near_frames = 0, detaches = 0;
+    std::map<embody::DetachReason, int> by_reason;
+    for (size_t f = 0; f < inputs.size(); ++f) {
+      Interest(labels[f], trips, points);
       const auto t0 = BenchClock::now();
-      (*mapping)->Step(state, in);
+      (*mapping)->Step(state, inputs[f], points);
       times.push_back(Seconds(BenchClock::now() - t0) * 1e6);
-      for (const auto& a : state.last().arms) {
-        attached += a.attached;
+      const int busy_hand = labels[f] > 0 ? trips[labels[f] / 10].hand : -1;
+      for (size_t a = 0; a < state.last().arms.size(); ++a) {
+        const embody::ArmOutput& arm = state.last().arms[a];
+        if (trace.is_open()) {
+          const Eigen::Vector3d& p = arm.X_WC_target.translation();
+          trace << s.name << "," << mode.arms << "," << mode.reach << "," << f << "," << inputs[f].time << ","
+                << labels[f] << "," << a << "," << arm.attached << "," << arm.near_object << "," << arm.position_error
+                << "," << arm.orientation_error << "," << embody::ToString(arm.reason) << "," << p.x() << "," << p.y()
+                << "," << p.z() << ",";
+          std::vector<double> qa((*mapping)->chain(a).num_dofs());
+          (*mapping)->chain(a).FromModel(state.last().q, qa);
+          for (size_t i = 0; i < qa.size(); ++i) trace << (i ? ";" : "") << qa[i];
+          trace << "\n";
+        }
+        attached += arm.attached;
         ++arm_frames;
+        if (arm.attached) errors.push_back(arm.position_error * 100);
+        // Near an object: the arm of the hand that grasps, lifts or places.
+        if (NearAnObject(labels[f]) && (*profile).arms[a].hand == busy_hand) {
+          near_attached += arm.attached;
+          ++near_frames;
+        }
       }
-      for (const auto& e : state.last().events) detaches += e.type == embody::EventType::kDetached;
+      for (const auto& e : state.last().events) {
+        if (e.type != embody::EventType::kDetached) continue;
+        ++detaches;
+        ++by_reason[e.reason];
+      }
     }
     const double pct = 100.0 * attached / std::max(1, arm_frames);
+    const double near_pct = 100.0 * near_attached / std::max(1, near_frames);
+    const double err50 = errors.empty() ? 0 : Quantile(errors, 0.5), err95 = errors.empty() ? 0 : Quantile(errors, 0.95);
     if (args.json) {
-      std::cout << Json{{"area", "embody"},  {"robot", s.name}, {"arms", mode.name},
-                        {"frames", inputs.size()}, {"p50_us", Quantile(times, 0.5)},
-                        {"p99_us", Quantile(times, 0.99)}, {"max_us", Quantile(times, 1.0)},
-                        {"attached_pct", pct}, {"detaches", detaches}}
-                       .dump()
-                << std::endl;
+      Json j{{"area", "embody"}, {"robot", s.name}, {"arms", mode.arms}, {"reach", mode.reach},
+             {"frames", inputs.size()}, {"p50_us", Quantile(times, 0.5)}, {"p99_us", Quantile(times, 0.99)},
+             {"max_us", Quantile(times, 1.0)}, {"attached_pct", pct}, {"near_object_attached_pct", near_pct},
+             {"attached_error_p50_cm", err50}, {"attached_error_p95_cm", err95}, {"detaches", detaches}};
+      for (embody::DetachReason r : reasons) j["detaches_" + std::string(embody::ToString(r))] = by_reason[r];
+      std::cout << j.dump() << std::endl;
     } else {
-      std::cout << std::left << std::setw(12) << s.name << std::setw(8) << mode.name << std::right << std::setw(8)
-                << inputs.size() << std::fixed
-                << std::setprecision(1) << std::setw(10) << Quantile(times, 0.5) << std::setw(10)
-                << Quantile(times, 0.99) << std::setw(10) << Quantile(times, 1.0) << std::setw(12) << pct
-                << std::setw(10) << detaches << std::defaultfloat << std::endl;
+      std::ostringstream err, why;
+      err << std::fixed << std::setprecision(1) << err50 << " / " << err95;
+      for (embody::DetachReason r : reasons) why << (r == reasons[0] ? "" : " / ") << by_reason[r];
+      std::cout << std::left << std::setw(12) << s.name << std::setw(8) << mode.arms << std::setw(9) << mode.reach
+                << std::right << std::setw(7) << inputs.size() << std::fixed << std::setprecision(1) << std::setw(9)
+                << Quantile(times, 0.5) << std::setw(9) << Quantile(times, 0.99) << std::setw(10) << pct
+                << std::setw(8) << near_pct << std::setw(13) << err.str() << std::setw(10) << detaches << "  "
+                << why.str() << std::defaultfloat << std::endl;
     }
    }
   }

@@ -2,6 +2,7 @@
 // limit, collisions, recording, and the controls. Pure (main.ts puts it on the page and, in the
 // headset, on a panel), so that tests can check what a person reads.
 import type { State, Welcome } from './protocol';
+import { armVerdict } from './reach';
 
 export interface HudStatus {
   connected: boolean;
@@ -24,7 +25,7 @@ export function formatHud(status: HudStatus, role: string): string {
       : `${w.world.task.title}: ${done} of ${of} in place · ${clock}`);
   }
   if (w && st) {
-    st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${a.attached ? 'attached' : 'DETACHED'} · ${(a.error * 100).toFixed(1)} cm` +
+    st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${armVerdict(a)} · ${(a.error * 100).toFixed(1)} cm` +
       `${a.holding ? ' · holding ' + a.holding : ''} · gripper ${(a.gripper * 100).toFixed(0)}%`));
     const near = w.robot.dofs.filter((d, i) => d.lower !== undefined && d.upper !== undefined &&
       (st.q[i] - d.lower! < 0.03 * (d.upper! - d.lower!) || d.upper! - st.q[i] < 0.03 * (d.upper! - d.lower!))).length;
@@ -43,3 +44,4 @@ export function formatHud(status: HudStatus, role: string): string {
   }
   return lines.join('\n');
 }
+

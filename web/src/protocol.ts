@@ -142,6 +142,7 @@ export type TaskState = {
 
 export type ArmState = {
   attached: boolean;
+  reason: string | null;
   error: number;
   target: PoseArray;
   gripper: number;

@@ -3,6 +3,7 @@
 // detached; and one moment of them (a state, or a recorded frame).
 import * as THREE from 'three';
 import { rosPoseToThree, rosPoseUnderLink, type PoseArray } from './frames';
+import { GHOST_FROM } from './reach';
 import { Rig } from './robot_rig';
 
 export interface ModelUrls {
@@ -10,7 +11,7 @@ export interface ModelUrls {
   world: { glb: string; dofs: string[]; objects: { glb: string }[] };
 }
 export interface Moment {
-  base: PoseArray; q: number[]; furniture_q: number[]; objects: PoseArray[]; arms: { attached: boolean; target: PoseArray }[];
+  base: PoseArray; q: number[]; furniture_q: number[]; objects: PoseArray[]; arms: { attached: boolean; error: number; target: PoseArray }[];
 }
 
 /** The renderer on `canvas` and the lit kitchen backdrop both pages draw into. */
@@ -97,7 +98,7 @@ export class Models {
     m.arms.forEach((arm, i) => {
       const g = this.ghosts[i];
       if (!g) return;
-      g.visible = !arm.attached;
+      g.visible = !arm.attached || arm.error > GHOST_FROM;  // detached, or as near the hand as the arm can get
       if (g.visible) rosPoseToThree(arm.target, g.matrix);
       g.matrixWorldNeedsUpdate = true;
     });

@@ -224,7 +224,9 @@ TEST(CliSimTest, AScriptedEpisodePrintsItsEventsAndWhereThingsEnded) {
   EXPECT_NE(r.out.find("deimos sim: pr2 in deimos_kitchen, script cup_to_island, 90 Hz"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("grasp_begin  right gripper, cup"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("support_begin  cup on island"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("cup      at (-1.30"), std::string::npos) << r.out;
+  const size_t at = r.out.find("cup      at (");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_NEAR(std::stod(r.out.substr(at + 13)), -1.30, 0.01) << "the cup ends at the island's place: " << r.out;
 }
 
 TEST(CliSimTest, JsonIsOneObjectPerEventThenASummary) {
@@ -370,7 +372,7 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
   CliRun list = Deimos("episodes --db " + db + " list");
   ASSERT_EQ(list.exit_code, 0) << list.err;
   EXPECT_NE(list.out.find("cup to island"), std::string::npos) << list.out;
-  EXPECT_NE(list.out.find("1203"), std::string::npos) << "frames: " << list.out;
+  EXPECT_NE(list.out.find("1338"), std::string::npos) << "frames: " << list.out;
   CliRun show = Deimos("episodes --db " + db + " show 1");
   ASSERT_EQ(show.exit_code, 0) << show.err;
   EXPECT_NE(show.out.find("grasp_begin      cup / right"), std::string::npos) << show.out;
@@ -416,7 +418,7 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
   EXPECT_LT(pick["grasp"].get<double>(), pick["release"].get<double>());
   EXPECT_EQ(pick["object_in_palm"].size(), 7u);
   EXPECT_EQ(first["task"], "cup to island");
-  EXPECT_EQ(frames, 1203);
+  EXPECT_EQ(frames, 1338);
   EXPECT_GT(events, 5);
   EXPECT_EQ(frame["links"].size(), 99u) << "every link, derived";
   EXPECT_TRUE(frame["objects"].contains("cup"));
@@ -435,16 +437,16 @@ TEST(CliEpisodesTest, RecordListShowExportDelete) {
   const auto tty = deimos::testing::RunCommand("script -qec \"" + std::string(DEIMOS_BINARY) + " episodes --db " + db +
                                                " export 1 --format hdf5 -o " + (dir / "tty.hdf5").string() + "\" /dev/null");
   ASSERT_EQ(tty.exit_code, 0) << tty.out << tty.err;
-  EXPECT_NE(tty.out.find("\rHDF5 " + (dir / "tty.hdf5").string() + " [########################################] 100%  1203/1203 frames"),
+  EXPECT_NE(tty.out.find("\rHDF5 " + (dir / "tty.hdf5").string() + " [########################################] 100%  1338/1338 frames"),
             std::string::npos) << tty.out;
   EXPECT_EQ(Deimos("episodes --db " + db + " export 1 --format owl -o x").exit_code, 2);
   // copy: into another store, as a spill file is brought back.
   const std::string other = (dir / "other.db").string();
   CliRun copy = Deimos("episodes --db " + db + " copy 1 --to " + other);
   ASSERT_EQ(copy.exit_code, 0) << copy.err;
-  EXPECT_NE(copy.out.find("copied episode 1 (1203 frames"), std::string::npos) << copy.out;
+  EXPECT_NE(copy.out.find("copied episode 1 (1338 frames"), std::string::npos) << copy.out;
   CliRun copied = Deimos("episodes --db " + other + " list");
-  EXPECT_NE(copied.out.find("1203"), std::string::npos) << copied.out;
+  EXPECT_NE(copied.out.find("1338"), std::string::npos) << copied.out;
   EXPECT_EQ(copied.out.find("cut off"), std::string::npos) << "a complete episode stays complete: " << copied.out;
   EXPECT_EQ(Deimos("episodes --db " + db + " delete 1").exit_code, 0);
   EXPECT_EQ(Deimos("episodes --db " + db + " show 1").exit_code, 1);
@@ -475,9 +477,9 @@ TEST(CliEpisodesTest, CopyIntoACutOffEpisodeInPostgresql) {
   EXPECT_NE(cut.out.find("(cut off)"), std::string::npos) << cut.out;
   CliRun copy = Deimos("episodes --db " + spill + " copy 1 --to '" + url + "' --into 1");
   ASSERT_EQ(copy.exit_code, 0) << copy.err;
-  EXPECT_NE(copy.out.find("copied episode 1 (603 frames, "), std::string::npos) << copy.out;
+  EXPECT_NE(copy.out.find("copied episode 1 (738 frames, "), std::string::npos) << copy.out;  // 1338 - 600
   CliRun whole = Deimos("episodes --db '" + url + "' list");
-  EXPECT_NE(whole.out.find(" 1203 "), std::string::npos) << whole.out;
+  EXPECT_NE(whole.out.find(" 1338 "), std::string::npos) << whole.out;
   EXPECT_EQ(whole.out.find("(cut off)"), std::string::npos) << whole.out;
   CliRun show = Deimos("episodes --db '" + url + "' show 1");
   EXPECT_NE(show.out.find("grasp_end        cup / right"), std::string::npos) << "the events of both parts: " << show.out;

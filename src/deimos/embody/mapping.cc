@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -12,7 +13,8 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr int kRecoveryPeriod = 30;     // frames between searches while detached (1/3 s at 90 Hz)
 constexpr double kRecoverySpeed = 1.5;  // rad/s (m/s) of a recovering arm
-constexpr double kMaxFrameTime = 0.1;   // s: a longer gap between inputs counts as this (a stall is no leap)
+constexpr double kMaxFrameTime = 0.1;
+  // s: a longer gap between inputs counts as this (a stall is no leap)
 // The person's body, estimated from the headset (an adult's proportions; calibration measures
 // the arm itself).
 constexpr double kShoulderHalfWidth = 0.18;  // m, each shoulder beside the head's centre line
@@ -65,6 +67,17 @@ std::string_view ToString(EventType type) {
   return "unknown";
 }
 
+std::string_view ToString(DetachReason reason) {
+  switch (reason) {
+    case DetachReason::kNone: return "none";
+    case DetachReason::kBeyondReach: return "beyond_reach";
+    case DetachReason::kNearObject: return "near_object";
+    case DetachReason::kOffTheArm: return "off_the_arm";
+    case DetachReason::kRefolding: return "refolding";
+  }
+  return "unknown";
+}
+
 Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<const model::RobotModel> robot,
                                                                RobotProfile profile, MappingOptions options) {
   auto m = std::shared_ptr<BodyMapping>(new BodyMapping());
@@ -98,8 +111,10 @@ Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<c
     start.max_attempts = 50;
     kinematics::IkOptions reach = track;
     reach.max_attempts = 1;
-    kinematics::IkOptions recover = start;
-    recover.max_attempts = 6;
+    // Recovery: the configuration reaching the hand nearest the arm's (the shortest refold;
+    // from rest, the search found refolds that left the arm stuck further from the hand).
+    kinematics::IkOptions recover = track;
+    recover.max_attempts = 12;
     m->ik_track_.push_back(track);
     m->ik_start_.push_back(start);
     m->ik_reach_.push_back(reach);
@@ -144,6 +159,11 @@ Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<c
     m->shoulder_joint_.push_back(shoulder);
     m->arm_reach_.push_back(reach + profile.arms[a].X_TC.translation().norm());
   }
+  m->max_speed_.assign(robot->num_dofs(), std::numeric_limits<double>::infinity());
+  for (int i = 0; i < robot->num_dofs(); ++i) {
+    const double v = robot->joint(robot->dofs()[i].joint).limits.velocity;
+    if (v > 0) m->max_speed_[i] = v;  // 0: the URDF gives none
+  }
   m->gripper_dof_.assign(robot->num_dofs(), false);  // grippers reach their limits by design
   for (const ArmProfile& arm : profile.arms) {
     for (int dof : arm.gripper.dofs) m->gripper_dof_[dof] = true;
@@ -160,6 +180,7 @@ MappingState BodyMapping::MakeState() const {
   s.out_.events.reserve(64);
   s.out_.haptics.reserve(8);
   s.at_limit_.assign(robot_->num_dofs(), false);
+  s.q_before_ = rest_q_;
   s.fk_ = std::make_unique<kinematics::KinematicsData>(*robot_);
   if (profile_.torso_dof >= 0) s.torso_ = s.torso_target_ = rest_q_[profile_.torso_dof];
   for (size_t a = 0; a < profile_.arms.size(); ++a) {
@@ -167,6 +188,7 @@ MappingState BodyMapping::MakeState() const {
     arm.ik = solvers_[a]->MakeData();
     arm.q = profile_.arms[a].rest;
     arm.recover_q = arm.q;
+    arm.q_before = arm.q;
     s.arms_.push_back(std::move(arm));
   }
   return s;
@@ -176,6 +198,7 @@ MappingState BodyMapping::MakeState() const {
 struct BodyMapping::StepFrame {
   double time = 0, dt = 0;  // s; dt 0 on the first frame
   bool first = false;
+  std::span<const Eigen::Vector3d> interest;  // things to grasp, world frame
   double head_yaw = 0, head_pitch = 0;  // rad, of the headset in the world (pitch: down)
   RigidTransform X_WH = RigidTransform::Identity();
   // The person's shoulder (0 left, 1 right), estimated from the headset.
@@ -186,7 +209,7 @@ struct BodyMapping::StepFrame {
   }
 };
 
-void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
+void BodyMapping::Step(MappingState& s, const OperatorInput& in, std::span<const Eigen::Vector3d> interest) const {
   RequireFinite(in.time, "time");
   RequireFinite(in.X_SH, "headset pose");
   for (const ControllerInput& h : in.hands) {
@@ -203,6 +226,7 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
   f.time = in.time;
   f.dt = s.started_ ? std::clamp(in.time - s.last_time_, 0.0, kMaxFrameTime) : 0.0;
   f.first = !s.started_;
+  f.interest = interest;
   s.started_ = true;
   s.last_time_ = in.time;
   out.time = in.time;
@@ -214,7 +238,9 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in) const {
   Calibrate(s, in, f);   // the person's eye height and arm length, when asked
   kinematics::ForwardKinematics(*robot_, *s.fk_, out.q, out.X_WB);  // the arms' roots, once
   for (size_t a = 0; a < profile_.arms.size(); ++a) MapArm(s, in, f, static_cast<int>(a));
+  LimitSpeeds(s, f);     // no joint faster than the URDF allows (grippers, head)
   ReportLimits(s, f);    // every joint within its limits; limits reached become events
+  s.q_before_ = out.q;
 }
 
 void BodyMapping::Locomote(MappingState& s, const OperatorInput& in, StepFrame& f) const {
@@ -282,7 +308,7 @@ void BodyMapping::MapTorso(MappingState& s, const StepFrame& f) const {
     s.torso_ = s.torso_target_;
   } else {
     double step = Alpha(f.dt, comfort.torso_time_constant) * (s.torso_target_ - s.torso_);
-    const double max_step = comfort.torso_max_speed * f.dt;
+    const double max_step = std::min(comfort.torso_max_speed, max_speed_[profile_.torso_dof]) * f.dt;
     s.torso_ += std::clamp(step, -max_step, max_step);
     if (std::abs(s.torso_target_ - s.torso_) < kTorsoArrived) s.torso_ = s.torso_target_;  // arrive, not approach
   }
@@ -325,15 +351,17 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   ArmOutput& ao = out.arms[a];
   const ControllerInput& hand = in.hands[ap.hand];
   const kinematics::KinematicChain& chain = *chains_[a];
+  std::copy(arm.q.begin(), arm.q.end(), arm.q_before.begin());
   if (in.reset_arms) {
-    arm.q = ap.rest;
+    // Back to rest at a bounded speed (a reset is no leap), then on to the hand from there.
+    arm.recover_q = ap.rest;
+    arm.recovering = arm.resetting = true;
     arm.extension = 0;
     if (!arm.attached) out.events.push_back({EventType::kReattached, in.time, a});
     arm.attached = true;
     arm.bad_frames = 0;
+    ao.reason = DetachReason::kNone;
     out.events.push_back({EventType::kArmReset, in.time, a});
-    chain.ToModel(arm.q, q);
-    return;
   }
   // Gripper: the trigger from open (0) to closed (1).
   auto grip = [&] {
@@ -342,7 +370,11 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
       q[ap.gripper.dofs[k]] = ap.gripper.open[k] + ao.gripper * (ap.gripper.closed[k] - ap.gripper.open[k]);
     }
   };
-  if (!hand.connected || !options_.follow_arms) {  // the arm holds still where it is
+  if (!hand.connected || !options_.follow_arms) {  // the arm holds still where it is (or goes on to rest)
+    if (arm.resetting) {
+      Recover(arm, chain, RigidTransform::Identity(), f.dt);
+      arm.resetting = arm.recovering;
+    }
     chain.ToModel(arm.q, q);
     if (hand.connected) grip();
     return;
@@ -356,50 +388,116 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
     const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
     const Eigen::Vector3d shoulder_robot = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
-    // The horizontal reach scales (the robot's arm is longer or shorter than the person's);
-    // the height stays the hand's, because objects are where they are.
-    const Eigen::Vector3d from_shoulder = X_WC.translation() - f.Shoulder(ap.hand);
-    const double z = X_WC.translation().z();
-    X_WC.translation() = shoulder_robot + (arm_reach_[a] / s.arm_length_) * from_shoulder;
-    X_WC.translation().z() = z;
+    // The horizontal reach scales (the robot's arm is longer or shorter than the person's)
+    // beyond a comfortable distance, within which the hand is the robot's 1:1 (resting,
+    // carrying); the height stays the hand's, because objects are where they are.
+    const Eigen::Vector2d from_shoulder = X_WC.translation().head<2>() - f.Shoulder(ap.hand).head<2>();
+    const double d = from_shoulder.norm(), L = s.arm_length_, R = arm_reach_[a];
+    const double d0 = std::min(comfort.scale_from * L, R);
+    const double mapped = d <= d0 ? d : d0 + (d - d0) * (R - d0) / std::max(1e-9, L - d0);
+    const Eigen::Vector2d p = shoulder_robot.head<2>() + (d > 1e-9 ? Eigen::Vector2d(from_shoulder * (mapped / d)) : Eigen::Vector2d::Zero());
+    X_WC.translation().head<2>() = p;
   }
   X_WC.translation() += arm.extension * X_WC.linear().col(0);
   ao.X_WC_target = X_WC;
   ao.reach_extension = arm.extension;
   const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
   const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
-  const kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(arm, a, goal, f.first);
+  kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(arm, a, goal, f.first);
+  if (!f.first && LimitArmSpeed(arm, chain, f.dt)) {
+    // What the arm does is where it could get this frame; its residual is measured there.
+    RigidTransform X_RT;
+    chain.ForwardKinematics(arm.q, X_RT);
+    kinematics::PoseError(goal, X_RT, r.position_error, r.orientation_error);
+    if (r.status == kinematics::IkStatus::kConverged) r.status = kinematics::IkStatus::kBestEffort;
+  }
   chain.ToModel(arm.q, q);
   ao.ik_status = r.status;
   ao.position_error = r.position_error;
   ao.orientation_error = r.orientation_error;
-  // Detach with hysteresis: far for a few frames in a row detaches, close again reattaches.
-  const bool far = r.position_error > comfort.detach_position || r.orientation_error > comfort.detach_orientation;
-  const bool close = r.position_error < comfort.reattach_position && r.orientation_error < comfort.reattach_orientation;
-  if (arm.attached) {
-    arm.bad_frames = far ? arm.bad_frames + 1 : 0;
-    if (arm.bad_frames >= comfort.detach_frames) {
-      arm.attached = false;
-      out.events.push_back({EventType::kDetached, in.time, a});
-      out.haptics.push_back({ap.hand, kDetachPulse.intensity, kDetachPulse.duration});
-    }
-  } else if (close) {
-    arm.attached = true;
-    arm.bad_frames = 0;
-    out.events.push_back({EventType::kReattached, in.time, a});
-    out.haptics.push_back({ap.hand, kReattachPulse.intensity, kReattachPulse.duration});
+  if (arm.resetting) {
+    arm.resetting = arm.recovering;  // not judged on the way back to rest
+  } else {
+    Judge(s, f, a, goal);
   }
   ao.attached = arm.attached;
   grip();
 }
 
+void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
+  const ComfortSettings& comfort = profile_.comfort;
+  BodyOutput& out = s.out_;
+  MappingState::Arm& arm = s.arms_[a];
+  ArmOutput& ao = out.arms[a];
+  const int hand = profile_.arms[a].hand;
+  const Eigen::Vector3d p_target = ao.X_WC_target.translation();
+  ao.near_object = std::any_of(f.interest.begin(), f.interest.end(),
+                               [&](const Eigen::Vector3d& p) { return (p - p_target).norm() < comfort.near_object; });
+  // Near something to grasp (or always, in the strict model) the tool must be on the hand;
+  // elsewhere the nearest pose the arm can take will do while it is within follow_*.
+  const bool strict = options_.reach == ReachModel::kStrict || ao.near_object;
+  const double pe = ao.position_error, oe = ao.orientation_error;
+  const bool far = strict ? pe > comfort.detach_position || oe > comfort.detach_orientation
+                          : pe > comfort.follow_position || oe > comfort.follow_orientation;
+  const bool close = strict ? pe < comfort.reattach_position && oe < comfort.reattach_orientation
+                            : pe < 0.75 * comfort.follow_position && oe < 0.75 * comfort.follow_orientation;
+  if (arm.attached) {
+    arm.bad_frames = far ? arm.bad_frames + 1 : 0;
+    if (arm.bad_frames >= comfort.detach_frames) {
+      arm.attached = false;
+      ao.reason = WhyDetached(s, f, a, goal);
+      Event e{EventType::kDetached, f.time, a, -1, pe, oe};
+      e.reason = ao.reason;
+      out.events.push_back(e);
+      out.haptics.push_back({hand, kDetachPulse.intensity, kDetachPulse.duration});
+    }
+  } else if (close && !arm.recovering) {
+    arm.attached = true;
+    arm.bad_frames = 0;
+    ao.reason = DetachReason::kNone;
+    out.events.push_back({EventType::kReattached, f.time, a});
+    out.haptics.push_back({hand, kReattachPulse.intensity, kReattachPulse.duration});
+  }
+}
+
+DetachReason BodyMapping::WhyDetached(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
+  (void)f;
+  MappingState::Arm& arm = s.arms_[a];
+  const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
+  const Eigen::Vector3d shoulder = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
+  if ((s.out_.arms[a].X_WC_target.translation() - shoulder).norm() > arm_reach_[a]) return DetachReason::kBeyondReach;
+  // Can another configuration put the tool on the hand? Then the arm refolds there, at a
+  // bounded speed, and the detach is the refolding's, not the reach's.
+  const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik_recover_[a]);
+  if (global.status == kinematics::IkStatus::kConverged) {
+    std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
+    arm.recovering = true;
+    return DetachReason::kRefolding;
+  }
+  return s.out_.arms[a].near_object ? DetachReason::kNearObject : DetachReason::kOffTheArm;
+}
+
+bool BodyMapping::LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt) const {
+  bool limited = false;
+  for (size_t i = 0; i < arm.q.size(); ++i) {
+    const kinematics::ChainDof& dof = chain.dofs()[i];
+    const double max_step = max_speed_[dof.model_dof] * dt;
+    const double d = kinematics::DofDifference(dof, arm.q[i], arm.q_before[i]);
+    if (std::abs(d) > max_step) {
+      arm.q[i] = arm.q_before[i] + std::copysign(max_step, d);
+      limited = true;
+    }
+  }
+  return limited;
+}
+
 kinematics::IkResult BodyMapping::Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain,
                                           const RigidTransform& goal, double dt) const {
-  // On the way back to a configuration that reaches the hand, at a bounded joint speed.
+  // On the way back to a configuration that reaches the hand (or to rest), at a bounded joint speed.
   kinematics::IkResult r;
   bool arrived = true;
-  const double max_step = kRecoverySpeed * dt;
   for (size_t i = 0; i < arm.q.size(); ++i) {
+    const double max_step = std::min(kRecoverySpeed, max_speed_[chain.dofs()[i].model_dof]) * dt;
     const double d = arm.recover_q[i] - arm.q[i];
     arm.q[i] += std::clamp(d, -max_step, max_step);
     arrived = arrived && std::abs(d) <= max_step;
@@ -415,19 +513,38 @@ kinematics::IkResult BodyMapping::Recover(MappingState::Arm& arm, const kinemati
 kinematics::IkResult BodyMapping::Track(MappingState::Arm& arm, int a, const RigidTransform& goal, bool first) const {
   // The first frame may go anywhere (the arm starts at the hand); then the arm tracks.
   // A detached arm just reaches towards the hand (one start); recovery looks wider.
-  const kinematics::IkOptions& ik = first ? ik_start_[a] : arm.attached ? ik_track_[a] : ik_reach_[a];
+  // An arm that was already short of the hand (detached, or attached at the nearest pose it
+  // can take) just reaches on from where it is: restarts find nothing better out of reach.
+  const kinematics::IkOptions& ik = first ? ik_start_[a] : arm.attached && arm.reached ? ik_track_[a] : ik_reach_[a];
   const kinematics::IkResult r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
+  arm.reached = r.status == kinematics::IkStatus::kConverged;
   std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
-  // Detached for a while: look for any configuration that reaches the hand, and go there.
-  if (!arm.attached && ++arm.detached_frames % kRecoveryPeriod == 0) {
-    const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, profile_.arms[a].rest, ik_recover_[a]);
+  // Short of the hand for a while (detached, or attached at the nearest pose it can take): look
+  // for the configuration nearest the arm's that reaches the hand, and go there.
+  const bool short_of_hand = !arm.attached || !arm.reached;
+  if (short_of_hand && ++arm.detached_frames % kRecoveryPeriod == 0) {
+    const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik_recover_[a]);
     if (global.status == kinematics::IkStatus::kConverged) {
       std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
       arm.recovering = true;
     }
   }
-  if (arm.attached) arm.detached_frames = 0;
+  if (!short_of_hand) arm.detached_frames = 0;
   return r;
+}
+
+void BodyMapping::LimitSpeeds(MappingState& s, const StepFrame& f) const {
+  // The arms are limited as they are solved (their residual is measured after); this is for
+  // every other joint: grippers, head, anything the profile does not drive.
+  if (f.first) return;
+  std::vector<double>& q = s.out_.q;
+  for (int i = 0; i < robot_->num_dofs(); ++i) {
+    const model::Dof& d = robot_->dofs()[i];
+    const double max_step = max_speed_[i] * f.dt;
+    double diff = q[i] - s.q_before_[i];
+    if (!d.bounded && d.type == model::JointType::kContinuous) diff = Wrap(diff);
+    if (std::abs(diff) > max_step) q[i] = s.q_before_[i] + std::copysign(max_step, diff);
+  }
 }
 
 void BodyMapping::ReportLimits(MappingState& s, const StepFrame& f) const {

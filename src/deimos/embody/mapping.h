@@ -9,6 +9,7 @@
 
 #include <array>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,27 @@ struct OperatorInput {
   bool calibrate = false;   ///< the person stands upright, arms forward
 };
 
+/// When an arm that cannot put its tool centre on the hand counts as detached.
+enum class ReachModel {
+  /// The 2020 reference: whenever the residual passes `detach_*` (ComfortSettings).
+  kStrict,
+  /// Near something to grasp (the points of interest given to Step()) as strictly; elsewhere the
+  /// arm stays attached at the nearest pose it can take while that is within `follow_*` of the
+  /// hand (the client draws the hand's ghost), so resting or carrying close to the body is no
+  /// detach. The robot's configuration is the same in both models; only the verdict differs.
+  kNearestFeasible,
+};
+
+/// Why an arm detached (and, while it stays detached, why it still is).
+enum class DetachReason {
+  kNone,
+  kBeyondReach,  ///< the hand is further from the shoulder than the arm stretched is long
+  kNearObject,   ///< near something to grasp, no configuration puts the tool centre on the hand
+  kOffTheArm,    ///< elsewhere, the hand is further than `follow_*` from any pose the arm can take
+  kRefolding,    ///< the arm can reach the hand only in another configuration, and is moving there
+};
+std::string_view ToString(DetachReason reason);
+
 enum class BaseMode {
   kFollowHeadset,  ///< the base is where the person stands (the 2020 reference)
   kLocomotion,     ///< thumbstick walking and snap turns on top of room-scale motion
@@ -58,6 +80,7 @@ struct MappingOptions {
   bool follow_head = true;   ///< the head turns and tilts with the headset
   bool follow_arms = true;   ///< the arms follow the controllers (grippers follow the triggers regardless)
   std::string ik_solver = "deimos";
+  ReachModel reach = ReachModel::kNearestFeasible;
   /// The robot's base pose in the world when the stage origin is at the person's feet.
   RigidTransform X_WS = RigidTransform::Identity();
 };
@@ -69,6 +92,9 @@ struct ArmOutput {
   RigidTransform X_WC_target = RigidTransform::Identity();  ///< where the person's hand puts the tool
   double reach_extension = 0;  ///< m
   double gripper = 0;          ///< 0 open .. 1 closed
+  /// The hand within `comfort.near_object` of a point of interest: the arm must truly be on it.
+  bool near_object = false;
+  DetachReason reason = DetachReason::kNone;  ///< while detached
 };
 
 enum class EventType { kDetached, kReattached, kJointAtLimit, kCalibrationDone, kArmReset };
@@ -81,6 +107,7 @@ struct Event {
   int dof = -1;         ///< for kJointAtLimit
   double value = 0;     ///< kJointAtLimit: the limit; kCalibrationDone: the eye height
   double value2 = 0;    ///< kCalibrationDone: the arm length
+  DetachReason reason = DetachReason::kNone;  ///< kDetached: why
 };
 
 struct HapticRequest {
@@ -124,12 +151,16 @@ class MappingState {
     double extension = 0;
     bool attached = true;
     int bad_frames = 0;
-    int detached_frames = 0;
+    int detached_frames = 0;     // frames short of the hand (detached, or attached at the nearest pose)
     bool recovering = false;     // moving, at a bounded speed, to a configuration that reaches the hand
+    bool reached = true;         // the last tracking solve converged
+    bool resetting = false;      // moving back to rest because the person asked (not judged meanwhile)
     std::vector<double> recover_q;
+    std::vector<double> q_before;  // the previous frame's (speed limits)
   };
   std::vector<Arm> arms_;
   std::vector<bool> at_limit_;
+  std::vector<double> q_before_;  // the previous frame's configuration (speed limits)
   std::unique_ptr<kinematics::KinematicsData> fk_;
 };
 
@@ -150,9 +181,13 @@ class BodyMapping {
   /// A fresh state: the robot at its rest posture, base at options.X_WS.
   MappingState MakeState() const;
 
-  /// Maps one frame of input; the result is in state.last().
+  /// Maps one frame of input; the result is in state.last(). `interest`: where there is
+  /// something the person may reach for this frame (objects not held, handles; world frame):
+  /// near one the arm must truly be on the hand (ReachModel).
+  /// Every joint moves at most its URDF velocity limit times the frame's time (after the first
+  /// frame, which places the robot), so a recorded session is one the real robot can perform.
   /// @throws std::invalid_argument if the input has non-finite numbers (validate network input first).
-  void Step(MappingState& state, const OperatorInput& input) const;
+  void Step(MappingState& state, const OperatorInput& input, std::span<const Eigen::Vector3d> interest = {}) const;
 
   /// Height of the eye link above the floor at torso 0 and head level (m).
   double eye_height_at_torso_zero() const { return eye_height0_; }
@@ -167,9 +202,13 @@ class BodyMapping {
   void MapHead(MappingState& s, const StepFrame& f) const;
   void Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const;
   void MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int arm) const;
+  void Judge(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
+  DetachReason WhyDetached(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
   kinematics::IkResult Track(MappingState::Arm& arm, int a, const RigidTransform& goal, bool first) const;
   kinematics::IkResult Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain, const RigidTransform& goal,
                                double dt) const;
+  bool LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt) const;
+  void LimitSpeeds(MappingState& s, const StepFrame& f) const;
   void ReportLimits(MappingState& s, const StepFrame& f) const;
 
   std::shared_ptr<const model::RobotModel> robot_;
@@ -186,6 +225,7 @@ class BodyMapping {
   std::vector<bool> gripper_dof_;    // per model DOF: driven by a trigger (no limit events)
   std::vector<int> shoulder_joint_;  // per arm: the first moving joint of the chain
   std::vector<double> arm_reach_;    // per arm: shoulder to tool centre, fully stretched (m)
+  std::vector<double> max_speed_;    // per model DOF: the URDF velocity limit (infinity: none given)
 };
 
 }  // namespace deimos::embody

@@ -259,7 +259,9 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
         {"reach_extension_min", &c.reach_extension_min}, {"reach_speed", &c.reach_speed},
         {"detach_position", &c.detach_position},     {"detach_orientation", &c.detach_orientation},
         {"reattach_position", &c.reattach_position}, {"reattach_orientation", &c.reattach_orientation},
-        {"walk_speed", &c.walk_speed},               {"snap_turn", &c.snap_turn}};
+        {"walk_speed", &c.walk_speed},               {"snap_turn", &c.snap_turn},
+        {"near_object", &c.near_object},             {"follow_position", &c.follow_position},
+        {"follow_orientation", &c.follow_orientation}, {"scale_from", &c.scale_from}};
     for (const auto& item : j["comfort"].items()) {
       const std::string& key = item.key();  // not structured bindings: clang 14 cannot capture those
       const auto& value = item.value();
@@ -277,6 +279,10 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
       if (!r.Number(value, "comfort." + key, *it->second)) return fail();
       if (*it->second < 0 && key != "reach_extension_min") {
         r.Fail("comfort." + key, "must not be negative");
+        return fail();
+      }
+      if (key == "scale_from" && c.scale_from >= 1) {
+        r.Fail("comfort.scale_from", "must be below 1 (a share of the person's arm length)");
         return fail();
       }
     }

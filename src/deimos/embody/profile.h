@@ -44,6 +44,17 @@ struct ComfortSettings {
   int detach_frames = 3;              ///< ... for this many frames in a row
   double reattach_position = 0.015;   ///< m: and comes back below this
   double reattach_orientation = 0.25; ///< rad
+  /// ReachModel::kNearestFeasible: the hand this close to something to grasp must truly be
+  /// reached (detach_* applies) ...
+  double near_object = 0.2;           ///< m
+  /// ... elsewhere the arm stays attached at the nearest pose it can take while that is within
+  /// these of the hand, and reattaches below 3/4 of them.
+  double follow_position = 0.3;       ///< m
+  double follow_orientation = 1.6;    ///< rad
+  /// Scaled arms: within this share of the person's calibrated arm length from the shoulder the
+  /// hand is mapped 1:1; beyond it the rest of the person's reach is scaled onto the rest of the
+  /// robot's.
+  double scale_from = 0.6;
   double walk_speed = 0.6;            ///< m/s, thumbstick locomotion
   double snap_turn = 0.5236;          ///< rad per snap turn (30 degrees)
 };

@@ -40,7 +40,7 @@ RigidTransform ScriptedOperator::RestHand(const VirtualPerson& p, int hand) {
 }
 
 void ScriptedOperator::Push(double duration, std::function<void(double)> start, std::function<void(double)> update) {
-  queue_.push_back({std::max(duration, dt_), std::move(start), std::move(update)});
+  queue_.push_back({std::max(duration, dt_), std::move(start), std::move(update), next_phase_});
 }
 
 double ScriptedOperator::Noise() {
@@ -56,6 +56,7 @@ ScriptedOperator& ScriptedOperator::WalkTo(double x, double y, double yaw, doubl
   auto duration = std::make_shared<double>(0);
   Activity a;
   a.duration = dt_;
+  a.phase = next_phase_;
   a.start = [this, from, x, y, yaw, duration, seconds](double) {
     *from = {x_, y_, yaw_};
     const double d = std::hypot(x - x_, y - y_);
@@ -162,6 +163,11 @@ ScriptedOperator& ScriptedOperator::Calibrate() {
   return *this;
 }
 
+ScriptedOperator& ScriptedOperator::Phase(int phase) {
+  next_phase_ = phase;
+  return *this;
+}
+
 ScriptedOperator& ScriptedOperator::Wait(double duration) {
   Push(duration, [](double) {}, [](double) {});
   return *this;
@@ -177,6 +183,7 @@ const OperatorInput& ScriptedOperator::Next() {
     }
     activity_time_ += dt_;
     Activity& a = queue_.front();
+    phase_ = a.phase;
     const bool finishing = activity_time_ >= a.duration - 1e-9;  // its last frame runs at s = 1 exactly
     a.update(finishing ? 1.0 : activity_time_ / a.duration);
     if (finishing) {

@@ -43,6 +43,9 @@ class ScriptedOperator {
   ScriptedOperator& ResetArms();
   ScriptedOperator& Calibrate();
   ScriptedOperator& Wait(double duration);
+  /// Labels the activities pushed after it (until the next label) with `phase`, a number the
+  /// caller chooses (a benchmark's "grasp", "carry"); takes no time.
+  ScriptedOperator& Phase(int phase);
 
   /// True when every activity has run.
   bool done() const { return queue_.empty(); }
@@ -54,6 +57,8 @@ class ScriptedOperator {
   /// Where the person's hands rest when not reaching (grip in the body frame: x forward).
   static RigidTransform RestHand(const VirtualPerson& person, int hand);
   double eye_height() const { return eye_height_; }
+  /// The label of the activity the last Next() ran (0 before any Phase()).
+  int phase() const { return phase_; }
   const VirtualPerson& person() const { return person_; }
 
  private:
@@ -61,6 +66,7 @@ class ScriptedOperator {
     double duration = 0;
     std::function<void(double s)> start;   // s = 0
     std::function<void(double s)> update;  // s in (0, 1]
+    int phase = 0;
   };
   void Push(double duration, std::function<void(double)> start, std::function<void(double)> update);
   double Noise();
@@ -79,6 +85,7 @@ class ScriptedOperator {
   std::deque<Activity> queue_;
   double activity_time_ = 0;
   bool started_ = false;
+  int next_phase_ = 0, phase_ = 0;
   bool reset_ = false, calibrate_ = false;
   SplitMix64 rng_;
   OperatorInput input_;

@@ -176,7 +176,8 @@ void StateJson(const session::Session& session, std::uint64_t tick, std::uint64_
   for (size_t a = 0; a < body.arms.size(); ++a) {
     const embody::ArmOutput& arm = body.arms[a];
     if (a) out += ',';
-    out += arm.attached ? "{\"attached\":true" : "{\"attached\":false";
+    out += arm.attached ? "{\"attached\":true,\"reason\":null" : "{\"attached\":false,\"reason\":";
+    if (!arm.attached) AppendString(out, embody::ToString(arm.reason));
     out += ",\"error\":";
     Append(out, "%.4f", arm.position_error);
     out += ",\"target\":";

@@ -52,6 +52,22 @@ Result<std::unique_ptr<Session>> Session::Create(std::shared_ptr<const model::Ro
   session->robot_ = robot;
   session->mapping_ = *mapping;
   session->sim_ = *sim;
+  // The mapping's points of interest that do not change: the task's places; and which
+  // furniture links move (their poses are gathered each tick).
+  if (world.task) {
+    for (const sim::Placement& place : world.task->places) {
+      session->task_places_.push_back((world.task->to.X_WF * place.X_FO).translation());
+    }
+  }
+  const model::RobotModel& furniture = *world.furniture;
+  std::vector<bool> moves(static_cast<size_t>(furniture.num_links()), false);
+  for (int l = 1; l < furniture.num_links(); ++l) {  // parents first
+    const model::Link& link = furniture.link(l);
+    moves[l] = moves[link.parent_link] || furniture.joint(link.parent_joint).type != model::JointType::kFixed;
+    if (moves[l] && !link.collisions.empty()) session->moving_parts_.push_back(l);
+  }
+  session->furniture_fk_ = std::make_unique<kinematics::KinematicsData>(furniture);
+  session->interest_.reserve(world.objects.size() + session->moving_parts_.size() + session->task_places_.size());
   session->Reset();
   return session;
 }
@@ -84,10 +100,25 @@ void Session::Reset() {
   driven_out_.haptics.clear();
 }
 
+void Session::GatherInterest() {
+  interest_.clear();
+  for (int o = 0; o < sim_->num_objects(); ++o) {
+    if (world_->holder(o) < 0) interest_.push_back(world_->ObjectPose(o).translation());
+  }
+  if (!moving_parts_.empty()) {
+    const model::RobotModel& furniture = *sim_->world().furniture;
+    world_->FurnitureConfiguration(furniture_q_);
+    kinematics::ForwardKinematics(furniture, *furniture_fk_, furniture_q_, RigidTransform::Identity());
+    for (int l : moving_parts_) interest_.push_back(furniture_fk_->X_WL(l).translation());
+  }
+  interest_.insert(interest_.end(), task_places_.begin(), task_places_.end());
+}
+
 void Session::Tick(const embody::OperatorInput& input) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  mapping_->Step(state_, input);
+  GatherInterest();
+  mapping_->Step(state_, input, interest_);
   const embody::BodyOutput& out = state_.last();
   const auto t1 = Clock::now();
   world_->SetRobotTarget(out.X_WB, out.q);
@@ -192,6 +223,10 @@ std::string Session::Describe(const embody::Event& e) const {
   if (e.type == embody::EventType::kCalibrationDone) {
     line += "  eye height " + Fixed(e.value, 3) + " m, arm length " + Fixed(e.value2, 3) + " m";
   }
+  if (e.type == embody::EventType::kDetached) {
+    line += ", " + std::string(embody::ToString(e.reason)) + " (" + Fixed(e.value * 100, 1) + " cm, " + Fixed(e.value2, 2) +
+            " rad off the hand)";
+  }
   return line;
 }
 
@@ -228,6 +263,11 @@ std::string Session::ToJson(const embody::Event& e) const {
   if (e.type == embody::EventType::kCalibrationDone) {
     j["eye_height"] = e.value;
     j["arm_length"] = e.value2;
+  }
+  if (e.type == embody::EventType::kDetached) {
+    j["reason"] = embody::ToString(e.reason);
+    j["position_error"] = e.value;
+    j["orientation_error"] = e.value2;
   }
   return j.dump();
 }

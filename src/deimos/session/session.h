@@ -105,6 +105,13 @@ class Session {
   std::vector<double> drive_q_;                      // Drive()'s q within the limits
   std::unique_ptr<kinematics::KinematicsData> fk_;   // for Drive()'s tool poses
   std::vector<embody::Event> no_events_;
+  // What a person may reach for (the mapping's points of interest), gathered each tick.
+  void GatherInterest();
+  std::vector<Eigen::Vector3d> interest_;
+  std::vector<Eigen::Vector3d> task_places_;        // the world task's places, world frame
+  std::vector<int> moving_parts_;                   // furniture links a joint moves (drawer, handle)
+  std::unique_ptr<kinematics::KinematicsData> furniture_fk_;
+  std::vector<double> furniture_q_;
 };
 
 }  // namespace deimos::session

@@ -15,15 +15,24 @@ const welcome: Welcome = {
 const state: State = {
   type: 'state', tick: 10, t: 0.1, input_seq: 3, operator: true, recording: 4, recording_state: 'buffering', task: null,
   base: [0, 0, 0, 0, 0, 0, 1], q: [0.33, 0], furniture_q: [], objects: [[1, 0, 1, 0, 0, 0, 1]],
-  arms: [{ attached: false, error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
+  arms: [{ attached: false, reason: 'beyond_reach', error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
 };
 const base: HudStatus = { connected: true, latencyMs: 12.4, fps: 60, welcome, state, collisions: new Set(['base_link/island']),
                           record: { available: true, on: true }, inXR: false };
 
-test('an arm that cannot reach says so, with its error, what it holds and its gripper', () => {
+test('an arm that cannot reach says so and why, with its error, what it holds and its gripper', () => {
   const text = formatHud(base, 'operator');
   assert.match(text, /^connected · operator · 12 ms · 60 fps/);
-  assert.match(text, /right: DETACHED · 12\.3 cm · holding cup · gripper 50%/);
+  assert.match(text, /right: DETACHED \(beyond its reach\) · 12\.3 cm · holding cup · gripper 50%/);
+  const refolding = { ...state, arms: [{ ...state.arms[0], reason: 'refolding' }] };
+  assert.match(formatHud({ ...base, state: refolding }, 'operator'), /right: DETACHED \(refolding to reach you\)/);
+});
+
+test('an arm attached at the nearest pose it can take says so; on the hand it is just attached', () => {
+  const near = { ...state, arms: [{ ...state.arms[0], attached: true, reason: null, error: 0.12 }] };
+  assert.match(formatHud({ ...base, state: near }, 'operator'), /right: attached, as near as it can · 12\.0 cm/);
+  const on = { ...state, arms: [{ ...state.arms[0], attached: true, reason: null, error: 0.004 }] };
+  assert.match(formatHud({ ...base, state: on }, 'operator'), /right: attached · 0\.4 cm/);
 });
 
 test('joints at a limit and collisions are counted and named', () => {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <numbers>
 
 #include "deimos/common/test_robots.h"
@@ -58,12 +59,21 @@ RigidTransform At(const Eigen::Vector3d& p) {
   return X;
 }
 
-// Runs a script; checks every frame stays within limits; returns every frame's output.
-std::vector<BodyOutput> RunScript(const BodyMapping& m, ScriptedOperator& op, MappingState* state_out = nullptr) {
+// The URDF velocity limit of DOF i (infinity when the URDF gives none).
+double MaxSpeed(const model::RobotModel& robot, int i) {
+  const double v = robot.joint(robot.dofs()[i].joint).limits.velocity;
+  return v > 0 ? v : std::numeric_limits<double>::infinity();
+}
+
+// Runs a script; checks every frame stays within the joint limits and, after the first (which
+// places the robot), moves no joint faster than its URDF velocity limit; returns every frame's
+// output.
+std::vector<BodyOutput> RunScript(const BodyMapping& m, ScriptedOperator& op, MappingState* state_out = nullptr,
+                                  std::span<const Eigen::Vector3d> interest = {}) {
   MappingState state = m.MakeState();
   std::vector<BodyOutput> frames;
   op.Run([&](const OperatorInput& in) {
-    m.Step(state, in);
+    m.Step(state, in, interest);
     const BodyOutput& out = state.last();
     for (int i = 0; i < m.robot().num_dofs(); ++i) {
       const model::Dof& d = m.robot().dofs()[i];
@@ -71,6 +81,12 @@ std::vector<BodyOutput> RunScript(const BodyMapping& m, ScriptedOperator& op, Ma
         ASSERT_GE(out.q[i], d.lower) << d.name;
         ASSERT_LE(out.q[i], d.upper) << d.name;
       }
+      if (frames.empty()) continue;
+      const double dt = out.time - frames.back().time;
+      double change = out.q[i] - frames.back().q[i];
+      if (d.type == model::JointType::kContinuous) change = std::remainder(change, 2 * std::numbers::pi);
+      ASSERT_LE(std::abs(change), MaxSpeed(m.robot(), i) * dt + 1e-9)
+          << d.name << " at " << out.time << " s: faster than its URDF limit of " << MaxSpeed(m.robot(), i);
     }
     frames.push_back(out);
   });
@@ -104,7 +120,11 @@ TEST_P(EmbodyTest, CrouchingAndStandingMoveTheTorsoWithinLimitsWithoutJitter) {
   auto m = Mapping(GetParam());
   const model::Dof& torso = m->robot().dofs()[m->profile().torso_dof];
   ScriptedOperator op;
-  op.Wait(3.0).Crouch(0.9, 1.5).Wait(3.0).Crouch(2.3, 1.5).Wait(3.0).Crouch(0.936 * 1.75, 1.0).Wait(3.0);
+  // The torso is as fast as the profile's comfort and the URDF allow (the PR2's 13 mm/s: 25 s
+  // over its range), so each posture is held long enough for it to arrive.
+  const double speed = std::min(m->profile().comfort.torso_max_speed, MaxSpeed(m->robot(), m->profile().torso_dof));
+  const double travel = (torso.upper - torso.lower) / speed + 3.0;
+  op.Wait(3.0).Crouch(0.9, 1.5).Wait(travel).Crouch(2.3, 1.5).Wait(travel).Crouch(0.936 * 1.75, 1.0).Wait(travel);
   const auto frames = RunScript(*m, op);
   const int t = m->profile().torso_dof;
   // The first 3 s are a person standing still with a trembling head: the torso does not move.
@@ -113,8 +133,7 @@ TEST_P(EmbodyTest, CrouchingAndStandingMoveTheTorsoWithinLimitsWithoutJitter) {
   for (size_t f = 1; f < frames.size(); ++f) {
     lowest = std::min(lowest, frames[f].q[t]);
     highest = std::max(highest, frames[f].q[t]);
-    EXPECT_LE(std::abs(frames[f].q[t] - frames[f - 1].q[t]), m->profile().comfort.torso_max_speed / 90.0 + 1e-9)
-        << "torso speed is bounded";
+    EXPECT_LE(std::abs(frames[f].q[t] - frames[f - 1].q[t]), speed / 90.0 + 1e-9) << "torso speed is bounded";
   }
   EXPECT_NEAR(lowest, torso.lower, 1e-6) << "crouching lowers the torso to its limit";
   EXPECT_NEAR(highest, torso.upper, 1e-6) << "standing tall raises it to its limit";
@@ -143,6 +162,11 @@ TEST_P(EmbodyTest, ReachingConvergesAndReachingTooFarDetachesAndComesBack) {
   // person's resting hand may be out of the robot's reach: the PR2's arm cannot fold that close.)
   const std::vector<BodyOutput> after(frames.begin() + 2 * 90, frames.end());
   EXPECT_EQ(Count(after, EventType::kDetached, 0), 1);
+  for (const auto& f : after) {
+    for (const auto& e : f.events) {
+      if (e.type == EventType::kDetached) EXPECT_EQ(e.reason, DetachReason::kBeyondReach) << ToString(e.reason);
+    }
+  }
   EXPECT_EQ(Count(after, EventType::kReattached, 0), 1);
   EXPECT_TRUE(frames.back().arms[0].attached);
   EXPECT_LT(frames.back().arms[0].position_error, 1e-4);
@@ -153,13 +177,66 @@ TEST_P(EmbodyTest, ReachingConvergesAndReachingTooFarDetachesAndComesBack) {
   EXPECT_TRUE(haptic);
 }
 
+// The reach model (ReachModel): the PR2's long arm cannot fold to a hand resting in front of
+// the hips, which no one means as a reach.
+TEST(ReachModelTest, AHandRestingWhereTheArmCannotFoldStaysAttachedAtTheNearestPose) {
+  MappingOptions strict;
+  strict.reach = ReachModel::kStrict;
+  auto reference = Mapping(kBodies[0], strict);
+  auto nearest = Mapping(kBodies[0]);
+  ScriptedOperator a, b;
+  a.Wait(2.0);
+  b.Wait(2.0);
+  const auto by_reference = RunScript(*reference, a);
+  const auto by_nearest = RunScript(*nearest, b);
+  const double follow = nearest->profile().comfort.follow_position;
+  const ArmOutput& strict_arm = by_reference.back().arms[0];
+  EXPECT_FALSE(strict_arm.attached) << "the 2020 reference detaches a resting hand";
+  EXPECT_EQ(strict_arm.reason, DetachReason::kOffTheArm) << ToString(strict_arm.reason);
+  EXPECT_EQ(Count(by_reference, EventType::kDetached, 0), 1);
+  const ArmOutput& arm = by_nearest.back().arms[0];
+  EXPECT_TRUE(arm.attached);
+  EXPECT_EQ(Count(by_nearest, EventType::kDetached), 0);
+  EXPECT_GT(arm.position_error, 0.05) << "the hand is truly out of reach here";
+  EXPECT_LT(arm.position_error, follow);
+  // What is reported is what the robot does: the tool centre of the commanded configuration
+  // is that far from the hand.
+  kinematics::KinematicsData fk(nearest->robot());
+  kinematics::ForwardKinematics(nearest->robot(), fk, by_nearest.back().q, by_nearest.back().X_WB);
+  const RigidTransform X_WC = fk.X_WL(nearest->chain(0).tip_link()) * nearest->profile().arms[0].X_TC;
+  EXPECT_NEAR((X_WC.translation() - arm.X_WC_target.translation()).norm(), arm.position_error, 1e-6);
+}
+
+TEST(ReachModelTest, NearAnObjectTheArmMustTrulyBeOnTheHand) {
+  auto m = Mapping(kBodies[0]);
+  ScriptedOperator op;
+  op.Wait(2.0);
+  // Something to grasp right at the resting right hand, where the arm cannot get.
+  const std::vector<Eigen::Vector3d> interest{ScriptedOperator::RestHand(op.person(), 1).translation() +
+                                              Eigen::Vector3d(0.05, 0, 0)};
+  const auto frames = RunScript(*m, op, nullptr, interest);
+  const ArmOutput& arm = frames.back().arms[0];
+  EXPECT_TRUE(arm.near_object);
+  EXPECT_FALSE(arm.attached);
+  EXPECT_EQ(arm.reason, DetachReason::kNearObject) << ToString(arm.reason);
+  EXPECT_EQ(Count(frames, EventType::kDetached, 0), 1);
+  EXPECT_FALSE(frames.back().arms[1].near_object) << "the left hand is 0.4 m from it";
+  for (const auto& f : frames) {
+    for (const auto& e : f.events) {
+      if (e.type != EventType::kDetached) continue;
+      EXPECT_EQ(e.reason, DetachReason::kNearObject);
+      EXPECT_GT(e.value, m->profile().comfort.detach_position) << "the event says how far off the tool was";
+    }
+  }
+}
+
 TEST_P(EmbodyTest, TriggerMapsOntoTheGripperRange) {
   auto m = Mapping(GetParam());
   const GripperProfile& g = m->profile().arms[0].gripper;
   ASSERT_FALSE(g.dofs.empty());
   for (double trigger : {0.0, 0.5, 1.0}) {
     ScriptedOperator op;
-    op.Wait(0.1).Squeeze(1, trigger, 0.3).Wait(0.1);
+    op.Wait(0.1).Squeeze(1, trigger, 0.3).Wait(2.0);  // the fingers as fast as the URDF lets them
     const auto frames = RunScript(*m, op);
     for (size_t k = 0; k < g.dofs.size(); ++k) {
       EXPECT_NEAR(frames.back().q[g.dofs[k]], g.open[k] + trigger * (g.closed[k] - g.open[k]), 1e-12);
@@ -168,15 +245,29 @@ TEST_P(EmbodyTest, TriggerMapsOntoTheGripperRange) {
   }
 }
 
-TEST_P(EmbodyTest, ResetReturnsTheArmsToRest) {
+TEST_P(EmbodyTest, ResetReturnsTheArmsToRestAtABoundedSpeed) {
   auto m = Mapping(GetParam());
   ScriptedOperator op;
-  op.Wait(0.2).Reach(1, At(GetParam().reach), 1.0).Wait(0.2).ResetArms();
-  const auto frames = RunScript(*m, op);
-  std::vector<double> q(m->chain(0).num_dofs());
-  m->chain(0).FromModel(frames.back().q, q);
-  for (size_t i = 0; i < q.size(); ++i) EXPECT_EQ(q[i], m->profile().arms[0].rest[i]);
+  op.Wait(0.2).Reach(1, At(GetParam().reach), 1.0).Wait(0.2).ResetArms().Wait(6.0);
+  const auto frames = RunScript(*m, op);  // checks every joint's speed
   EXPECT_EQ(Count(frames, EventType::kArmReset), 2);
+  // The arm arrives at rest (no leap there: RunScript checked the speeds), and then goes on to
+  // the hand from there, attached.
+  const size_t reset = static_cast<size_t>(std::find_if(frames.begin(), frames.end(), [](const BodyOutput& f) {
+                                             return !f.events.empty() && f.events.back().type == EventType::kArmReset;
+                                           }) - frames.begin());
+  ASSERT_LT(reset, frames.size());
+  std::vector<double> q(m->chain(0).num_dofs());
+  bool at_rest = false;
+  for (size_t f = reset; f < frames.size() && !at_rest; ++f) {
+    m->chain(0).FromModel(frames[f].q, q);
+    at_rest = q == m->profile().arms[0].rest;
+  }
+  EXPECT_TRUE(at_rest) << "the arm never arrived at rest";
+  m->chain(0).FromModel(frames[reset].q, q);
+  EXPECT_NE(q, m->profile().arms[0].rest) << "the reset frame is no leap to rest";
+  EXPECT_TRUE(frames.back().arms[0].attached);
+  EXPECT_LT(frames.back().arms[0].position_error, 1e-4) << "back on the hand after the reset";
 }
 
 TEST_P(EmbodyTest, HeadLooksWhereThePersonLooks) {
@@ -275,7 +366,7 @@ TEST_P(EmbodyTest, EachPartCanBeSwitchedOff) {
   options.follow_arms = false;
   auto m = Mapping(GetParam(), options);
   ScriptedOperator op;
-  op.Wait(0.2).Crouch(1.0, 0.5).LookAt({1.0, 1.0, 0.5}, 0.5).Reach(1, At(GetParam().reach), 0.8).Squeeze(1, 1.0).Wait(0.3);
+  op.Wait(0.2).Crouch(1.0, 0.5).LookAt({1.0, 1.0, 0.5}, 0.5).Reach(1, At(GetParam().reach), 0.8).Squeeze(1, 1.0).Wait(2.0);
   const auto frames = RunScript(*m, op);
   const MappingState rest = m->MakeState();
   const std::vector<double>& q0 = rest.last().q;
@@ -467,6 +558,10 @@ TEST(ProfileTest, ErrorsNameTheField) {
   EXPECT_EQ(ProfileError("{" + head + R"(, "torso": {"joint": "r_gripper_r_finger_joint"}})"),
             "pr2.json: torso.joint: joint 'r_gripper_r_finger_joint' is not a degree of freedom (fixed or mimic)");
   EXPECT_EQ(ProfileError("{" + head + R"(, "comfort": {"torso_speed": 1}})"), "pr2.json: comfort.torso_speed: unknown setting");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "comfort": {"scale_from": 1.2}})"),
+            "pr2.json: comfort.scale_from: must be below 1 (a share of the person's arm length)");
+  EXPECT_EQ(ProfileError("{" + head + R"(, "comfort": {"follow_position": -0.1}})"),
+            "pr2.json: comfort.follow_position: must not be negative");
   EXPECT_EQ(ProfileError("{" + head + R"(, "legs": 2})"), "pr2.json: legs: unknown field (known: robot, base, torso, head, arms, envelopes, comfort)");
   EXPECT_EQ(ProfileError("{" + head + R"(, "envelopes": "base_link"})"), "pr2.json: envelopes: expected an array of link names");
   EXPECT_EQ(ProfileError("{" + head + R"(, "envelopes": ["base_link", "safety_box"]})"),

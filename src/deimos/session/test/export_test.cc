@@ -257,9 +257,10 @@ TEST(NeemExportTest, TheActivityIsTheCupPickedUpTransportedAndPlacedInSomaAndDul
   ASSERT_EQ(interval.size(), 5u) << "Transporting, Grasping, PickingUp, Placing, Releasing";
   for (const char* t : {"Transporting", "Grasping", "PickingUp", "Placing", "Releasing"}) ASSERT_TRUE(interval.count(t)) << t;
   EXPECT_EQ(all(transporting, dul + "hasConstituent").size(), 4u);
-  // In order, inside the transport, on the episode's wall clock (the grasp came at 3.8 s).
+  // In order, inside the transport, on the episode's wall clock (the grasp came at 4.4 s: the
+  // fingers close at their URDF speed).
   const auto info = (*store)->Get(1).value();
-  EXPECT_NEAR(interval["Grasping"].second - info.started, 3.84, 0.05);
+  EXPECT_NEAR(interval["Grasping"].second - info.started, 4.415, 0.05);
   EXPECT_LE(interval["Grasping"].first, interval["Grasping"].second);
   EXPECT_LE(interval["Grasping"].second, interval["PickingUp"].first + 1e-9);
   EXPECT_LE(interval["PickingUp"].second, interval["Placing"].first);

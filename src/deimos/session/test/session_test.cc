@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <nlohmann/json.hpp>
 
 #include "deimos/common/testing.h"
@@ -79,9 +80,26 @@ Episode RunScript(const std::string& script, int gripper = -1) {
   RigidTransform X_PO_first = RigidTransform::Identity();
   ScriptCommander commander(*parsed->op);
   Command command;
+  std::vector<double> q_before;
+  double t_before = 0;
   while (!commander.done()) {
     commander.Next(s, command);
     RunTick(s, command);
+    // What the person commands the robot is what the real robot can do: no joint faster than
+    // its URDF velocity limit, at any tick (after the first, which places the robot).
+    const embody::BodyOutput& body = s.body();
+    for (size_t i = 0; i < q_before.size(); ++i) {
+      const model::Dof& d = robot.dofs()[i];
+      const double v = robot.joint(d.joint).limits.velocity;
+      double change = body.q[i] - q_before[i];
+      if (d.type == model::JointType::kContinuous) change = std::remainder(change, 2 * std::numbers::pi);
+      if (v > 0) {
+        EXPECT_LE(std::abs(change), v * (body.time - t_before) + 1e-9)
+            << script << ": " << d.name << " at " << body.time << " s moves faster than its URDF limit " << v;
+      }
+    }
+    q_before = body.q;
+    t_before = body.time;
     for (const auto& ev : s.world().events()) {
       e.events.push_back(ev);
       e.log += std::to_string(ev.time) + "  " + s.Describe(ev) + "\n";
@@ -450,6 +468,38 @@ TEST(EpisodeTest, TheThinSpoonFromTheCounterWithTheLeftArm) {
 TEST(EpisodeTest, CupWithTheLeftArm) {
   const Episode e = RunScript("cup_to_island_left.json", kLeft);
   ExpectPickAndPlace(e, 0, kLeft, Eigen::Vector2d(-1.302, 0.0), 0.97);
+}
+
+// The mapping is told what there is to grasp: reaching for the cup, the right arm is near an
+// object (and must truly be on the hand); carrying it away from the counter it is not.
+TEST(EpisodeTest, TheSessionTellsTheMappingWhatThereIsToGrasp) {
+  std::unique_ptr<Session> session = KitchenSession();
+  ASSERT_TRUE(session);
+  Session& s = *session;
+  auto parsed = embody::LoadScript(deimos::testing::SourceDir() / "worlds/kitchen/scripts/cup_to_island.json",
+                                   s.sim_model().world().X_WB_start);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  ScriptCommander commander(*parsed->op);
+  Command command;
+  bool near_at_grasp = false, grasped = false, far_while_carried = false;
+  while (!commander.done()) {
+    commander.Next(s, command);
+    RunTick(s, command);
+    const embody::ArmOutput& right = s.body().arms[kRight];
+    for (const auto& e : s.world().events()) {
+      if (e.type == EventType::kGraspBegin && e.gripper == kRight) {
+        near_at_grasp = right.near_object;
+        grasped = true;
+      }
+    }
+    // Carried, in the middle of the kitchen: 1 m from the counter and from the island's place.
+    if (grasped && s.world().held_object(kRight) >= 0 && std::abs(right.X_WC_target.translation().x()) < 0.2) {
+      far_while_carried = far_while_carried || !right.near_object;
+    }
+  }
+  EXPECT_TRUE(grasped);
+  EXPECT_TRUE(near_at_grasp) << "at the grasp the hand is at the cup";
+  EXPECT_TRUE(far_while_carried) << "the held cup is no point of interest, and nothing else is near";
 }
 
 TEST(EpisodeTest, BowlWithTheRightArm) {
