@@ -227,6 +227,9 @@ try {
   await sleep(800);
   const cupBefore = (await state(page)).objects[0];
   await trigger('right', 0, 1, 0.5);
+  // The fingers close at the PR2's speed (1.1 s from open): lift once the cup is held and they
+  // have stopped on it, judged by the states.
+  await settle(page, (s) => s.arms[0].holding === 'cup');
   await sleep(500);
   await move('right', [0.958, -0.45, 0.985], [0.90, -0.45, 1.15], [Math.PI / 2, Math.PI / 2, 0], 1.0);
   s = await settle(page, (s) => Math.abs(s.arms[0].target[2] - 1.15) < 0.005 && s.arms[0].error < 0.02);

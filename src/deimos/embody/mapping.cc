@@ -11,10 +11,9 @@ namespace deimos::embody {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr int kRecoveryPeriod = 30;     // frames between searches while detached (1/3 s at 90 Hz)
+constexpr int kRecoveryPeriod = 30;     // frames between searches while short of the hand (1/3 s at 90 Hz)
 constexpr double kRecoverySpeed = 1.5;  // rad/s (m/s) of a recovering arm
-constexpr double kMaxFrameTime = 0.1;
-  // s: a longer gap between inputs counts as this (a stall is no leap)
+constexpr double kMaxFrameTime = 0.1;   // s: a longer gap between inputs counts as this (a stall is no leap)
 // The person's body, estimated from the headset (an adult's proportions; calibration measures
 // the arm itself).
 constexpr double kShoulderHalfWidth = 0.18;  // m, each shoulder beside the head's centre line
@@ -445,7 +444,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
     arm.bad_frames = far ? arm.bad_frames + 1 : 0;
     if (arm.bad_frames >= comfort.detach_frames) {
       arm.attached = false;
-      ao.reason = WhyDetached(s, f, a, goal);
+      ao.reason = WhyDetached(s, a, goal);
       Event e{EventType::kDetached, f.time, a, -1, pe, oe};
       e.reason = ao.reason;
       out.events.push_back(e);
@@ -460,8 +459,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   }
 }
 
-DetachReason BodyMapping::WhyDetached(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
-  (void)f;
+DetachReason BodyMapping::WhyDetached(MappingState& s, int a, const RigidTransform& goal) const {
   MappingState::Arm& arm = s.arms_[a];
   const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
   const Eigen::Vector3d shoulder = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();

@@ -51,7 +51,8 @@ enum class ReachModel {
   /// Near something to grasp (the points of interest given to Step()) as strictly; elsewhere the
   /// arm stays attached at the nearest pose it can take while that is within `follow_*` of the
   /// hand (the client draws the hand's ghost), so resting or carrying close to the body is no
-  /// detach. The robot's configuration is the same in both models; only the verdict differs.
+  /// detach. Both judge the same tracking; they differ in the verdict and in what follows from
+  /// it (a detach searches at once for a configuration to refold to).
   kNearestFeasible,
 };
 
@@ -203,7 +204,7 @@ class BodyMapping {
   void Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const;
   void MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int arm) const;
   void Judge(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
-  DetachReason WhyDetached(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
+  DetachReason WhyDetached(MappingState& s, int arm, const RigidTransform& goal) const;
   kinematics::IkResult Track(MappingState::Arm& arm, int a, const RigidTransform& goal, bool first) const;
   kinematics::IkResult Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain, const RigidTransform& goal,
                                double dt) const;
