@@ -83,6 +83,113 @@ bool NearAnObject(int label) {
   return label > 0 && (phase == kGrasp || phase == kLift || phase == kPlace);
 }
 
+struct Mode {
+  const char* arms;
+  bool scaled;
+  const char* reach;
+  embody::ReachModel model;
+};
+
+const embody::DetachReason kReasons[] = {embody::DetachReason::kBeyondReach, embody::DetachReason::kNearObject,
+                                         embody::DetachReason::kOffTheArm, embody::DetachReason::kRefolding};
+
+// One robot under one mode over the whole session.
+struct Row {
+  std::string robot;
+  Mode mode{};
+  size_t frames = 0;
+  std::vector<double> times, errors;  // µs per frame; cm from the hand per attached arm-frame
+  int attached = 0, arm_frames = 0, near_attached = 0, near_frames = 0, detaches = 0;
+  std::map<embody::DetachReason, int> by_reason;
+};
+
+void TraceArm(std::ostream& trace, const Row& row, const embody::BodyMapping& m, const embody::MappingState& state,
+              size_t f, const embody::OperatorInput& in, int label, size_t a) {
+  const embody::ArmOutput& arm = state.last().arms[a];
+  const Eigen::Vector3d& p = arm.X_WC_target.translation();
+  trace << row.robot << "," << row.mode.arms << "," << row.mode.reach << "," << f << "," << in.time << "," << label << ","
+        << a << "," << arm.attached << "," << arm.near_object << "," << arm.position_error << ","
+        << arm.orientation_error << "," << embody::ToString(arm.reason) << "," << p.x() << "," << p.y() << "," << p.z()
+        << ",";
+  std::vector<double> qa(m.chain(static_cast<int>(a)).num_dofs());
+  m.chain(static_cast<int>(a)).FromModel(state.last().q, qa);
+  for (size_t i = 0; i < qa.size(); ++i) trace << (i ? ";" : "") << qa[i];
+  trace << "\n";
+}
+
+// Runs the session through the mapping, frame by frame, as a session would: with the things
+// to grasp of each frame.
+void Measure(const embody::BodyMapping& m, const std::vector<embody::OperatorInput>& inputs,
+             const std::vector<int>& labels, const std::vector<Trip>& trips, std::ostream* trace, Row& row) {
+  embody::MappingState state = m.MakeState();
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(kTrips);
+  row.frames = inputs.size();
+  for (size_t f = 0; f < inputs.size(); ++f) {
+    Interest(labels[f], trips, points);
+    const auto t0 = BenchClock::now();
+    m.Step(state, inputs[f], points);
+    row.times.push_back(Seconds(BenchClock::now() - t0) * 1e6);
+    const int busy_hand = labels[f] > 0 ? trips[labels[f] / 10].hand : -1;
+    for (size_t a = 0; a < state.last().arms.size(); ++a) {
+      const embody::ArmOutput& arm = state.last().arms[a];
+      if (trace) TraceArm(*trace, row, m, state, f, inputs[f], labels[f], a);
+      row.attached += arm.attached;
+      ++row.arm_frames;
+      if (arm.attached) row.errors.push_back(arm.position_error * 100);
+      // Near an object: the arm of the hand that grasps, lifts or places.
+      if (NearAnObject(labels[f]) && m.profile().arms[a].hand == busy_hand) {
+        row.near_attached += arm.attached;
+        ++row.near_frames;
+      }
+    }
+    for (const auto& e : state.last().events) {
+      if (e.type != embody::EventType::kDetached) continue;
+      ++row.detaches;
+      ++row.by_reason[e.reason];
+    }
+  }
+}
+
+void Print(Row& row, bool json) {
+  const double pct = 100.0 * row.attached / std::max(1, row.arm_frames);
+  const double near_pct = 100.0 * row.near_attached / std::max(1, row.near_frames);
+  const double err50 = row.errors.empty() ? 0 : Quantile(row.errors, 0.5);
+  const double err95 = row.errors.empty() ? 0 : Quantile(row.errors, 0.95);
+  if (json) {
+    Json j{{"area", "embody"}, {"robot", row.robot}, {"arms", row.mode.arms}, {"reach", row.mode.reach},
+           {"frames", row.frames}, {"p50_us", Quantile(row.times, 0.5)}, {"p99_us", Quantile(row.times, 0.99)},
+           {"max_us", Quantile(row.times, 1.0)}, {"attached_pct", pct}, {"near_object_attached_pct", near_pct},
+           {"attached_error_p50_cm", err50}, {"attached_error_p95_cm", err95}, {"detaches", row.detaches}};
+    for (embody::DetachReason r : kReasons) j["detaches_" + std::string(embody::ToString(r))] = row.by_reason[r];
+    std::cout << j.dump() << std::endl;
+    return;
+  }
+  std::ostringstream err, why;
+  err << std::fixed << std::setprecision(1) << err50 << " / " << err95;
+  for (embody::DetachReason r : kReasons) why << (r == kReasons[0] ? "" : " / ") << row.by_reason[r];
+  std::cout << std::left << std::setw(12) << row.robot << std::setw(8) << row.mode.arms << std::setw(9) << row.mode.reach
+            << std::right << std::setw(7) << row.frames << std::fixed << std::setprecision(1) << std::setw(9)
+            << Quantile(row.times, 0.5) << std::setw(9) << Quantile(row.times, 0.99) << std::setw(10) << pct
+            << std::setw(8) << near_pct << std::setw(13) << err.str() << std::setw(10) << row.detaches << "  "
+            << why.str() << std::defaultfloat << std::endl;
+}
+
+void PrintHeader() {
+  std::cout << "deimos bench embody: per-frame mapping (base, torso, head, both arms by IK, grippers) on a "
+               "scripted table-setting session at 90 Hz\n"
+               "goal: p99 <= 0.5 ms per frame; attached >= 90 % of the session, >= 99 % near an object "
+               "(grasp, lift, place)\n"
+               "reach: strict = detach beyond detach_* anywhere (the 2020 reference); nearest = strict near "
+               "an object, elsewhere attached at the nearest pose within follow_*\n"
+               "err = the tool centre's distance from the hand while attached (p50 / p95, cm); detaches by "
+               "reason: beyond reach / near object / off the arm / refolding\n\n"
+            << std::left << std::setw(12) << "robot" << std::setw(8) << "arms" << std::setw(9) << "reach" << std::right
+            << std::setw(7) << "frames" << std::setw(9) << "p50 us" << std::setw(9) << "p99 us" << std::setw(10)
+            << "attached%" << std::setw(8) << "near%" << std::setw(13) << "err cm" << std::setw(10) << "detaches"
+            << "  by reason" << "\n";
+}
+
 }  // namespace
 
 int BenchEmbody(const BenchArgs& args, const fs::path& shared) {
@@ -95,42 +202,29 @@ int BenchEmbody(const BenchArgs& args, const fs::path& shared) {
       {"tiago_dual", shared / "robots/example-robot-data/robots/tiago_description/robots/tiago_dual.urdf",
        fs::path(DEIMOS_SOURCE_DIR) / "profiles/tiago_dual.json"},
   };
-  struct Mode {
-    const char* arms;
-    bool scaled;
-    const char* reach;
-    embody::ReachModel model;
-  };
   const Mode modes[] = {{"1:1", false, "strict", embody::ReachModel::kStrict},
                         {"1:1", false, "nearest", embody::ReachModel::kNearestFeasible},
                         {"scaled", true, "strict", embody::ReachModel::kStrict},
                         {"scaled", true, "nearest", embody::ReachModel::kNearestFeasible}};
-  const embody::DetachReason reasons[] = {embody::DetachReason::kBeyondReach, embody::DetachReason::kNearObject,
-                                          embody::DetachReason::kOffTheArm, embody::DetachReason::kRefolding};
-  if (!args.json) {
-    std::cout << "deimos bench embody: per-frame mapping (base, torso, head, both arms by IK, grippers) on a "
-                 "scripted table-setting session at 90 Hz\n"
-                 "goal: p99 <= 0.5 ms per frame; attached >= 90 % of the session, >= 99 % near an object "
-                 "(grasp, lift, place)\n"
-                 "reach: strict = detach beyond detach_* anywhere (the 2020 reference); nearest = strict near "
-                 "an object, elsewhere attached at the nearest pose within follow_*\n"
-                 "err = the tool centre's distance from the hand while attached (p50 / p95, cm); detaches by "
-                 "reason: beyond reach / near object / off the arm / refolding\n\n"
-              << std::left << std::setw(12) << "robot" << std::setw(8) << "arms" << std::setw(9) << "reach" << std::right
-              << std::setw(7) << "frames" << std::setw(9) << "p50 us" << std::setw(9) << "p99 us" << std::setw(10)
-              << "attached%" << std::setw(8) << "near%" << std::setw(13) << "err cm" << std::setw(10) << "detaches"
-              << "  by reason" << "\n";
-  }
-  int failures = 0;
+  if (!args.json) PrintHeader();
+  // The person's session, once: every robot and mode is driven by the same frames.
   const std::vector<Trip> trips = Trips();
+  embody::ScriptedOperator op;
+  TableSetting(op);
+  std::vector<embody::OperatorInput> inputs;
+  std::vector<int> labels;
+  while (!op.done()) {
+    inputs.push_back(op.Next());
+    labels.push_back(op.phase());
+  }
   std::ofstream trace;
   if (!args.trace.empty()) {
     trace.open(args.trace);
     trace << "robot,arms,reach,frame,t,phase,arm,attached,near_object,position_error,orientation_error,reason,"
              "target_x,target_y,target_z,q\n";
   }
+  int failures = 0;
   for (const Subject& s : subjects) {
-   for (const Mode& mode : modes) {
     model::UrdfLoadOptions options;
     options.resolve_resources = false;
     Diagnostics d;
@@ -146,84 +240,22 @@ int BenchEmbody(const BenchArgs& args, const fs::path& shared) {
       ++failures;
       continue;
     }
-    embody::MappingOptions mapping_options;
-    mapping_options.scaled_arms = mode.scaled;
-    mapping_options.reach = mode.model;
-    auto mapping = embody::BodyMapping::Create(*robot, *profile, mapping_options);
-    if (!mapping.ok()) {
-      std::cerr << mapping.error().message << "\n";
-      ++failures;
-      continue;
-    }
-    embody::ScriptedOperator op;
-    TableSetting(op);
-    std::vector<embody::OperatorInput> inputs;
-    std::vector<int> labels;
-    while (!op.done()) {
-      inputs.push_back(op.Next());
-      labels.push_back(op.phase());
-    }
-    embody::MappingState state = (*mapping)->MakeState();
-    std::vector<double> times, errors;
-    std::vector<Eigen::Vector3d> points;
-    points.reserve(kTrips);
-    int attached = 0, arm_frames = 0, near_attached = 0, near_frames = 0, detaches = 0;
-    std::map<embody::DetachReason, int> by_reason;
-    for (size_t f = 0; f < inputs.size(); ++f) {
-      Interest(labels[f], trips, points);
-      const auto t0 = BenchClock::now();
-      (*mapping)->Step(state, inputs[f], points);
-      times.push_back(Seconds(BenchClock::now() - t0) * 1e6);
-      const int busy_hand = labels[f] > 0 ? trips[labels[f] / 10].hand : -1;
-      for (size_t a = 0; a < state.last().arms.size(); ++a) {
-        const embody::ArmOutput& arm = state.last().arms[a];
-        if (trace.is_open()) {
-          const Eigen::Vector3d& p = arm.X_WC_target.translation();
-          trace << s.name << "," << mode.arms << "," << mode.reach << "," << f << "," << inputs[f].time << ","
-                << labels[f] << "," << a << "," << arm.attached << "," << arm.near_object << "," << arm.position_error
-                << "," << arm.orientation_error << "," << embody::ToString(arm.reason) << "," << p.x() << "," << p.y()
-                << "," << p.z() << ",";
-          std::vector<double> qa((*mapping)->chain(a).num_dofs());
-          (*mapping)->chain(a).FromModel(state.last().q, qa);
-          for (size_t i = 0; i < qa.size(); ++i) trace << (i ? ";" : "") << qa[i];
-          trace << "\n";
-        }
-        attached += arm.attached;
-        ++arm_frames;
-        if (arm.attached) errors.push_back(arm.position_error * 100);
-        // Near an object: the arm of the hand that grasps, lifts or places.
-        if (NearAnObject(labels[f]) && (*profile).arms[a].hand == busy_hand) {
-          near_attached += arm.attached;
-          ++near_frames;
-        }
+    for (const Mode& mode : modes) {
+      embody::MappingOptions mapping_options;
+      mapping_options.scaled_arms = mode.scaled;
+      mapping_options.reach = mode.model;
+      auto mapping = embody::BodyMapping::Create(*robot, *profile, mapping_options);
+      if (!mapping.ok()) {
+        std::cerr << mapping.error().message << "\n";
+        ++failures;
+        continue;
       }
-      for (const auto& e : state.last().events) {
-        if (e.type != embody::EventType::kDetached) continue;
-        ++detaches;
-        ++by_reason[e.reason];
-      }
+      Row row;
+      row.robot = s.name;
+      row.mode = mode;
+      Measure(**mapping, inputs, labels, trips, trace.is_open() ? &trace : nullptr, row);
+      Print(row, args.json);
     }
-    const double pct = 100.0 * attached / std::max(1, arm_frames);
-    const double near_pct = 100.0 * near_attached / std::max(1, near_frames);
-    const double err50 = errors.empty() ? 0 : Quantile(errors, 0.5), err95 = errors.empty() ? 0 : Quantile(errors, 0.95);
-    if (args.json) {
-      Json j{{"area", "embody"}, {"robot", s.name}, {"arms", mode.arms}, {"reach", mode.reach},
-             {"frames", inputs.size()}, {"p50_us", Quantile(times, 0.5)}, {"p99_us", Quantile(times, 0.99)},
-             {"max_us", Quantile(times, 1.0)}, {"attached_pct", pct}, {"near_object_attached_pct", near_pct},
-             {"attached_error_p50_cm", err50}, {"attached_error_p95_cm", err95}, {"detaches", detaches}};
-      for (embody::DetachReason r : reasons) j["detaches_" + std::string(embody::ToString(r))] = by_reason[r];
-      std::cout << j.dump() << std::endl;
-    } else {
-      std::ostringstream err, why;
-      err << std::fixed << std::setprecision(1) << err50 << " / " << err95;
-      for (embody::DetachReason r : reasons) why << (r == reasons[0] ? "" : " / ") << by_reason[r];
-      std::cout << std::left << std::setw(12) << s.name << std::setw(8) << mode.arms << std::setw(9) << mode.reach
-                << std::right << std::setw(7) << inputs.size() << std::fixed << std::setprecision(1) << std::setw(9)
-                << Quantile(times, 0.5) << std::setw(9) << Quantile(times, 0.99) << std::setw(10) << pct
-                << std::setw(8) << near_pct << std::setw(13) << err.str() << std::setw(10) << detaches << "  "
-                << why.str() << std::defaultfloat << std::endl;
-    }
-   }
   }
   return failures ? 1 : 0;
 }

@@ -261,7 +261,7 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
     }
     const sim::Task& task = *w->world.task;
     for (const sim::Placement& p : task.places) {
-      const Eigen::Vector3d t = (task.to.X_WF * p.X_FO).translation();
+      const Eigen::Vector3d t = task.X_WO(p).translation();
       out << "<circle cx=" << X(t.x()) << " cy=" << Y(t.y()) << " r=9 fill='none' stroke='#c90' stroke-width='2' />";
     }
     for (size_t ci = 0; ci < conditions.size(); ++ci) {

@@ -492,7 +492,7 @@ struct Executor::Impl {
   }
 
   Eigen::Vector3d PlaceTarget() const {
-    Eigen::Vector3d p = (task->to.X_WF * place->X_FO).translation();
+    Eigen::Vector3d p = task->X_WO(*place).translation();
     p.z() = task->to.X_WF.translation().z() + rest_height + opt.place_clearance;
     return p;
   }

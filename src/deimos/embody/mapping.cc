@@ -50,6 +50,14 @@ void RequireFinite(double v, const char* field) {
   if (!std::isfinite(v)) throw std::invalid_argument(std::string("BodyMapping::Step(): ") + field + " is not finite");
 }
 
+// The residual of the chain's tip at q against the goal (both in the chain's root frame).
+void MeasureResidual(const kinematics::KinematicChain& chain, std::span<const double> q, const RigidTransform& goal,
+                     kinematics::IkResult& r) {
+  RigidTransform X_RT;
+  chain.ForwardKinematics(q, X_RT);
+  kinematics::PoseError(goal, X_RT, r.position_error, r.orientation_error);
+}
+
 // Smoothing factor of a first-order filter with time constant tau over dt.
 double Alpha(double dt, double tau) { return tau <= 0 ? 1.0 : 1.0 - std::exp(-dt / tau); }
 
@@ -385,8 +393,7 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
                              comfort.reach_extension_max);
   RigidTransform X_WC = s.X_WS_ * hand.X_SG;
   if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
-    const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
-    const Eigen::Vector3d shoulder_robot = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
+    const Eigen::Vector3d shoulder_robot = Shoulder(s, a);
     // The horizontal reach scales (the robot's arm is longer or shorter than the person's)
     // beyond a comfortable distance, within which the hand is the robot's 1:1 (resting,
     // carrying); the height stays the hand's, because objects are where they are.
@@ -405,9 +412,7 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(arm, a, goal, f.first);
   if (!f.first && LimitArmSpeed(arm, chain, f.dt)) {
     // What the arm does is where it could get this frame; its residual is measured there.
-    RigidTransform X_RT;
-    chain.ForwardKinematics(arm.q, X_RT);
-    kinematics::PoseError(goal, X_RT, r.position_error, r.orientation_error);
+    MeasureResidual(chain, arm.q, goal, r);
     if (r.status == kinematics::IkStatus::kConverged) r.status = kinematics::IkStatus::kBestEffort;
   }
   chain.ToModel(arm.q, q);
@@ -461,9 +466,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
 
 DetachReason BodyMapping::WhyDetached(MappingState& s, int a, const RigidTransform& goal) const {
   MappingState::Arm& arm = s.arms_[a];
-  const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
-  const Eigen::Vector3d shoulder = (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
-  if ((s.out_.arms[a].X_WC_target.translation() - shoulder).norm() > arm_reach_[a]) return DetachReason::kBeyondReach;
+  if ((s.out_.arms[a].X_WC_target.translation() - Shoulder(s, a)).norm() > arm_reach_[a]) return DetachReason::kBeyondReach;
   // Can another configuration put the tool on the hand? Then the arm refolds there, at a
   // bounded speed, and the detach is the refolding's, not the reach's.
   const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik_recover_[a]);
@@ -473,6 +476,11 @@ DetachReason BodyMapping::WhyDetached(MappingState& s, int a, const RigidTransfo
     return DetachReason::kRefolding;
   }
   return s.out_.arms[a].near_object ? DetachReason::kNearObject : DetachReason::kOffTheArm;
+}
+
+Eigen::Vector3d BodyMapping::Shoulder(const MappingState& s, int a) const {
+  const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
+  return (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
 }
 
 bool BodyMapping::LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt) const {
@@ -501,9 +509,7 @@ kinematics::IkResult BodyMapping::Recover(MappingState::Arm& arm, const kinemati
     arrived = arrived && std::abs(d) <= max_step;
   }
   arm.recovering = !arrived;
-  RigidTransform X_RT;
-  chain.ForwardKinematics(arm.q, X_RT);
-  kinematics::PoseError(goal, X_RT, r.position_error, r.orientation_error);
+  MeasureResidual(chain, arm.q, goal, r);
   r.status = kinematics::IkStatus::kBestEffort;
   return r;
 }

@@ -125,7 +125,7 @@ Result<SkillModel> Learn(record::EpisodeStore& store, const Selection& selection
         reject("placed elsewhere");
         continue;
       }
-      const RigidTransform X_WO_target = options.task.to.X_WF * target->X_FO;
+      const RigidTransform X_WO_target = options.task.X_WO(*target);
       const RigidTransform X_WO_placed = ToTransform(p.object_placed);
       const double error = (X_WO_placed.translation().head<2>() - X_WO_target.translation().head<2>()).norm();
       if (error > options.max_place_error) {

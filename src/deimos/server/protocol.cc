@@ -80,7 +80,7 @@ std::string WelcomeJson(const session::Session& session, std::string_view role, 
     static const std::vector<sim::Placement> kNone;  // a world without a task: no places
     for (const sim::Placement& p : world.task ? world.task->places : kNone) {
       if (std::find(card->objects.begin(), card->objects.end(), p.object) == card->objects.end()) continue;
-      const RigidTransform X = world.task->to.X_WF * p.X_FO;
+      const RigidTransform X = world.task->X_WO(p);
       const Eigen::Quaterniond q(X.linear());
       places.push_back({{"object", p.object},
                         {"pose", {X.translation().x(), X.translation().y(), X.translation().z(), q.x(), q.y(), q.z(), q.w()}},

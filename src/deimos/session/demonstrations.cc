@@ -394,7 +394,7 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       X_lift.translation().z() += lift;
       d.Reach(X_lift, 0.9);
       // Carry to the target surface and put it at its place, held as it was grasped.
-      const RigidTransform X_WT = task.to.X_WF * place.X_FO;
+      const RigidTransform X_WT = task.X_WO(place);
       const Eigen::Vector3d p_FT = place.X_FO.translation();
       d.Stand(task.to, rng.Uniform(pm.eyes_to_edge_min, pm.eyes_to_edge_max),
               p_FT.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max));

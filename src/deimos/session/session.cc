@@ -56,7 +56,7 @@ Result<std::unique_ptr<Session>> Session::Create(std::shared_ptr<const model::Ro
   // furniture links move (their poses are gathered each tick).
   if (world.task) {
     for (const sim::Placement& place : world.task->places) {
-      session->task_places_.push_back((world.task->to.X_WF * place.X_FO).translation());
+      session->task_places_.push_back(world.task->X_WO(place).translation());
     }
   }
   const model::RobotModel& furniture = *world.furniture;

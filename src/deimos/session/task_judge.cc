@@ -70,7 +70,7 @@ PlacementVerdict VerdictOf(const Session& s, const sim::Placement& place, const 
     return v;
   }
   const int target_link = w.furniture->FindLink(w.task->to.link).value_or(-1);
-  return VerdictAt(s, place.object, target_link, (w.task->to.X_WF * place.X_FO).translation(), place.upright, 0.05, palms);
+  return VerdictAt(s, place.object, target_link, w.task->X_WO(place).translation(), place.upright, 0.05, palms);
 }
 
 // The furniture's links where the simulation has them now (the furniture stands at the origin).

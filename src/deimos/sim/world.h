@@ -49,6 +49,8 @@ struct Task {
   std::vector<Placement> places;
   /// The placement of `object`, or null.
   const Placement* PlaceOf(const std::string& object) const;
+  /// Where `place` puts its object, in the world (on the `to` surface).
+  RigidTransform X_WO(const Placement& place) const { return to.X_WF * place.X_FO; }
 };
 
 struct WorldModel {

@@ -164,7 +164,9 @@ TEST_P(EmbodyTest, ReachingConvergesAndReachingTooFarDetachesAndComesBack) {
   EXPECT_EQ(Count(after, EventType::kDetached, 0), 1);
   for (const auto& f : after) {
     for (const auto& e : f.events) {
-      if (e.type == EventType::kDetached) EXPECT_EQ(e.reason, DetachReason::kBeyondReach) << ToString(e.reason);
+      if (e.type == EventType::kDetached) {
+        EXPECT_EQ(e.reason, DetachReason::kBeyondReach) << ToString(e.reason);
+      }
     }
   }
   EXPECT_EQ(Count(after, EventType::kReattached, 0), 1);
