@@ -39,6 +39,9 @@ const status = {
   xrGrip: {} as Record<string, { p: number[]; q: number[] }>,  // the last grip poses (local-floor), for tests
   record: { available: false, on: false },  // the server's recording switch, as its states say (P or a held left grip toggles it)
   marks: 0,  // "mark" notes sent from the headset (a held right grip)
+  // Per grip: whether the last headset frame saw it squeezed, and how long (ms) the last
+  // squeeze that ended lasted by the frames that saw it: for tests.
+  grips: { left: { down: false, heldMs: null as number | null }, right: { down: false, heldMs: null as number | null } },
   // Set to [] (tests) to log each rendered frame: when (ms) and where the first arm's tip was
   // drawn (ROS world frame), the last 2,000.
   trace: null as { at: number; tip: number[] }[] | null,
@@ -263,7 +266,9 @@ const stickPresses = { left: new Edge(), right: new Edge() };
 // move nothing, so a squeeze while grasping (as people do in VR) does no harm unless held.
 const gripHolds = { left: new GripHold(1000), right: new GripHold(1000) };
 function gripHold(hand: 'left' | 'right', value: number, now: number) {
-  if (!gripHolds[hand].update(value, now)) return;
+  const fired = gripHolds[hand].update(value, now);
+  status.grips[hand] = { down: gripHolds[hand].down, heldMs: gripHolds[hand].heldMs };
+  if (!fired) return;
   if (hand === 'left') {
     toggleRecording();
   } else if (role === 'operator') {

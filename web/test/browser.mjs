@@ -36,12 +36,14 @@ async function startRecorded(page) {
   await page.waitForFunction((s) => window.deimos.state.input_seq > s, seq1, { timeout: 60000 });
   return { shown: true, held: seq0 === seq1, text, hidden_after: await page.evaluate(() => document.getElementById('notice').hidden) };
 }
-// The page's state once `done(state)` holds, or the last one after `ms`: what the server did
-// with the input is judged by its states, not by how long a loaded machine took to get there.
-async function settle(page, done, ms = 20000) {
-  const until = Date.now() + ms;
+// The page's state once `done(state)` holds, or the last one after the server has applied
+// `inputs` more of the operator's inputs (10 s of a headset's or desk's at 90 Hz): what the
+// server did with the input is judged by its states and counted by its own input sequence, not
+// by how long a loaded machine took to get there. (A page that stops sending gives up after 5 min.)
+async function settle(page, done, inputs = 900) {
   let s = await state(page);
-  while (!done(s) && Date.now() < until) {
+  const last = s.input_seq + inputs, until = Date.now() + 300000;
+  while (!done(s) && s.input_seq < last && Date.now() < until) {
     await sleep(50);
     s = await state(page);
   }
@@ -249,25 +251,30 @@ try {
   result.hud = await page.evaluate(() => document.getElementById('hud').textContent);
 
   // Recording from inside the headset: a brief squeeze of the right grip does nothing, holding
-  // it marks the moment; holding the left grip switches recording off.
-  const hold = async (hand, ms) => {
-    await page.evaluate((hand) => window.deimosXR.controllers[hand].updateButtonValue('squeeze', 1), hand);
-    await sleep(ms);
-    await page.evaluate((hand) => window.deimosXR.controllers[hand].updateButtonValue('squeeze', 0), hand);
-    await sleep(400);
+  // it marks the moment; holding the left grip switches recording off. What is brief and what
+  // is held is the page's own clock's, over the headset frames that saw the grip.
+  const squeeze = (hand, v) => page.evaluate(({ hand, v }) => window.deimosXR.controllers[hand].updateButtonValue('squeeze', v), { hand, v });
+  const gripSeen = (hand, down) => page.waitForFunction(({ hand, down }) => window.deimos.grips[hand].down === down,
+    { hand, down }, { timeout: 120000 });
+  const hold = async (hand, until) => {  // squeezed until the page has done `until` (or 2 min)
+    await squeeze(hand, 1);
+    await gripSeen(hand, true);
+    await page.waitForFunction(until, null, { timeout: 120000 }).catch(() => {});
+    await squeeze(hand, 0);
+    await gripSeen(hand, false);
+    return page.evaluate((hand) => window.deimos.grips[hand].heldMs, hand);
   };
   const marks = () => page.evaluate(() => window.deimos.marks);
   const recordingBefore = (await state(page)).recording;
-  await hold('right', 300);
+  const briefMs = await hold('right', () => true);  // released as soon as a frame has seen it
   const marksAfterBrief = await marks();
-  await hold('right', 1600);
+  const heldMs = await hold('right', () => window.deimos.marks > 0);
   const marksAfterHold = await marks();
-  await hold('left', 1600);
-  await page.waitForFunction(() => window.deimos.state.recording === null, null, { timeout: 10000 }).catch(() => {});
-  await sleep(600);
+  const leftMs = await hold('left', () => window.deimos.state.recording === null);
   result.vr_recording = {
     before: recordingBefore, after: (await state(page)).recording, marks_after_brief: marksAfterBrief,
-    marks_after_hold: marksAfterHold, hud: await page.evaluate(() => document.getElementById('hud').textContent),
+    marks_after_hold: marksAfterHold, brief_ms: briefMs, held_ms: heldMs, left_held_ms: leftMs,
+    hud: await page.evaluate(() => document.getElementById('hud').textContent),
   };
 
   // The lobby: what rooms are made of, the rooms open, a room of one's own (a second person at

@@ -1,6 +1,7 @@
 #include "deimos/embody/mapping.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -13,6 +14,11 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr int kRecoveryPeriod = 30;     // frames between searches while short of the hand (1/3 s at 90 Hz)
 constexpr double kRecoverySpeed = 1.5;  // rad/s (m/s) of a recovering arm
+// A refold is a motion the person did not make: on its joint-linear path no part of the arm
+// may come within kRefoldClearance of a thing to grasp (but the one at the hand), checked
+// every kRefoldStep of the largest joint's travel.
+constexpr double kRefoldClearance = 0.1;  // m
+constexpr double kRefoldStep = 0.05;      // rad (m)
 constexpr double kMaxFrameTime = 0.1;   // s: a longer gap between inputs counts as this (a stall is no leap)
 // The person's body, estimated from the headset (an adult's proportions; calibration measures
 // the arm itself).
@@ -32,6 +38,12 @@ struct Pulse {
 constexpr Pulse kDetachPulse{0.8, 0.08}, kReattachPulse{0.3, 0.04};
 
 double Wrap(double a) { return std::remainder(a, 2 * kPi); }
+
+double DistanceToSegment(const Eigen::Vector3d& x, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double t = std::clamp((x - a).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
+  return (a + t * ab - x).norm();
+}
 
 // Yaw of a frame's x axis about the world z, and how far that axis points down.
 void YawPitch(const Eigen::Matrix3d& R, double& yaw, double& pitch_down) {
@@ -409,7 +421,7 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   ao.reach_extension = arm.extension;
   const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
   const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
-  kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(arm, a, goal, f.first);
+  kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(s, f, a, goal);
   if (!f.first && LimitArmSpeed(arm, chain, f.dt)) {
     // What the arm does is where it could get this frame; its residual is measured there.
     MeasureResidual(chain, arm.q, goal, r);
@@ -449,7 +461,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
     arm.bad_frames = far ? arm.bad_frames + 1 : 0;
     if (arm.bad_frames >= comfort.detach_frames) {
       arm.attached = false;
-      ao.reason = WhyDetached(s, a, goal);
+      ao.reason = WhyDetached(s, f, a, goal);
       Event e{EventType::kDetached, f.time, a, -1, pe, oe};
       e.reason = ao.reason;
       out.events.push_back(e);
@@ -464,18 +476,54 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   }
 }
 
-DetachReason BodyMapping::WhyDetached(MappingState& s, int a, const RigidTransform& goal) const {
-  MappingState::Arm& arm = s.arms_[a];
+DetachReason BodyMapping::WhyDetached(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
   if ((s.out_.arms[a].X_WC_target.translation() - Shoulder(s, a)).norm() > arm_reach_[a]) return DetachReason::kBeyondReach;
   // Can another configuration put the tool on the hand? Then the arm refolds there, at a
-  // bounded speed, and the detach is the refolding's, not the reach's.
-  const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik_recover_[a]);
-  if (global.status == kinematics::IkStatus::kConverged) {
-    std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
-    arm.recovering = true;
-    return DetachReason::kRefolding;
-  }
+  // bounded speed (if the way there is clear), and the detach is the refolding's.
+  if (StartRefold(s, f, a, goal)) return DetachReason::kRefolding;
   return s.out_.arms[a].near_object ? DetachReason::kNearObject : DetachReason::kOffTheArm;
+}
+
+bool BodyMapping::StartRefold(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
+  MappingState::Arm& arm = s.arms_[a];
+  const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik_recover_[a]);
+  if (global.status != kinematics::IkStatus::kConverged || !RefoldIsClear(s, f, a, arm.ik->q())) return false;
+  std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
+  arm.recovering = true;
+  return true;
+}
+
+bool BodyMapping::RefoldIsClear(const MappingState& s, const StepFrame& f, int a, std::span<const double> to) const {
+  // The arm as a polyline through its moving joints' origins to the tool centre, at every step
+  // of the joint-linear path from where it is to `to`: clear of every point of interest but the
+  // ones at the hand (those the person reaches for, where the refold takes the tool).
+  const MappingState::Arm& arm = s.arms_[a];
+  const kinematics::KinematicChain& chain = *chains_[a];
+  const Eigen::Vector3d p_hand = s.out_.arms[a].X_WC_target.translation();
+  const double near = profile_.comfort.near_object;
+  double travel = 0;
+  for (size_t i = 0; i < arm.q.size(); ++i) travel = std::max(travel, std::abs(to[i] - arm.q[i]));
+  const int steps = std::max(1, static_cast<int>(std::ceil(travel / kRefoldStep)));
+  const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
+  const RigidTransform X_TC = profile_.arms[a].X_TC;
+  const int n = static_cast<int>(chain.segments().size());
+  std::array<double, kinematics::kMaxChainDofs> q{};
+  std::array<Eigen::Vector3d, kinematics::kMaxChainSegments + 1> p{};
+  for (int k = 1; k <= steps; ++k) {
+    const double t = static_cast<double>(k) / steps;
+    for (size_t i = 0; i < arm.q.size(); ++i) q[i] = arm.q[i] + t * (to[i] - arm.q[i]);
+    RigidTransform X_RT;
+    chain.ForwardKinematics(std::span<const double>(q.data(), arm.q.size()), X_RT, nullptr, std::span(p.data(), n));
+    p[n] = (X_RT * X_TC).translation();
+    for (int j = 0; j <= n; ++j) p[j] = X_WR * p[j];
+    for (const Eigen::Vector3d& x : f.interest) {
+      if ((x - p_hand).norm() < near) continue;
+      for (int j = 0; j < n; ++j) {
+        if (DistanceToSegment(x, p[j], p[j + 1]) < kRefoldClearance) return false;
+      }
+    }
+  }
+  return true;
 }
 
 Eigen::Vector3d BodyMapping::Shoulder(const MappingState& s, int a) const {
@@ -499,40 +547,41 @@ bool BodyMapping::LimitArmSpeed(MappingState::Arm& arm, const kinematics::Kinema
 
 kinematics::IkResult BodyMapping::Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain,
                                           const RigidTransform& goal, double dt) const {
-  // On the way back to a configuration that reaches the hand (or to rest), at a bounded joint speed.
+  // On the way back to a configuration that reaches the hand (or to rest): along the straight
+  // line in joint space (the path RefoldIsClear checks), as fast as the slowest joint allows.
   kinematics::IkResult r;
-  bool arrived = true;
+  double time_left = 0;  // s, at the bounded speeds
   for (size_t i = 0; i < arm.q.size(); ++i) {
-    const double max_step = std::min(kRecoverySpeed, max_speed_[chain.dofs()[i].model_dof]) * dt;
-    const double d = arm.recover_q[i] - arm.q[i];
-    arm.q[i] += std::clamp(d, -max_step, max_step);
-    arrived = arrived && std::abs(d) <= max_step;
+    const double speed = std::min(kRecoverySpeed, max_speed_[chain.dofs()[i].model_dof]);
+    time_left = std::max(time_left, std::abs(arm.recover_q[i] - arm.q[i]) / speed);
   }
-  arm.recovering = !arrived;
+  if (time_left <= dt) {
+    std::copy(arm.recover_q.begin(), arm.recover_q.end(), arm.q.begin());
+    arm.recovering = false;
+  } else {
+    const double t = dt / time_left;
+    for (size_t i = 0; i < arm.q.size(); ++i) arm.q[i] += t * (arm.recover_q[i] - arm.q[i]);
+  }
   MeasureResidual(chain, arm.q, goal, r);
   r.status = kinematics::IkStatus::kBestEffort;
   return r;
 }
 
-kinematics::IkResult BodyMapping::Track(MappingState::Arm& arm, int a, const RigidTransform& goal, bool first) const {
+kinematics::IkResult BodyMapping::Track(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
   // The first frame may go anywhere (the arm starts at the hand); then the arm tracks.
   // A detached arm just reaches towards the hand (one start); recovery looks wider.
   // An arm that was already short of the hand (detached, or attached at the nearest pose it
   // can take) just reaches on from where it is: restarts find nothing better out of reach.
-  const kinematics::IkOptions& ik = first ? ik_start_[a] : arm.attached && arm.reached ? ik_track_[a] : ik_reach_[a];
+  MappingState::Arm& arm = s.arms_[a];
+  const kinematics::IkOptions& ik = f.first ? ik_start_[a] : arm.attached && arm.reached ? ik_track_[a] : ik_reach_[a];
   const kinematics::IkResult r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
   arm.reached = r.status == kinematics::IkStatus::kConverged;
   std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
   // Short of the hand for a while (detached, or attached at the nearest pose it can take): look
-  // for the configuration nearest the arm's that reaches the hand, and go there.
+  // for the configuration nearest the arm's that reaches the hand, and go there if the way
+  // there sweeps through nothing to grasp.
   const bool short_of_hand = !arm.attached || !arm.reached;
-  if (short_of_hand && ++arm.detached_frames % kRecoveryPeriod == 0) {
-    const kinematics::IkResult global = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik_recover_[a]);
-    if (global.status == kinematics::IkStatus::kConverged) {
-      std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.recover_q.begin());
-      arm.recovering = true;
-    }
-  }
+  if (short_of_hand && ++arm.detached_frames % kRecoveryPeriod == 0) StartRefold(s, f, a, goal);
   if (!short_of_hand) arm.detached_frames = 0;
   return r;
 }

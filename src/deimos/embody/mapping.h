@@ -204,8 +204,12 @@ class BodyMapping {
   void Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const;
   void MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int arm) const;
   void Judge(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
-  DetachReason WhyDetached(MappingState& s, int arm, const RigidTransform& goal) const;
-  kinematics::IkResult Track(MappingState::Arm& arm, int a, const RigidTransform& goal, bool first) const;
+  DetachReason WhyDetached(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
+  // Looks for a configuration that reaches the hand; moves there (recovering) if one is found
+  // and the way there is clear.
+  bool StartRefold(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
+  bool RefoldIsClear(const MappingState& s, const StepFrame& f, int arm, std::span<const double> to) const;
+  kinematics::IkResult Track(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
   kinematics::IkResult Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain, const RigidTransform& goal,
                                double dt) const;
   Eigen::Vector3d Shoulder(const MappingState& s, int arm) const;  // the arm's first moving joint, world frame

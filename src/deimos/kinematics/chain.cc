@@ -80,7 +80,8 @@ std::string KinematicChain::Describe() const {
   return model_->name() + " " + model_->link(root_).name + " -> " + model_->link(tip_).name;
 }
 
-void KinematicChain::ForwardKinematics(std::span<const double> q, RigidTransform& X_RT, ChainJacobian* J) const {
+void KinematicChain::ForwardKinematics(std::span<const double> q, RigidTransform& X_RT, ChainJacobian* J,
+                                       std::span<Eigen::Vector3d> origins) const {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   // Joint origins and axes in the root frame, for the Jacobian.
@@ -92,6 +93,7 @@ void KinematicChain::ForwardKinematics(std::span<const double> q, RigidTransform
     p += R * s.X_prev_J.translation();
     if (!s.identity_rotation) R = R * s.X_prev_J.linear();
     const double value = s.multiplier * q[s.dof] + s.offset;
+    if (!origins.empty()) origins[k] = p;
     if (J) {
       origin[k] = p;
       axis[k] = s.axis_index >= 0 ? Eigen::Vector3d(s.axis_sign * R.col(s.axis_index)) : Eigen::Vector3d(R * s.axis);

@@ -58,8 +58,10 @@ class KinematicChain {
   std::span<const int> model_joints() const { return model_joints_; }
 
   /// Pose of the tip in the root frame for chain configuration `q` (size num_dofs()); with
-  /// `J` non-null also the geometric Jacobian. Never allocates.
-  void ForwardKinematics(std::span<const double> q, RigidTransform& X_RT, ChainJacobian* J = nullptr) const;
+  /// `J` non-null also the geometric Jacobian; with `origins` non-empty (at least
+  /// segments().size() points) also each moving joint's origin in the root frame. Never allocates.
+  void ForwardKinematics(std::span<const double> q, RigidTransform& X_RT, ChainJacobian* J = nullptr,
+                         std::span<Eigen::Vector3d> origins = {}) const;
 
   /// Every bounded DOF at the middle of its limits, continuous DOFs at 0 (allocates).
   std::vector<double> MidLimits() const;

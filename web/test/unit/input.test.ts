@@ -88,7 +88,11 @@ test('a grip held for a second fires once; a short squeeze never does', () => {
   const g = new GripHold(1000);
   const fired: number[] = [];
   for (let t = 0; t <= 300; t += 11) if (g.update(1, t)) fired.push(t);   // a 0.3 s squeeze
+  assert.ok(g.down);
+  assert.equal(g.heldMs, null, 'no hold has ended yet');
   g.update(0, 311);
+  assert.ok(!g.down);
+  assert.equal(g.heldMs, 311, 'as long as the updates saw it');
   for (let t = 400; t <= 2000; t += 11) if (g.update(0.9, t)) fired.push(t);  // a 1.6 s hold
   assert.equal(fired.length, 1);
   assert.ok(fired[0] >= 1400 && fired[0] < 1411, `fired at ${fired[0]}`);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 #include <limits>
 #include <numbers>
 
@@ -230,6 +231,63 @@ TEST(ReachModelTest, NearAnObjectTheArmMustTrulyBeOnTheHand) {
       EXPECT_GT(e.value, m->profile().comfort.detach_position) << "the event says how far off the tool was";
     }
   }
+}
+
+// The closest any part of arm `a` (its polyline through the moving joints to the tool centre)
+// comes to `x` over `frames`.
+double ClosestApproach(const BodyMapping& m, int a, const std::vector<BodyOutput>& frames, const Eigen::Vector3d& x) {
+  const kinematics::KinematicChain& chain = m.chain(a);
+  kinematics::KinematicsData fk(m.robot());
+  std::vector<double> q(chain.num_dofs());
+  std::vector<Eigen::Vector3d> p(chain.segments().size() + 1);
+  double closest = 1e9;
+  for (const BodyOutput& f : frames) {
+    kinematics::ForwardKinematics(m.robot(), fk, f.q, f.X_WB);
+    const RigidTransform& X_WR = fk.X_WL(chain.root_link());
+    chain.FromModel(f.q, q);
+    RigidTransform X_RT;
+    chain.ForwardKinematics(q, X_RT, nullptr, p);
+    p.back() = (X_RT * m.profile().arms[a].X_TC).translation();
+    for (size_t j = 0; j + 1 < p.size(); ++j) {
+      const Eigen::Vector3d u = X_WR * p[j], v = X_WR * p[j + 1];
+      const double t = std::clamp((x - u).dot(v - u) / std::max(1e-12, (v - u).squaredNorm()), 0.0, 1.0);
+      closest = std::min(closest, (u + t * (v - u) - x).norm());
+    }
+  }
+  return closest;
+}
+
+TEST(ReachModelTest, ARefoldNeverSweepsTheArmThroughSomethingToGrasp) {
+  // After a reset the PR2's right arm comes back from rest on a branch that stops 16 cm short
+  // of the hand, attached (nothing to grasp there); another configuration reaches the hand, and
+  // after a while the arm refolds there, swinging its elbow out and up. With a cup standing in
+  // that swing (away from the hand, so not what the person reaches for) it does not refold: it
+  // stays short of the hand, where the person sees its ghost.
+  auto m = Mapping(kBodies[0]);
+  const Eigen::Vector3d hand = kBodies[0].reach, cup(0.339, -0.562, 1.042);
+  ASSERT_GT((cup - hand).norm(), m->profile().comfort.near_object);
+  auto after_rest = [&](std::span<const Eigen::Vector3d> interest) {  // the frames once back at rest
+    ScriptedOperator op;
+    op.Wait(0.2).Reach(1, At(hand), 1.0).Wait(0.2).ResetArms().Wait(6.0);
+    std::vector<BodyOutput> frames = RunScript(*m, op, nullptr, interest);
+    std::vector<double> q(m->chain(0).num_dofs());
+    auto at_rest = std::find_if(frames.begin() + 150, frames.end(), [&](const BodyOutput& f) {
+      m->chain(0).FromModel(f.q, q);
+      return q == m->profile().arms[0].rest;
+    });
+    EXPECT_NE(at_rest, frames.end());
+    return std::vector<BodyOutput>(at_rest, frames.end());
+  };
+  const auto free = after_rest({});
+  EXPECT_TRUE(free.back().arms[0].attached);
+  EXPECT_LT(free.back().arms[0].position_error, 1e-3) << "with nothing in the way the arm refolds onto the hand";
+  ASSERT_LT(ClosestApproach(*m, 0, free, cup), 0.05) << "and on the way passes where the cup will stand";
+  const std::vector<Eigen::Vector3d> interest{cup};
+  const auto blocked = after_rest(interest);
+  EXPECT_GT(ClosestApproach(*m, 0, blocked, cup), 0.1) << "the arm never sweeps through the cup";
+  EXPECT_TRUE(blocked.back().arms[0].attached);
+  EXPECT_GT(blocked.back().arms[0].position_error, 0.1) << "it stays short of the hand";
+  EXPECT_FALSE(blocked.back().arms[0].near_object);
 }
 
 TEST_P(EmbodyTest, TriggerMapsOntoTheGripperRange) {
@@ -592,3 +650,4 @@ TEST(ProfileTest, ErrorsNameTheField) {
 
 }  // namespace
 }  // namespace deimos::embody
+

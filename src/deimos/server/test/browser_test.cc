@@ -99,7 +99,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_GT(mouse["target_after"][1].get<double>() - mouse["target_before"][1].get<double>(), 0.05);
   EXPECT_GT(mouse["target_after"][2].get<double>() - mouse["target_before"][2].get<double>(), 0.05);
   EXPECT_TRUE(mouse["attached"].get<bool>());
-  EXPECT_LT(mouse["error"].get<double>(), 0.02);
+  EXPECT_LT(mouse["error"].get<double>(), 0.02) << mouse.dump();
   EXPECT_GT(mouse["gripper"].get<double>(), 0.95);
 
   // Headset: entered VR through the page's button; the right controller at a reachable point
@@ -153,11 +153,17 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_NE(r["hud"].get<std::string>().find("Set the breakfast table: 0 of 3 in place"), std::string::npos) << r["hud"];
 
   // Inside the headset: a brief squeeze of the right grip did nothing, holding it put a "mark"
-  // into the episode being recorded, holding the left grip switched recording off.
+  // into the episode being recorded, holding the left grip switched recording off. Brief and
+  // held are by the page's clock over the frames that saw the grip (released as soon as one
+  // frame had seen it: on a loaded machine even that can last a second, and then it marks).
   const json& vr = r["vr_recording"];
   ASSERT_TRUE(vr["before"].is_number()) << "recording while the headset drove: " << vr.dump();
-  EXPECT_EQ(vr["marks_after_brief"], 0);
-  EXPECT_EQ(vr["marks_after_hold"], 1);
+  ASSERT_TRUE(vr["brief_ms"].is_number()) << vr.dump();
+  const int brief_marks = vr["brief_ms"].get<double>() >= 1000 ? 1 : 0;
+  EXPECT_EQ(vr["marks_after_brief"], brief_marks) << vr.dump();
+  EXPECT_GE(vr["held_ms"].get<double>(), 1000) << vr.dump();
+  EXPECT_EQ(vr["marks_after_hold"], brief_marks + 1) << vr.dump();
+  EXPECT_GE(vr["left_held_ms"].get<double>(), 1000) << vr.dump();
   EXPECT_TRUE(vr["after"].is_null()) << vr.dump();
   EXPECT_NE(vr["hud"].get<std::string>().find("recording paused (hold the left grip resumes)"), std::string::npos) << vr["hud"];
   auto store = record::OpenSqliteStore(db);
@@ -172,7 +178,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
     if (e.kind == "annotation" && e.subject == "mark") ++marks;
     if (e.kind == "grasp_begin" && e.subject == "cup") ++grasps;
   }
-  EXPECT_EQ(marks, 1);
+  EXPECT_EQ(marks, brief_marks + 1) << "each mark the page sent is in the episode";
   EXPECT_EQ(grasps, 1) << "the headset's grasp of the cup is in the same episode";
 
   if (const char* update = std::getenv("DEIMOS_UPDATE_SCREENSHOTS"); update && std::string(update) == "1") {
