@@ -1,7 +1,7 @@
 deimos_add_library(rig
-  SOURCES mesh_import.cc simplify.cc tessellate.cc gltf_export.cc collisions.cc
+  SOURCES mesh_import.cc simplify.cc decimate.cc tessellate.cc gltf_export.cc collisions.cc
   DEPS deimos::model
-  PRIVATE_DEPS deimos::kinematics assimp::assimp tinyxml2::tinyxml2 TinyGLTF::TinyGLTF)
+  PRIVATE_DEPS deimos::kinematics assimp::assimp tinyxml2::tinyxml2 TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer)
 
 deimos_add_test(rig_test DEPS deimos::rig deimos::kinematics)
 deimos_add_test(collisions_test DEPS deimos::rig)

@@ -37,6 +37,12 @@ struct SimplifyOptions {
   /// until they add up to the largest, in the same principal axes. Each repair is named in the
   /// header comment. Mass, centre of mass and kinematics are never changed.
   bool repair_inertias = false;
+  /// 0: every mesh becomes a primitive. In (0, 1]: collision meshes still do, but visual meshes
+  /// stay meshes with at most this share of their triangles (DecimateMesh), written as OBJ (with
+  /// its MTL and the textures it uses) into `mesh_dir` and referred to as `mesh_uri` + file name.
+  double decimate = 0;
+  std::filesystem::path mesh_dir;
+  std::string mesh_uri;
 };
 
 struct SimplifyStats {
@@ -45,11 +51,17 @@ struct SimplifyStats {
   int textures_removed = 0;
   int boxes = 0, cylinders = 0, spheres = 0;
   int inertias_repaired = 0;
+  int visuals_decimated = 0;  ///< visual elements given a decimated mesh
+  int meshes_written = 0;     ///< OBJ files written (one per source mesh)
+  size_t triangles_before = 0, triangles_after = 0;  ///< over the meshes written
+  size_t bytes_written = 0;   ///< OBJ, MTL and texture files
 };
 
 /// Reads `input`, validates it as a robot (the same loader as everywhere), replaces each mesh
-/// by FitPrimitive() of its (scaled) vertices and drops texture references, and returns the new
-/// URDF text. A missing mesh is a warning and its visual/collision is left out.
+/// by FitPrimitive() of its (scaled) vertices (or, with `decimate`, each visual mesh by a
+/// decimated copy) and drops the URDF's texture references, and returns the new URDF text. A
+/// missing mesh is a warning and its visual/collision is left out. Errors: the robot does not
+/// load; `decimate` outside [0, 1]; a mesh file that cannot be written (named).
 Result<std::string> SimplifyUrdf(const std::filesystem::path& input, const SimplifyOptions& options,
                                  Diagnostics& diagnostics, SimplifyStats* stats = nullptr);
 

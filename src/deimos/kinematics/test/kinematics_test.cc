@@ -173,7 +173,13 @@ TEST(ForwardKinematicsTest, ProjectPr2HasTheFullPr2sKinematics) {
   }
   for (const model::Link& link : a.links()) {
     EXPECT_FALSE(link.visuals.empty() && !b.link(*b.FindLink(link.name)).visuals.empty()) << link.name;
-    for (const model::Visual& v : link.visuals) EXPECT_NE(v.geometry.type, model::GeometryType::kMesh) << link.name;
+    // It collides as primitives; it looks like the real one (decimated meshes of its own, beside it).
+    for (const model::Collision& c : link.collisions) EXPECT_NE(c.geometry.type, model::GeometryType::kMesh) << link.name;
+    for (const model::Visual& v : link.visuals) {
+      if (v.geometry.type != model::GeometryType::kMesh) continue;
+      EXPECT_EQ(v.geometry.mesh_path.parent_path().filename(), "meshes") << link.name;
+      EXPECT_TRUE(std::filesystem::is_regular_file(v.geometry.mesh_path)) << v.geometry.mesh_path;
+    }
   }
   KinematicsData da(a), db(b);
   std::mt19937_64 rng(3);
