@@ -25,6 +25,7 @@ export function formatHud(status: HudStatus, role: string): string {
       : `${w.world.task.title}: ${done} of ${of} in place · ${clock}`);
   }
   if (w && st) {
+    if (w.robot.base === 'fixed') lines.push('fixed base: the robot stays put; walking moves only you (and your hands out of its reach)');
     st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${armVerdict(a)} · ${(a.error * 100).toFixed(1)} cm` +
       `${a.holding ? ' · holding ' + a.holding : ''} · gripper ${(a.gripper * 100).toFixed(0)}%`));
     const near = w.robot.dofs.filter((d, i) => d.lower !== undefined && d.upper !== undefined &&

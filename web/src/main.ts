@@ -81,11 +81,35 @@ let models: Models | null = null;
 let robot: Rig | null = null;
 let ghosts: THREE.Object3D[] = [];  // the task's places: where each object is to go
 
+// For tests: how many pixels of the view the robot (and its shadow) covers, by drawing the view
+// once without it and comparing.
+(window as unknown as { deimosRobotPixels: () => number }).deimosRobotPixels = () => {
+  if (!robot || status.inXR) return 0;
+  const gl = renderer.getContext();
+  const read = () => {
+    renderer.render(scene, camera);
+    const px = new Uint8Array(gl.drawingBufferWidth * gl.drawingBufferHeight * 4);
+    gl.readPixels(0, 0, gl.drawingBufferWidth, gl.drawingBufferHeight, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    return px;
+  };
+  const shown = read();
+  robot.root.visible = false;
+  const hidden = read();
+  robot.root.visible = true;
+  renderer.render(scene, camera);
+  let n = 0;
+  for (let i = 0; i < shown.length; i += 4) {
+    if (Math.abs(shown[i] - hidden[i]) + Math.abs(shown[i + 1] - hidden[i + 1]) + Math.abs(shown[i + 2] - hidden[i + 2]) > 30) n += 1;
+  }
+  return n;
+};
+
 async function load(welcome: Welcome) {
   const url = (path: string) => withRoom(path);
   models = await Models.load(scene, welcome, welcome.robot.arms.length, url);
   robot = models.robot;
-  robot.hidePartOf(welcome.robot.eye_link);  // the operator looks out of the head, not at its inside
+  // The operator looks out of the head, not at its inside (on a fixed base, from their own eyes).
+  if (welcome.robot.base !== 'fixed') robot.hidePartOf(welcome.robot.eye_link);
   ghosts = await Models.ghostsOf(scene, welcome, url, models.world);
   // A mirror, so the person can see their robot body.
   const mirror = new Reflector(new THREE.PlaneGeometry(1.0, 2.0), {
@@ -401,8 +425,14 @@ function placeDeskCamera() {
   // xrRig carries the stage placement for XR; at the desk the camera is set in world terms.
   xrRig.matrix.identity();
   xrRig.matrixWorldNeedsUpdate = true;
-  eyePosition.setFromMatrixPosition(eye);
   const s = status.welcome!.stage;
+  if (status.welcome!.robot.base === 'fixed') {
+    // The robot stays put: the person looks from their own eyes, wherever they walked.
+    const c = Math.cos(s.yaw), sn = Math.sin(s.yaw);
+    eyePosition.copy(rosToThree(s.p[0] + c * desk.x - sn * desk.y, s.p[1] + sn * desk.x + c * desk.y, s.p[2] + desk.eye));
+  } else {
+    eyePosition.setFromMatrixPosition(eye);
+  }
   const yaw = desk.yaw + s.yaw, pitch = desk.pitch;
   const dir = rosToThree(Math.cos(pitch) * Math.cos(yaw), Math.cos(pitch) * Math.sin(yaw), -Math.sin(pitch));
   if (status.view === 'first') {

@@ -100,6 +100,7 @@ export type Welcome = {
     dofs: Dof[];
     arms: Arm[];
     eye_link: string;
+    base: "mobile" | "fixed";
   };
   world: {
     name: string;

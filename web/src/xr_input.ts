@@ -34,21 +34,24 @@ export class Edge {
 
 // A grip button held for `holdMs`: fires once per hold (the grips move nothing, so a squeeze
 // while grasping, as people do in VR, does no harm unless held). `value` 0..1, `now` in ms.
-// `down`: squeezed in the last update; `heldMs`: how long the last hold that ended lasted, by the
-// updates that saw it (for tests).
+// `down`: squeezed in the last update; `heldMs`: how long the last hold that ended lasted, from
+// the first to the last update that saw it squeezed (it fired if and only if that is holdMs or
+// more; for tests).
 export class GripHold {
   private since: number | 'done' | null = null;
   private start = 0;
+  private last = 0;
   heldMs: number | null = null;
   constructor(private readonly holdMs = 1000, private readonly threshold = 0.8) {}
   get down(): boolean { return this.since !== null; }
   update(value: number, now: number): boolean {
     if (value < this.threshold) {
-      if (this.since !== null) this.heldMs = now - this.start;
+      if (this.since !== null) this.heldMs = this.last - this.start;
       this.since = null;
       return false;
     }
     if (this.since === null) this.since = this.start = now;
+    this.last = now;
     if (typeof this.since !== 'number' || now - this.since < this.holdMs) return false;
     this.since = 'done';
     return true;

@@ -62,7 +62,6 @@ const count = (page, test) => page.evaluate((test) => {
   for (let i = 0; i < d.length; i += 4) if (f(d[i], d[i + 1], d[i + 2])) n += 1;
   return n;
 }, test);
-const ROBOT_BLUE = 'b > 120 && r < 60 && g < 60';  // the PR2's shoulders and upper arms
 const CUP_RED = 'r > 100 && r > 1.7 * g && r > 1.7 * b';  // the cup (0.80, 0.25, 0.20), lit or shaded
 
 try {
@@ -80,9 +79,12 @@ try {
     await sleep(500);
     const walked = await state(page);
     await page.keyboard.press('Digit2');  // the right hand
-    await page.keyboard.down('KeyU');     // up
-    await settle(page, (s) => s.arms[0].target[2] - walked.arms[0].target[2] > 0.08);
-    await page.keyboard.up('KeyU');
+    // Up 8 cm in Shift steps of 5 mm (a held key moves by the frame, further on a loaded machine,
+    // and the mouse drag below must stay within the arm's reach).
+    await page.keyboard.down('Shift');
+    for (let i = 0; i < 16; ++i) await page.keyboard.press('KeyU');
+    await page.keyboard.up('Shift');
+    await settle(page, (s) => s.arms[0].target[2] - walked.arms[0].target[2] > 0.075);
     const raised = await settle(page, (s) => s.arms[0].attached && s.arms[0].error < 0.01);
     // The mouse: click to take it (pointer lock), right-drag up moves the hand up, left button squeezes.
     await page.mouse.click(480, 300);
@@ -244,7 +246,7 @@ try {
   await spectator.screenshot({ path: join(out, 'spectator.png') });
   result.pixels = {
     first_person_cup_red: await count(page, CUP_RED),
-    spectator_robot_blue: await count(spectator, ROBOT_BLUE),
+    spectator_robot: await spectator.evaluate(() => window.deimosRobotPixels()),
     spectator_cup_red: await count(spectator, CUP_RED),
     width: 960, height: 600,
   };
@@ -256,10 +258,10 @@ try {
   const squeeze = (hand, v) => page.evaluate(({ hand, v }) => window.deimosXR.controllers[hand].updateButtonValue('squeeze', v), { hand, v });
   const gripSeen = (hand, down) => page.waitForFunction(({ hand, down }) => window.deimos.grips[hand].down === down,
     { hand, down }, { timeout: 120000 });
-  const hold = async (hand, until) => {  // squeezed until the page has done `until` (or 2 min)
+  const hold = async (hand, until, arg = null) => {  // squeezed until the page has done `until(arg)` (or 2 min)
     await squeeze(hand, 1);
     await gripSeen(hand, true);
-    await page.waitForFunction(until, null, { timeout: 120000 }).catch(() => {});
+    await page.waitForFunction(until, arg, { timeout: 120000 }).catch(() => {});
     await squeeze(hand, 0);
     await gripSeen(hand, false);
     return page.evaluate((hand) => window.deimos.grips[hand].heldMs, hand);
@@ -268,7 +270,7 @@ try {
   const recordingBefore = (await state(page)).recording;
   const briefMs = await hold('right', () => true);  // released as soon as a frame has seen it
   const marksAfterBrief = await marks();
-  const heldMs = await hold('right', () => window.deimos.marks > 0);
+  const heldMs = await hold('right', (n) => window.deimos.marks > n, marksAfterBrief);
   const marksAfterHold = await marks();
   const leftMs = await hold('left', () => window.deimos.state.recording === null);
   result.vr_recording = {

@@ -19,6 +19,7 @@ constexpr double kRecoverySpeed = 1.5;  // rad/s (m/s) of a recovering arm
 // every kRefoldStep of the largest joint's travel.
 constexpr double kRefoldClearance = 0.1;  // m
 constexpr double kRefoldStep = 0.05;      // rad (m)
+constexpr double kRefoldDip = 0.02;       // m
 constexpr double kMaxFrameTime = 0.1;   // s: a longer gap between inputs counts as this (a stall is no leap)
 // The person's body, estimated from the headset (an adult's proportions; calibration measures
 // the arm itself).
@@ -290,6 +291,8 @@ void BodyMapping::Locomote(MappingState& s, const OperatorInput& in, StepFrame& 
 }
 
 void BodyMapping::MapBase(MappingState& s, const StepFrame& f) const {
+  // A fixed base stays where the first frame put it (under the person then); the person walks on.
+  if (profile_.fixed_base && !f.first) return;
   double pan_lo = -kPi, pan_hi = kPi;
   if (profile_.head_pan_dof >= 0) {
     const model::Dof& d = robot_->dofs()[profile_.head_pan_dof];
@@ -419,6 +422,9 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   X_WC.translation() += arm.extension * X_WC.linear().col(0);
   ao.X_WC_target = X_WC;
   ao.reach_extension = arm.extension;
+  ao.near_object = std::any_of(f.interest.begin(), f.interest.end(), [&](const Eigen::Vector3d& p) {
+    return (p - X_WC.translation()).norm() < comfort.near_object;
+  });
   const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
   const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
   kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(s, f, a, goal);
@@ -447,8 +453,6 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   ArmOutput& ao = out.arms[a];
   const int hand = profile_.arms[a].hand;
   const Eigen::Vector3d p_target = ao.X_WC_target.translation();
-  ao.near_object = std::any_of(f.interest.begin(), f.interest.end(),
-                               [&](const Eigen::Vector3d& p) { return (p - p_target).norm() < comfort.near_object; });
   // Near something to grasp (or always, in the strict model) the tool must be on the hand;
   // elsewhere the nearest pose the arm can take will do while it is within follow_*.
   const bool strict = options_.reach == ReachModel::kStrict || ao.near_object;
@@ -467,7 +471,16 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
       out.events.push_back(e);
       out.haptics.push_back({hand, kDetachPulse.intensity, kDetachPulse.duration});
     }
-  } else if (close && !arm.recovering) {
+  } else if (!arm.recovering) {
+    // While detached (and not on the way to another configuration) the reason follows the
+    // hand: out beyond the stretched arm, or back within it.
+    if ((p_target - Shoulder(s, a)).norm() > arm_reach_[a]) {
+      ao.reason = DetachReason::kBeyondReach;
+    } else if (ao.reason == DetachReason::kBeyondReach || ao.reason == DetachReason::kRefolding) {
+      ao.reason = ao.near_object ? DetachReason::kNearObject : DetachReason::kOffTheArm;
+    }
+  }
+  if (!arm.attached && close && !arm.recovering) {
     arm.attached = true;
     arm.bad_frames = 0;
     ao.reason = DetachReason::kNone;
@@ -496,10 +509,14 @@ bool BodyMapping::StartRefold(MappingState& s, const StepFrame& f, int a, const 
 bool BodyMapping::RefoldIsClear(const MappingState& s, const StepFrame& f, int a, std::span<const double> to) const {
   // The arm as a polyline through its moving joints' origins to the tool centre, at every step
   // of the joint-linear path from where it is to `to`: clear of every point of interest but the
-  // ones at the hand (those the person reaches for, where the refold takes the tool).
+  // ones at the hand (those the person reaches for, where the refold takes the tool). Near
+  // something to grasp, which stands on furniture the mapping does not know, the tool centre
+  // also may not dip below where it starts and ends (less kRefoldDip): the gripper sweeps
+  // through no counter under it.
   const MappingState::Arm& arm = s.arms_[a];
   const kinematics::KinematicChain& chain = *chains_[a];
   const Eigen::Vector3d p_hand = s.out_.arms[a].X_WC_target.translation();
+  double lowest = -INFINITY;
   const double near = profile_.comfort.near_object;
   double travel = 0;
   for (size_t i = 0; i < arm.q.size(); ++i) travel = std::max(travel, std::abs(to[i] - arm.q[i]));
@@ -509,13 +526,18 @@ bool BodyMapping::RefoldIsClear(const MappingState& s, const StepFrame& f, int a
   const int n = static_cast<int>(chain.segments().size());
   std::array<double, kinematics::kMaxChainDofs> q{};
   std::array<Eigen::Vector3d, kinematics::kMaxChainSegments + 1> p{};
-  for (int k = 1; k <= steps; ++k) {
+  for (int k = 0; k <= steps; ++k) {
     const double t = static_cast<double>(k) / steps;
     for (size_t i = 0; i < arm.q.size(); ++i) q[i] = arm.q[i] + t * (to[i] - arm.q[i]);
     RigidTransform X_RT;
     chain.ForwardKinematics(std::span<const double>(q.data(), arm.q.size()), X_RT, nullptr, std::span(p.data(), n));
     p[n] = (X_RT * X_TC).translation();
     for (int j = 0; j <= n; ++j) p[j] = X_WR * p[j];
+    if (k == 0) {  // where it starts
+      if (s.out_.arms[a].near_object) lowest = std::min(p[n].z(), p_hand.z()) - kRefoldDip;
+      continue;
+    }
+    if (p[n].z() < lowest) return false;
     for (const Eigen::Vector3d& x : f.interest) {
       if ((x - p_hand).norm() < near) continue;
       for (int j = 0; j < n; ++j) {

@@ -136,8 +136,9 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
       }
     }
     std::string mode;
-    if (!r.Choice(b, "mode", "base.mode", {"follow_headset", "locomotion"}, mode)) return fail();
-    if (!mode.empty()) p.locomotion = mode == "locomotion";
+    if (!r.Choice(b, "mode", "base.mode", {"follow_headset", "locomotion", "fixed"}, mode)) return fail();
+    p.locomotion = mode == "locomotion";
+    p.fixed_base = mode == "fixed";
   }
   if (j.contains("torso") &&
       (!r.Object(j["torso"], "torso") || !r.Dof(Reader::Member(j["torso"], "joint"), "torso.joint", p.torso_dof))) {

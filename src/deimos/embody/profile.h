@@ -66,6 +66,9 @@ struct RobotProfile {
   /// The base walks with the thumbstick (robots a person should not drag around the room, or
   /// rooms smaller than the world) instead of following where the person stands.
   bool locomotion = false;
+  /// The base stays where it is (an arm bolted to a table): the person walks, the robot does
+  /// not; their walking moves only their own view and hands (a hand walked out of reach detaches).
+  bool fixed_base = false;
   int torso_dof = -1;                ///< prismatic torso DOF, or -1
   int head_pan_dof = -1, head_tilt_dof = -1;
   int eye_link = -1;                 ///< the camera the person looks through

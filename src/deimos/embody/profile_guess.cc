@@ -338,8 +338,8 @@ Result<ProposedProfile> Guesser::Run() {
     Found("base", "mobile", "likely", std::string("it has wheels or casters; outline ") +
                                           (outlined ? "the bounds of the base's collision boxes" : "a 0.6 m square (its base collides as meshes)"));
   } else {
-    Found("base", "fixed", "likely",
-          "no wheels or casters: a fixed base (the mapping still walks its root with the person for now, issue 16)");
+    p["base"]["mode"] = "fixed";
+    Found("base", "fixed", "likely", "no wheels or casters: a fixed base (it stays put; the person's walking moves only their view)");
   }
   // The torso: a vertical prismatic joint above every arm.
   for (int l = arms[0].root; l > 0; l = robot_.link(l).parent_link) {

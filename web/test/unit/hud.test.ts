@@ -7,7 +7,7 @@ import type { State, Welcome } from '../../src/protocol';
 const welcome: Welcome = {
   type: 'welcome', protocol: 1, role: 'operator', rate: 90,
   robot: { name: 'pr2', glb: '/robot.glb', dofs: [{ name: 'torso', lower: 0, upper: 0.33 }, { name: 'pan' }],
-           arms: [{ name: 'right', hand: 'right', tip: 'r_wrist_roll_link' }], eye_link: 'head' },
+           arms: [{ name: 'right', hand: 'right', tip: 'r_wrist_roll_link' }], eye_link: 'head', base: 'mobile' },
   world: { name: 'kitchen', glb: '/world.glb', objects: [{ name: 'cup', glb: '/objects/cup.glb' }], dofs: [],
            task: { name: 'breakfast', title: 'breakfast', text: '', places: [{ object: 'cup', pose: [-1.3, 0, 0.92, 0, 0, 0, 1], upright: true }] } },
   stage: { p: [0, 0, 0], yaw: 0 },
@@ -52,4 +52,10 @@ test('the task line: how many objects are in place and the time, then the verdic
   const done = formatHud({ ...base, state: { ...state, task: { elapsed: 125, done: true, placed: [true, true, true] } } }, 'operator');
   assert.match(done, /^breakfast: done in 2:05, judged by the simulation \(on the lobby.s leaderboard once you leave\)$/m);
   assert.doesNotMatch(formatHud(base, 'operator'), /breakfast/, 'no attempt yet (nobody drives): no line');
+});
+
+test('a fixed base says that walking moves only the person', () => {
+  assert.doesNotMatch(formatHud(base, 'operator'), /fixed base/);
+  const fixed = { ...welcome, robot: { ...welcome.robot, base: 'fixed' as const } };
+  assert.match(formatHud({ ...base, welcome: fixed }, 'operator'), /^fixed base: the robot stays put; walking moves only you/m);
 });

@@ -92,7 +92,7 @@ test('a grip held for a second fires once; a short squeeze never does', () => {
   assert.equal(g.heldMs, null, 'no hold has ended yet');
   g.update(0, 311);
   assert.ok(!g.down);
-  assert.equal(g.heldMs, 311, 'as long as the updates saw it');
+  assert.equal(g.heldMs, 297, 'from the first to the last update that saw it squeezed');
   for (let t = 400; t <= 2000; t += 11) if (g.update(0.9, t)) fired.push(t);  // a 1.6 s hold
   assert.equal(fired.length, 1);
   assert.ok(fired[0] >= 1400 && fired[0] < 1411, `fired at ${fired[0]}`);

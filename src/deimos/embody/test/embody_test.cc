@@ -539,6 +539,51 @@ TEST(ProposedProfileTest, OnThePr2AndTiagoItChoosesWhatTheWrittenProfilesDo) {
 // On robots without a written profile it gives one that loads and drives a body: Fetch (one arm
 // on a mobile base, a torso lift, a pan/tilt head, two finger joints), Panda, UR5, Kinova (no
 // gripper joints: its fingers are fixed) and Baxter (two arms on a fixed base, a pan head).
+TEST(FixedBaseTest, WalkingMovesThePersonNotTheRobot) {
+  // The Panda, with the profile `deimos profile` proposes: no wheels, so a fixed base. The arm
+  // reaches where the person reaches beside it; the person walks 1.5 m away and the robot stays;
+  // a hand there is out of its reach and says so; back beside it, the arm follows again.
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto panda = model::LoadUrdfFile(deimos::testing::SharedDir() / deimos::testing::kSharedRobots[1].path, options, d);
+  ASSERT_TRUE(panda.ok()) << panda.error().message;
+  auto proposed = ProposeProfile(**panda);
+  ASSERT_TRUE(proposed.ok()) << proposed.error().message;
+  auto p = ParseProfile(proposed->json, "panda.json", **panda);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_TRUE(p->fixed_base) << proposed->json;
+  auto m = BodyMapping::Create(*panda, *p);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const int hand = (*m)->profile().arms[0].hand;
+  const Eigen::Vector3d beside(0.45, 0.0, 0.55);
+  ScriptedOperator op;
+  op.Wait(0.2).Reach(hand, At(beside), 1.0).Wait(1.0);
+  op.WalkTo(1.5, 0.0, 0.0).Reach(hand, At(beside + Eigen::Vector3d(1.5, 0, 0)), 1.0).Wait(1.0);
+  op.WalkTo(0.0, 0.0, 0.0).Reach(hand, At(beside), 1.0).Wait(3.0);
+  const auto frames = RunScript(**m, op);  // checks every joint's speed
+  const RigidTransform& X_WB0 = frames.front().X_WB;
+  for (const BodyOutput& f : frames) ASSERT_TRUE(f.X_WB.isApprox(X_WB0, 1e-12)) << "the base moved at " << f.time << " s";
+  const auto at = [&](double t) -> const BodyOutput& {  // the frame at time t
+    return *std::min_element(frames.begin(), frames.end(),
+                             [&](const BodyOutput& a, const BodyOutput& b) { return std::abs(a.time - t) < std::abs(b.time - t); });
+  };
+  const ArmOutput& beside_arm = at(2.1).arms[0];  // the hand beside the robot for 0.9 s
+  EXPECT_TRUE(beside_arm.attached) << "beside the robot the arm follows the hand: " << beside_arm.position_error;
+  EXPECT_LT(beside_arm.position_error, 0.05);
+  int away_detaches = 0;  // while the person walks away and stands there
+  for (const BodyOutput& f : frames) {
+    for (const Event& e : f.events) away_detaches += e.type == EventType::kDetached && f.time > 2.1 && f.time < 6.0;
+  }
+  EXPECT_EQ(away_detaches, 1) << "walked away, the hand leaves the robot's reach: one detach";
+  const ArmOutput& away = at(4.5).arms[0];  // the hand 1.5 m on, for 1.5 s
+  EXPECT_FALSE(away.attached);
+  EXPECT_EQ(away.reason, DetachReason::kBeyondReach) << ToString(away.reason);
+  EXPECT_GT(away.position_error, 1.0);
+  EXPECT_TRUE(frames.back().arms[0].attached) << "back beside it, the arm follows again";
+  EXPECT_LT(frames.back().arms[0].position_error, 0.05);
+}
+
 TEST(ProposedProfileTest, OtherRobotsGetAProfileThatDrivesABody) {
   struct Case {
     const char* path;

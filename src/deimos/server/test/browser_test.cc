@@ -147,7 +147,7 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_NEAR(r["spectator"]["cup"][2].get<double>(), grasp["cup_after"][2].get<double>(), 0.01);
   // The pictures show what they should: the cup in the person's view, the robot from outside.
   EXPECT_GT(r["pixels"]["first_person_cup_red"].get<int>(), 200) << "first person: the red cup in view";
-  EXPECT_GT(r["pixels"]["spectator_robot_blue"].get<int>(), 500) << "spectator: the PR2's blue shoulders";
+  EXPECT_GT(r["pixels"]["spectator_robot"].get<int>(), 5000) << "spectator: the PR2 is in the picture";
   EXPECT_NE(r["hud"].get<std::string>().find("holding cup"), std::string::npos) << r["hud"];
   // The task as the simulation judges it: the cup is in the hand, nothing is in place yet.
   EXPECT_NE(r["hud"].get<std::string>().find("Set the breakfast table: 0 of 3 in place"), std::string::npos) << r["hud"];
