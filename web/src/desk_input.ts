@@ -12,6 +12,7 @@ export interface Desk {
   hands: { x: number; y: number; z: number; down: boolean; roll: number; trigger: number }[];
   selected: 0 | 1;  // the hand the keys and the mouse move: 0 left, 1 right
   reset: boolean; calibrate: boolean;  // one-frame commands
+  take: boolean;  // one frame: the selected hand takes the robot's one arm (A pressed on it)
 }
 
 export function newDesk(): Desk {
@@ -19,7 +20,7 @@ export function newDesk(): Desk {
     x: 0, y: 0, yaw: 0, pitch: 0.35, eye: 1.64,
     hands: [hand(0.25), hand(-0.25)],  // within the PR2's reach
     selected: 1,
-    reset: false, calibrate: false,
+    reset: false, calibrate: false, take: false,
   };
 }
 
@@ -62,7 +63,7 @@ export function deskStep(desk: Desk, keys: ReadonlySet<string>, dt: number, t: n
   const hand = (i: 0 | 1): Hand => {
     const hh = desk.hands[i];
     const pose = stagePose(desk.x + c * hh.x - s * hh.y, desk.y + s * hh.x + c * hh.y, hh.z, desk.yaw, hh.down ? Math.PI / 2 : 0, hh.roll);
-    return { ...pose, trigger: hh.trigger };
+    return { ...pose, trigger: hh.trigger, ...(desk.take && i === desk.selected ? { a: true } : {}) };
   };
   const message: InputMessage = {
     type: 'input', t,
@@ -70,7 +71,7 @@ export function deskStep(desk: Desk, keys: ReadonlySet<string>, dt: number, t: n
     hands: [hand(0), hand(1)],
     reset_arms: desk.reset, calibrate: desk.calibrate,
   };
-  desk.reset = desk.calibrate = false;
+  desk.reset = desk.calibrate = desk.take = false;
   return message;
 }
 

@@ -25,6 +25,10 @@ export function formatHud(status: HudStatus, role: string): string {
       : `${w.world.task.title}: ${done} of ${of} in place · ${clock}`);
   }
   if (w && st) {
+    if (st.arms.length === 1) {
+      const other = st.arms[0].hand === 'left' ? 'right' : 'left';
+      lines.push(`one arm, on your ${st.arms[0].hand} hand (${status.inXR ? (other === 'left' ? 'X' : 'A') + ' on the ' + other : (other === 'left' ? '1' : '2')} takes it to the ${other})`);
+    }
     if (w.robot.base === 'fixed') lines.push('fixed base: the robot stays put; walking moves only you (and your hands out of its reach)');
     st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${armVerdict(a)} · ${(a.error * 100).toFixed(1)} cm` +
       `${a.holding ? ' · holding ' + a.holding : ''} · gripper ${(a.gripper * 100).toFixed(0)}%`));

@@ -245,8 +245,12 @@ window.addEventListener('keydown', (e) => {
   if (e.shiftKey && deskNudge(desk, e.code)) return;  // a fine step, not a held key
   if (!e.repeat) keys.add(e.code);
   if (e.code === 'KeyG' && !e.repeat) deskPointDown(desk);
-  if (e.code === 'Digit1') desk.selected = 0;
-  if (e.code === 'Digit2') desk.selected = 1;
+  if (e.code === 'Digit1' || e.code === 'Digit2') {
+    desk.selected = e.code === 'Digit1' ? 0 : 1;
+    // A robot with one arm: the hand picked takes it (if the other has it).
+    const arms = status.state?.arms ?? [];
+    desk.take = arms.length === 1 && arms[0].hand !== (desk.selected === 0 ? 'left' : 'right');
+  }
   if (e.code === 'KeyR') desk.reset = true;
   if (e.code === 'KeyP') toggleRecording();
   if (e.code === 'KeyN' && !status.inXR) {  // a note for the episode (an experimenter's remark, a task step)

@@ -143,6 +143,7 @@ export type TaskState = {
 
 export type ArmState = {
   attached: boolean;
+  hand: "left" | "right";
   reason: string | null;
   error: number;
   target: PoseArray;

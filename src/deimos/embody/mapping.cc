@@ -209,6 +209,8 @@ MappingState BodyMapping::MakeState() const {
     arm.q = profile_.arms[a].rest;
     arm.recover_q = arm.q;
     arm.q_before = arm.q;
+    arm.hand = profile_.arms[a].hand;
+    s.out_.arms[a].hand = arm.hand;
     s.arms_.push_back(std::move(arm));
   }
   return s;
@@ -257,6 +259,7 @@ void BodyMapping::Step(MappingState& s, const OperatorInput& in, std::span<const
   MapHead(s, f);         // the head turned as the headset
   Calibrate(s, in, f);   // the person's eye height and arm length, when asked
   kinematics::ForwardKinematics(*robot_, *s.fk_, out.q, out.X_WB);  // the arms' roots, once
+  ChooseHand(s, in);     // one arm: which hand drives it
   for (size_t a = 0; a < profile_.arms.size(); ++a) MapArm(s, in, f, static_cast<int>(a));
   LimitSpeeds(s, f);     // no joint faster than the URDF allows (grippers, head)
   ReportLimits(s, f);    // every joint within its limits; limits reached become events
@@ -371,7 +374,8 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   const ArmProfile& ap = profile_.arms[a];
   MappingState::Arm& arm = s.arms_[a];
   ArmOutput& ao = out.arms[a];
-  const ControllerInput& hand = in.hands[ap.hand];
+  const ControllerInput& hand = in.hands[arm.hand];
+  ao.hand = arm.hand;
   const kinematics::KinematicChain& chain = *chains_[a];
   std::copy(arm.q.begin(), arm.q.end(), arm.q_before.begin());
   if (in.reset_arms) {
@@ -401,8 +405,9 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
     if (hand.connected) grip();
     return;
   }
-  // Reach extension along the controller's pointing direction.
-  double push = (hand.button_a ? 1.0 : 0.0) - (hand.button_b ? 1.0 : 0.0);
+  // Reach extension along the controller's pointing direction (not with the A that just took the arm).
+  arm.taken = arm.taken && hand.button_a;
+  double push = (hand.button_a && !arm.taken ? 1.0 : 0.0) - (hand.button_b ? 1.0 : 0.0);
   if (options_.base != BaseMode::kLocomotion) push += hand.thumbstick.y();
   arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * f.dt, comfort.reach_extension_min,
                              comfort.reach_extension_max);
@@ -412,7 +417,7 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
     // The horizontal reach scales (the robot's arm is longer or shorter than the person's)
     // beyond a comfortable distance, within which the hand is the robot's 1:1 (resting,
     // carrying); the height stays the hand's, because objects are where they are.
-    const Eigen::Vector2d from_shoulder = X_WC.translation().head<2>() - f.Shoulder(ap.hand).head<2>();
+    const Eigen::Vector2d from_shoulder = X_WC.translation().head<2>() - f.Shoulder(arm.hand).head<2>();
     const double d = from_shoulder.norm(), L = s.arm_length_, R = arm_reach_[a];
     const double d0 = std::min(comfort.scale_from * L, R);
     const double mapped = d <= d0 ? d : d0 + (d - d0) * (R - d0) / std::max(1e-9, L - d0);
@@ -446,12 +451,31 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   grip();
 }
 
+void BodyMapping::ChooseHand(MappingState& s, const OperatorInput& in) const {
+  // A robot with one arm: A (or X) pressed on the hand that drives nothing takes the arm; the
+  // other hand is then free (the arm follows the new hand at its bounded speed, confirmed by a
+  // pulse on it).
+  const bool a_now[2] = {in.hands[0].connected && in.hands[0].button_a, in.hands[1].connected && in.hands[1].button_a};
+  if (profile_.arms.size() == 1) {
+    MappingState::Arm& arm = s.arms_[0];
+    const int free = 1 - arm.hand;
+    if (a_now[free] && !s.a_before_[free]) {
+      arm.hand = free;
+      arm.taken = true;
+      arm.extension = 0;
+      s.out_.haptics.push_back({free, kReattachPulse.intensity, kReattachPulse.duration});
+    }
+  }
+  s.a_before_[0] = a_now[0];
+  s.a_before_[1] = a_now[1];
+}
+
 void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
   const ComfortSettings& comfort = profile_.comfort;
   BodyOutput& out = s.out_;
   MappingState::Arm& arm = s.arms_[a];
   ArmOutput& ao = out.arms[a];
-  const int hand = profile_.arms[a].hand;
+  const int hand = arm.hand;
   const Eigen::Vector3d p_target = ao.X_WC_target.translation();
   // Near something to grasp (or always, in the strict model) the tool must be on the hand;
   // elsewhere the nearest pose the arm can take will do while it is within follow_*.

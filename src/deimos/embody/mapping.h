@@ -96,6 +96,9 @@ struct ArmOutput {
   /// The hand within `comfort.near_object` of a point of interest: the arm must truly be on it.
   bool near_object = false;
   DetachReason reason = DetachReason::kNone;  ///< while detached
+  /// The person's hand that drives the arm (0 left, 1 right): the profile's, or for a robot
+  /// with one arm the one the person chose (A or X pressed on the free hand takes the arm).
+  int hand = 1;
 };
 
 enum class EventType { kDetached, kReattached, kJointAtLimit, kCalibrationDone, kArmReset };
@@ -156,11 +159,14 @@ class MappingState {
     bool recovering = false;     // moving, at a bounded speed, to a configuration that reaches the hand
     bool reached = true;         // the last tracking solve converged
     bool resetting = false;      // moving back to rest because the person asked (not judged meanwhile)
+    int hand = 1;                // the person's hand that drives it
+    bool taken = false;          // the hand took it with A, still held (no push out until released)
     std::vector<double> recover_q;
     std::vector<double> q_before;  // the previous frame's (speed limits)
   };
   std::vector<Arm> arms_;
   std::vector<bool> at_limit_;
+  bool a_before_[2] = {false, false};  // each hand's A (or X) in the previous frame
   std::vector<double> q_before_;  // the previous frame's configuration (speed limits)
   std::unique_ptr<kinematics::KinematicsData> fk_;
 };
@@ -202,6 +208,7 @@ class BodyMapping {
   void MapTorso(MappingState& s, const StepFrame& f) const;
   void MapHead(MappingState& s, const StepFrame& f) const;
   void Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const;
+  void ChooseHand(MappingState& s, const OperatorInput& in) const;
   void MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int arm) const;
   void Judge(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
   DetachReason WhyDetached(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;

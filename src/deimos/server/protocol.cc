@@ -179,6 +179,7 @@ void StateJson(const session::Session& session, std::uint64_t tick, std::uint64_
     if (a) out += ',';
     out += arm.attached ? "{\"attached\":true,\"reason\":null" : "{\"attached\":false,\"reason\":";
     if (!arm.attached) AppendString(out, embody::ToString(arm.reason));
+    out += arm.hand == 0 ? ",\"hand\":\"left\"" : ",\"hand\":\"right\"";
     out += ",\"error\":";
     Append(out, "%.4f", arm.position_error);
     out += ",\"target\":";

@@ -15,7 +15,7 @@ const welcome: Welcome = {
 const state: State = {
   type: 'state', tick: 10, t: 0.1, input_seq: 3, operator: true, recording: 4, recording_state: 'buffering', task: null,
   base: [0, 0, 0, 0, 0, 0, 1], q: [0.33, 0], furniture_q: [], objects: [[1, 0, 1, 0, 0, 0, 1]],
-  arms: [{ attached: false, reason: 'beyond_reach', error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
+  arms: [{ attached: false, reason: 'beyond_reach', hand: 'right', error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
 };
 const base: HudStatus = { connected: true, latencyMs: 12.4, fps: 60, welcome, state, collisions: new Set(['base_link/island']),
                           record: { available: true, on: true }, inXR: false };
@@ -58,4 +58,13 @@ test('a fixed base says that walking moves only the person', () => {
   assert.doesNotMatch(formatHud(base, 'operator'), /fixed base/);
   const fixed = { ...welcome, robot: { ...welcome.robot, base: 'fixed' as const } };
   assert.match(formatHud({ ...base, welcome: fixed }, 'operator'), /^fixed base: the robot stays put; walking moves only you/m);
+});
+
+test('one arm: the HUD says which hand drives it and how the other takes it', () => {
+  assert.match(formatHud(base, 'operator'), /^one arm, on your right hand \(1 takes it to the left\)$/m);
+  const left = { ...state, arms: [{ ...state.arms[0], hand: 'left' as const }] };
+  assert.match(formatHud({ ...base, state: left, inXR: true }, 'operator'), /^one arm, on your left hand \(A on the right takes it to the right\)$/m);
+  const two = { ...state, arms: [state.arms[0], { ...state.arms[0], hand: 'left' as const }] };
+  const twoArms = { ...welcome, robot: { ...welcome.robot, arms: [welcome.robot.arms[0], { name: 'left', hand: 'left', tip: 'l_wrist_roll_link' }] } };
+  assert.doesNotMatch(formatHud({ ...base, welcome: twoArms, state: two }, 'operator'), /one arm/);
 });

@@ -101,3 +101,13 @@ test('a grip held for a second fires once; a short squeeze never does', () => {
   for (let t = 2100; t <= 3200; t += 11) again = g.update(1, t) || again;
   assert.ok(again, 'released and held again: fires again');
 });
+
+test('at the desk, picking the hand that does not drive the one arm presses its A for one frame', () => {
+  const desk = newDesk();
+  desk.selected = 0;
+  desk.take = true;
+  const first = deskStep(desk, new Set(), 1 / 90, 0);
+  assert.equal(first.hands![0]!.a, true);
+  assert.equal(first.hands![1]!.a, undefined);
+  assert.equal(deskStep(desk, new Set(), 1 / 90, 1 / 90).hands![0]!.a, undefined, 'one frame only');
+});

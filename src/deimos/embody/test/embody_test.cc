@@ -539,6 +539,51 @@ TEST(ProposedProfileTest, OnThePr2AndTiagoItChoosesWhatTheWrittenProfilesDo) {
 // On robots without a written profile it gives one that loads and drives a body: Fetch (one arm
 // on a mobile base, a torso lift, a pan/tilt head, two finger joints), Panda, UR5, Kinova (no
 // gripper joints: its fingers are fixed) and Baxter (two arms on a fixed base, a pan head).
+TEST(OneArmTest, ThePersonChoosesTheHandThatDrivesIt) {
+  // Fetch, with the profile `deimos profile` proposes: one arm, on the right hand. The left hand
+  // reaching elsewhere moves nothing; A pressed on it takes the arm there; A on the right takes
+  // it back. The A that takes the arm does not push the gripper out.
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto fetch = model::LoadUrdfFile(deimos::testing::SharedDir() / "robots/fetch_description/robots/fetch.urdf", options, d);
+  ASSERT_TRUE(fetch.ok()) << fetch.error().message;
+  auto p = ParseProfile(ProposeProfile(**fetch)->json, "fetch.json", **fetch);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  ASSERT_EQ(p->arms.size(), 1u);
+  ASSERT_EQ(p->arms[0].hand, 1);
+  auto m = BodyMapping::Create(*fetch, *p);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const Eigen::Vector3d right(0.7, -0.15, 0.95), left(0.7, 0.25, 1.05);
+  ScriptedOperator op;
+  op.Wait(0.2).Reach(1, At(right), 1.0).Wait(1.5).Reach(0, At(left), 1.0).Wait(0.5);  // ends at 4.2 s
+  op.Press(0, true, 0.3).Wait(3.0);                                                     // ends at 7.5 s
+  op.Press(1, true, 0.3).Wait(3.0);                                                     // ends at 10.8 s
+  const auto frames = RunScript(**m, op);
+  const auto at = [&](double t) -> const BodyOutput& {
+    return *std::min_element(frames.begin(), frames.end(),
+                             [&](const BodyOutput& a, const BodyOutput& b) { return std::abs(a.time - t) < std::abs(b.time - t); });
+  };
+  const auto tool_at = [&](const BodyOutput& f) {
+    kinematics::KinematicsData fk(**fetch);
+    kinematics::ForwardKinematics(**fetch, fk, f.q, f.X_WB);
+    return Eigen::Vector3d((fk.X_WL((*m)->chain(0).tip_link()) * (*m)->profile().arms[0].X_TC).translation());
+  };
+  const BodyOutput& before = at(4.15);  // the left hand is at `left`; the arm is still the right's
+  EXPECT_EQ(before.arms[0].hand, 1);
+  EXPECT_TRUE(before.arms[0].attached) << before.arms[0].position_error;
+  EXPECT_LT((tool_at(before) - before.arms[0].X_WC_target.translation()).norm(), 0.05);
+  const BodyOutput& taken = at(7.45);
+  EXPECT_EQ(taken.arms[0].hand, 0) << "A on the free left hand took the arm";
+  EXPECT_TRUE(taken.arms[0].attached) << taken.arms[0].position_error;
+  EXPECT_LT(taken.arms[0].position_error, 0.05);
+  EXPECT_GT((tool_at(taken) - tool_at(before)).norm(), 0.3) << "the arm went over to the left hand";
+  EXPECT_EQ(taken.arms[0].reach_extension, 0) << "the A that took the arm pushed nothing out";
+  const BodyOutput& back = frames.back();
+  EXPECT_EQ(back.arms[0].hand, 1) << "A on the right takes it back";
+  EXPECT_LT((tool_at(back) - tool_at(before)).norm(), 0.05);
+}
+
 TEST(FixedBaseTest, WalkingMovesThePersonNotTheRobot) {
   // The Panda, with the profile `deimos profile` proposes: no wheels, so a fixed base. The arm
   // reaches where the person reaches beside it; the person walks 1.5 m away and the robot stays;
