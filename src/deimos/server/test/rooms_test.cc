@@ -174,6 +174,12 @@ TEST(RoomsTest, AHostileClientInOneRoomNeverAffectsAnother) {
   std::uint64_t seq_b = 0;
   for (; seq_b < 30; ++seq_b) op_b.Send(Input(seq_b + 1, {0.5, -0.3, 1.0}));
   json state_b = StateAfter(op_b, seq_b);
+  // The episode opens once the store has (on its own thread: a loaded machine takes longer),
+  // judged by the states, within 900 more inputs.
+  for (int more = 0; more < 900 && !state_b["recording"].is_number(); more += 30) {
+    for (int k = 0; k < 30; ++k, ++seq_b) op_b.Send(Input(seq_b + 1, {0.5, -0.3, 1.0}));
+    state_b = StateAfter(op_b, seq_b);
+  }
   const auto episode_b = state_b["recording"];
   ASSERT_TRUE(episode_b.is_number()) << state_b.dump();
 
