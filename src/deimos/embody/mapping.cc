@@ -476,7 +476,6 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   MappingState::Arm& arm = s.arms_[a];
   ArmOutput& ao = out.arms[a];
   const int hand = arm.hand;
-  const Eigen::Vector3d p_target = ao.X_WC_target.translation();
   // Near something to grasp (or always, in the strict model) the tool must be on the hand;
   // elsewhere the nearest pose the arm can take will do while it is within follow_*.
   const bool strict = options_.reach == ReachModel::kStrict || ao.near_object;
@@ -498,7 +497,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   } else if (!arm.recovering) {
     // While detached (and not on the way to another configuration) the reason follows the
     // hand: out beyond the stretched arm, or back within it.
-    if ((p_target - Shoulder(s, a)).norm() > arm_reach_[a]) {
+    if (BeyondReach(s, a)) {
       ao.reason = DetachReason::kBeyondReach;
     } else if (ao.reason == DetachReason::kBeyondReach || ao.reason == DetachReason::kRefolding) {
       ao.reason = ao.near_object ? DetachReason::kNearObject : DetachReason::kOffTheArm;
@@ -514,7 +513,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
 }
 
 DetachReason BodyMapping::WhyDetached(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
-  if ((s.out_.arms[a].X_WC_target.translation() - Shoulder(s, a)).norm() > arm_reach_[a]) return DetachReason::kBeyondReach;
+  if (BeyondReach(s, a)) return DetachReason::kBeyondReach;
   // Can another configuration put the tool on the hand? Then the arm refolds there, at a
   // bounded speed (if the way there is clear), and the detach is the refolding's.
   if (StartRefold(s, f, a, goal)) return DetachReason::kRefolding;
@@ -575,6 +574,10 @@ bool BodyMapping::RefoldIsClear(const MappingState& s, const StepFrame& f, int a
 Eigen::Vector3d BodyMapping::Shoulder(const MappingState& s, int a) const {
   const model::Joint& sj = robot_->joint(shoulder_joint_[a]);
   return (s.fk_->X_WL(sj.parent_link) * sj.X_PJ).translation();
+}
+
+bool BodyMapping::BeyondReach(const MappingState& s, int a) const {
+  return (s.out_.arms[a].X_WC_target.translation() - Shoulder(s, a)).norm() > arm_reach_[a];
 }
 
 bool BodyMapping::LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt) const {

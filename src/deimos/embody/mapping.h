@@ -220,6 +220,7 @@ class BodyMapping {
   kinematics::IkResult Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain, const RigidTransform& goal,
                                double dt) const;
   Eigen::Vector3d Shoulder(const MappingState& s, int arm) const;  // the arm's first moving joint, world frame
+  bool BeyondReach(const MappingState& s, int arm) const;  // the hand's target further than the stretched arm
   bool LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt) const;
   void LimitSpeeds(MappingState& s, const StepFrame& f) const;
   void ReportLimits(MappingState& s, const StepFrame& f) const;

@@ -25,17 +25,16 @@ std::vector<T> Remapped(const std::vector<T>& values, const std::vector<unsigned
   return out;
 }
 
-// A texture's name in the OBJ's folder: its own file name, numbered if another file has it.
-std::string TextureName(const fs::path& source, std::map<fs::path, std::string>& textures) {
-  if (auto it = textures.find(source); it != textures.end()) return it->second;
-  std::set<std::string> taken;
-  for (const auto& [file, name] : textures) taken.insert(name);
-  std::string name = source.filename().string();
-  for (int k = 2; taken.count(name); ++k) name = source.stem().string() + "_" + std::to_string(k) + source.extension().string();
-  return textures[source] = name;
-}
-
 }  // namespace
+
+std::string NameInFolder(const fs::path& source, const std::string& extension, std::map<fs::path, std::string>& names) {
+  if (auto it = names.find(source); it != names.end()) return it->second;
+  std::set<std::string> taken;
+  for (const auto& [file, name] : names) taken.insert(name);
+  std::string name = source.stem().string() + extension;
+  for (int k = 2; taken.count(name); ++k) name = source.stem().string() + "_" + std::to_string(k) + extension;
+  return names[source] = name;
+}
 
 DecimateResult DecimateMesh(const ImportedMesh& mesh, double keep, double max_error) {
   if (!(keep > 0 && keep <= 1)) throw std::invalid_argument("DecimateMesh(): keep must be in (0, 1]");
@@ -100,7 +99,7 @@ Result<size_t> WriteObj(const ImportedScene& scene, const fs::path& obj, std::ma
     lib << line;
     if (m.texture.empty()) continue;
     const bool fresh = !textures.count(m.texture);
-    const std::string name = TextureName(m.texture, textures);
+    const std::string name = NameInFolder(m.texture, m.texture.extension().string(), textures);
     lib << "map_Kd " << name << "\n";
     if (!fresh) continue;
     std::error_code ec;

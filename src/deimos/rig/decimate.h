@@ -29,6 +29,12 @@ struct DecimateResult {
 /// @throws std::invalid_argument if keep is not in (0, 1] or max_error is negative.
 DecimateResult DecimateMesh(const ImportedMesh& mesh, double keep, double max_error = 0.01);
 
+/// The name `source` has in a folder of copies: the one `names` (source -> name) already gives
+/// it, else its own stem with `extension`, numbered ("base_2.obj") if another source has that;
+/// recorded in `names`.
+std::string NameInFolder(const std::filesystem::path& source, const std::string& extension,
+                         std::map<std::filesystem::path, std::string>& names);
+
 /// Writes `scene` as `obj` (positions, texture coordinates, normals, one group per mesh) and a
 /// material library beside it (`obj` with .mtl): each material's colour, and its texture image
 /// copied into the same folder. `textures` maps source texture files to the names already

@@ -171,7 +171,7 @@ Result<std::string> SimplifyUrdf(const fs::path& input, const SimplifyOptions& o
   std::map<std::pair<std::string, std::string>, FittedPrimitive> fitted;  // (file, scale) -> fit
   SimplifyStats stats;
   const std::string file = input.string();
-  std::map<std::string, std::string> written;   // source mesh file -> the OBJ written for it
+  std::map<fs::path, std::string> written;      // source mesh file -> the OBJ written for it
   std::map<fs::path, std::string> textures;     // source texture -> its copy beside the OBJs
   if (options.decimate > 0) {
     std::error_code ec;
@@ -180,11 +180,7 @@ Result<std::string> SimplifyUrdf(const fs::path& input, const SimplifyOptions& o
   }
   // The visual mesh at `path`, decimated and written once; its URI in the new URDF.
   auto decimated = [&](const fs::path& path, const ImportedScene& scene) -> Result<std::string> {
-    if (auto it = written.find(path.string()); it != written.end()) return options.mesh_uri + it->second;
-    std::string name = path.stem().string() + ".obj";
-    for (int k = 2; std::any_of(written.begin(), written.end(), [&](const auto& w) { return w.second == name; }); ++k) {
-      name = path.stem().string() + "_" + std::to_string(k) + ".obj";
-    }
+    if (auto it = written.find(path); it != written.end()) return options.mesh_uri + it->second;
     ImportedScene out;
     out.materials = scene.materials;
     out.has_materials = scene.has_materials;
@@ -194,11 +190,11 @@ Result<std::string> SimplifyUrdf(const fs::path& input, const SimplifyOptions& o
       stats.triangles_after += d.triangles_after;
       out.meshes.push_back(std::move(d.mesh));
     }
+    const std::string name = NameInFolder(path, ".obj", written);
     auto bytes = WriteObj(out, options.mesh_dir / name, textures);
-    if (!bytes.ok()) return bytes.error();
+    if (!bytes.ok()) return bytes.error();  // and the whole simplify fails
     stats.bytes_written += *bytes;
     ++stats.meshes_written;
-    written[path.string()] = name;
     return options.mesh_uri + name;
   };
 
@@ -218,14 +214,15 @@ Result<std::string> SimplifyUrdf(const fs::path& input, const SimplifyOptions& o
       auto path = resolver.Resolve(uri, input.parent_path());
       Result<ImportedScene> scene = path.ok() ? ImportMeshFile(*path) : Result<ImportedScene>(path.error());
       const auto key = std::make_pair(path.ok() ? path->string() : uri, Format3(scale));
-      if (!fitted.count(key) && scene.ok()) {
+      const bool keep_mesh = tag == "visual" && options.decimate > 0;  // decimated, not fitted
+      if (!keep_mesh && !fitted.count(key) && scene.ok()) {
         std::vector<Eigen::Vector3d> points;
         for (const ImportedMesh& m : scene->meshes) {
           for (const Eigen::Vector3f& p : m.positions) points.push_back(p.cast<double>().cwiseProduct(scale));
         }
         fitted[key] = FitPrimitive(points);
       }
-      if (!fitted.count(key)) {
+      if (!scene.ok()) {
         diagnostics.Warning(file, mesh->GetLineNum(),
                             "link '" + link_name + "': " + tag + " mesh '" + uri + "' left out: " +
                                 scene.error().message);
@@ -236,7 +233,7 @@ Result<std::string> SimplifyUrdf(const fs::path& input, const SimplifyOptions& o
         part = next;
         continue;
       }
-      if (tag == "visual" && options.decimate > 0) {
+      if (keep_mesh) {
         auto uri_out = decimated(*path, *scene);
         if (!uri_out.ok()) return uri_out.error();
         mesh->SetAttribute("filename", uri_out->c_str());
