@@ -7,8 +7,10 @@ if(DEIMOS_FUZZ_ONLY)
 endif()
 
 deimos_add_library(embody
-  SOURCES profile.cc profile_guess.cc mapping.cc scripted_operator.cc script.cc
+  SOURCES profile.cc profile_guess.cc mapping.cc reach.cc scripted_operator.cc script.cc
   DEPS deimos::kinematics
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
 deimos_add_test(embody_test DEPS deimos::embody deimos::testing_alloc)
+deimos_add_test(reach_test DEPS deimos::embody)
+deimos_add_test(profile_test DEPS deimos::embody)

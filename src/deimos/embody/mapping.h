@@ -201,7 +201,8 @@ class BodyMapping {
 
  private:
   BodyMapping() = default;
-  // Step()'s stages, in order (mapping.cc); StepFrame is what they share of one frame.
+  // Step()'s stages, in order (mapping.cc); StepFrame (mapping_internal.h) is what they share
+  // of one frame. The reach model (reach.cc): Judge .. LimitArmSpeed.
   struct StepFrame;
   void Locomote(MappingState& s, const OperatorInput& in, StepFrame& f) const;
   void MapBase(MappingState& s, const StepFrame& f) const;

@@ -1,0 +1,223 @@
+// The reach model (the arm stays on the hand unless the hand is where the robot cannot go, and
+// a refold sweeps through nothing to grasp) and robots unlike a person: one arm the person
+// takes to either hand (Fetch), a fixed base that stays put (Panda).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "deimos/common/test_robots.h"
+#include "deimos/common/testing.h"
+#include "deimos/embody/mapping.h"
+#include "deimos/embody/profile_guess.h"
+#include "deimos/embody/scripted_operator.h"
+#include "deimos/embody/test/bodies.h"
+#include "deimos/kinematics/forward_kinematics.h"
+#include "deimos/model/urdf_loader.h"
+
+namespace deimos::embody {
+namespace {
+
+using namespace deimos::embody::testing;
+
+TEST(ReachModelTest, AHandRestingWhereTheArmCannotFoldStaysAttachedAtTheNearestPose) {
+  MappingOptions strict;
+  strict.reach = ReachModel::kStrict;
+  auto reference = Mapping(kBodies[0], strict);
+  auto nearest = Mapping(kBodies[0]);
+  ScriptedOperator a, b;
+  a.Wait(2.0);
+  b.Wait(2.0);
+  const auto by_reference = RunScript(*reference, a);
+  const auto by_nearest = RunScript(*nearest, b);
+  const double follow = nearest->profile().comfort.follow_position;
+  const ArmOutput& strict_arm = by_reference.back().arms[0];
+  EXPECT_FALSE(strict_arm.attached) << "the 2020 reference detaches a resting hand";
+  EXPECT_EQ(strict_arm.reason, DetachReason::kOffTheArm) << ToString(strict_arm.reason);
+  EXPECT_EQ(Count(by_reference, EventType::kDetached, 0), 1);
+  const ArmOutput& arm = by_nearest.back().arms[0];
+  EXPECT_TRUE(arm.attached);
+  EXPECT_EQ(Count(by_nearest, EventType::kDetached), 0);
+  EXPECT_GT(arm.position_error, 0.05) << "the hand is truly out of reach here";
+  EXPECT_LT(arm.position_error, follow);
+  // What is reported is what the robot does: the tool centre of the commanded configuration
+  // is that far from the hand.
+  kinematics::KinematicsData fk(nearest->robot());
+  kinematics::ForwardKinematics(nearest->robot(), fk, by_nearest.back().q, by_nearest.back().X_WB);
+  const RigidTransform X_WC = fk.X_WL(nearest->chain(0).tip_link()) * nearest->profile().arms[0].X_TC;
+  EXPECT_NEAR((X_WC.translation() - arm.X_WC_target.translation()).norm(), arm.position_error, 1e-6);
+}
+
+TEST(ReachModelTest, NearAnObjectTheArmMustTrulyBeOnTheHand) {
+  auto m = Mapping(kBodies[0]);
+  ScriptedOperator op;
+  op.Wait(2.0);
+  // Something to grasp right at the resting right hand, where the arm cannot get.
+  const std::vector<Eigen::Vector3d> interest{ScriptedOperator::RestHand(op.person(), 1).translation() +
+                                              Eigen::Vector3d(0.05, 0, 0)};
+  const auto frames = RunScript(*m, op, nullptr, interest);
+  const ArmOutput& arm = frames.back().arms[0];
+  EXPECT_TRUE(arm.near_object);
+  EXPECT_FALSE(arm.attached);
+  EXPECT_EQ(arm.reason, DetachReason::kNearObject) << ToString(arm.reason);
+  EXPECT_EQ(Count(frames, EventType::kDetached, 0), 1);
+  EXPECT_FALSE(frames.back().arms[1].near_object) << "the left hand is 0.4 m from it";
+  for (const auto& f : frames) {
+    for (const auto& e : f.events) {
+      if (e.type != EventType::kDetached) continue;
+      EXPECT_EQ(e.reason, DetachReason::kNearObject);
+      EXPECT_GT(e.value, m->profile().comfort.detach_position) << "the event says how far off the tool was";
+    }
+  }
+}
+
+// The closest any part of arm `a` (its polyline through the moving joints to the tool centre)
+// comes to `x` over `frames`.
+double ClosestApproach(const BodyMapping& m, int a, const std::vector<BodyOutput>& frames, const Eigen::Vector3d& x) {
+  const kinematics::KinematicChain& chain = m.chain(a);
+  kinematics::KinematicsData fk(m.robot());
+  std::vector<double> q(chain.num_dofs());
+  std::vector<Eigen::Vector3d> p(chain.segments().size() + 1);
+  double closest = 1e9;
+  for (const BodyOutput& f : frames) {
+    kinematics::ForwardKinematics(m.robot(), fk, f.q, f.X_WB);
+    const RigidTransform& X_WR = fk.X_WL(chain.root_link());
+    chain.FromModel(f.q, q);
+    RigidTransform X_RT;
+    chain.ForwardKinematics(q, X_RT, nullptr, p);
+    p.back() = (X_RT * m.profile().arms[a].X_TC).translation();
+    for (size_t j = 0; j + 1 < p.size(); ++j) {
+      const Eigen::Vector3d u = X_WR * p[j], v = X_WR * p[j + 1];
+      const double t = std::clamp((x - u).dot(v - u) / std::max(1e-12, (v - u).squaredNorm()), 0.0, 1.0);
+      closest = std::min(closest, (u + t * (v - u) - x).norm());
+    }
+  }
+  return closest;
+}
+
+TEST(ReachModelTest, ARefoldNeverSweepsTheArmThroughSomethingToGrasp) {
+  // After a reset the PR2's right arm comes back from rest on a branch that stops 16 cm short
+  // of the hand, attached (nothing to grasp there); another configuration reaches the hand, and
+  // after a while the arm refolds there, swinging its elbow out and up. With a cup standing in
+  // that swing (away from the hand, so not what the person reaches for) it does not refold: it
+  // stays short of the hand, where the person sees its ghost.
+  auto m = Mapping(kBodies[0]);
+  const Eigen::Vector3d hand = kBodies[0].reach, cup(0.339, -0.562, 1.042);
+  ASSERT_GT((cup - hand).norm(), m->profile().comfort.near_object);
+  auto after_rest = [&](std::span<const Eigen::Vector3d> interest) {  // the frames once back at rest
+    ScriptedOperator op;
+    op.Wait(0.2).Reach(1, At(hand), 1.0).Wait(0.2).ResetArms().Wait(6.0);
+    std::vector<BodyOutput> frames = RunScript(*m, op, nullptr, interest);
+    std::vector<double> q(m->chain(0).num_dofs());
+    auto at_rest = std::find_if(frames.begin() + 150, frames.end(), [&](const BodyOutput& f) {
+      m->chain(0).FromModel(f.q, q);
+      return q == m->profile().arms[0].rest;
+    });
+    EXPECT_NE(at_rest, frames.end());
+    return std::vector<BodyOutput>(at_rest, frames.end());
+  };
+  const auto free = after_rest({});
+  EXPECT_TRUE(free.back().arms[0].attached);
+  EXPECT_LT(free.back().arms[0].position_error, 1e-3) << "with nothing in the way the arm refolds onto the hand";
+  ASSERT_LT(ClosestApproach(*m, 0, free, cup), 0.05) << "and on the way passes where the cup will stand";
+  const std::vector<Eigen::Vector3d> interest{cup};
+  const auto blocked = after_rest(interest);
+  EXPECT_GT(ClosestApproach(*m, 0, blocked, cup), 0.1) << "the arm never sweeps through the cup";
+  EXPECT_TRUE(blocked.back().arms[0].attached);
+  EXPECT_GT(blocked.back().arms[0].position_error, 0.1) << "it stays short of the hand";
+  EXPECT_FALSE(blocked.back().arms[0].near_object);
+}
+
+TEST(OneArmTest, ThePersonChoosesTheHandThatDrivesIt) {
+  // Fetch, with the profile `deimos profile` proposes: one arm, on the right hand. The left hand
+  // reaching elsewhere moves nothing; A pressed on it takes the arm there; A on the right takes
+  // it back. The A that takes the arm does not push the gripper out.
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto fetch = model::LoadUrdfFile(deimos::testing::SharedDir() / "robots/fetch_description/robots/fetch.urdf", options, d);
+  ASSERT_TRUE(fetch.ok()) << fetch.error().message;
+  auto p = ParseProfile(ProposeProfile(**fetch)->json, "fetch.json", **fetch);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  ASSERT_EQ(p->arms.size(), 1u);
+  ASSERT_EQ(p->arms[0].hand, 1);
+  auto m = BodyMapping::Create(*fetch, *p);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const Eigen::Vector3d right(0.7, -0.15, 0.95), left(0.7, 0.25, 1.05);
+  ScriptedOperator op;
+  op.Wait(0.2).Reach(1, At(right), 1.0).Wait(1.5).Reach(0, At(left), 1.0).Wait(0.5);  // ends at 4.2 s
+  op.Press(0, true, 0.3).Wait(3.0);                                                     // ends at 7.5 s
+  op.Press(1, true, 0.3).Wait(3.0);                                                     // ends at 10.8 s
+  const auto frames = RunScript(**m, op);
+  const auto at = [&](double t) -> const BodyOutput& {
+    return *std::min_element(frames.begin(), frames.end(),
+                             [&](const BodyOutput& a, const BodyOutput& b) { return std::abs(a.time - t) < std::abs(b.time - t); });
+  };
+  const auto tool_at = [&](const BodyOutput& f) {
+    kinematics::KinematicsData fk(**fetch);
+    kinematics::ForwardKinematics(**fetch, fk, f.q, f.X_WB);
+    return Eigen::Vector3d((fk.X_WL((*m)->chain(0).tip_link()) * (*m)->profile().arms[0].X_TC).translation());
+  };
+  const BodyOutput& before = at(4.15);  // the left hand is at `left`; the arm is still the right's
+  EXPECT_EQ(before.arms[0].hand, 1);
+  EXPECT_TRUE(before.arms[0].attached) << before.arms[0].position_error;
+  EXPECT_LT((tool_at(before) - before.arms[0].X_WC_target.translation()).norm(), 0.05);
+  const BodyOutput& taken = at(7.45);
+  EXPECT_EQ(taken.arms[0].hand, 0) << "A on the free left hand took the arm";
+  EXPECT_TRUE(taken.arms[0].attached) << taken.arms[0].position_error;
+  EXPECT_LT(taken.arms[0].position_error, 0.05);
+  EXPECT_GT((tool_at(taken) - tool_at(before)).norm(), 0.3) << "the arm went over to the left hand";
+  EXPECT_EQ(taken.arms[0].reach_extension, 0) << "the A that took the arm pushed nothing out";
+  const BodyOutput& back = frames.back();
+  EXPECT_EQ(back.arms[0].hand, 1) << "A on the right takes it back";
+  EXPECT_LT((tool_at(back) - tool_at(before)).norm(), 0.05);
+}
+
+TEST(FixedBaseTest, WalkingMovesThePersonNotTheRobot) {
+  // The Panda, with the profile `deimos profile` proposes: no wheels, so a fixed base. The arm
+  // reaches where the person reaches beside it; the person walks 1.5 m away and the robot stays;
+  // a hand there is out of its reach and says so; back beside it, the arm follows again.
+  model::UrdfLoadOptions options;
+  options.resolve_resources = false;
+  Diagnostics d;
+  auto panda = model::LoadUrdfFile(deimos::testing::SharedDir() / deimos::testing::kSharedRobots[1].path, options, d);
+  ASSERT_TRUE(panda.ok()) << panda.error().message;
+  auto proposed = ProposeProfile(**panda);
+  ASSERT_TRUE(proposed.ok()) << proposed.error().message;
+  auto p = ParseProfile(proposed->json, "panda.json", **panda);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_TRUE(p->fixed_base) << proposed->json;
+  auto m = BodyMapping::Create(*panda, *p);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const int hand = (*m)->profile().arms[0].hand;
+  const Eigen::Vector3d beside(0.45, 0.0, 0.55);
+  ScriptedOperator op;
+  op.Wait(0.2).Reach(hand, At(beside), 1.0).Wait(1.0);
+  op.WalkTo(1.5, 0.0, 0.0).Reach(hand, At(beside + Eigen::Vector3d(1.5, 0, 0)), 1.0).Wait(1.0);
+  op.WalkTo(0.0, 0.0, 0.0).Reach(hand, At(beside), 1.0).Wait(3.0);
+  const auto frames = RunScript(**m, op);  // checks every joint's speed
+  const RigidTransform& X_WB0 = frames.front().X_WB;
+  for (const BodyOutput& f : frames) ASSERT_TRUE(f.X_WB.isApprox(X_WB0, 1e-12)) << "the base moved at " << f.time << " s";
+  const auto at = [&](double t) -> const BodyOutput& {  // the frame at time t
+    return *std::min_element(frames.begin(), frames.end(),
+                             [&](const BodyOutput& a, const BodyOutput& b) { return std::abs(a.time - t) < std::abs(b.time - t); });
+  };
+  const ArmOutput& beside_arm = at(2.1).arms[0];  // the hand beside the robot for 0.9 s
+  EXPECT_TRUE(beside_arm.attached) << "beside the robot the arm follows the hand: " << beside_arm.position_error;
+  EXPECT_LT(beside_arm.position_error, 0.05);
+  int away_detaches = 0;  // while the person walks away and stands there
+  for (const BodyOutput& f : frames) {
+    for (const Event& e : f.events) away_detaches += e.type == EventType::kDetached && f.time > 2.1 && f.time < 6.0;
+  }
+  EXPECT_EQ(away_detaches, 1) << "walked away, the hand leaves the robot's reach: one detach";
+  const ArmOutput& away = at(4.5).arms[0];  // the hand 1.5 m on, for 1.5 s
+  EXPECT_FALSE(away.attached);
+  EXPECT_EQ(away.reason, DetachReason::kBeyondReach) << ToString(away.reason);
+  EXPECT_GT(away.position_error, 1.0);
+  EXPECT_TRUE(frames.back().arms[0].attached) << "back beside it, the arm follows again";
+  EXPECT_LT(frames.back().arms[0].position_error, 0.05);
+}
+
+}  // namespace
+}  // namespace deimos::embody
