@@ -222,7 +222,9 @@ class BodyMapping {
                                double dt) const;
   Eigen::Vector3d Shoulder(const MappingState& s, int arm) const;  // the arm's first moving joint, world frame
   bool BeyondReach(const MappingState& s, int arm) const;  // the hand's target further than the stretched arm
-  bool LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt) const;
+  // Bounds this frame's motion of the arm by its joints' speeds (keep_path: all joints in
+  // proportion); false if it was within them.
+  bool LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt, bool keep_path) const;
   void LimitSpeeds(MappingState& s, const StepFrame& f) const;
   void ReportLimits(MappingState& s, const StepFrame& f) const;
 

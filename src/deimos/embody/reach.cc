@@ -144,18 +144,26 @@ bool BodyMapping::BeyondReach(const MappingState& s, int a) const {
   return (s.out_.arms[a].X_WC_target.translation() - Shoulder(s, a)).norm() > arm_reach_[a];
 }
 
-bool BodyMapping::LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt) const {
-  bool limited = false;
+bool BodyMapping::LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt,
+                                bool keep_path) const {
+  // How much of this frame's motion each joint can make at its URDF speed. Near something to
+  // grasp every joint makes the same share (the arm moves along the straight line in joint
+  // space, which for a frame's motion is the tool's straight line: it does not swing into what
+  // it has just let go of); elsewhere each joint goes as far as it can (the arm keeps up).
+  double share = 1;
+  std::array<double, kinematics::kMaxChainDofs> d{};
   for (size_t i = 0; i < arm.q.size(); ++i) {
     const kinematics::ChainDof& dof = chain.dofs()[i];
     const double max_step = max_speed_[dof.model_dof] * dt;
-    const double d = kinematics::DofDifference(dof, arm.q[i], arm.q_before[i]);
-    if (std::abs(d) > max_step) {
-      arm.q[i] = arm.q_before[i] + std::copysign(max_step, d);
-      limited = true;
-    }
+    d[i] = kinematics::DofDifference(dof, arm.q[i], arm.q_before[i]);
+    if (std::abs(d[i]) > max_step) share = std::min(share, max_step / std::abs(d[i]));
   }
-  return limited;
+  if (share >= 1) return false;
+  for (size_t i = 0; i < arm.q.size(); ++i) {
+    const double max_step = max_speed_[chain.dofs()[i].model_dof] * dt;
+    arm.q[i] = arm.q_before[i] + (keep_path ? share * d[i] : std::clamp(d[i], -max_step, max_step));
+  }
+  return true;
 }
 
 kinematics::IkResult BodyMapping::Recover(MappingState::Arm& arm, const kinematics::KinematicChain& chain,

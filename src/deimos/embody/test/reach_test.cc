@@ -129,6 +129,47 @@ TEST(ReachModelTest, ARefoldNeverSweepsTheArmThroughSomethingToGrasp) {
   EXPECT_FALSE(blocked.back().arms[0].near_object);
 }
 
+// How far the tool centre of arm `a` strays from the segment from..to over the frames where it
+// is near something to grasp.
+double StrayFromLine(const BodyMapping& m, int a, const std::vector<BodyOutput>& frames, const Eigen::Vector3d& from,
+                     const Eigen::Vector3d& to) {
+  kinematics::KinematicsData fk(m.robot());
+  double stray = 0;
+  for (const BodyOutput& f : frames) {
+    if (!f.arms[a].near_object) continue;
+    kinematics::ForwardKinematics(m.robot(), fk, f.q, f.X_WB);
+    const Eigen::Vector3d p = (fk.X_WL(m.chain(a).tip_link()) * m.profile().arms[a].X_TC).translation();
+    const double t = std::clamp((p - from).dot(to - from) / (to - from).squaredNorm(), 0.0, 1.0);
+    stray = std::max(stray, (from + t * (to - from) - p).norm());
+  }
+  return stray;
+}
+
+TEST(ReachModelTest, NearSomethingToGraspAnArmThatCannotKeepUpMovesStraight) {
+  // The hand can move in jumps (a slow machine's desk frames, a controller found again after
+  // losing tracking); the arm, bounded by its joints' speeds, takes several ticks to get there.
+  // Near something to grasp it gets there along a straight line, so the gripper lifting away
+  // from a bowl it has just put down does not swing sideways into it (each joint at its own
+  // speed, it swung 11 mm off the line).
+  auto m = Mapping(kBodies[0]);
+  const Eigen::Vector3d hand = kBodies[0].reach, lifted = hand + Eigen::Vector3d(0.07, 0, 0.18);
+  const std::vector<Eigen::Vector3d> bowl{hand - Eigen::Vector3d(0, 0, 0.08)};  // under the gripper
+  ScriptedOperator op;
+  op.Wait(0.2).Reach(1, At(hand), 1.0).Wait(1.0);  // at the bowl
+  for (int k = 1; k <= 3; ++k) op.Reach(1, At(hand + k / 3.0 * (lifted - hand)), 1 / 90.0).Wait(0.3);  // three jumps
+  const auto frames = RunScript(*m, op, nullptr, bowl);
+  const auto lift = std::find_if(frames.begin(), frames.end(), [](const BodyOutput& f) { return f.time > 2.2; });
+  ASSERT_NE(lift, frames.end());
+  ASSERT_TRUE(lift[-1].arms[0].attached);
+  ASSERT_LT(lift[-1].arms[0].position_error, 0.005) << "on the hand before the lift";
+  EXPECT_TRUE(frames.back().arms[0].attached);
+  EXPECT_LT(frames.back().arms[0].position_error, 0.005) << "on the hand after it";
+  const std::vector<BodyOutput> lifting(lift, frames.end());
+  ASSERT_GT(std::count_if(lifting.begin(), lifting.end(), [](const BodyOutput& f) { return f.arms[0].near_object; }), 20);
+  const double stray = StrayFromLine(*m, 0, lifting, hand, lifted);
+  EXPECT_LT(stray, 0.005) << "the gripper swung " << stray * 1000 << " mm off its way up";
+}
+
 TEST(OneArmTest, ThePersonChoosesTheHandThatDrivesIt) {
   // Fetch, with the profile `deimos profile` proposes: one arm, on the right hand. The left hand
   // reaching elsewhere moves nothing; A pressed on it takes the arm there; A on the right takes
