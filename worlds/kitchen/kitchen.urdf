@@ -1,13 +1,13 @@
 <?xml version="1.0"?>
 <!-- The Deimos kitchen: room, sink area (counter with a sink basin and a drawer), kitchen island, dining table.
-     Built from primitives (edit this file directly); SI units, x towards the sink area, z up. BSD-3-Clause (the Deimos project). -->
+     Built from primitives (edit this file directly), textured by scripts/make-textures; SI units, x towards the sink area, z up. BSD-3-Clause (the Deimos project). -->
 <robot name="deimos_kitchen">
-  <material name="wood"><color rgba="0.62 0.45 0.30 1"/></material>
-  <material name="counter"><color rgba="0.85 0.85 0.82 1"/></material>
-  <material name="steel"><color rgba="0.70 0.72 0.75 1"/></material>
-  <material name="floor"><color rgba="0.55 0.55 0.52 1"/></material>
-  <material name="wall"><color rgba="0.93 0.92 0.88 1"/></material>
-  <material name="island"><color rgba="0.35 0.40 0.48 1"/></material>
+  <material name="wood"><color rgba="0.66 0.48 0.32 1"/><texture filename="textures/wood.png"/></material>
+  <material name="counter"><color rgba="0.52 0.52 0.54 1"/><texture filename="textures/stone.png"/></material>
+  <material name="steel"><color rgba="0.72 0.74 0.77 1"/><texture filename="textures/brushed.png"/></material>
+  <material name="floor"><color rgba="0.64 0.61 0.56 1"/><texture filename="textures/tiles.png"/></material>
+  <material name="wall"><color rgba="0.90 0.89 0.85 1"/><texture filename="textures/plaster.png"/></material>
+  <material name="island"><color rgba="0.32 0.38 0.48 1"/><texture filename="textures/wood.png"/></material>
   <material name="handle"><color rgba="0.2 0.2 0.2 1"/></material>
   <link name="room">
     <visual name="floor"><origin xyz="0.0000 0.0000 -0.0500" rpy="0.0000 0.0000 0.0000"/><geometry><box size="8.0000 8.0000 0.1000"/></geometry><material name="floor"/></visual>

@@ -286,7 +286,7 @@ void GlbWriter::AddVisual(int li, size_t vi) {
     }
   } else {
     meshes.push_back(Tessellate(visual.geometry));
-    mesh_material.push_back(MaterialIndex(urdf_rgba, {}, urdf_name, owner));
+    mesh_material.push_back(MaterialIndex(urdf_rgba, urdf_texture, urdf_name, owner));
   }
   // Into the output frame: glTF world, y up (skinned; the bind pose is the exported pose) or
   // the visual's own frame (child meshes).

@@ -8,12 +8,14 @@ namespace deimos::rig {
 
 namespace {
 
+// A box face; its texture coordinates are the corners' in-plane coordinates (u, v axes), in metres.
 void Quad(ImportedMesh& m, const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c,
-          const Eigen::Vector3f& d, const Eigen::Vector3f& n) {
+          const Eigen::Vector3f& d, const Eigen::Vector3f& n, int u, int v) {
   const auto base = static_cast<std::uint32_t>(m.positions.size());
   for (const auto& p : {a, b, c, d}) {
     m.positions.push_back(p);
     m.normals.push_back(n);
+    m.uvs.emplace_back(p(u), p(v));
   }
   for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) m.indices.push_back(base + i);
 }
@@ -39,10 +41,12 @@ ImportedMesh Tessellate(const model::Geometry& g, int segments) {
             return p;
           };
           // Counter-clockwise seen from outside: (u, v) is right-handed with the axis for +.
+          // Every face is textured along its longer side (wood grain along a board).
+          const bool wide = h(u) >= h(v);
           if (sign > 0) {
-            Quad(m, corner(-1, -1), corner(1, -1), corner(1, 1), corner(-1, 1), n);
+            Quad(m, corner(-1, -1), corner(1, -1), corner(1, 1), corner(-1, 1), n, wide ? u : v, wide ? v : u);
           } else {
-            Quad(m, corner(-1, -1), corner(-1, 1), corner(1, 1), corner(1, -1), n);
+            Quad(m, corner(-1, -1), corner(-1, 1), corner(1, 1), corner(1, -1), n, wide ? u : v, wide ? v : u);
           }
         }
       }
@@ -60,6 +64,7 @@ ImportedMesh Tessellate(const model::Geometry& g, int segments) {
                                    std::pair{Eigen::Vector3f(r * n0.x(), r * n0.y(), h), n0}}) {
           m.positions.push_back(p);
           m.normals.push_back(n);
+          m.uvs.emplace_back(r * (n == n0 ? a0 : a1), p.z());  // the side unrolled
         }
         for (std::uint32_t k : {0u, 1u, 2u, 0u, 2u, 3u}) m.indices.push_back(base + k);
         // Caps: a fan triangle each.
@@ -69,7 +74,10 @@ ImportedMesh Tessellate(const model::Geometry& g, int segments) {
           m.positions.emplace_back(0, 0, sign * h);
           m.positions.emplace_back(r * n0.x(), r * n0.y(), sign * h);
           m.positions.emplace_back(r * n1.x(), r * n1.y(), sign * h);
-          for (int k = 0; k < 3; ++k) m.normals.push_back(n);
+          for (int k = 0; k < 3; ++k) {
+            m.normals.push_back(n);
+            m.uvs.emplace_back(m.positions[c + k].x(), m.positions[c + k].y());  // the cap from above
+          }
           if (sign > 0) {
             for (std::uint32_t k : {0u, 1u, 2u}) m.indices.push_back(c + k);
           } else {
@@ -89,6 +97,7 @@ ImportedMesh Tessellate(const model::Geometry& g, int segments) {
           const Eigen::Vector3f n(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
           m.positions.push_back(r * n);
           m.normals.push_back(n);
+          m.uvs.emplace_back(r * phi, r * (pi - theta));  // longitude and latitude, as arc lengths
         }
       }
       const int row = segments + 1;

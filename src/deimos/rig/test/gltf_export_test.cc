@@ -295,5 +295,96 @@ TEST(TessellateTest, PrimitivesAreClosedOutwardAndUnitNormal) {
   }
 }
 
+TEST(TessellateTest, TextureCoordinatesAreMetresAlongTheSurface) {
+  // A repeating texture must have the same real size on every primitive: a 2 m x 1 m x 0.5 m
+  // box's top spans 2 x 1 in UV, along its longer side; a cylinder's side unrolls to its
+  // circumference by its length; a sphere's latitude spans half its circumference.
+  model::Geometry box;
+  box.type = model::GeometryType::kBox;
+  box.box_size = Eigen::Vector3d(2.0, 1.0, 0.5);
+  const ImportedMesh b = Tessellate(box);
+  ASSERT_EQ(b.uvs.size(), b.positions.size());
+  for (size_t face = 0; face < 6; ++face) {
+    Eigen::Vector2f lo(1e9f, 1e9f), hi(-1e9f, -1e9f);
+    for (size_t k = 4 * face; k < 4 * face + 4; ++k) {
+      lo = lo.cwiseMin(b.uvs[k]);
+      hi = hi.cwiseMax(b.uvs[k]);
+    }
+    const Eigen::Vector3f n = b.normals[4 * face];
+    const Eigen::Vector2f span = hi - lo;
+    if (std::abs(n.z()) > 0.5f) EXPECT_TRUE(span.isApprox(Eigen::Vector2f(2.0f, 1.0f))) << span.transpose();
+    if (std::abs(n.x()) > 0.5f) EXPECT_TRUE(span.isApprox(Eigen::Vector2f(1.0f, 0.5f))) << span.transpose();
+    if (std::abs(n.y()) > 0.5f) EXPECT_TRUE(span.isApprox(Eigen::Vector2f(2.0f, 0.5f))) << span.transpose();
+  }
+  model::Geometry cylinder;
+  cylinder.type = model::GeometryType::kCylinder;
+  cylinder.radius = 0.1;
+  cylinder.length = 0.4;
+  const ImportedMesh c = Tessellate(cylinder, 32);
+  ASSERT_EQ(c.uvs.size(), c.positions.size());
+  float u_max = 0, v_span = 0;
+  for (size_t k = 0; k < c.uvs.size(); ++k) {
+    if (std::abs(c.normals[k].z()) > 0.5f) {  // a cap: the position seen from above
+      EXPECT_FLOAT_EQ(c.uvs[k].x(), c.positions[k].x());
+      EXPECT_FLOAT_EQ(c.uvs[k].y(), c.positions[k].y());
+      continue;
+    }
+    u_max = std::max(u_max, c.uvs[k].x());
+    v_span = std::max(v_span, 2 * std::abs(c.uvs[k].y()));
+  }
+  EXPECT_NEAR(u_max, 2 * std::numbers::pi * 0.1, 1e-5);
+  EXPECT_NEAR(v_span, 0.4, 1e-6);
+  model::Geometry sphere;
+  sphere.type = model::GeometryType::kSphere;
+  sphere.radius = 0.1;
+  const ImportedMesh sp = Tessellate(sphere, 32);
+  ASSERT_EQ(sp.uvs.size(), sp.positions.size());
+  float v_max = 0;
+  for (const Eigen::Vector2f& uv : sp.uvs) v_max = std::max(v_max, uv.y());
+  EXPECT_NEAR(v_max, std::numbers::pi * 0.1, 1e-5);
+}
+
+TEST(GltfExportTest, TheKitchenIsTexturedAndItsTexturesAreWhatTheScriptMakes) {
+  // The project's kitchen: its primitives carry the URDF materials' textures (wood, stone, tiles,
+  // plaster, brushed steel), each embedded once, with texture coordinates; and the committed
+  // PNGs are what scripts/make-textures writes today.
+  const fs::path src = deimos::testing::SourceDir();
+  auto kitchen = Load(src / "worlds/kitchen/kitchen.urdf");
+  ASSERT_NE(kitchen, nullptr);
+  Diagnostics d;
+  GltfExportStats stats;
+  auto glb = ExportGlb(*kitchen, {}, d, &stats);
+  ASSERT_TRUE(glb.ok()) << glb.error().message;
+  EXPECT_EQ(d.Count(Severity::kWarning), 0) << d.Format();
+  EXPECT_EQ(stats.textures, 5);
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(glb->data()),
+                                          static_cast<unsigned>(glb->size())))
+      << err;
+  int textured = 0, with_uvs = 0;
+  for (const tinygltf::Mesh& mesh : model.meshes) {
+    for (const tinygltf::Primitive& prim : mesh.primitives) {
+      const bool t = model.materials[prim.material].pbrMetallicRoughness.baseColorTexture.index >= 0;
+      textured += t;
+      with_uvs += t && prim.attributes.count("TEXCOORD_0");
+    }
+  }
+  EXPECT_GT(textured, 0);
+  EXPECT_EQ(with_uvs, textured) << "every textured primitive has its coordinates";
+  const fs::path out = deimos::testing::TempDir("textures");
+  ASSERT_EQ(std::system(("python3 " + (src / "scripts/make-textures").string() + " " + out.string() + " > /dev/null").c_str()), 0);
+  for (const char* name : {"wood", "stone", "tiles", "plaster", "brushed"}) {
+    auto read = [](const fs::path& p) {
+      std::ifstream in(p, std::ios::binary);
+      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    };
+    const std::string committed = read(src / "worlds/kitchen/textures" / (std::string(name) + ".png"));
+    EXPECT_FALSE(committed.empty()) << name;
+    EXPECT_TRUE(committed == read(out / (std::string(name) + ".png"))) << name << ".png: run scripts/make-textures";
+  }
+}
+
 }  // namespace
 }  // namespace deimos::rig

@@ -260,7 +260,8 @@ TEST(DecimateTest, FewerTrianglesOnTheSameSurface) {
   model::Geometry g;
   g.type = model::GeometryType::kSphere;
   g.radius = 0.1;
-  const ImportedMesh sphere = Tessellate(g, 64);
+  ImportedMesh sphere = Tessellate(g, 64);
+  sphere.uvs.clear();  // positions and normals only, as an STL's facets
   const DecimateResult d = DecimateMesh(sphere, 0.1, 0.02);
   EXPECT_EQ(d.triangles_before, sphere.indices.size() / 3);
   EXPECT_LE(d.triangles_after, d.triangles_before / 10 + 1);
