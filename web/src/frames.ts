@@ -59,3 +59,19 @@ export function stagePose(x: number, y: number, z: number, yaw: number, pitch = 
   const q = new THREE.Quaternion().setFromEuler(new THREE.Euler(roll, pitch, yaw, 'ZYX'));
   return { p: [x, y, z], q: [q.x, q.y, q.z, q.w] };
 }
+
+/** The XR rig's matrix: local-floor placed at the person's stage (ROS position p, yaw) in the
+ *  world, local-floor's -z along the stage's x, and scaled by the body's `scale` about its
+ *  `centre` (stage x, y on the floor; the state's `body`), so a person in a robot much smaller
+ *  or larger than them sees from the robot's eyes: a stage point s is at centre + scale (s - centre). */
+export function stageInWorld(stage: { p: number[]; yaw: number }, body = { scale: 1, centre: [0, 0] },
+  out = new THREE.Matrix4()): THREE.Matrix4 {
+  const s = stage;
+  rosPoseToThree([s.p[0], s.p[1], s.p[2], 0, 0, Math.sin(s.yaw / 2), Math.cos(s.yaw / 2)], out);
+  out.multiply(new THREE.Matrix4().makeRotationY(-Math.PI / 2));
+  const c = new THREE.Vector3(-body.centre[1], 0, -body.centre[0]);  // the centre in local-floor
+  const k = body.scale;
+  return out.multiply(new THREE.Matrix4().makeTranslation(c.x, c.y, c.z))
+    .multiply(new THREE.Matrix4().makeScale(k, k, k))
+    .multiply(new THREE.Matrix4().makeTranslation(-c.x, -c.y, -c.z));
+}

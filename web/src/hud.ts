@@ -30,6 +30,7 @@ export function formatHud(status: HudStatus, role: string): string {
       lines.push(`one arm, on your ${st.arms[0].hand} hand (${status.inXR ? (other === 'left' ? 'X' : 'A') + ' on the ' + other : (other === 'left' ? '1' : '2')} takes it to the ${other})`);
     }
     if (w.robot.base === 'fixed') lines.push('fixed base: the robot stays put; walking moves only you (and your hands out of its reach)');
+    if (st.body.scale !== 1) lines.push(`the robot is ${st.body.scale.toFixed(2)}× your size: you see and reach at its scale`);
     st.arms.forEach((a, i) => lines.push(`${w.robot.arms[i].name}: ${armVerdict(a)} · ${(a.error * 100).toFixed(1)} cm` +
       `${a.holding ? ' · holding ' + a.holding : ''} · gripper ${(a.gripper * 100).toFixed(0)}%`));
     const near = w.robot.dofs.filter((d, i) => d.lower !== undefined && d.upper !== undefined &&

@@ -4,7 +4,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { Reflector } from 'three/examples/jsm/objects/Reflector.js';
-import { rosPoseToThree, rosToThree, threeToRos, xrToStage, type PoseArray } from './frames';
+import { rosToThree, stageInWorld, threeToRos, xrToStage, type PoseArray } from './frames';
 import { Connection } from './connection';
 import { deskNudge, deskPointDown, deskStep, newDesk } from './desk_input';
 import { formatHud } from './hud';
@@ -66,6 +66,8 @@ const camera = new THREE.PerspectiveCamera(75, window.innerWidth / window.innerH
 const xrRig = new THREE.Group();
 xrRig.matrixAutoUpdate = false;
 const xrRigMatrix = new THREE.Matrix4();  // the stage in the world, local-floor's -z along the stage's x
+let bodyNow = { scale: 1, centre: [0, 0] };  // the state's body: the stage scaled to the robot's size
+const deskStage = new THREE.Matrix4();
 xrRig.add(camera);
 scene.add(xrRig);
 const orbit = new OrbitControls(camera, canvas);
@@ -119,9 +121,7 @@ async function load(welcome: Welcome) {
   mirror.rotation.y = Math.PI;  // facing -y in ROS (towards the robot's start)
   scene.add(mirror);
   // The stage in the world; local-floor's -z (forward) along the stage's x.
-  const s = welcome.stage;
-  const X_WS = rosPoseToThree([s.p[0], s.p[1], s.p[2], 0, 0, Math.sin(s.yaw / 2), Math.cos(s.yaw / 2)]);
-  xrRigMatrix.copy(X_WS).multiply(new THREE.Matrix4().makeRotationY(-Math.PI / 2));
+  stageInWorld(welcome.stage, undefined, xrRigMatrix);
   xrRig.matrix.copy(xrRigMatrix);
   xrRig.matrixWorldNeedsUpdate = true;
   status.ready = true;
@@ -171,6 +171,11 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
     } else if (msg.type === 'state') {
       status.state = msg;
       interpolator.push(msg, performance.now());
+      // A robot much smaller or larger than the person: the view from its eyes (state.body).
+      if (status.welcome && (msg.body.scale !== bodyNow.scale || msg.body.centre[0] !== bodyNow.centre[0] || msg.body.centre[1] !== bodyNow.centre[1])) {
+        bodyNow = msg.body;
+        stageInWorld(status.welcome.stage, bodyNow, xrRigMatrix);
+      }
       status.states += 1;
       if (msg.recording_state) status.record = { available: true, on: msg.recording_state !== 'paused' };
       for (const ev of msg.events) onEvent(ev);
@@ -431,9 +436,8 @@ function placeDeskCamera() {
   xrRig.matrixWorldNeedsUpdate = true;
   const s = status.welcome!.stage;
   if (status.welcome!.robot.base === 'fixed') {
-    // The robot stays put: the person looks from their own eyes, wherever they walked.
-    const c = Math.cos(s.yaw), sn = Math.sin(s.yaw);
-    eyePosition.copy(rosToThree(s.p[0] + c * desk.x - sn * desk.y, s.p[1] + sn * desk.x + c * desk.y, s.p[2] + desk.eye));
+    // The robot stays put: the person looks from their own eyes (local-floor), wherever they walked.
+    eyePosition.set(-desk.y, desk.eye, -desk.x).applyMatrix4(stageInWorld(s, bodyNow, deskStage));
   } else {
     eyePosition.setFromMatrixPosition(eye);
   }

@@ -168,6 +168,10 @@ export type State = {
   recording_state: "paused" | "ready" | "starting" | "recording" | "buffering" | "spilled" | null;
   task: TaskState | null;
   base: PoseArray;
+  body: {
+    scale: number;
+    centre: number[];
+  };
   q: number[];
   furniture_q: number[];
   objects: PoseArray[];

@@ -19,6 +19,7 @@ using internal::MeasureResidual;
 constexpr double kPi = std::numbers::pi;
 constexpr double kMaxFrameTime = 0.1;   // s: a longer gap between inputs counts as this (a stall is no leap)
 constexpr double kMinCalibratedArm = 0.1;    // m: a shorter calibrated arm is a failed calibration (arms 1:1)
+constexpr double kMinEyeHeight = 0.3;        // m: eyes lower are no camera height (the body 1:1)
 // Snap turns: the right stick beyond kSnapTurnPress turns once; it must come back within
 // kSnapTurnRelease before it can turn again.
 constexpr double kSnapTurnPress = 0.7, kSnapTurnRelease = 0.3;
@@ -27,6 +28,15 @@ constexpr double kAtLimit = 1e-9;       // rad or m: a joint this close to a lim
 constexpr double kLimitRelease = 0.02;  // rad or m: how far it must leave the limit to report it again
 
 double Wrap(double a) { return std::remainder(a, 2 * kPi); }
+
+// A pose in the person's stage as the robot's: its position scaled by the body scale about the
+// body centre (BodyOutput::body_scale).
+RigidTransform Scaled(const RigidTransform& X_S, const BodyOutput& out) {
+  const Eigen::Vector3d c(out.body_centre.x(), out.body_centre.y(), 0);
+  RigidTransform X = X_S;
+  X.translation() = c + out.body_scale * (X_S.translation() - c);
+  return X;
+}
 
 // Yaw of a frame's x axis about the world z, and how far that axis points down.
 void YawPitch(const Eigen::Matrix3d& R, double& yaw, double& pitch_down) {
@@ -119,6 +129,11 @@ Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<c
   kinematics::KinematicsData fk(*robot);
   kinematics::ForwardKinematics(*robot, fk, m->rest_q_);
   m->eye_height0_ = fk.X_WL(profile.eye_link).translation().z();
+  m->standing_eye_ = m->eye_height0_;
+  if (profile.torso_dof >= 0) {
+    const model::Dof& torso = robot->dofs()[profile.torso_dof];
+    if (torso.bounded) m->standing_eye_ += torso.upper - m->rest_q_[profile.torso_dof];
+  }
   if (profile.head_pan_dof >= 0) {
     const model::Joint& pan = robot->joint(robot->dofs()[profile.head_pan_dof].joint);
     m->pan_axis_B_ = (fk.X_WL(pan.parent_link) * pan.X_PJ).translation().head<2>();
@@ -237,7 +252,7 @@ void BodyMapping::Locomote(MappingState& s, const OperatorInput& in, StepFrame& 
     const double turn = in.hands[1].connected ? in.hands[1].thumbstick.x() : 0.0;
     if (std::abs(turn) > kSnapTurnPress && s.snap_ready_) {
       const double angle = turn > 0 ? -comfort.snap_turn : comfort.snap_turn;
-      const Eigen::Vector3d p_WH = (s.X_WS_ * in.X_SH).translation();
+      const Eigen::Vector3d p_WH = (s.X_WS_ * Scaled(in.X_SH, s.out_)).translation();
       RigidTransform turn_about_head = RigidTransform::Identity();
       turn_about_head.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       turn_about_head.translation() = p_WH - turn_about_head.linear() * p_WH;
@@ -249,7 +264,8 @@ void BodyMapping::Locomote(MappingState& s, const OperatorInput& in, StepFrame& 
     }
     YawPitch((s.X_WS_ * in.X_SH).linear(), f.head_yaw, f.head_pitch);
   }
-  f.X_WH = s.X_WS_ * in.X_SH;
+  f.k = s.out_.body_scale;
+  f.X_WH = s.X_WS_ * Scaled(in.X_SH, s.out_);
 }
 
 void BodyMapping::MapBase(MappingState& s, const StepFrame& f) const {
@@ -314,15 +330,27 @@ void BodyMapping::MapHead(MappingState& s, const StepFrame& f) const {
 
 void BodyMapping::Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const {
   if (!in.calibrate) return;  // the person stands upright, arms forward
+  // Measured in the person's own (unscaled) stage.
+  StepFrame person = f;
+  person.k = 1;
+  person.X_WH = s.X_WS_ * in.X_SH;
   double length = 0;
   int hands = 0;
   for (int h = 0; h < 2; ++h) {
     if (!in.hands[h].connected) continue;
-    length += ((s.X_WS_ * in.hands[h].X_SG).translation() - f.Shoulder(h)).norm();
+    length += ((s.X_WS_ * in.hands[h].X_SG).translation() - person.Shoulder(h)).norm();
     ++hands;
   }
   s.eye_height_ = in.X_SH.translation().z();
   if (hands) s.arm_length_ = length / hands;
+  // A robot much smaller or larger than the person: the stage scaled to the robot's eyes (from
+  // the next frame on; the torso and arms move there at their bounded speeds).
+  // (Not for a robot without a camera height: its eyes are its base, and the person looks from
+  // their own.)
+  const double k = s.eye_height_ > kMinEyeHeight && standing_eye_ > kMinEyeHeight ? standing_eye_ / s.eye_height_ : 1.0;
+  const bool far = k > kBodyScaleRange || k < 1 / kBodyScaleRange;
+  s.out_.body_scale = options_.scaled_body && far ? k : 1.0;
+  s.out_.body_centre = in.X_SH.translation().head<2>();
   s.out_.events.push_back({EventType::kCalibrationDone, in.time, -1, -1, s.eye_height_, s.arm_length_});
 }
 
@@ -370,14 +398,14 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   if (options_.base != BaseMode::kLocomotion) push += hand.thumbstick.y();
   arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * f.dt, comfort.reach_extension_min,
                              comfort.reach_extension_max);
-  RigidTransform X_WC = s.X_WS_ * hand.X_SG;
+  RigidTransform X_WC = s.X_WS_ * Scaled(hand.X_SG, s.out_);
   if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
     const Eigen::Vector3d shoulder_robot = Shoulder(s, a);
     // The horizontal reach scales (the robot's arm is longer or shorter than the person's)
     // beyond a comfortable distance, within which the hand is the robot's 1:1 (resting,
     // carrying); the height stays the hand's, because objects are where they are.
     const Eigen::Vector2d from_shoulder = X_WC.translation().head<2>() - f.Shoulder(arm.hand).head<2>();
-    const double d = from_shoulder.norm(), L = s.arm_length_, R = arm_reach_[a];
+    const double d = from_shoulder.norm(), L = f.k * s.arm_length_, R = arm_reach_[a];
     const double d0 = std::min(comfort.scale_from * L, R);
     const double mapped = d <= d0 ? d : d0 + (d - d0) * (R - d0) / std::max(1e-9, L - d0);
     const Eigen::Vector2d p = shoulder_robot.head<2>() + (d > 1e-9 ? Eigen::Vector2d(from_shoulder * (mapped / d)) : Eigen::Vector2d::Zero());

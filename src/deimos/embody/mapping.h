@@ -76,6 +76,12 @@ struct MappingOptions {
   /// Map the person's horizontal arm reach onto the robot's (after calibration) instead of 1:1;
   /// heights stay 1:1.
   bool scaled_arms = false;
+  /// A robot much smaller or larger than the person (its standing eye height and the person's
+  /// calibrated one further apart than `kBodyScaleRange`): after calibration the person's
+  /// stage is scaled by their ratio, so the person's eyes are at the robot's camera height when
+  /// standing upright and the hands move in proportion (the client scales the view the same
+  /// way). Off, or for a robot near the person's size: 1:1.
+  bool scaled_body = true;
   /// Each part can be switched off; it then holds its rest (or last) position.
   bool follow_torso = true;  ///< the torso keeps the robot's eyes at the person's
   bool follow_head = true;   ///< the head turns and tilts with the headset
@@ -128,7 +134,17 @@ struct BodyOutput {
   std::vector<ArmOutput> arms;
   std::vector<Event> events;  ///< this frame's only
   std::vector<HapticRequest> haptics;
+  /// The scale of the person's stage (1: 1:1): the robot's standing eye height over the
+  /// person's, once calibrated (MappingOptions::scaled_body), about the point on the stage's
+  /// floor where the person stood then (stage frame; so calibrating moves no one sideways).
+  /// A point p of the stage is the robot's at body_centre + body_scale * (p - body_centre).
+  double body_scale = 1;
+  Eigen::Vector2d body_centre = Eigen::Vector2d::Zero();
 };
+
+/// Robot and person this close in size (the ratio of their standing eye heights within
+/// [1 / kBodyScaleRange, kBodyScaleRange]) are mapped 1:1; the torso takes up the difference.
+inline constexpr double kBodyScaleRange = 1.25;
 
 class BodyMapping;
 
@@ -198,6 +214,8 @@ class BodyMapping {
 
   /// Height of the eye link above the floor at torso 0 and head level (m).
   double eye_height_at_torso_zero() const { return eye_height0_; }
+  /// Height of the eye link above the floor with the torso all the way up, head level (m).
+  double standing_eye_height() const { return standing_eye_; }
 
  private:
   BodyMapping() = default;
@@ -237,7 +255,7 @@ class BodyMapping {
   std::vector<kinematics::IkOptions> ik_track_, ik_start_, ik_reach_, ik_recover_;
   std::vector<double> rest_q_;          // model configuration at rest
   Eigen::Vector2d pan_axis_B_ = Eigen::Vector2d::Zero();  // head pan axis, base frame (xy)
-  double eye_height0_ = 0;
+  double eye_height0_ = 0, standing_eye_ = 0;
   double pan_sign_ = 1, tilt_sign_ = 1;  // +1 when a positive joint angle turns the eye left / down
   std::vector<bool> gripper_dof_;    // per model DOF: driven by a trigger (no limit events)
   std::vector<int> shoulder_joint_;  // per arm: the first moving joint of the chain

@@ -39,13 +39,14 @@ struct BodyMapping::StepFrame {
   bool first = false;
   std::span<const Eigen::Vector3d> interest;  // things to grasp, world frame
   double head_yaw = 0, head_pitch = 0;  // rad, of the headset in the world (pitch: down)
-  RigidTransform X_WH = RigidTransform::Identity();
-  // The person's shoulder (0 left, 1 right), estimated from the headset.
+  RigidTransform X_WH = RigidTransform::Identity();  // the headset, in the scaled stage
+  double k = 1;  // the scale of the person's stage (MappingOptions::scaled_body)
+  // The person's shoulder (0 left, 1 right), estimated from the headset, in the scaled stage.
   Eigen::Vector3d Shoulder(int hand) const {
     const double side = hand == 0 ? internal::kShoulderHalfWidth : -internal::kShoulderHalfWidth;
-    const Eigen::Vector2d lateral = Eigen::Rotation2Dd(head_yaw) * Eigen::Vector2d(0, side);
+    const Eigen::Vector2d lateral = k * (Eigen::Rotation2Dd(head_yaw) * Eigen::Vector2d(0, side));
     return Eigen::Vector3d(X_WH.translation().x() + lateral.x(), X_WH.translation().y() + lateral.y(),
-                           X_WH.translation().z() - internal::kShoulderBelowEyes);
+                           X_WH.translation().z() - k * internal::kShoulderBelowEyes);
   }
 };
 

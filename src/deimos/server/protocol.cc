@@ -155,7 +155,13 @@ void StateJson(const session::Session& session, std::uint64_t tick, std::uint64_
   }
   out += ",\"base\":";
   AppendPose(out, w.X_WB());
-  out += ",\"q\":[";
+  out += ",\"body\":{\"scale\":";
+  Append(out, "%.5f", body.body_scale);
+  out += ",\"centre\":[";
+  Append(out, "%.4f", body.body_centre.x());
+  out += ',';
+  Append(out, "%.4f", body.body_centre.y());
+  out += "]},\"q\":[";
   const auto q = w.robot_q();
   for (size_t i = 0; i < q.size(); ++i) {
     if (i) out += ',';

@@ -2,7 +2,7 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import * as THREE from 'three';
-import { rosPoseToThree, rosPoseUnderLink, rosToThree, stagePose, threeToRos, xrToStage } from '../../src/frames';
+import { rosPoseToThree, rosPoseUnderLink, rosToThree, stageInWorld, stagePose, threeToRos, xrToStage } from '../../src/frames';
 
 const near = (a: number[], b: number[], eps = 1e-9) =>
   assert.ok(a.every((v, i) => Math.abs(v - b[i]) < eps), `${JSON.stringify(a)} != ${JSON.stringify(b)}`);
@@ -53,4 +53,22 @@ test('a model under a link node (ROS axes, under the glb root rotation) is where
   X_WO.decompose(p, q, new THREE.Vector3());
   const world = rosPoseToThree([p.x, p.y, p.z, q.x, q.y, q.z, q.w]);
   near(under.elements, world.elements);
+});
+
+test('the XR rig puts a stage point where the server maps it, scaled about the body centre', () => {
+  // The stage at (1, 2) in the world turned 90 degrees left; the person calibrated standing at
+  // stage (0.5, -0.2), for a robot half their eye height. A headset at stage (0.5, -0.2, 1.6)
+  // (local-floor (0.2, 1.6, -0.5)) is seen from 0.8 m; a hand 0.4 m in front of the centre is
+  // 0.2 m in front, as BodyMapping maps them (centre + scale (p - centre)).
+  const stage = { p: [1, 2, 0], yaw: Math.PI / 2 }, body = { scale: 0.5, centre: [0.5, -0.2] };
+  const rig = stageInWorld(stage, body);
+  const world = (xr: THREE.Vector3) => threeToRos(xr.clone().applyMatrix4(rig));
+  const expect = (s: number[]) => {  // the server's mapping, stage -> world
+    const m = [body.centre[0] + body.scale * (s[0] - body.centre[0]), body.centre[1] + body.scale * (s[1] - body.centre[1]), body.scale * s[2]];
+    return [1 - m[1], 2 + m[0], m[2]];  // turned 90 degrees left, then placed
+  };
+  near(world(new THREE.Vector3(0.2, 1.6, -0.5)), expect([0.5, -0.2, 1.6]), 1e-9);
+  near(world(new THREE.Vector3(0.2, 1.2, -0.9)), expect([0.9, -0.2, 1.2]), 1e-9);
+  // Unscaled it is the stage placement alone.
+  near(threeToRos(new THREE.Vector3(0.2, 1.6, -0.5).applyMatrix4(stageInWorld(stage))), [1 + 0.2, 2 + 0.5, 1.6], 1e-9);
 });

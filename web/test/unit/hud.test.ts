@@ -14,7 +14,7 @@ const welcome: Welcome = {
 };
 const state: State = {
   type: 'state', tick: 10, t: 0.1, input_seq: 3, operator: true, recording: 4, recording_state: 'buffering', task: null,
-  base: [0, 0, 0, 0, 0, 0, 1], q: [0.33, 0], furniture_q: [], objects: [[1, 0, 1, 0, 0, 0, 1]],
+  base: [0, 0, 0, 0, 0, 0, 1], body: { scale: 1, centre: [0, 0] }, q: [0.33, 0], furniture_q: [], objects: [[1, 0, 1, 0, 0, 0, 1]],
   arms: [{ attached: false, reason: 'beyond_reach', hand: 'right', error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
 };
 const base: HudStatus = { connected: true, latencyMs: 12.4, fps: 60, welcome, state, collisions: new Set(['base_link/island']),
@@ -67,4 +67,10 @@ test('one arm: the HUD says which hand drives it and how the other takes it', ()
   const two = { ...state, arms: [state.arms[0], { ...state.arms[0], hand: 'left' as const }] };
   const twoArms = { ...welcome, robot: { ...welcome.robot, arms: [welcome.robot.arms[0], { name: 'left', hand: 'left', tip: 'l_wrist_roll_link' }] } };
   assert.doesNotMatch(formatHud({ ...base, welcome: twoArms, state: two }, 'operator'), /one arm/);
+});
+
+test('a robot much smaller or larger than the person: the HUD says at what scale they see and reach', () => {
+  assert.doesNotMatch(formatHud(base, 'operator'), /your size/);
+  const small = { ...state, body: { scale: 0.72, centre: [0.1, 0] as [number, number] } };
+  assert.match(formatHud({ ...base, state: small }, 'operator'), /^the robot is 0\.72× your size: you see and reach at its scale$/m);
 });

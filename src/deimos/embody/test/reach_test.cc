@@ -170,6 +170,62 @@ TEST(ReachModelTest, NearSomethingToGraspAnArmThatCannotKeepUpMovesStraight) {
   EXPECT_LT(stray, 0.005) << "the gripper swung " << stray * 1000 << " mm off its way up";
 }
 
+TEST(BodyScaleTest, APersonMuchTallerOrSmallerThanTheRobotIsMappedToItsSize) {
+  // A 1.1 m child in the PR2 (standing eye height 1.78 m) and a 2.0 m person in TIAGo (1.35 m).
+  // Once calibrated, the person's stage is scaled by the robot's standing eye height over
+  // theirs: upright, the robot's eyes are at its standing height; crouching lowers them in
+  // proportion; the hands are mapped about where the person stood. A 1.75 m person in the PR2
+  // stays 1:1 (the torso takes up the difference), and so does anyone with the scaling off.
+  struct Case {
+    const Body& body;
+    double height;
+  };
+  for (const Case& c : {Case{kBodies[0], 1.1}, Case{kBodies[1], 2.0}}) {
+    auto m = Mapping(c.body);
+    const double standing = m->standing_eye_height();
+    const auto eye_of = [&](const BodyOutput& f) {
+      kinematics::KinematicsData fk(m->robot());
+      kinematics::ForwardKinematics(m->robot(), fk, f.q, f.X_WB);
+      return fk.X_WL(m->profile().eye_link).translation().z();
+    };
+    VirtualPerson person;
+    person.height = c.height;
+    const double eye = 0.936 * c.height, k = standing / eye;
+    ASSERT_TRUE(k > kBodyScaleRange || k < 1 / kBodyScaleRange) << c.body.name << ": k " << k << ", standing " << standing;
+    const Eigen::Vector3d hand_S(0.45, -0.2, 0.75 * eye);  // a hand in front, in the person's stage
+    ScriptedOperator op(person);
+    op.Wait(0.5).Calibrate().Wait(30.0).Reach(1, At(hand_S), 1.0).Wait(0.5);  // upright: ends at 32.0 s
+    op.Crouch(0.9 * eye, 1.0).Wait(30.0);                                     // crouched: ends at 63.0 s
+    MappingState state;
+    const auto frames = RunScript(*m, op, &state);
+    const auto at = [&](double t) -> const BodyOutput& {
+      return *std::find_if(frames.begin(), frames.end(), [&](const BodyOutput& f) { return f.time >= t; });
+    };
+    EXPECT_EQ(at(0.4).body_scale, 1) << "1:1 until calibrated";
+    const BodyOutput& upright = at(31.9);
+    EXPECT_NEAR(upright.body_scale, k, 1e-3) << c.body.name;
+    EXPECT_NEAR(state.person_eye_height(), eye, 2e-3);
+    EXPECT_NEAR(eye_of(upright), standing, 0.01) << c.body.name << ": upright, the robot's eyes at its standing height";
+    const Eigen::Vector2d centre = upright.body_centre;
+    EXPECT_LT(centre.norm(), 0.01) << "where the person stood to calibrate";
+    const Eigen::Vector3d mapped = Eigen::Vector3d(centre.x(), centre.y(), 0) +
+                                   k * (hand_S - Eigen::Vector3d(centre.x(), centre.y(), 0));
+    EXPECT_LT((upright.arms[0].X_WC_target.translation() - mapped).norm(), 0.005) << "the hand scaled about the centre";
+    EXPECT_NEAR(eye_of(frames.back()), k * 0.9 * eye, 0.01) << c.body.name << ": crouched, the robot's eyes lower in proportion";
+  }
+  auto pr2 = Mapping(kBodies[0]);
+  ScriptedOperator adult;
+  adult.Wait(0.5).Calibrate().Wait(1.0);
+  EXPECT_EQ(RunScript(*pr2, adult).back().body_scale, 1);
+  MappingOptions off;
+  off.scaled_body = false;
+  VirtualPerson child;
+  child.height = 1.1;
+  ScriptedOperator op(child);
+  op.Wait(0.5).Calibrate().Wait(1.0);
+  EXPECT_EQ(RunScript(*Mapping(kBodies[0], off), op).back().body_scale, 1);
+}
+
 TEST(OneArmTest, ThePersonChoosesTheHandThatDrivesIt) {
   // Fetch, with the profile `deimos profile` proposes: one arm, on the right hand. The left hand
   // reaching elsewhere moves nothing; A pressed on it takes the arm there; A on the right takes
