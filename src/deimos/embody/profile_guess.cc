@@ -195,7 +195,15 @@ ordered_json Guesser::Arm(const Chain& c, const std::string& name, int hand) {
     finger_links.push_back(l);
     if (HasDof(j) && j.limits.has_position_limits && !Contains(j.name, {"abd"})) dofs.push_back(robot_.link(l).parent_joint);
   }
-  // The tool centre: a named frame below the wrist, else between the fingers.
+  // The fingertips: the last links of each finger, which may be fixed to it (Baxter's
+  // r_gripper_l_finger_tip, 11 cm out from where the finger slides).
+  std::vector<int> tips;
+  for (int f : finger_links) {
+    for (int l : Below(f, true)) {
+      if (robot_.link(l).child_joints.empty()) tips.push_back(l);
+    }
+  }
+  // The tool centre: a named frame below the wrist, else between the fingertips.
   const RigidTransform X_WT = fk_.X_WL(tip);
   std::optional<RigidTransform> X_TC;
   std::string centre;
@@ -209,18 +217,18 @@ ordered_json Guesser::Arm(const Chain& c, const std::string& name, int hand) {
     }
     if (X_TC) break;
   }
-  if (!X_TC && !finger_links.empty()) {
+  if (!X_TC && !tips.empty()) {
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int l : finger_links) mean += fk_.X_WL(l).translation();
+    for (int l : tips) mean += fk_.X_WL(l).translation();
     X_TC = RigidTransform::Identity();
-    X_TC->translation() = X_WT.inverse() * (mean / static_cast<double>(finger_links.size()));
-    centre = "between the fingers";
+    X_TC->translation() = X_WT.inverse() * (mean / static_cast<double>(tips.size()));
+    centre = "between the fingertips";
   }
   if (X_TC) {
     const Eigen::Matrix3d R = X_TC->linear();
     const Eigen::Vector3d t = X_TC->translation(), rpy = R.eulerAngles(2, 1, 0).reverse();  // roll, pitch, yaw
     arm["tool_offset"] = {{"xyz", {Round(t.x()), Round(t.y()), Round(t.z())}}, {"rpy", {Round(rpy.x()), Round(rpy.y()), Round(rpy.z())}}};
-    Found("tool " + name, centre, centre == "between the fingers" ? "guess" : "likely", "the tool centre the hand is held at, in " + Name(tip));
+    Found("tool " + name, centre, centre == "between the fingertips" ? "guess" : "likely", "the tool centre the hand is held at, in " + Name(tip));
   } else {
     Found("tool " + name, Name(tip), "guess", "nothing below the wrist names a tool centre: the tip itself");
   }
@@ -236,9 +244,7 @@ ordered_json Guesser::Arm(const Chain& c, const std::string& name, int hand) {
       kinematics::ForwardKinematics(robot_, fk, q, RigidTransform::Identity());
       const Eigen::Vector3d p_WC = (fk.X_WL(tip) * X_TC.value_or(RigidTransform::Identity())).translation();
       double sum = 0;
-      for (int l : finger_links) {
-        if (robot_.link(l).child_joints.empty()) sum += (fk.X_WL(l).translation() - p_WC).norm();  // the fingertips
-      }
+      for (int l : tips) sum += (fk.X_WL(l).translation() - p_WC).norm();
       return sum;
     };
     const double lower = spread(false), upper = spread(true);

@@ -11,6 +11,7 @@
 #include "deimos/embody/profile.h"
 #include "deimos/embody/profile_guess.h"
 #include "deimos/embody/test/bodies.h"
+#include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
 
 namespace deimos::embody {
@@ -146,6 +147,25 @@ TEST(ProposedProfileTest, OtherRobotsGetAProfileThatDrivesABody) {
   EXPECT_EQ(p->arms[0].gripper.open[0], (*fetch)->dofs()[p->arms[0].gripper.dofs[0]].upper);
   EXPECT_EQ((*fetch)->link(p->eye_link).name, "head_camera_rgb_frame");
   EXPECT_EQ((*fetch)->dofs()[p->torso_dof].name, "torso_lift_joint");
+  // The tool centres, where no frame names one: between the fingertips. Fetch's fingers are
+  // their own tips, and slide from gripper_link; Baxter's tips are fixed 11 cm out on its
+  // fingers, where Rethink's own endpoint frames (right_gripper, left_gripper) are.
+  const auto tool_from = [](const model::RobotModel& robot, const ArmProfile& arm, const char* frame) {
+    kinematics::KinematicsData fk(robot);
+    kinematics::ForwardKinematics(robot, fk, robot.ZeroConfiguration());
+    const RigidTransform X_WC = fk.X_WL(*robot.FindLink(arm.tip)) * arm.X_TC;
+    return (X_WC.translation() - fk.X_WL(*robot.FindLink(frame)).translation()).norm();
+  };
+  EXPECT_LT(tool_from(**fetch, p->arms[0], "gripper_link"), 0.005);
+  auto baxter = model::LoadUrdfFile(deimos::testing::SharedDir() / cases[4].path, options, d);
+  ASSERT_TRUE(baxter.ok());
+  auto b = ParseProfile(ProposeProfile(**baxter)->json, "baxter.json", **baxter);
+  ASSERT_TRUE(b.ok());
+  for (const ArmProfile& arm : b->arms) {
+    EXPECT_LT(tool_from(**baxter, arm, arm.name == "right" ? "right_gripper" : "left_gripper"), 0.005) << arm.name;
+    ASSERT_EQ(arm.gripper.dofs.size(), 1u);
+    EXPECT_EQ(arm.gripper.open[0], (*baxter)->dofs()[arm.gripper.dofs[0]].upper) << "the fingers apart at the upper limit";
+  }
 }
 
 // A robot without an arm: a clear message, no profile.
