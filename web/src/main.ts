@@ -37,6 +37,7 @@ const status = {
   inXR: false,
   view: 'first' as 'first' | 'third',
   xrGrip: {} as Record<string, { p: number[]; q: number[] }>,  // the last grip poses (local-floor), for tests
+  xrEye: null as number[] | null,  // where the headset's view was last rendered from (ROS world), for tests
   record: { available: false, on: false },  // the server's recording switch, as its states say (P or a held left grip toggles it)
   marks: 0,  // "mark" notes sent from the headset (a held right grip)
   // Per grip: whether the last headset frame saw it squeezed, and how long (ms) the last
@@ -403,6 +404,7 @@ renderer.setAnimationLoop((time, frame) => {
     placeDeskCamera();
   }
   renderer.render(scene, camera);
+  if (status.inXR) status.xrEye = threeToRos(new THREE.Vector3().setFromMatrixPosition(renderer.xr.getCamera().matrixWorld));
   if (status.trace && robot && status.welcome?.robot.arms.length) {
     const tip = robot.linkMatrix(status.welcome.robot.arms[0].tip);
     if (tip) {

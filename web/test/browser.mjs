@@ -279,6 +279,20 @@ try {
     hud: await page.evaluate(() => document.getElementById('hud').textContent),
   };
 
+  // A child in the PR2: the headset at 1.0 m and the left thumbstick pressed (recalibrate). The
+  // robot is much larger than the person, so the stage is scaled to it: the view is rendered
+  // from the robot's standing eye height, and the HUD says at what scale.
+  await setPose('head', [0, 0, 1.0]);
+  await page.waitForFunction(() => Math.abs((window.deimos.xrEye?.[2] ?? 0) - 1.0) < 0.05, null, { timeout: 60000 }).catch(() => {});
+  const stick = (v) => page.evaluate((v) => window.deimosXR.controllers.left.updateButtonValue('thumbstick', v), v);
+  await stick(1);
+  const child = await settle(page, (s) => s.body.scale > 1.25);
+  await stick(0);
+  await page.waitForFunction((k) => Math.abs((window.deimos.xrEye?.[2] ?? 0) - k) < 0.05, child.body.scale, { timeout: 60000 }).catch(() => {});
+  result.body_scale = { body: child.body, eye: await page.evaluate(() => window.deimos.xrEye),
+    hud: await page.evaluate(() => document.getElementById('hud').textContent) };
+  await page.screenshot({ path: join(out, 'first_person_child.png') });
+
   // The lobby: what rooms are made of, the rooms open, a room of one's own (a second person at
   // the same time), with a pseudonym given on the notice; the first room goes on meanwhile.
   const lobby = await context.newPage();

@@ -166,6 +166,15 @@ TEST(BrowserTest, DesktopHeadsetAndSpectatorInChromium) {
   EXPECT_GE(vr["left_held_ms"].get<double>(), 1000) << vr.dump();
   EXPECT_TRUE(vr["after"].is_null()) << vr.dump();
   EXPECT_NE(vr["hud"].get<std::string>().find("recording paused (hold the left grip resumes)"), std::string::npos) << vr["hud"];
+  // A child (the headset at 1.0 m) recalibrated in the PR2: the stage scaled by the PR2's
+  // standing eye height (1.78 m) over theirs, the view rendered from there, the HUD saying so.
+  const json& body = r["body_scale"];
+  ASSERT_TRUE(body["body"]["scale"].is_number()) << body.dump();
+  const double k = body["body"]["scale"].get<double>();
+  EXPECT_NEAR(k, 1.78, 0.03) << body.dump();
+  ASSERT_TRUE(body["eye"].is_array()) << body.dump();
+  EXPECT_NEAR(body["eye"][2].get<double>(), k * 1.0, 0.03) << "the view from the robot's standing eye height: " << body.dump();
+  EXPECT_NE(body["hud"].get<std::string>().find("× your size"), std::string::npos) << body["hud"];
   auto store = record::OpenSqliteStore(db);
   ASSERT_TRUE(store.ok()) << store.error().message;
   const std::int64_t episode = vr["before"].get<std::int64_t>();

@@ -69,7 +69,10 @@ bool WaitListed(unsigned short port, const std::string& id, bool listed) {
 TEST(RoomsTest, RoomsAreMadeFromTheCatalogListedRefusedWhenFullAndClosedWhenLeftEmpty) {
   ServerOptions options;
   options.max_rooms = 3;
-  options.room_idle_close = 0.5;
+  // Long enough that room A, made below, is not closed as never entered before the test gets to
+  // enter it (a loaded CI machine took over a second for the requests between); the server
+  // looks once a second.
+  options.room_idle_close = 3.0;
   auto server = RoomServer(options);
   ASSERT_TRUE(server);
   const unsigned short port = server->port();
@@ -136,8 +139,8 @@ TEST(RoomsTest, RoomsAreMadeFromTheCatalogListedRefusedWhenFullAndClosedWhenLeft
     const json main = json::parse(Get(port, "/api/session").body);
     EXPECT_EQ(main["inputs"], 0);
     EXPECT_FALSE(main["operator"]);
-    // While someone is in it, a room stays.
-    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    // While someone is in it, a room stays (past its idle time and the server's next look).
+    std::this_thread::sleep_for(std::chrono::milliseconds(4500));
     EXPECT_TRUE(Listed(port, id_a));
     op.Close();
   }
