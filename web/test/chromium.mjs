@@ -14,6 +14,10 @@ export async function launch(viewport) {
            '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
     viewport,
   });
+  // Software WebGL renders a few frames a second when two browsers share two cores, and a
+  // click waits for the element to be stable over animation frames: the actions' own limit is
+  // 2 min (every wait the scripts judge by is for a state of the page or the server).
+  context.setDefaultTimeout(120000);
   return {
     context,
     async close() {
