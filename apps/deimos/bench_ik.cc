@@ -35,7 +35,19 @@ struct Stats {
   std::vector<double> times_us;
   double max_jump = 0;
   int jumps = 0;
+  int over_speed = 0;     // frames with a joint faster than its URDF velocity limit
+  int reconfiguring = 0;  // frames on the way to another configuration (bounded speed)
 };
+
+// Per DOF of the chain, its URDF velocity limit times the frame time (infinity: none given).
+std::vector<double> FrameSteps(const KinematicChain& c) {
+  std::vector<double> steps;
+  for (const kinematics::ChainDof& d : c.dofs()) {
+    const double v = c.model().joint(c.model().dofs()[d.model_dof].joint).limits.velocity;
+    steps.push_back(v > 0 ? v / kRate : std::numeric_limits<double>::infinity());
+  }
+  return steps;
+}
 
 bool WithinLimits(const KinematicChain& c, std::span<const double> q) {
   for (int i = 0; i < c.num_dofs(); ++i) {
@@ -86,13 +98,15 @@ Stats RandomTargets(const KinematicChain& c, const IkSolver& solver, int count, 
 }
 
 // 60 s of smooth random joint motion (sinusoids reaching close to the limits), target = FK of
-// each 90 Hz sample, seed = the previous solution.
+// each 90 Hz sample, seed = the previous solution. At the robot's speed the path is slowed down
+// to half the URDF velocity limits and the solver may move no joint faster than its limit
+// (IkOptions::max_step_per_dof).
 Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, const std::string& name,
-             std::ostream* trace) {
+             bool robot_speed, std::ostream* trace) {
   Stats s;
   s.chain = name;
   s.solver = solver.name();
-  s.test = "stream";
+  s.test = robot_speed ? "speed" : "stream";
   const int n = c.num_dofs();
   SplitMix64 rng(77);
   std::vector<double> mid(n), amp(n), freq(n), phase(n);
@@ -103,6 +117,14 @@ Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, co
     freq[i] = rng.Uniform(0.03, 0.12);
     phase[i] = rng.Uniform(0, 2 * std::numbers::pi);
   }
+  const std::vector<double> frame_steps = FrameSteps(c);
+  if (robot_speed) {
+    // The path itself within the robot's speeds: slowed down until no joint of it moves faster
+    // than half its URDF limit (the other half is for the solver's own motion).
+    double slow = 1;
+    for (int i = 0; i < n; ++i) slow = std::max(slow, amp[i] * 2 * std::numbers::pi * freq[i] / kRate / (0.5 * frame_steps[i]));
+    for (int i = 0; i < n; ++i) freq[i] /= slow;
+  }
   auto sample = [&](double t, std::vector<double>& q) {
     for (int i = 0; i < n; ++i) q[i] = mid[i] + amp[i] * std::sin(2 * std::numbers::pi * freq[i] * t + phase[i]);
   };
@@ -111,6 +133,7 @@ Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, co
   sample(0, previous);
   IkOptions options;
   options.teleoperation = true;
+  if (robot_speed) options.max_step_per_dof = frame_steps;
   const int frames = static_cast<int>(seconds * kRate);
   for (int f = 1; f <= frames; ++f) {
     sample(f / kRate, q_true);
@@ -121,10 +144,17 @@ Stats Stream(const KinematicChain& c, const IkSolver& solver, double seconds, co
     ++s.samples;
     s.successes += Success(c, data->q(), goal);
     double jump = 0;
-    for (int i = 0; i < n; ++i) jump = std::max(jump, std::abs(kinematics::DofDifference(c.dofs()[i], data->q()[i], previous[i])));
+    bool over_speed = false;
+    for (int i = 0; i < n; ++i) {
+      const double d = std::abs(kinematics::DofDifference(c.dofs()[i], data->q()[i], previous[i]));
+      jump = std::max(jump, d);
+      over_speed |= d > frame_steps[i] * (1 + 1e-9);
+    }
     s.max_jump = std::max(s.max_jump, jump);
+    s.over_speed += over_speed;
+    s.reconfiguring += result.reconfiguring;
     if (trace) {
-      *trace << name << "," << solver.name() << "," << f << "," << (result.status == kinematics::IkStatus::kConverged)
+      *trace << name << "," << s.solver << (robot_speed ? "-speed" : "") << "," << f << "," << (result.status == kinematics::IkStatus::kConverged)
              << "," << jump;
       for (int i = 0; i < n; ++i) *trace << "," << data->q()[i];
       for (int i = 0; i < n; ++i) *trace << "," << q_true[i];
@@ -148,9 +178,11 @@ void Print(const Stats& s, bool json) {
            {"mean_us", Mean(s.times_us)},
            {"median_us", Quantile(s.times_us, 0.5)},
            {"p99_us", Quantile(s.times_us, 0.99)}};
-    if (s.test == "stream") {
+    if (s.test != "random") {
       j["max_jump_rad"] = s.max_jump;
       j["jumps_over_0_2"] = s.jumps;
+      j["over_speed_frames"] = s.over_speed;
+      j["reconfiguring_frames"] = s.reconfiguring;
     }
     std::cout << j.dump() << std::endl;
     return;
@@ -159,7 +191,10 @@ void Print(const Stats& s, bool json) {
             << std::right << std::fixed << std::setprecision(2) << std::setw(9) << pct << std::setprecision(1)
             << std::setw(10) << Mean(s.times_us) << std::setw(10) << Quantile(s.times_us, 0.5) << std::setw(10)
             << Quantile(s.times_us, 0.99);
-  if (s.test == "stream") std::cout << std::setprecision(3) << std::setw(10) << s.max_jump << std::setw(7) << s.jumps;
+  if (s.test != "random") {
+    std::cout << std::setprecision(3) << std::setw(10) << s.max_jump << std::setw(7) << s.jumps << std::setw(8)
+              << s.over_speed << std::setw(8) << s.reconfiguring;
+  }
   std::cout << std::defaultfloat << std::endl;
 }
 
@@ -172,10 +207,13 @@ int BenchIk(const BenchArgs& args, const fs::path& shared) {
     std::cout << "deimos bench ik: " << targets << " random reachable targets per chain (seed at mid-limits), and a "
               << seconds << " s stream at 90 Hz (seed = previous solution)\n"
               << "success = within limits, position and rotation error <= 1e-5; budget 5 ms; times in us; "
-                 "jump = largest joint change between frames, rad\n\n"
+                 "jump = largest joint change between frames, rad; over v = frames with a joint faster than its URDF limit; "
+                 "speed = the stream with every joint held to its URDF speed (reconf = frames on the way to another "
+                 "configuration)\n\n"
               << std::left << std::setw(13) << "chain" << std::setw(14) << "solver" << std::setw(8) << "test"
               << std::right << std::setw(9) << "success%" << std::setw(10) << "mean" << std::setw(10) << "median"
-              << std::setw(10) << "p99" << std::setw(10) << "max jump" << std::setw(7) << ">0.2" << std::endl;
+              << std::setw(10) << "p99" << std::setw(10) << "max jump" << std::setw(7) << ">0.2" << std::setw(8)
+              << "over v" << std::setw(8) << "reconf" << std::endl;
   }
   std::map<int, std::shared_ptr<const model::RobotModel>> robots;
   int failures = 0;
@@ -218,7 +256,9 @@ int BenchIk(const BenchArgs& args, const fs::path& shared) {
         continue;
       }
       Print(RandomTargets(**chain, **solver, targets, sc.name), args.json);
-      if (name != "kdl-restarts") Print(Stream(**chain, **solver, seconds, sc.name, trace.is_open() ? &trace : nullptr), args.json);
+      std::ostream* to = trace.is_open() ? &trace : nullptr;
+      if (name != "kdl-restarts") Print(Stream(**chain, **solver, seconds, sc.name, false, to), args.json);
+      if (name == "deimos") Print(Stream(**chain, **solver, seconds, sc.name, true, to), args.json);
     }
   }
   return failures ? 1 : 0;

@@ -200,14 +200,21 @@ TEST(CliTest, BenchIkPrintsTheDocumentedFields) {
     } else {
       ++stream;
       EXPECT_EQ(j["samples"], 180);
-      EXPECT_TRUE(j.contains("max_jump_rad") && j.contains("jumps_over_0_2"));
+      EXPECT_TRUE(j.contains("max_jump_rad") && j.contains("jumps_over_0_2") && j.contains("over_speed_frames") &&
+                  j.contains("reconfiguring_frames"))
+          << line;
+      if (j["test"] == "speed") {  // ours, every joint held to its URDF speed
+        EXPECT_EQ(j["solver"], "deimos");
+        EXPECT_EQ(j["over_speed_frames"], 0) << line;
+        EXPECT_EQ(j["jumps_over_0_2"], 0) << line;
+      }
     }
     if (j["solver"] == "deimos") {
       EXPECT_EQ(j["success_pct"], 100.0) << line;
     }
   }
   EXPECT_EQ(random, 4);
-  EXPECT_EQ(stream, 4);
+  EXPECT_EQ(stream, 6);  // deimos unbounded and at the robot's speed, kdl unbounded; two chains
 }
 
 }  // namespace

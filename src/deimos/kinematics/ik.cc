@@ -51,6 +51,10 @@ IkResult IkSolver::Solve(IkData& data, const RigidTransform& X_RT_goal, std::spa
     throw std::invalid_argument("IkSolver::Solve(): rest_posture has size " +
                                 std::to_string(options.rest_posture.size()) + ", expected " + std::to_string(n));
   }
+  if (!options.max_step_per_dof.empty() && static_cast<int>(options.max_step_per_dof.size()) != n) {
+    throw std::invalid_argument("IkSolver::Solve(): max_step_per_dof has size " +
+                                std::to_string(options.max_step_per_dof.size()) + ", expected " + std::to_string(n));
+  }
   const auto t0 = std::chrono::steady_clock::now();
   IkResult result = DoSolve(data, X_RT_goal, q_seed, options);
   result.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -66,10 +70,13 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 class DeimosIkData final : public IkData {
  public:
-  explicit DeimosIkData(int dofs) : IkData(dofs), last(dofs, 0.0), before_last(dofs, 0.0) {}
+  explicit DeimosIkData(int dofs) : IkData(dofs), last(dofs, 0.0), before_last(dofs, 0.0), toward(dofs, 0.0) {}
   // Teleoperation: the last two solutions of the stream, to predict the next one.
   std::vector<double> last, before_last;
   int history = 0;  // how many of them are valid
+  // Reconfiguring at bounded speed (max_step_per_dof): the configuration the arm is going to.
+  std::vector<double> toward;
+  bool reconfiguring = false;
 };
 
 class DeimosIkSolver final : public IkSolver {
@@ -100,8 +107,9 @@ constexpr int kLocalStarts = 8;      // tracking: starts near the seed before se
 constexpr double kNearEnough = 0.2;  // tracking: a solution this close to the seed ends the search
 constexpr double kLocalRadius = 0.15;  // rad or m: how far from the seed the local starts go
 constexpr double kJumpBeforePrediction = 0.2;  // rad or m: a larger step of the stream is a jump, not a motion
-constexpr double kCentreGain = 0.02;  // fraction of the way to mid-range per solve
-constexpr double kCentreStep = 0.03;  // rad or m: the most a joint drifts per solve
+constexpr double kBarrierGain = 0.002;  // tracking: the push away from the limits (TrackingStep)
+constexpr double kCentreStep = 0.03;    // rad or m: the most a joint is pushed per solve
+constexpr int kTrackingRounds = 1;      // null-space steps per tracking solve
 
 // One solve: the chain, the goal, the bounds (the limits narrowed to seed +- max_joint_step) and
 // the scratch its Levenberg-Marquardt runs share (fixed-size, on the stack).
@@ -268,7 +276,10 @@ bool PredictsFromHistory(const KinematicChain& c, DeimosIkData& state, std::span
   const int n = c.num_dofs();
   bool continues = state.history > 0;
   for (int i = 0; i < n && continues; ++i) continues = seed[i] == state.last[i];
-  if (!continues) state.history = 0;
+  if (!continues) {
+    state.history = 0;
+    state.reconfiguring = false;
+  }
   bool predict = continues && state.history >= 2;
   for (int i = 0; i < n && predict; ++i) {
     predict = std::abs(DofDifference(c.dofs()[i], state.last[i], state.before_last[i])) < kJumpBeforePrediction;
@@ -299,7 +310,12 @@ Found Search(Problem& p, const DeimosIkData& state, bool predict, const IkOption
   while (true) {
     const int first_random = predict ? 2 : 1;
     const bool local = options.teleoperation && best.attempts < first_random + kLocalStarts;
-    if (best.attempts == 0 && predict) {
+    // Reconfiguring: after the starts near the seed, the configuration the arm is going to.
+    const bool toward = state.reconfiguring && best.attempts == first_random + kLocalStarts;
+    if (toward) {
+      for (int i = 0; i < n; ++i) q(i) = state.toward[i];
+      p.ClampInto(q);
+    } else if (best.attempts == 0 && predict) {
       for (int i = 0; i < n; ++i) q(i) = p.q_seed()(i) + DofDifference(c.dofs()[i], state.last[i], state.before_last[i]);
       p.ClampInto(q);
     } else if (best.attempts < first_random) {
@@ -326,7 +342,7 @@ Found Search(Problem& p, const DeimosIkData& state, bool predict, const IkOption
         best_distance = d;
       }
       best.converged = true;
-      if (!options.teleoperation || local || best_distance <= kNearEnough) break;
+      if (!options.teleoperation || local || toward || best_distance <= kNearEnough) break;
     } else if (!best.converged && eval.cost < best.eval.cost) {
       best.eval = eval;
       best.q = q;
@@ -337,34 +353,51 @@ Found Search(Problem& p, const DeimosIkData& state, bool predict, const IkOption
   return best;
 }
 
+// The null-space step of a tracked redundant arm (teleoperation, no rest posture): back towards
+// the seed (a converged solution may have wandered along the self-motion, which the tip does not
+// need: at a singularity two rolls can turn against each other for free) plus a push away from
+// the limits, the gradient of the barrier sum_i 1 / (1 - u_i^2) (u = -1 .. 1 from limit to
+// limit): negligible mid-range, dominant near a limit, so the arm slides along its self-motion
+// away from whichever joint is closing in on its limit. The push keeps its direction and its
+// largest joint change is at most kCentreStep.
+void TrackingStep(const Problem& p, const IkOptions& options, const VecN& q, VecN& step) {
+  const int n = p.n();
+  double share = 1;  // of the push: its largest joint change within kCentreStep and a quarter of a bounded frame
+  for (int i = 0; i < n; ++i) {
+    const ChainDof& d = p.chain().dofs()[i];
+    step(i) = 0.0;
+    if (!d.bounded || d.upper <= d.lower) continue;
+    const double mid = 0.5 * (d.lower + d.upper), half = 0.5 * (d.upper - d.lower);
+    const double u = std::clamp((q(i) - mid) / half, -0.999, 0.999);
+    const double w = 1 - u * u;
+    step(i) = -kBarrierGain * half * 2 * u / (w * w);
+    double most = kCentreStep;
+    if (!options.max_step_per_dof.empty()) most = std::min(most, 0.25 * options.max_step_per_dof[i]);
+    if (std::abs(step(i)) > most) share = std::min(share, most / std::abs(step(i)));
+  }
+  step *= share;
+  for (int i = 0; i < n; ++i) step(i) += DofDifference(p.chain().dofs()[i], p.q_seed()(i), q(i));
+}
+
 // Secondary objective, only on a converged solution so it can never cost convergence: a step
-// towards the rest posture (or, when tracking a redundant arm, towards mid-range, away from the
-// limits) projected into the null space of the task Jacobian, then re-converged; kept only if it
-// converges again.
+// towards the rest posture (or, when tracking a redundant arm, TrackingStep) projected into the
+// null space of the task Jacobian, then re-converged; kept only if it converges again.
 void RefineInNullSpace(Problem& p, const IkOptions& options, Found& found) {
   const int n = p.n();
   const bool rest = !options.rest_posture.empty();
   const bool redundant = n > (p.position_only() ? 3 : 6);
   const bool centre = options.teleoperation && !rest && redundant;
   if (!found.converged || !(rest || centre)) return;
-  const int rounds = options.teleoperation ? 1 : 20;
+  const int rounds = options.teleoperation ? kTrackingRounds : 20;
   VecN step(n), q2(n);
   Eval e2;
   for (int round = 0; round < rounds; ++round) {
-    for (int i = 0; i < n; ++i) {
-      const ChainDof& d = p.chain().dofs()[i];
-      if (rest) {
-        step(i) = options.rest_gain * DofDifference(d, options.rest_posture[i], found.q(i));
-      } else {
-        if (!d.bounded) {
-          step(i) = 0.0;
-          continue;
-        }
-        // Towards mid-range, more strongly the nearer the limit (u = 1 at a limit).
-        const double mid = 0.5 * (d.lower + d.upper), half = 0.5 * (d.upper - d.lower);
-        const double u = half > 0 ? (found.q(i) - mid) / half : 0.0;
-        step(i) = std::clamp(-kCentreGain * half * u * (1 + 8 * u * u * u * u), -kCentreStep, kCentreStep);
+    if (rest) {
+      for (int i = 0; i < n; ++i) {
+        step(i) = options.rest_gain * DofDifference(p.chain().dofs()[i], options.rest_posture[i], found.q(i));
       }
+    } else {
+      TrackingStep(p, options, found.q, step);
     }
     const ChainJacobian& J = p.JacobianAt(found.q);
     const int rows = p.position_only() ? 3 : 6;
@@ -404,17 +437,37 @@ IkResult DeimosIkSolver::DoSolve(IkData& data, const RigidTransform& goal, std::
     }
     out[i] = v;
   }
+  // Bounded speed: a solution further than a frame's motion is gone to along the straight
+  // line in joint space, each joint within its bound.
+  bool reconfiguring = false;
+  if (options.teleoperation && !options.max_step_per_dof.empty()) {
+    double share = 1;
+    for (int i = 0; i < n; ++i) {
+      const double d = std::abs(out[i] - p.q_seed()(i)), bound = options.max_step_per_dof[i];
+      if (d > bound) share = std::min(share, bound / d);
+    }
+    if (share < 1) {
+      std::copy(out.begin(), out.end(), state.toward.begin());
+      for (int i = 0; i < n; ++i) out[i] = p.q_seed()(i) + share * (out[i] - p.q_seed()(i));
+      VecN q_out(n);
+      for (int i = 0; i < n; ++i) q_out(i) = out[i];
+      p.Evaluate(q_out, nullptr, found.eval);
+      reconfiguring = true;
+    }
+  }
+  state.reconfiguring = reconfiguring;
   if (options.teleoperation) {
     std::swap(state.before_last, state.last);
     std::copy(out.begin(), out.end(), state.last.begin());
     state.history = std::min(state.history + 1, 2);
   }
   IkResult result;
-  result.status = p.Converged(found.eval) ? IkStatus::kConverged : IkStatus::kBestEffort;
+  result.status = p.Converged(found.eval) && !reconfiguring ? IkStatus::kConverged : IkStatus::kBestEffort;
   result.position_error = found.eval.position;
   result.orientation_error = found.eval.orientation;
   result.iterations = p.iterations();
   result.attempts = found.attempts;
+  result.reconfiguring = reconfiguring;
   return result;
 }
 

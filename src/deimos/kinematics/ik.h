@@ -50,6 +50,14 @@ struct IkOptions {
   /// Track a moving goal from the previous solution (the seed): restarts stay near the seed, so
   /// the result never jumps to another IK branch when a nearby solution exists.
   bool teleoperation = false;
+  /// Teleoperation: empty, or one entry per chain DOF, the most that joint may move from the seed
+  /// in one solve (rad or m: its speed limit times the frame time). When the solution nearest the
+  /// seed is further, the arm reconfigures: the result moves towards it along the straight line
+  /// in joint space, every joint within its bound (kBestEffort, `IkResult::reconfiguring`), and
+  /// the next solves of the stream carry on towards it. A stream then never jumps: what a
+  /// redundant arm cannot track continuously it reaches at the robot's speed, off the goal
+  /// meanwhile.
+  std::vector<double> max_step_per_dof;
   std::uint64_t random_seed = 1;  ///< restarts are deterministic for a given seed
 };
 
@@ -59,6 +67,7 @@ struct IkResult {
   double orientation_error = 0;  ///< rad
   int iterations = 0;            ///< over all attempts
   int attempts = 0;              ///< starts (1 + restarts)
+  bool reconfiguring = false;    ///< on the way to another configuration (max_step_per_dof)
   double time = 0;               ///< s
 };
 

@@ -344,7 +344,7 @@ Path MakePath(const KinematicChain& c, std::uint64_t seed) {
 TEST(IkTest, TeleoperationTracksStreamsWithoutJumps) {
   // Non-redundant arms and the PR2's left arm track 20 s at 90 Hz: every frame converged, no
   // joint moves more than 0.2 rad between frames. (The redundant arms also converge on every
-  // frame but can still flip; see docs/benchmarks.md.)
+  // frame but can still flip, see docs/benchmarks.md; at the robot's speed they do not, see below.)
   for (int c : {1, 3, 5}) {
     auto chain = Chain(deimos::testing::kSharedChains[c]);
     auto solver = Solver("deimos", chain);
@@ -372,6 +372,71 @@ TEST(IkTest, TeleoperationTracksStreamsWithoutJumps) {
   }
 }
 
+TEST(IkTest, AtTheRobotsSpeedAStreamNeverJumpsItReconfigures) {
+  // The redundant arms that flip on the stream above (PR2 right, Panda, TIAGo left), on the same
+  // kind of path slowed to half their URDF speeds, with every joint held to its URDF speed: no
+  // frame moves a joint further than its speed allows, every frame off the goal says it is on the
+  // way to another configuration, and most of the stream is on the goal.
+  for (int c : {0, 2, 6}) {
+    auto chain = Chain(deimos::testing::kSharedChains[c]);
+    auto solver = Solver("deimos", chain);
+    auto data = solver->MakeData();
+    const int n = chain->num_dofs();
+    Path path = MakePath(*chain, 77);
+    IkOptions options;
+    options.teleoperation = true;
+    options.time_budget = 1.0;
+    options.max_attempts = 40;
+    double slow = 1;
+    for (int i = 0; i < n; ++i) {
+      const model::Dof& dof = chain->model().dofs()[chain->dofs()[i].model_dof];
+      const double v = chain->model().joint(dof.joint).limits.velocity;
+      ASSERT_GT(v, 0) << chain->dofs()[i].name;
+      options.max_step_per_dof.push_back(v / 90.0);
+      slow = std::max(slow, path.amp[i] * 2 * std::numbers::pi * path.freq[i] / (0.5 * v));
+    }
+    for (double& f : path.freq) f /= slow;
+    std::vector<double> q_true(n), previous(n);
+    path.At(0, previous);
+    int converged = 0, reconfiguring = 0;
+    const int frames = 20 * 90;
+    for (int f = 1; f <= frames; ++f) {
+      path.At(f / 90.0, q_true);
+      RigidTransform goal;
+      chain->ForwardKinematics(q_true, goal);
+      const IkResult r = solver->Solve(*data, goal, previous, options);
+      ExpectWithinLimits(*chain, data->q());
+      for (int i = 0; i < n; ++i) {
+        ASSERT_LE(std::abs(DofDifference(chain->dofs()[i], data->q()[i], previous[i])), options.max_step_per_dof[i] * (1 + 1e-9))
+            << chain->Describe() << " frame " << f << " " << chain->dofs()[i].name;
+      }
+      if (r.status != IkStatus::kConverged) ASSERT_TRUE(r.reconfiguring) << chain->Describe() << " frame " << f;
+      converged += r.status == IkStatus::kConverged;
+      reconfiguring += r.reconfiguring;
+      std::copy(data->q().begin(), data->q().end(), previous.begin());
+    }
+    EXPECT_GE(converged, 0.75 * frames) << chain->Describe();
+    if (c == 2) EXPECT_GT(reconfiguring, 0) << "the Panda's stream needs another configuration at least once";
+  }
+}
+
+TEST(IkTest, AStepBoundOfTheWrongSizeIsAClearError) {
+  auto chain = Chain(deimos::testing::kSharedChains[3]);  // UR5
+  auto solver = Solver("deimos", chain);
+  auto data = solver->MakeData();
+  IkOptions options;
+  options.teleoperation = true;
+  options.max_step_per_dof = {0.1, 0.1};
+  RigidTransform goal;
+  chain->ForwardKinematics(chain->MidLimits(), goal);
+  try {
+    solver->Solve(*data, goal, chain->MidLimits(), options);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_step_per_dof has size 2, expected 6"), std::string::npos) << e.what();
+  }
+}
+
 TEST(IkTest, SolvesDoNotAllocate) {
   auto chain = Chain(deimos::testing::kSharedChains[0]);
   auto solver = Solver("deimos", chain);
@@ -385,11 +450,14 @@ TEST(IkTest, SolvesDoNotAllocate) {
   tracking.teleoperation = true;
   IkOptions rest = options;
   rest.rest_posture = seed;
+  IkOptions bounded = tracking;
+  bounded.max_step_per_dof.assign(seed.size(), 0.02);
   const std::size_t before = deimos::testing::AllocationCount();
   for (const auto& g : goals) {
     solver->Solve(*data, g, seed, options);
     solver->Solve(*data, g, seed, tracking);
     solver->Solve(*data, g, seed, rest);
+    solver->Solve(*data, g, data->q(), bounded);
   }
   EXPECT_EQ(deimos::testing::AllocationCount(), before);
 }
