@@ -50,7 +50,7 @@ std::vector<Trip> Trips() {
 // picking an object with one hand, carrying it, placing it; a person of 1.75 m, walking speed,
 // hand tremor.
 void TableSetting(embody::ScriptedOperator& op) {
-  op.Wait(0.5).Calibrate().Wait(0.3);
+  op.Wait(0.5).Calibrate(0.6, 0.6).Wait(0.3);  // arms raised forward, calibrated, lowered
   const std::vector<Trip> trips = Trips();
   for (int trip = 0; trip < kTrips; ++trip) {
     const Trip& t = trips[trip];
@@ -181,7 +181,7 @@ void PrintHeader() {
                "goal: p99 <= 0.5 ms per frame; attached >= 90 % of the session, >= 99 % near an object "
                "(grasp, lift, place)\n"
                "reach: strict = detach beyond detach_* anywhere (the 2020 reference); nearest = strict near "
-               "an object, elsewhere attached at the nearest pose within follow_*\n"
+               "an object, elsewhere attached at the nearest pose within follow_* (however far, the hand at rest)\n"
                "err = the tool centre's distance from the hand while attached (p50 / p95, cm); detaches by "
                "reason: beyond reach / near object / off the arm / refolding\n\n"
             << std::left << std::setw(12) << "robot" << std::setw(8) << "arms" << std::setw(9) << "reach" << std::right

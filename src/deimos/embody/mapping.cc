@@ -399,6 +399,12 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * f.dt, comfort.reach_extension_min,
                              comfort.reach_extension_max);
   RigidTransform X_WC = s.X_WS_ * Scaled(hand.X_SG, s.out_);
+  {
+    // At rest: the hand hangs at the person's side, below the shoulder and close to the
+    // vertical through it (in the person's own size).
+    const Eigen::Vector3d from_shoulder = X_WC.translation() - f.Shoulder(arm.hand);
+    arm.resting = -from_shoulder.z() >= f.k * comfort.rest_drop && from_shoulder.head<2>().norm() <= f.k * comfort.rest_radius;
+  }
   if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
     const Eigen::Vector3d shoulder_robot = Shoulder(s, a);
     // The horizontal reach scales (the robot's arm is longer or shorter than the person's)

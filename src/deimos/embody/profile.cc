@@ -262,7 +262,8 @@ Result<RobotProfile> ParseProfile(const std::string& text, const std::filesystem
         {"reattach_position", &c.reattach_position}, {"reattach_orientation", &c.reattach_orientation},
         {"walk_speed", &c.walk_speed},               {"snap_turn", &c.snap_turn},
         {"near_object", &c.near_object},             {"follow_position", &c.follow_position},
-        {"follow_orientation", &c.follow_orientation}, {"scale_from", &c.scale_from}};
+        {"follow_orientation", &c.follow_orientation}, {"rest_drop", &c.rest_drop},
+        {"rest_radius", &c.rest_radius},             {"scale_from", &c.scale_from}};
     for (const auto& item : j["comfort"].items()) {
       const std::string& key = item.key();  // not structured bindings: clang 14 cannot capture those
       const auto& value = item.value();

@@ -51,6 +51,12 @@ struct ComfortSettings {
   /// these of the hand, and reattaches below 3/4 of them.
   double follow_position = 0.3;       ///< m
   double follow_orientation = 1.6;    ///< rad
+  /// ... and a hand that hangs at the person's side (at least `rest_drop` below their shoulder
+  /// and within `rest_radius` of the vertical through it, in the person's own size) is at rest,
+  /// not reaching: the arm stays attached at the nearest pose it can take however far that is
+  /// (a robot's arm cannot hang where a person's hip is, inside its own body).
+  double rest_drop = 0.3;             ///< m
+  double rest_radius = 0.45;          ///< m
   /// Scaled arms: within this share of the person's calibrated arm length from the shoulder the
   /// hand is mapped 1:1; beyond it the rest of the person's reach is scaled onto the rest of the
   /// robot's.

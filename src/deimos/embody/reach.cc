@@ -42,12 +42,14 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   const int hand = arm.hand;
   // Near something to grasp (or always, in the strict model) the tool must be on the hand;
   // elsewhere the nearest pose the arm can take will do while it is within follow_*.
+  // A hand at rest by the person's side reaches for nothing: attached however far it is.
   const bool strict = options_.reach == ReachModel::kStrict || ao.near_object;
+  const bool resting = !strict && arm.resting;
   const double pe = ao.position_error, oe = ao.orientation_error;
   const bool far = strict ? pe > comfort.detach_position || oe > comfort.detach_orientation
-                          : pe > comfort.follow_position || oe > comfort.follow_orientation;
+                          : !resting && (pe > comfort.follow_position || oe > comfort.follow_orientation);
   const bool close = strict ? pe < comfort.reattach_position && oe < comfort.reattach_orientation
-                            : pe < 0.75 * comfort.follow_position && oe < 0.75 * comfort.follow_orientation;
+                            : resting || (pe < 0.75 * comfort.follow_position && oe < 0.75 * comfort.follow_orientation);
   if (arm.attached) {
     arm.bad_frames = far ? arm.bad_frames + 1 : 0;
     if (arm.bad_frames >= comfort.detach_frames) {

@@ -1,6 +1,10 @@
 #include "deimos/embody/scripted_operator.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <iterator>
+#include <memory>
 #include <numbers>
 
 namespace deimos::embody {
@@ -151,15 +155,30 @@ ScriptedOperator& ScriptedOperator::ResetArms() {
   return *this;
 }
 
-ScriptedOperator& ScriptedOperator::Calibrate() {
-  Push(dt_, [this](double) {
+ScriptedOperator& ScriptedOperator::Calibrate(double raise, double lower) {
+  const auto forward = [this](int h) {  // arms straight forward at shoulder height
+    RigidTransform X = RigidTransform::Identity();
+    X.translation() = Eigen::Vector3d(person_.arm_length, h == 0 ? 0.18 : -0.18, 0.936 * person_.height - 0.25);
+    return X;
+  };
+  auto from = std::make_shared<std::array<RigidTransform, 2>>();
+  if (raise > 0) {
+    Push(raise, [this, from](double) { std::copy(std::begin(X_BG_), std::end(X_BG_), from->begin()); },
+         [this, from, forward](double s) {
+           for (int h = 0; h < 2; ++h) X_BG_[h] = Interpolate((*from)[h], forward(h), MinJerk(s));
+         });
+  }
+  Push(dt_, [this, forward](double) {
     calibrate_ = true;
     eye_height_ = 0.936 * person_.height;
-    for (int h = 0; h < 2; ++h) {  // arms straight forward at shoulder height
-      X_BG_[h] = RigidTransform::Identity();
-      X_BG_[h].translation() = Eigen::Vector3d(person_.arm_length, h == 0 ? 0.18 : -0.18, eye_height_ - 0.25);
-    }
+    for (int h = 0; h < 2; ++h) X_BG_[h] = forward(h);
   }, [](double) {});
+  if (lower > 0) {
+    Push(lower, [this, from](double) { std::copy(std::begin(X_BG_), std::end(X_BG_), from->begin()); },
+         [this, from](double s) {
+           for (int h = 0; h < 2; ++h) X_BG_[h] = Interpolate((*from)[h], RestHand(person_, h), MinJerk(s));
+         });
+  }
   return *this;
 }
 

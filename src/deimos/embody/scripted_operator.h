@@ -41,7 +41,10 @@ class ScriptedOperator {
   /// Holds button A (push the gripper out) or B (pull it back) of `hand`.
   ScriptedOperator& Press(int hand, bool button_a, double duration = 0.2);
   ScriptedOperator& ResetArms();
-  ScriptedOperator& Calibrate();
+  /// Stands up straight with both arms straight forward at shoulder height and calibrates:
+  /// the arms raised there over `raise` s (at once when 0) and, when `lower` > 0, brought back
+  /// to rest over `lower` s afterwards (both hands together).
+  ScriptedOperator& Calibrate(double raise = 0, double lower = 0);
   ScriptedOperator& Wait(double duration);
   /// Labels the activities pushed after it (until the next label) with `phase`, a number the
   /// caller chooses (a benchmark's "grasp", "carry"); takes no time.

@@ -49,6 +49,54 @@ TEST(ReachModelTest, AHandRestingWhereTheArmCannotFoldStaysAttachedAtTheNearestP
   EXPECT_NEAR((X_WC.translation() - arm.X_WC_target.translation()).norm(), arm.position_error, 1e-6);
 }
 
+// The PR2 with its reach tolerance cut to `follow` (so the resting hand, about 0.2 m from the
+// nearest pose the PR2's arm can take, is beyond it), at rest below `rest_drop`.
+std::shared_ptr<const BodyMapping> Pr2Tolerating(double follow, double rest_drop) {
+  auto robot = Robot(kBodies[0]);
+  auto profile = LoadProfile(deimos::testing::SourceDir() / kBodies[0].profile, *robot);
+  EXPECT_TRUE(profile.ok()) << profile.error().message;
+  profile->comfort.follow_position = follow;
+  profile->comfort.rest_drop = rest_drop;
+  auto m = BodyMapping::Create(robot, *profile);
+  EXPECT_TRUE(m.ok()) << m.error().message;
+  return *m;
+}
+
+TEST(ReachModelTest, AHandHangingAtTheSideIsAtRestHoweverFarTheArmIsFromIt) {
+  // The hand rests at the hip, further from any pose the arm can take than the tolerance:
+  // at rest (below the shoulder, beside it) the arm stays attached; with the rest rule off
+  // (rest_drop beyond any hand) the same hand detaches; a hand held out of reach at shoulder
+  // height beside the robot is a reach and detaches too.
+  const double follow = 0.1;
+  auto m = Pr2Tolerating(follow, 0.3);
+  ScriptedOperator op;
+  op.Wait(0.5).Rest(1, 0.5).Wait(2.0);
+  const auto frames = RunScript(*m, op);
+  const ArmOutput& arm = frames.back().arms[0];
+  EXPECT_GT(arm.position_error, follow) << "the hip is further from the arm than the tolerance";
+  EXPECT_TRUE(arm.attached);
+  EXPECT_FALSE(arm.near_object);
+  EXPECT_EQ(Count(frames, EventType::kDetached, 0), 0);
+  // What is recorded is the robot's pose, not the hand's.
+  kinematics::KinematicsData fk(m->robot());
+  kinematics::ForwardKinematics(m->robot(), fk, frames.back().q, frames.back().X_WB);
+  const RigidTransform X_WC = fk.X_WL(m->chain(0).tip_link()) * m->profile().arms[0].X_TC;
+  EXPECT_NEAR((X_WC.translation() - arm.X_WC_target.translation()).norm(), arm.position_error, 1e-6);
+
+  auto no_rest = Pr2Tolerating(follow, 10.0);
+  ScriptedOperator same;
+  same.Wait(0.5).Rest(1, 0.5).Wait(2.0);
+  const auto not_resting = RunScript(*no_rest, same);
+  EXPECT_FALSE(not_resting.back().arms[0].attached) << "without the rest rule the hip is off the arm";
+  EXPECT_EQ(not_resting.back().arms[0].reason, DetachReason::kOffTheArm) << ToString(not_resting.back().arms[0].reason);
+
+  ScriptedOperator out;
+  out.Wait(0.5).Reach(1, At(Eigen::Vector3d(0.1, -1.3, 0.936 * out.person().height - 0.3)), 1.0).Wait(2.0);
+  const auto reaching = RunScript(*m, out);
+  EXPECT_FALSE(reaching.back().arms[0].attached) << "a hand held out of reach at the side is a reach";
+  EXPECT_EQ(reaching.back().arms[0].reason, DetachReason::kBeyondReach) << ToString(reaching.back().arms[0].reason);
+}
+
 TEST(ReachModelTest, NearAnObjectTheArmMustTrulyBeOnTheHand) {
   auto m = Mapping(kBodies[0]);
   ScriptedOperator op;
