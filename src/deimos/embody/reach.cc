@@ -18,7 +18,7 @@ using internal::kReattachPulse;
 using internal::MeasureResidual;
 
 constexpr int kRecoveryPeriod = 30;     // frames between searches while short of the hand (1/3 s at 90 Hz)
-constexpr double kRecoverySpeed = 1.5;  // rad/s (m/s) of a recovering arm
+constexpr double kRecoverySpeed = 3.0;  // rad/s (m/s) of a recovering arm, where its joints' URDF limits allow
 // A refold is a motion the person did not make: on its joint-linear path no part of the arm
 // may come within kRefoldClearance of a thing to grasp (but the one at the hand), checked
 // every kRefoldStep of the largest joint's travel.
