@@ -145,6 +145,7 @@ export type ArmState = {
   attached: boolean;
   hand: "left" | "right";
   reason: string | null;
+  resting: boolean;
   error: number;
   target: PoseArray;
   gripper: number;

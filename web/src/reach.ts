@@ -8,10 +8,15 @@ const DETACH_REASONS: Record<string, string> = {
   refolding: 'refolding to reach you',
 };
 
-/** Attached on the hand, attached at the nearest pose it can take (the ghost shows the hand), or detached and why. */
-export function armVerdict(a: { attached: boolean; reason: string | null; error: number }): string {
+/**
+ * Attached on the hand, attached at the nearest pose it can take (the ghost shows the hand),
+ * at rest with the hand (resting at the person's side: the arm need not be on it), or
+ * detached and why.
+ */
+export function armVerdict(a: { attached: boolean; reason: string | null; error: number; resting?: boolean }): string {
   if (!a.attached) return `DETACHED (${DETACH_REASONS[a.reason ?? ''] ?? a.reason ?? 'unknown'})`;
-  return a.error > GHOST_FROM ? 'attached, as near as it can' : 'attached';
+  if (a.error <= GHOST_FROM) return 'attached';
+  return a.resting ? 'attached, at rest' : 'attached, as near as it can';
 }
 
 /** m: an attached gripper further than this from the hand shows the hand's ghost */

@@ -102,6 +102,9 @@ struct ArmOutput {
   /// The hand within `comfort.near_object` of a point of interest: the arm must truly be on it.
   bool near_object = false;
   DetachReason reason = DetachReason::kNone;  ///< while detached
+  /// The hand at rest by the person's side (ComfortSettings::rest_drop, rest_radius) and not
+  /// near something to grasp: the nearest model keeps the arm attached however far it is.
+  bool resting = false;
   /// The person's hand that drives the arm (0 left, 1 right): the profile's, or for a robot
   /// with one arm the one the person chose (A or X pressed on the free hand takes the arm).
   int hand = 1;

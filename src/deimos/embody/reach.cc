@@ -45,6 +45,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   // A hand at rest by the person's side reaches for nothing: attached however far it is.
   const bool strict = options_.reach == ReachModel::kStrict || ao.near_object;
   const bool resting = !strict && arm.resting;
+  ao.resting = resting;
   const double pe = ao.position_error, oe = ao.orientation_error;
   const bool far = strict ? pe > comfort.detach_position || oe > comfort.detach_orientation
                           : !resting && (pe > comfort.follow_position || oe > comfort.follow_orientation);

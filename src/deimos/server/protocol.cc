@@ -186,6 +186,7 @@ void StateJson(const session::Session& session, std::uint64_t tick, std::uint64_
     out += arm.attached ? "{\"attached\":true,\"reason\":null" : "{\"attached\":false,\"reason\":";
     if (!arm.attached) AppendString(out, embody::ToString(arm.reason));
     out += arm.hand == 0 ? ",\"hand\":\"left\"" : ",\"hand\":\"right\"";
+    out += arm.resting ? ",\"resting\":true" : ",\"resting\":false";
     out += ",\"error\":";
     Append(out, "%.4f", arm.position_error);
     out += ",\"target\":";

@@ -15,7 +15,7 @@ const welcome: Welcome = {
 const state: State = {
   type: 'state', tick: 10, t: 0.1, input_seq: 3, operator: true, recording: 4, recording_state: 'buffering', task: null,
   base: [0, 0, 0, 0, 0, 0, 1], body: { scale: 1, centre: [0, 0] }, q: [0.33, 0], furniture_q: [], objects: [[1, 0, 1, 0, 0, 0, 1]],
-  arms: [{ attached: false, reason: 'beyond_reach', hand: 'right', error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
+  arms: [{ attached: false, reason: 'beyond_reach', resting: false, hand: 'right', error: 0.123, target: [0, 0, 0, 0, 0, 0, 1], gripper: 0.5, holding: 'cup' }], events: [],
 };
 const base: HudStatus = { connected: true, latencyMs: 12.4, fps: 60, welcome, state, collisions: new Set(['base_link/island']),
                           record: { available: true, on: true }, inXR: false };
@@ -33,6 +33,8 @@ test('an arm attached at the nearest pose it can take says so; on the hand it is
   assert.match(formatHud({ ...base, state: near }, 'operator'), /right: attached, as near as it can · 12\.0 cm/);
   const on = { ...state, arms: [{ ...state.arms[0], attached: true, reason: null, error: 0.004 }] };
   assert.match(formatHud({ ...base, state: on }, 'operator'), /right: attached · 0\.4 cm/);
+  const resting = { ...state, arms: [{ ...state.arms[0], attached: true, reason: null, error: 0.25, resting: true }] };
+  assert.match(formatHud({ ...base, state: resting }, 'operator'), /right: attached, at rest · 25\.0 cm/);
 });
 
 test('joints at a limit and collisions are counted and named', () => {

@@ -75,6 +75,7 @@ TEST(ReachModelTest, AHandHangingAtTheSideIsAtRestHoweverFarTheArmIsFromIt) {
   const ArmOutput& arm = frames.back().arms[0];
   EXPECT_GT(arm.position_error, follow) << "the hip is further from the arm than the tolerance";
   EXPECT_TRUE(arm.attached);
+  EXPECT_TRUE(arm.resting) << "the HUD says 'at rest'";
   EXPECT_FALSE(arm.near_object);
   EXPECT_EQ(Count(frames, EventType::kDetached, 0), 0);
   // What is recorded is the robot's pose, not the hand's.
@@ -94,6 +95,7 @@ TEST(ReachModelTest, AHandHangingAtTheSideIsAtRestHoweverFarTheArmIsFromIt) {
   out.Wait(0.5).Reach(1, At(Eigen::Vector3d(0.1, -1.3, 0.936 * out.person().height - 0.3)), 1.0).Wait(2.0);
   const auto reaching = RunScript(*m, out);
   EXPECT_FALSE(reaching.back().arms[0].attached) << "a hand held out of reach at the side is a reach";
+  EXPECT_FALSE(reaching.back().arms[0].resting);
   EXPECT_EQ(reaching.back().arms[0].reason, DetachReason::kBeyondReach) << ToString(reaching.back().arms[0].reason);
 }
 
