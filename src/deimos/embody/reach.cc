@@ -205,7 +205,8 @@ kinematics::IkResult BodyMapping::Track(MappingState& s, const StepFrame& f, int
   // for the configuration nearest the arm's that reaches the hand, and go there if the way
   // there sweeps through nothing to grasp.
   const bool short_of_hand = !arm.attached || !arm.reached;
-  if (short_of_hand && ++arm.detached_frames % kRecoveryPeriod == 0) StartRefold(s, f, a, goal);
+  const bool at_rest = arm.attached && arm.resting && !s.out_.arms[a].near_object && options_.reach == ReachModel::kNearestFeasible;
+  if (short_of_hand && ++arm.detached_frames % kRecoveryPeriod == 0 && !at_rest) StartRefold(s, f, a, goal);
   if (!short_of_hand) arm.detached_frames = 0;
   return r;
 }
