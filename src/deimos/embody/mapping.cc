@@ -399,12 +399,11 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * f.dt, comfort.reach_extension_min,
                              comfort.reach_extension_max);
   RigidTransform X_WC = s.X_WS_ * Scaled(hand.X_SG, s.out_);
-  {
-    // At rest: the hand hangs at the person's side, below the shoulder and close to the
-    // vertical through it (in the person's own size).
-    const Eigen::Vector3d from_shoulder = X_WC.translation() - f.Shoulder(arm.hand);
-    arm.resting = -from_shoulder.z() >= f.k * comfort.rest_drop && from_shoulder.head<2>().norm() <= f.k * comfort.rest_radius;
-  }
+  // At the side: the hand hangs below the shoulder, close to the vertical through it (in the
+  // person's own size).
+  const Eigen::Vector3d below_shoulder = X_WC.translation() - f.Shoulder(arm.hand);
+  const bool at_side = -below_shoulder.z() >= f.k * comfort.rest_drop &&
+                       below_shoulder.head<2>().norm() <= f.k * comfort.rest_radius;
   if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
     const Eigen::Vector3d shoulder_robot = Shoulder(s, a);
     // The horizontal reach scales (the robot's arm is longer or shorter than the person's)
@@ -423,6 +422,8 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   ao.near_object = std::any_of(f.interest.begin(), f.interest.end(), [&](const Eigen::Vector3d& p) {
     return (p - X_WC.translation()).norm() < comfort.near_object;
   });
+  // At rest (the nearest model, nothing to grasp there): reaching for nothing.
+  ao.resting = at_side && !ao.near_object && options_.reach == ReachModel::kNearestFeasible;
   const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
   const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
   kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(s, f, a, goal);

@@ -178,7 +178,6 @@ class MappingState {
     bool recovering = false;     // moving, at a bounded speed, to a configuration that reaches the hand
     bool reached = true;         // the last tracking solve converged
     bool resetting = false;      // moving back to rest because the person asked (not judged meanwhile)
-    bool resting = false;        // the hand hangs at the person's side (ComfortSettings::rest_drop)
     int hand = 1;                // the person's hand that drives it
     bool taken = false;          // the hand took it with A, still held (no push out until released)
     std::vector<double> recover_q;

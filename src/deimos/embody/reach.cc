@@ -44,8 +44,7 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
   // elsewhere the nearest pose the arm can take will do while it is within follow_*.
   // A hand at rest by the person's side reaches for nothing: attached however far it is.
   const bool strict = options_.reach == ReachModel::kStrict || ao.near_object;
-  const bool resting = !strict && arm.resting;
-  ao.resting = resting;
+  const bool resting = ao.resting;  // never near something to grasp, never strict
   const double pe = ao.position_error, oe = ao.orientation_error;
   const bool far = strict ? pe > comfort.detach_position || oe > comfort.detach_orientation
                           : !resting && (pe > comfort.follow_position || oe > comfort.follow_orientation);
@@ -205,7 +204,7 @@ kinematics::IkResult BodyMapping::Track(MappingState& s, const StepFrame& f, int
   // for the configuration nearest the arm's that reaches the hand, and go there if the way
   // there sweeps through nothing to grasp.
   const bool short_of_hand = !arm.attached || !arm.reached;
-  const bool at_rest = arm.attached && arm.resting && !s.out_.arms[a].near_object && options_.reach == ReachModel::kNearestFeasible;
+  const bool at_rest = arm.attached && s.out_.arms[a].resting;  // reaching for nothing
   if (short_of_hand && ++arm.detached_frames % kRecoveryPeriod == 0 && !at_rest) StartRefold(s, f, a, goal);
   if (!short_of_hand) arm.detached_frames = 0;
   return r;

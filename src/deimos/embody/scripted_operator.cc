@@ -162,8 +162,9 @@ ScriptedOperator& ScriptedOperator::Calibrate(double raise, double lower) {
     return X;
   };
   auto from = std::make_shared<std::array<RigidTransform, 2>>();
+  const auto hold = [this, from](double) { std::copy(std::begin(X_BG_), std::end(X_BG_), from->begin()); };
   if (raise > 0) {
-    Push(raise, [this, from](double) { std::copy(std::begin(X_BG_), std::end(X_BG_), from->begin()); },
+    Push(raise, hold,
          [this, from, forward](double s) {
            for (int h = 0; h < 2; ++h) X_BG_[h] = Interpolate((*from)[h], forward(h), MinJerk(s));
          });
@@ -174,7 +175,7 @@ ScriptedOperator& ScriptedOperator::Calibrate(double raise, double lower) {
     for (int h = 0; h < 2; ++h) X_BG_[h] = forward(h);
   }, [](double) {});
   if (lower > 0) {
-    Push(lower, [this, from](double) { std::copy(std::begin(X_BG_), std::end(X_BG_), from->begin()); },
+    Push(lower, hold,
          [this, from](double s) {
            for (int h = 0; h < 2; ++h) X_BG_[h] = Interpolate((*from)[h], RestHand(person_, h), MinJerk(s));
          });
