@@ -17,9 +17,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-RigidTransform Grip(double x, double y, double z, double pitch_down = 0.0) {
+RigidTransform Grip(double x, double y, double z, double pitch_down = 0.0, double yaw = 0.0) {
   RigidTransform X = RigidTransform::Identity();
-  X.linear() = Eigen::AngleAxisd(pitch_down, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  X.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_down, Eigen::Vector3d::UnitY()))
+                   .toRotationMatrix();
   X.translation() = Eigen::Vector3d(x, y, z);
   return X;
 }
@@ -40,8 +41,10 @@ std::vector<Trip> Trips() {
   for (int trip = 0; trip < kTrips; ++trip) {
     const int h = hands[trip];
     const double side = h == 1 ? -0.25 : 0.25;
+    // Every grip points away from the person, tilted down to the object: at the counter
+    // (facing +x) as at the island (facing -x, the grip turned with them).
     trips.push_back({h, Grip(0.95, 0.2 * trip + side, 0.95, 0.6), Grip(0.7, 0.2 * trip + side, 1.1),
-                     Grip(-0.95, 0.2 * trip - side, 0.95, 0.6)});
+                     Grip(-0.95, 0.2 * trip - side, 0.95, 0.6, std::numbers::pi)});
   }
   return trips;
 }
