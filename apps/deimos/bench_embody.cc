@@ -94,7 +94,8 @@ struct Mode {
 };
 
 const embody::DetachReason kReasons[] = {embody::DetachReason::kBeyondReach, embody::DetachReason::kNearObject,
-                                         embody::DetachReason::kOffTheArm, embody::DetachReason::kRefolding};
+                                         embody::DetachReason::kOffTheArm, embody::DetachReason::kRefolding,
+                                         embody::DetachReason::kTooFast};
 
 // One robot under one mode over the whole session.
 struct Row {
@@ -186,7 +187,7 @@ void PrintHeader() {
                "reach: strict = detach beyond detach_* anywhere (the 2020 reference); nearest = strict near "
                "an object, elsewhere attached at the nearest pose within follow_* (however far, the hand at rest)\n"
                "err = the tool centre's distance from the hand while attached (p50 / p95, cm); detaches by "
-               "reason: beyond reach / near object / off the arm / refolding\n\n"
+               "reason: beyond reach / near object / off the arm / refolding / too fast\n\n"
             << std::left << std::setw(12) << "robot" << std::setw(8) << "arms" << std::setw(9) << "reach" << std::right
             << std::setw(7) << "frames" << std::setw(9) << "p50 us" << std::setw(9) << "p99 us" << std::setw(10)
             << "attached%" << std::setw(8) << "near%" << std::setw(13) << "err cm" << std::setw(10) << "detaches"

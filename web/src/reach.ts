@@ -6,6 +6,7 @@ const DETACH_REASONS: Record<string, string> = {
   near_object: 'it cannot put the gripper there',
   off_the_arm: 'too far from any pose it can take',
   refolding: 'refolding to reach you',
+  too_fast: 'your hand is faster than its joints',
 };
 
 /**

@@ -78,6 +78,7 @@ std::string_view ToString(DetachReason reason) {
     case DetachReason::kNearObject: return "near_object";
     case DetachReason::kOffTheArm: return "off_the_arm";
     case DetachReason::kRefolding: return "refolding";
+    case DetachReason::kTooFast: return "too_fast";
   }
   return "unknown";
 }
@@ -427,7 +428,8 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
   const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
   kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(s, f, a, goal);
-  if (!f.first && LimitArmSpeed(arm, chain, f.dt, ao.near_object)) {
+  arm.speed_limited = !f.first && LimitArmSpeed(arm, chain, f.dt, ao.near_object);
+  if (arm.speed_limited) {
     // What the arm does is where it could get this frame; its residual is measured there.
     MeasureResidual(chain, arm.q, goal, r);
     if (r.status == kinematics::IkStatus::kConverged) r.status = kinematics::IkStatus::kBestEffort;

@@ -63,6 +63,7 @@ enum class DetachReason {
   kNearObject,   ///< near something to grasp, no configuration puts the tool centre on the hand
   kOffTheArm,    ///< elsewhere, the hand is further than `follow_*` from any pose the arm can take
   kRefolding,    ///< the arm can reach the hand only in another configuration, and is moving there
+  kTooFast,      ///< the arm reaches the hand, but its joints at their URDF speeds fall behind it
 };
 std::string_view ToString(DetachReason reason);
 
@@ -177,6 +178,7 @@ class MappingState {
     int detached_frames = 0;     // frames short of the hand (detached, or attached at the nearest pose)
     bool recovering = false;     // moving, at a bounded speed, to a configuration that reaches the hand
     bool reached = true;         // the last tracking solve converged
+    bool speed_limited = false;  // this frame the URDF speeds held the arm short of that solve
     bool resetting = false;      // moving back to rest because the person asked (not judged meanwhile)
     int hand = 1;                // the person's hand that drives it
     bool taken = false;          // the hand took it with A, still held (no push out until released)
@@ -243,6 +245,8 @@ class BodyMapping {
                                double dt) const;
   Eigen::Vector3d Shoulder(const MappingState& s, int arm) const;  // the arm's first moving joint, world frame
   bool BeyondReach(const MappingState& s, int arm) const;  // the hand's target further than the stretched arm
+  // The tracking solve reaches the hand, and only the URDF speeds keep the arm from it.
+  static bool FallsBehind(const MappingState::Arm& arm) { return !arm.recovering && arm.reached && arm.speed_limited; }
   // Bounds this frame's motion of the arm by its joints' speeds (keep_path: all joints in
   // proportion); false if it was within them.
   bool LimitArmSpeed(MappingState::Arm& arm, const kinematics::KinematicChain& chain, double dt, bool keep_path) const;

@@ -62,10 +62,13 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
     }
   } else if (!arm.recovering) {
     // While detached (and not on the way to another configuration) the reason follows the
-    // hand: out beyond the stretched arm, or back within it.
+    // hand: out beyond the stretched arm, behind it (faster than the joints), or back within it.
     if (BeyondReach(s, a)) {
       ao.reason = DetachReason::kBeyondReach;
-    } else if (ao.reason == DetachReason::kBeyondReach || ao.reason == DetachReason::kRefolding) {
+    } else if (FallsBehind(arm)) {
+      ao.reason = DetachReason::kTooFast;
+    } else if (ao.reason == DetachReason::kBeyondReach || ao.reason == DetachReason::kRefolding ||
+               ao.reason == DetachReason::kTooFast) {
       ao.reason = ao.near_object ? DetachReason::kNearObject : DetachReason::kOffTheArm;
     }
   }
@@ -80,6 +83,9 @@ void BodyMapping::Judge(MappingState& s, const StepFrame& f, int a, const RigidT
 
 DetachReason BodyMapping::WhyDetached(MappingState& s, const StepFrame& f, int a, const RigidTransform& goal) const {
   if (BeyondReach(s, a)) return DetachReason::kBeyondReach;
+  // The arm reaches the hand where it is going but the hand moves faster than its joints: it
+  // follows on at their speed (a refold would go no faster) and takes the hand when it is there.
+  if (FallsBehind(s.arms_[a])) return DetachReason::kTooFast;
   // Can another configuration put the tool on the hand? Then the arm refolds there, at a
   // bounded speed (if the way there is clear), and the detach is the refolding's.
   if (StartRefold(s, f, a, goal)) return DetachReason::kRefolding;
@@ -200,10 +206,11 @@ kinematics::IkResult BodyMapping::Track(MappingState& s, const StepFrame& f, int
   const kinematics::IkResult r = solvers_[a]->Solve(*arm.ik, goal, arm.q, ik);
   arm.reached = r.status == kinematics::IkStatus::kConverged;
   std::copy(arm.ik->q().begin(), arm.ik->q().end(), arm.q.begin());
-  // Short of the hand for a while (detached, or attached at the nearest pose it can take): look
-  // for the configuration nearest the arm's that reaches the hand, and go there if the way
-  // there sweeps through nothing to grasp.
-  const bool short_of_hand = !arm.attached || !arm.reached;
+  // Short of the hand for a while (no solve near the arm's configuration reaches it: detached,
+  // or attached at the nearest pose it can take): look for the configuration nearest the arm's
+  // that reaches the hand, and go there if the way there sweeps through nothing to grasp. (A
+  // detached arm whose solve reaches the hand is only behind it, and catching up.)
+  const bool short_of_hand = !arm.reached;
   const bool at_rest = arm.attached && s.out_.arms[a].resting;  // reaching for nothing
   if (short_of_hand && ++arm.detached_frames % kRecoveryPeriod == 0 && !at_rest) StartRefold(s, f, a, goal);
   if (!short_of_hand) arm.detached_frames = 0;

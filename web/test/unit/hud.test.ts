@@ -26,6 +26,8 @@ test('an arm that cannot reach says so and why, with its error, what it holds an
   assert.match(text, /right: DETACHED \(beyond its reach\) · 12\.3 cm · holding cup · gripper 50%/);
   const refolding = { ...state, arms: [{ ...state.arms[0], reason: 'refolding' }] };
   assert.match(formatHud({ ...base, state: refolding }, 'operator'), /right: DETACHED \(refolding to reach you\)/);
+  const behind = { ...state, arms: [{ ...state.arms[0], reason: 'too_fast' }] };
+  assert.match(formatHud({ ...base, state: behind }, 'operator'), /right: DETACHED \(your hand is faster than its joints\)/);
 });
 
 test('an arm attached at the nearest pose it can take says so; on the hand it is just attached', () => {

@@ -220,6 +220,39 @@ TEST(ReachModelTest, NearSomethingToGraspAnArmThatCannotKeepUpMovesStraight) {
   EXPECT_LT(stray, 0.005) << "the gripper swung " << stray * 1000 << " mm off its way up";
 }
 
+TEST(ReachModelTest, AHandFasterThanTheJointsDetachesTooFastAndIsTakenAgainWhenTheArmIsThere) {
+  // Near something to grasp the arm must be on the hand. A hand that jumps 13 cm (a person
+  // snatching it back from the bowl, a controller found again) to where the arm can go is
+  // further than the joints turn at their URDF speeds in the frames the detach waits: the arm
+  // detaches `too_fast` (not refolding: the configuration it goes to is the one it was
+  // tracking), follows on at those speeds, and is taken again when it is there. Moved there
+  // over a second the same hand stays on the arm.
+  auto m = Mapping(kBodies[0]);
+  const Eigen::Vector3d hand = kBodies[0].reach, back = hand + Eigen::Vector3d(-0.1, 0, 0.08);
+  const std::vector<Eigen::Vector3d> bowl{hand - Eigen::Vector3d(0, 0, 0.08)};  // both within near_object of it
+  auto run = [&](double seconds) {
+    ScriptedOperator op;
+    op.Wait(0.2).Reach(1, At(hand), 1.0).Wait(1.0).Reach(1, At(back), seconds).Wait(1.0);
+    return RunScript(*m, op, nullptr, bowl);
+  };
+  const auto snatched = run(1 / 90.0);
+  ASSERT_EQ(Count(snatched, EventType::kDetached, 0), 1);
+  for (const auto& f : snatched) {
+    for (const auto& e : f.events) {
+      if (e.type != EventType::kDetached) continue;
+      EXPECT_EQ(e.reason, DetachReason::kTooFast) << ToString(e.reason);
+      EXPECT_TRUE(f.arms[0].near_object);
+    }
+    if (!f.arms[0].attached) EXPECT_EQ(f.arms[0].reason, DetachReason::kTooFast) << "at " << f.time << " s";
+  }
+  EXPECT_EQ(Count(snatched, EventType::kReattached, 0), 1);
+  EXPECT_TRUE(snatched.back().arms[0].attached);
+  EXPECT_LT(snatched.back().arms[0].position_error, 0.005);
+  const auto moved = run(1.0);
+  EXPECT_EQ(Count(moved, EventType::kDetached, 0), 0);
+  EXPECT_LT(moved.back().arms[0].position_error, 0.005);
+}
+
 TEST(BodyScaleTest, APersonMuchTallerOrSmallerThanTheRobotIsMappedToItsSize) {
   // A 1.1 m child in the PR2 (standing eye height 1.78 m) and a 2.0 m person in TIAGo (1.35 m).
   // Once calibrated, the person's stage is scaled by the robot's standing eye height over
