@@ -17,6 +17,27 @@ void AddRobotArgs(CLI::App& cmd, RobotArgs& args) {
   cmd.add_flag("--strict", args.strict, "missing meshes and textures are errors");
 }
 
+void AddMappingArgs(CLI::App& cmd, MappingArgs& args) {
+  cmd.add_flag("--locomotion", args.locomotion, "thumbstick locomotion instead of following the headset");
+  cmd.add_option("--reach", args.reach,
+                 "the reach model: nearest (default: the arm stays on the hand as near as it can, detaching near "
+                 "something to grasp where it cannot go) or strict (the 2020 reference: detach wherever the arm cannot "
+                 "reach the hand)")
+      ->check(CLI::IsMember({"nearest", "strict"}));
+  cmd.add_flag("--scaled-arms", args.scaled_arms,
+               "scale the person's reach beyond a comfortable distance onto the robot's (default 1:1)");
+}
+
+void ApplyMappingArgs(const MappingArgs& args, embody::MappingOptions& options) {
+  options.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
+  options.reach = args.reach == "strict" ? embody::ReachModel::kStrict : embody::ReachModel::kNearestFeasible;
+  options.scaled_arms = args.scaled_arms;
+}
+
+std::string Describe(const MappingArgs& args) {
+  return "reach " + args.reach + (args.scaled_arms ? ", arms scaled" : ", arms 1:1");
+}
+
 std::shared_ptr<const model::RobotModel> LoadRobot(const RobotArgs& args, Diagnostics& diagnostics) {
   model::UrdfLoadOptions options;
   options.package_path = model::PackageSearchPath(args.package_path);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "deimos/common/diagnostics.h"
+#include "deimos/embody/mapping.h"
 #include "deimos/model/robot_model.h"
 
 namespace deimos::app {
@@ -27,6 +28,22 @@ struct RobotArgs {
 
 /// Adds ROBOT.urdf, --package-path and --strict to `cmd`.
 void AddRobotArgs(CLI::App& cmd, RobotArgs& args);
+
+/// How the person drives the robot, for the commands that run a session (serve, sim).
+struct MappingArgs {
+  bool locomotion = false;
+  std::string reach = "nearest";  ///< the reach model: nearest (ours) or strict (the 2020 reference's)
+  bool scaled_arms = false;
+};
+
+/// Adds --locomotion, --reach and --scaled-arms to `cmd`.
+void AddMappingArgs(CLI::App& cmd, MappingArgs& args);
+
+/// Sets the base mode, the reach model and the arm scaling `args` ask for.
+void ApplyMappingArgs(const MappingArgs& args, embody::MappingOptions& options);
+
+/// "reach nearest, arms 1:1": for the line a command prints when it starts.
+std::string Describe(const MappingArgs& args);
 
 /// Loads the robot; diagnostics go to `diagnostics`. On failure returns nullptr.
 std::shared_ptr<const model::RobotModel> LoadRobot(const RobotArgs& args, Diagnostics& diagnostics);

@@ -26,7 +26,7 @@ struct ServeArgs {
   std::string token;
   fs::path tls_cert, tls_key;
   bool tls_self_signed = false;
-  bool locomotion = false;
+  MappingArgs mapping;
   std::string db = "episodes.db";
   fs::path spill_dir = ".";
   bool no_record = false, paused = false;
@@ -106,7 +106,7 @@ int Run(const ServeArgs& args) {
   }
   Diagnostics diagnostics;
   session::SessionOptions session_options;
-  session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
+  ApplyMappingArgs(args.mapping, session_options.mapping);
   // What rooms are made of: the served robot; the served world and the others offered (the
   // project's kitchen and its rearranged one by default); each world's task cards.
   std::vector<fs::path> worlds = {world_path};
@@ -212,7 +212,8 @@ int Run(const ServeArgs& args) {
                                                                          : args.bind;
   const std::string token = args.token.empty() ? "" : "?token=" + args.token;
   const std::string scheme = (*server)->tls() ? "https" : "http";
-  std::cout << "deimos serve: " << robot_name << " in " << world_name << ", " << session_options.rate << " Hz\n"
+  std::cout << "deimos serve: " << robot_name << " in " << world_name << ", " << session_options.rate << " Hz, "
+            << Describe(args.mapping) << "\n"
             << "  open " << scheme << "://" << host << ":" << (*server)->port() << "/" << token
             << "  (a headset browser: Enter VR; a desktop browser: keyboard and mouse)\n"
             << "  spectators: " << scheme << "://" << host << ":" << (*server)->port() << "/"
@@ -276,7 +277,7 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--max-spectators", args->max_spectators, "spectators at most; more are told the room is full (default 64)")
       ->check(CLI::Range(0, 100000));
   cmd->add_option("--web", args->web, "the built web client (default: web/dist beside the binary's repository)");
-  cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
+  AddMappingArgs(*cmd, args->mapping);
   cmd->add_option("--db", args->db,
                   "where each operator session is recorded: a SQLite file (default: episodes.db) or postgresql://...");
   cmd->add_flag("--no-record", args->no_record, "never record");

@@ -31,7 +31,7 @@ struct SimArgs {
   bool realtime = false;
   std::vector<fs::path> package_path;
   bool json = false;
-  bool locomotion = false;
+  MappingArgs mapping;
   double duration = 0;
   double rate = 90;
 };
@@ -48,7 +48,7 @@ int Run(const SimArgs& args) {
   Diagnostics diagnostics;
   session::SessionOptions session_options;
   session_options.rate = args.rate;
-  session_options.mapping.base = args.locomotion ? embody::BaseMode::kLocomotion : embody::BaseMode::kFollowHeadset;
+  ApplyMappingArgs(args.mapping, session_options.mapping);
   auto session = session::Session::Load(robot_path, profile_path, world_path, args.package_path, diagnostics, session_options);
   if (!session.ok()) {
     PrintDiagnostics(diagnostics);
@@ -110,7 +110,7 @@ int Run(const SimArgs& args) {
   }
   if (!args.json) {
     std::cout << "deimos sim: " << s.mapping().robot().name() << " in " << world->name << ", script " << script_name << ", "
-              << args.rate << " Hz";
+              << args.rate << " Hz, " << Describe(args.mapping);
     if (recorder) std::cout << ", recording episode " << recorder->episode() << " into " << record::Redacted(args.record);
     std::cout << "\n" << std::flush;
   }
@@ -259,7 +259,7 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--task", args->task, "the episode's task label (default: the script's name)");
   cmd->add_option("--task-card", args->task_card, "judge the run against this task card (worlds/*/tasks/*.json), as the task game does");
   cmd->add_flag("--realtime", args->realtime, "tick at the real rate instead of as fast as possible");
-  cmd->add_flag("--locomotion", args->locomotion, "thumbstick locomotion instead of following the headset");
+  AddMappingArgs(*cmd, args->mapping);
   cmd->add_flag("--json", args->json, "one JSON object per event, then a summary (fields in docs/cli.md)");
   cmd->callback([args] { throw ExitCode{Run(*args)}; });
 }

@@ -236,6 +236,28 @@ TEST(CliSimTest, AScriptedEpisodePrintsItsEventsAndWhereThingsEnded) {
   EXPECT_NEAR(std::stod(r.out.substr(at + 13)), -1.30, 0.01) << "the cup ends at the island's place: " << r.out;
 }
 
+TEST(CliSimTest, TheReachModelAndTheArmScalingAreChosenOnTheCommandLine) {
+  // The same session under our reach model and the 2020 reference's: the resting hand the
+  // PR2 cannot fold to detaches the arm only under the strict one.
+  const auto detaches = [](const CliRun& r) {
+    int n = 0;
+    std::istringstream in(r.out);
+    for (std::string line; std::getline(in, line);) n += json::parse(line).value("event", "") == "detached";
+    return n;
+  };
+  CliRun nearest = Deimos("sim --json --script " + Script("cup_to_island.json"));
+  CliRun strict = Deimos("sim --json --reach strict --script " + Script("cup_to_island.json"));
+  ASSERT_EQ(nearest.exit_code, 0) << nearest.err;
+  ASSERT_EQ(strict.exit_code, 0) << strict.err;
+  EXPECT_EQ(detaches(nearest), 0);
+  EXPECT_GT(detaches(strict), 0);
+  CliRun text = Deimos("sim --duration 0.2 --reach strict --scaled-arms");
+  EXPECT_NE(text.out.find("90 Hz, reach strict, arms scaled"), std::string::npos) << text.out;
+  CliRun bad = Deimos("sim --reach loose");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--reach: loose not in {nearest,strict}"), std::string::npos) << bad.err;
+}
+
 TEST(CliSimTest, JsonIsOneObjectPerEventThenASummary) {
   CliRun r = Deimos("sim --json --script " + Script("open_drawer.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
