@@ -355,8 +355,45 @@ void BodyMapping::Calibrate(MappingState& s, const OperatorInput& in, const Step
   s.out_.events.push_back({EventType::kCalibrationDone, in.time, -1, -1, s.eye_height_, s.arm_length_});
 }
 
-void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int a) const {
+void BodyMapping::AimArm(MappingState& s, const ControllerInput& hand, const StepFrame& f, int a) const {
   const ComfortSettings& comfort = profile_.comfort;
+  MappingState::Arm& arm = s.arms_[a];
+  ArmOutput& ao = s.out_.arms[a];
+  // Reach extension along the controller's pointing direction (not with the A that just took the arm).
+  arm.taken = arm.taken && hand.button_a;
+  double push = (hand.button_a && !arm.taken ? 1.0 : 0.0) - (hand.button_b ? 1.0 : 0.0);
+  if (options_.base != BaseMode::kLocomotion) push += hand.thumbstick.y();
+  arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * f.dt, comfort.reach_extension_min,
+                             comfort.reach_extension_max);
+  RigidTransform X_WC = s.X_WS_ * Scaled(hand.X_SG, s.out_);
+  // At the side: the hand hangs below the shoulder, close to the vertical through it (in the
+  // person's own size).
+  const Eigen::Vector3d below_shoulder = X_WC.translation() - f.Shoulder(arm.hand);
+  const bool at_side = -below_shoulder.z() >= f.k * comfort.rest_drop &&
+                       below_shoulder.head<2>().norm() <= f.k * comfort.rest_radius;
+  if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
+    const Eigen::Vector3d shoulder_robot = Shoulder(s, a);
+    // The horizontal reach scales (the robot's arm is longer or shorter than the person's)
+    // beyond a comfortable distance, within which the hand is the robot's 1:1 (resting,
+    // carrying); the height stays the hand's, because objects are where they are.
+    const Eigen::Vector2d from_shoulder = X_WC.translation().head<2>() - f.Shoulder(arm.hand).head<2>();
+    const double d = from_shoulder.norm(), L = f.k * s.arm_length_, R = arm_reach_[a];
+    const double d0 = std::min(comfort.scale_from * L, R);
+    const double mapped = d <= d0 ? d : d0 + (d - d0) * (R - d0) / std::max(1e-9, L - d0);
+    const Eigen::Vector2d p = shoulder_robot.head<2>() + (d > 1e-9 ? Eigen::Vector2d(from_shoulder * (mapped / d)) : Eigen::Vector2d::Zero());
+    X_WC.translation().head<2>() = p;
+  }
+  X_WC.translation() += arm.extension * X_WC.linear().col(0);
+  ao.X_WC_target = X_WC;
+  ao.reach_extension = arm.extension;
+  ao.near_object = std::any_of(f.interest.begin(), f.interest.end(), [&](const Eigen::Vector3d& p) {
+    return (p - X_WC.translation()).norm() < comfort.near_object;
+  });
+  // At rest (the nearest model, nothing to grasp there): reaching for nothing.
+  ao.resting = at_side && !ao.near_object && options_.reach == ReachModel::kNearestFeasible;
+}
+
+void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int a) const {
   BodyOutput& out = s.out_;
   std::vector<double>& q = out.q;
   const ArmProfile& ap = profile_.arms[a];
@@ -393,40 +430,9 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
     if (hand.connected) grip();
     return;
   }
-  // Reach extension along the controller's pointing direction (not with the A that just took the arm).
-  arm.taken = arm.taken && hand.button_a;
-  double push = (hand.button_a && !arm.taken ? 1.0 : 0.0) - (hand.button_b ? 1.0 : 0.0);
-  if (options_.base != BaseMode::kLocomotion) push += hand.thumbstick.y();
-  arm.extension = std::clamp(arm.extension + push * comfort.reach_speed * f.dt, comfort.reach_extension_min,
-                             comfort.reach_extension_max);
-  RigidTransform X_WC = s.X_WS_ * Scaled(hand.X_SG, s.out_);
-  // At the side: the hand hangs below the shoulder, close to the vertical through it (in the
-  // person's own size).
-  const Eigen::Vector3d below_shoulder = X_WC.translation() - f.Shoulder(arm.hand);
-  const bool at_side = -below_shoulder.z() >= f.k * comfort.rest_drop &&
-                       below_shoulder.head<2>().norm() <= f.k * comfort.rest_radius;
-  if (options_.scaled_arms && s.arm_length_ > kMinCalibratedArm) {
-    const Eigen::Vector3d shoulder_robot = Shoulder(s, a);
-    // The horizontal reach scales (the robot's arm is longer or shorter than the person's)
-    // beyond a comfortable distance, within which the hand is the robot's 1:1 (resting,
-    // carrying); the height stays the hand's, because objects are where they are.
-    const Eigen::Vector2d from_shoulder = X_WC.translation().head<2>() - f.Shoulder(arm.hand).head<2>();
-    const double d = from_shoulder.norm(), L = f.k * s.arm_length_, R = arm_reach_[a];
-    const double d0 = std::min(comfort.scale_from * L, R);
-    const double mapped = d <= d0 ? d : d0 + (d - d0) * (R - d0) / std::max(1e-9, L - d0);
-    const Eigen::Vector2d p = shoulder_robot.head<2>() + (d > 1e-9 ? Eigen::Vector2d(from_shoulder * (mapped / d)) : Eigen::Vector2d::Zero());
-    X_WC.translation().head<2>() = p;
-  }
-  X_WC.translation() += arm.extension * X_WC.linear().col(0);
-  ao.X_WC_target = X_WC;
-  ao.reach_extension = arm.extension;
-  ao.near_object = std::any_of(f.interest.begin(), f.interest.end(), [&](const Eigen::Vector3d& p) {
-    return (p - X_WC.translation()).norm() < comfort.near_object;
-  });
-  // At rest (the nearest model, nothing to grasp there): reaching for nothing.
-  ao.resting = at_side && !ao.near_object && options_.reach == ReachModel::kNearestFeasible;
+  AimArm(s, hand, f, a);  // where the tool goes
   const RigidTransform X_WR = s.fk_->X_WL(chain.root_link());
-  const RigidTransform goal = X_WR.inverse() * X_WC * ap.X_TC.inverse();
+  const RigidTransform goal = X_WR.inverse() * ao.X_WC_target * ap.X_TC.inverse();
   kinematics::IkResult r = arm.recovering ? Recover(arm, chain, goal, f.dt) : Track(s, f, a, goal);
   arm.speed_limited = !f.first && LimitArmSpeed(arm, chain, f.dt, ao.near_object);
   if (arm.speed_limited) {

@@ -234,6 +234,9 @@ class BodyMapping {
   void Calibrate(MappingState& s, const OperatorInput& in, const StepFrame& f) const;
   void ChooseHand(MappingState& s, const OperatorInput& in) const;
   void MapArm(MappingState& s, const OperatorInput& in, const StepFrame& f, int arm) const;
+  // Where the hand puts the arm's tool (ArmOutput::X_WC_target: the stage in the world, the
+  // scaled reach, the reach extension), and whether it is near something to grasp or at rest.
+  void AimArm(MappingState& s, const ControllerInput& hand, const StepFrame& f, int arm) const;
   void Judge(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
   DetachReason WhyDetached(MappingState& s, const StepFrame& f, int arm, const RigidTransform& goal) const;
   // Looks for a configuration that reaches the hand; moves there (recovering) if one is found

@@ -243,7 +243,9 @@ TEST(ReachModelTest, AHandFasterThanTheJointsDetachesTooFastAndIsTakenAgainWhenT
       EXPECT_EQ(e.reason, DetachReason::kTooFast) << ToString(e.reason);
       EXPECT_TRUE(f.arms[0].near_object);
     }
-    if (!f.arms[0].attached) EXPECT_EQ(f.arms[0].reason, DetachReason::kTooFast) << "at " << f.time << " s";
+    if (!f.arms[0].attached) {
+      EXPECT_EQ(f.arms[0].reason, DetachReason::kTooFast) << "at " << f.time << " s";
+    }
   }
   EXPECT_EQ(Count(snatched, EventType::kReattached, 0), 1);
   EXPECT_TRUE(snatched.back().arms[0].attached);
