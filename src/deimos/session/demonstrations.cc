@@ -220,10 +220,27 @@ class Demonstrator {
     }
     return attached;
   }
+  // Squeezes (or lets go of) the trigger, then waits as a person watching the gripper does:
+  // until its fingers have got where the trigger sends them, at their URDF speed (the PR2's
+  // take 1.1 s from open to closed), and a moment more.
   void Squeeze(double trigger) {
     op_.Squeeze(hand_, trigger, 0.5);
+    Play();
+    for (int i = 0; i < 20 && !GripperThere(trigger); ++i) {
+      op_.Wait(0.1);
+      Play();
+    }
     op_.Wait(0.2);
     Play();
+  }
+  bool GripperThere(double trigger) const {
+    if (hands_only_ || arm_ < 0) return true;
+    const embody::GripperProfile& g = s_.mapping().profile().arms[arm_].gripper;
+    for (size_t k = 0; k < g.dofs.size(); ++k) {
+      const double want = g.open[k] + trigger * (g.closed[k] - g.open[k]);
+      if (std::abs(s_.body().q[g.dofs[k]] - want) > 1e-3) return false;
+    }
+    return true;
   }
   void Rest() {
     op_.Rest(hand_);
