@@ -410,13 +410,17 @@ TEST(IkTest, AtTheRobotsSpeedAStreamNeverJumpsItReconfigures) {
         ASSERT_LE(std::abs(DofDifference(chain->dofs()[i], data->q()[i], previous[i])), options.max_step_per_dof[i] * (1 + 1e-9))
             << chain->Describe() << " frame " << f << " " << chain->dofs()[i].name;
       }
-      if (r.status != IkStatus::kConverged) ASSERT_TRUE(r.reconfiguring) << chain->Describe() << " frame " << f;
+      if (r.status != IkStatus::kConverged) {
+        ASSERT_TRUE(r.reconfiguring) << chain->Describe() << " frame " << f;
+      }
       converged += r.status == IkStatus::kConverged;
       reconfiguring += r.reconfiguring;
       std::copy(data->q().begin(), data->q().end(), previous.begin());
     }
     EXPECT_GE(converged, 0.75 * frames) << chain->Describe();
-    if (c == 2) EXPECT_GT(reconfiguring, 0) << "the Panda's stream needs another configuration at least once";
+    if (c == 2) {
+      EXPECT_GT(reconfiguring, 0) << "the Panda's stream needs another configuration at least once";
+    }
   }
 }
 

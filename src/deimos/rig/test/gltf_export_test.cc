@@ -312,9 +312,15 @@ TEST(TessellateTest, TextureCoordinatesAreMetresAlongTheSurface) {
     }
     const Eigen::Vector3f n = b.normals[4 * face];
     const Eigen::Vector2f span = hi - lo;
-    if (std::abs(n.z()) > 0.5f) EXPECT_TRUE(span.isApprox(Eigen::Vector2f(2.0f, 1.0f))) << span.transpose();
-    if (std::abs(n.x()) > 0.5f) EXPECT_TRUE(span.isApprox(Eigen::Vector2f(1.0f, 0.5f))) << span.transpose();
-    if (std::abs(n.y()) > 0.5f) EXPECT_TRUE(span.isApprox(Eigen::Vector2f(2.0f, 0.5f))) << span.transpose();
+    if (std::abs(n.z()) > 0.5f) {
+      EXPECT_TRUE(span.isApprox(Eigen::Vector2f(2.0f, 1.0f))) << span.transpose();
+    }
+    if (std::abs(n.x()) > 0.5f) {
+      EXPECT_TRUE(span.isApprox(Eigen::Vector2f(1.0f, 0.5f))) << span.transpose();
+    }
+    if (std::abs(n.y()) > 0.5f) {
+      EXPECT_TRUE(span.isApprox(Eigen::Vector2f(2.0f, 0.5f))) << span.transpose();
+    }
   }
   model::Geometry cylinder;
   cylinder.type = model::GeometryType::kCylinder;
