@@ -38,7 +38,12 @@ record::EpisodeInfo EpisodeInfoOf(const Session& session, const std::string& tas
   info.robot_urdf = robot.source().string();
   const embody::MappingState& m = session.mapping_state();
   if (m.person_eye_height() > 0) {
-    info.calibration = nlohmann::json{{"eye_height", m.person_eye_height()}, {"arm_length", m.person_arm_length()}}.dump();
+    const embody::BodyOutput& out = m.last();
+    info.calibration = nlohmann::json{{"eye_height", m.person_eye_height()},
+                                      {"arm_length", m.person_arm_length()},
+                                      {"body_scale", out.body_scale},
+                                      {"body_centre", {out.body_centre.x(), out.body_centre.y()}}}
+                           .dump();
   }
   return info;
 }

@@ -222,6 +222,8 @@ std::string Session::Describe(const embody::Event& e) const {
   if (e.type == embody::EventType::kJointAtLimit) line += "  " + robot_->dofs()[e.dof].name + " at " + Fixed(e.value, 3);
   if (e.type == embody::EventType::kCalibrationDone) {
     line += "  eye height " + Fixed(e.value, 3) + " m, arm length " + Fixed(e.value2, 3) + " m";
+    const double k = state_.last().body_scale;  // set by the calibration this event reports
+    if (k != 1) line += ", the robot " + Fixed(k, 2) + "x their size";
   }
   if (e.type == embody::EventType::kDetached) {
     line += ", " + std::string(embody::ToString(e.reason)) + " (" + Fixed(e.value * 100, 1) + " cm, " + Fixed(e.value2, 2) +
@@ -263,6 +265,11 @@ std::string Session::ToJson(const embody::Event& e) const {
   if (e.type == embody::EventType::kCalibrationDone) {
     j["eye_height"] = e.value;
     j["arm_length"] = e.value2;
+    // The stage scale it set: a point p of the person's stage is the robot's at
+    // body_centre + body_scale * (p - body_centre).
+    const embody::BodyOutput& out = state_.last();
+    j["body_scale"] = out.body_scale;
+    j["body_centre"] = {out.body_centre.x(), out.body_centre.y()};
   }
   if (e.type == embody::EventType::kDetached) {
     j["reason"] = embody::ToString(e.reason);

@@ -11,6 +11,7 @@
 #include "deimos/common/testing.h"
 #include "deimos/session/test/kitchen.h"
 #include "deimos/embody/script.h"
+#include "deimos/embody/scripted_operator.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
 #include "deimos/record/recorder.h"
@@ -101,6 +102,35 @@ TEST_P(RecordingTest, TheRecordedEpisodeIsTheSimulatedOne) {
   }
   EXPECT_TRUE(grasp);
   EXPECT_TRUE(on_island);
+}
+
+TEST(RecordingMetadataTest, ACalibratedPersonsEpisodeSaysTheBodyScaleTheirCalibrationSet) {
+  // A 1.1 m child in the PR2 (standing eye height 1.78 m): the calibration scales their stage,
+  // and what a recording keeps of it (the calibration_done event, the episode's calibration)
+  // says by how much and about where, so the recorded input can be mapped as the robot was. A
+  // 1.75 m person stays 1:1.
+  for (const double height : {1.1, 1.75}) {
+    auto session = KitchenSession();
+    embody::VirtualPerson child;
+    child.height = height;
+    embody::ScriptedOperator op(child);
+    op.Wait(0.3).Calibrate().Wait(0.2);
+    nlohmann::json event;
+    op.Run([&](const embody::OperatorInput& in) {
+      session->Tick(in);
+      for (const embody::Event& e : session->body_events()) {
+        if (e.type == embody::EventType::kCalibrationDone) event = nlohmann::json::parse(session->ToJson(e));
+      }
+    });
+    ASSERT_FALSE(event.is_null()) << "calibrated";
+    const double expected = height < 1.5 ? session->mapping().standing_eye_height() / (0.936 * height) : 1.0;
+    EXPECT_NEAR(event["body_scale"].get<double>(), expected, 0.01) << event;
+    ASSERT_EQ(event["body_centre"].size(), 2u) << event;
+    const nlohmann::json calibration = nlohmann::json::parse(EpisodeInfoOf(*session, "t", "test").calibration);
+    EXPECT_EQ(calibration["body_scale"], event["body_scale"]) << calibration;
+    EXPECT_EQ(calibration["body_centre"], event["body_centre"]) << calibration;
+    EXPECT_NEAR(calibration["eye_height"].get<double>(), 0.936 * height, 0.01) << calibration;
+  }
 }
 
 TEST(RecordingCrashTest, KillingTheRecorderLosesAtMostTheLastSecond) {
