@@ -418,7 +418,7 @@ void BodyMapping::MapArm(MappingState& s, const OperatorInput& in, const StepFra
   auto grip = [&] {
     ao.gripper = std::clamp(hand.trigger, 0.0, 1.0);
     for (size_t k = 0; k < ap.gripper.dofs.size(); ++k) {
-      q[ap.gripper.dofs[k]] = ap.gripper.open[k] + ao.gripper * (ap.gripper.closed[k] - ap.gripper.open[k]);
+      q[ap.gripper.dofs[k]] = ap.gripper.At(k, ao.gripper);
     }
   };
   if (!hand.connected || !options_.follow_arms) {  // the arm holds still where it is (or goes on to rest)

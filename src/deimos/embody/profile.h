@@ -18,6 +18,8 @@ namespace deimos::embody {
 struct GripperProfile {
   std::vector<int> dofs;           ///< model DOF indices the trigger drives
   std::vector<double> open, closed;  ///< positions per DOF (from the URDF limits)
+  /// Where DOF `k` is at `closure` (0 open .. 1 closed).
+  double At(size_t k, double closure) const { return open[k] + closure * (closed[k] - open[k]); }
 };
 
 struct ArmProfile {

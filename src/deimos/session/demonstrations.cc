@@ -237,8 +237,7 @@ class Demonstrator {
     if (hands_only_ || arm_ < 0) return true;
     const embody::GripperProfile& g = s_.mapping().profile().arms[arm_].gripper;
     for (size_t k = 0; k < g.dofs.size(); ++k) {
-      const double want = g.open[k] + trigger * (g.closed[k] - g.open[k]);
-      if (std::abs(s_.body().q[g.dofs[k]] - want) > 1e-3) return false;
+      if (std::abs(s_.body().q[g.dofs[k]] - g.At(k, trigger)) > 1e-3) return false;
     }
     return true;
   }
