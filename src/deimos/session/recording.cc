@@ -1,7 +1,6 @@
 #include "deimos/session/recording.h"
 
 #include <chrono>
-#include <nlohmann/json.hpp>
 
 namespace deimos::session {
 
@@ -36,15 +35,7 @@ record::EpisodeInfo EpisodeInfoOf(const Session& session, const std::string& tas
   for (const model::Dof& d : world.furniture->dofs()) info.furniture_dofs.push_back(d.name);
   for (const embody::ArmProfile& a : session.mapping().profile().arms) info.arms.push_back(a.name);
   info.robot_urdf = robot.source().string();
-  const embody::MappingState& m = session.mapping_state();
-  if (m.person_eye_height() > 0) {
-    const embody::BodyOutput& out = m.last();
-    info.calibration = nlohmann::json{{"eye_height", m.person_eye_height()},
-                                      {"arm_length", m.person_arm_length()},
-                                      {"body_scale", out.body_scale},
-                                      {"body_centre", {out.body_centre.x(), out.body_centre.y()}}}
-                           .dump();
-  }
+  info.calibration = session.CalibrationJson();
   return info;
 }
 

@@ -184,6 +184,16 @@ void Session::Hold() {
 
 namespace {
 
+// The calibration the mapping measured and the stage scale it set: a point p of the person's
+// stage is the robot's at body_centre + body_scale * (p - body_centre).
+nlohmann::json CalibrationOf(const embody::MappingState& m) {
+  const embody::BodyOutput& out = m.last();
+  return {{"eye_height", m.person_eye_height()},
+          {"arm_length", m.person_arm_length()},
+          {"body_scale", out.body_scale},
+          {"body_centre", {out.body_centre.x(), out.body_centre.y()}}};
+}
+
 std::string Fixed(double v, int digits) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
@@ -253,6 +263,10 @@ std::string Session::ToJson(const sim::Event& e) const {
   return j.dump();
 }
 
+std::string Session::CalibrationJson() const {
+  return state_.person_eye_height() > 0 ? CalibrationOf(state_).dump() : std::string();
+}
+
 std::string Session::ToJson(const embody::Event& e) const {
   nlohmann::json j;
   j["time"] = e.time;
@@ -262,15 +276,7 @@ std::string Session::ToJson(const embody::Event& e) const {
     j["joint"] = robot_->dofs()[e.dof].name;
     j["limit"] = e.value;
   }
-  if (e.type == embody::EventType::kCalibrationDone) {
-    j["eye_height"] = e.value;
-    j["arm_length"] = e.value2;
-    // The stage scale it set: a point p of the person's stage is the robot's at
-    // body_centre + body_scale * (p - body_centre).
-    const embody::BodyOutput& out = state_.last();
-    j["body_scale"] = out.body_scale;
-    j["body_centre"] = {out.body_centre.x(), out.body_centre.y()};
-  }
+  if (e.type == embody::EventType::kCalibrationDone) j.update(CalibrationOf(state_));  // this tick's (body_events)
   if (e.type == embody::EventType::kDetached) {
     j["reason"] = embody::ToString(e.reason);
     j["position_error"] = e.value;

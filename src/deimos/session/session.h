@@ -88,6 +88,9 @@ class Session {
   /// One JSON object (no newline), the same fields by name.
   std::string ToJson(const sim::Event& e) const;
   std::string ToJson(const embody::Event& e) const;
+  /// The person's calibration as a JSON object (eye_height, arm_length, and the body_scale and
+  /// body_centre it set); empty before there is one.
+  std::string CalibrationJson() const;
 
  private:
   Session() = default;
