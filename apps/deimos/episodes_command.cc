@@ -210,7 +210,8 @@ int Show(const EpisodesArgs& args) {
   auto e = store->Get(args.id);
   if (!e.ok()) return Fail(e.error());
   std::cout << "episode " << e->id << ": " << e->task << "\n  robot " << e->robot << " (" << e->robot_urdf << "), world "
-            << e->world << ", " << e->rate << " Hz, " << e->software << "\n  started " << Time(e->started) << ", "
+            << e->world << (e->world_hash.empty() ? "" : " (" + e->world_file + ", " + e->world_hash + ")") << ", " << e->rate
+            << " Hz, " << e->software << "\n  started " << Time(e->started) << ", "
             << e->frames << " frames (" << e->frames / std::max(1.0, e->rate) << " s), "
             << (e->complete ? "complete" : "cut off (the recording did not end cleanly)") << "\n";
   if (!e->calibration.empty()) std::cout << "  calibration " << e->calibration << "\n";

@@ -348,10 +348,7 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
   auto learn_from = [&](const std::string& db, bool hands, double feet, int per_object) -> Result<learn::SkillModel> {
     auto store = record::OpenStore(db);
     if (!store.ok()) return store.error();
-    learn::LearnOptions o;
-    o.task = *base->world.task;
-    o.X_WS = base->world.X_WB_start;
-    o.kinematics = KinematicsOf(*base);
+    learn::LearnOptions o = LearnOptionsFor(*base);
     o.hands_only = hands;
     o.hands.feet_offset = feet;
     o.per_object = per_object;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 
 #include "cli_common.h"
 #include "deimos/act/executor.h"
@@ -33,6 +34,7 @@ Result<Loaded> LoadAll(const ModelArgs& args) {
   l.robot = (*session)->shared_robot();
   l.profile = (*session)->mapping().profile();
   l.world = (*session)->sim_model().world();
+  l.package_path = args.package_path;
   if (!l.world.task) return InvalidInput(l.world_path.string() + ": the world has no task (docs/worlds.md)");
   return l;
 }
@@ -45,6 +47,17 @@ learn::RobotKinematics KinematicsOf(const Loaded& l) {
     k.arms.push_back({a.name, l.robot->FindLink(a.tip).value_or(-1), a.X_TC, a.hand});
   }
   return k;
+}
+
+learn::LearnOptions LearnOptionsFor(const Loaded& l) {
+  learn::LearnOptions o;
+  o.task = *l.world.task;
+  o.X_WS = l.world.X_WB_start;
+  o.world_name = l.world.name;
+  o.world_hash = l.world.content_hash;
+  o.package_path = l.package_path;
+  o.kinematics = KinematicsOf(l);
+  return o;
 }
 
 void AddModelArgs(CLI::App& cmd, ModelArgs& args) {
@@ -132,6 +145,7 @@ struct LearnArgs {
   bool hands_only = false;
   double feet_offset = 0.25;
   int per_object = 0;
+  learn::OtherWorlds other_worlds = learn::OtherWorlds::kOwn;
 };
 
 int RunLearn(const LearnArgs& a) {
@@ -155,10 +169,8 @@ int RunLearn(const LearnArgs& a) {
       return 2;
     }
   }
-  learn::LearnOptions o;
-  o.task = *l->world.task;
-  o.X_WS = l->world.X_WB_start;
-  o.kinematics = KinematicsOf(*l);
+  learn::LearnOptions o = LearnOptionsFor(*l);
+  o.other_worlds = a.other_worlds;
   o.hands_only = a.hands_only;
   o.hands.feet_offset = a.feet_offset;
   o.per_object = a.per_object;
@@ -177,6 +189,14 @@ int RunLearn(const LearnArgs& a) {
   std::printf("%d episodes, %d pick-and-places: %d learned from", r.episodes, r.pick_and_places, r.accepted);
   for (const auto& [why, n] : r.rejected) std::printf(", %d left out (%s)", n, why.c_str());
   std::printf("\n");
+  // Where the episodes were judged, whenever that is not only the given world.
+  if (!r.episodes_left_out.empty() || r.worlds.size() > 1 || (r.worlds.size() == 1 && !r.worlds.count(l->world.name))) {
+    for (const auto& [world, n] : r.worlds) {
+      std::printf("  %d episodes judged in %s%s\n", n, world.c_str(),
+                  world == l->world.name ? " (the given world)" : " (the world they were recorded in)");
+    }
+    for (const auto& [why, n] : r.episodes_left_out) std::printf("  %d episodes left out: %s\n", n, why.c_str());
+  }
   for (const learn::ObjectSkill& s : skills->objects) {
     std::printf("  %-6s %zu grasps, %zu places; base at the grasp %.2f %.2f m, %.0f deg (object frame)\n",
                 s.object.c_str(), s.grasps.size(), s.places.size(), s.grasp_base.mean[0], s.grasp_base.mean[1],
@@ -262,6 +282,12 @@ void AddLearnCommands(CLI::App& app) {
   learn->add_flag("--hands-only", la->hands_only, "learn from the person's head and hands (the reference's way)");
   learn->add_option("--feet-offset", la->feet_offset, "hands-only: m from the eyes back to where the base stands");
   learn->add_option("--per-object", la->per_object, "at most this many pick-and-places per object (0: all)");
+  const std::map<std::string, learn::OtherWorlds> other_worlds{
+      {"own", learn::OtherWorlds::kOwn}, {"given", learn::OtherWorlds::kGiven}, {"leave-out", learn::OtherWorlds::kLeaveOut}};
+  learn->add_option("--other-worlds", la->other_worlds,
+                    "episodes recorded in another world than --world: judged in their own (own, the default), in the given "
+                    "world (given), or left out (leave-out)")
+      ->transform(CLI::CheckedTransformer(other_worlds));
   learn->add_option("-o,--output", la->out, "skill model file (JSON)")->required();
   learn->callback([la] { throw ExitCode{RunLearn(*la)}; });
 

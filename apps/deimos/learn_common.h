@@ -25,6 +25,7 @@ struct Loaded {
   std::shared_ptr<const model::RobotModel> robot;
   embody::RobotProfile profile;
   sim::WorldModel world;
+  std::vector<std::filesystem::path> package_path;
 };
 
 void AddModelArgs(CLI::App& cmd, ModelArgs& args);
@@ -32,6 +33,9 @@ void AddModelArgs(CLI::App& cmd, ModelArgs& args);
 /// failed to load, a world without a task.
 Result<Loaded> LoadAll(const ModelArgs& args);
 learn::RobotKinematics KinematicsOf(const Loaded& loaded);
+/// Learning's options for the loaded robot in the loaded world (the given world: its task, stage,
+/// name and content hash; the package path to load the worlds other episodes were recorded in).
+learn::LearnOptions LearnOptionsFor(const Loaded& loaded);
 std::vector<std::string> SplitList(const std::string& s);
 
 using act::ObjectOutcome;

@@ -43,9 +43,37 @@ struct HandsOnly {
   RigidTransform X_GC = RigidTransform::Identity();
 };
 
+/// A world episodes are judged in: its task's surfaces and places, the person's stage.
+struct LearnWorld {
+  std::string name, hash;  ///< sim::WorldModel::name and content_hash
+  std::string file;        ///< its world file
+  sim::Task task;
+  RigidTransform X_WS = RigidTransform::Identity();
+};
+
+/// The world of `file` as learning needs it (sim::LoadWorld, no collision geometry). Errors
+/// name the file; a world without a task is one.
+Result<LearnWorld> LoadLearnWorld(const std::filesystem::path& file,
+                                  const std::vector<std::filesystem::path>& package_path);
+
+/// What learning does with an episode recorded in another world than the given one
+/// (record::EpisodeInfo::world_hash differs from LearnOptions::world_hash).
+enum class OtherWorlds {
+  kOwn,       ///< judge it in the world it was recorded in (its world file, if unchanged); else leave it out
+  kGiven,     ///< judge it in the given world all the same (a world edited since, on purpose)
+  kLeaveOut,  ///< leave it out
+};
+
 struct LearnOptions {
-  sim::Task task;  ///< the surfaces and targets the frames are taken from
+  /// The given world (the CLI's --world, by default the project's kitchen): the surfaces and
+  /// targets the frames are taken from for its episodes, and for episodes that do not say where
+  /// they were recorded (schema 2 and before).
+  sim::Task task;
   RigidTransform X_WS = RigidTransform::Identity();  ///< the person's stage in the world (hands-only)
+  std::string world_name;  ///< the given world's name and content hash; an empty hash judges
+  std::string world_hash;  ///< every episode in the given world
+  OtherWorlds other_worlds = OtherWorlds::kOwn;
+  std::vector<std::filesystem::path> package_path;  ///< to load the worlds episodes were recorded in
   RobotKinematics kinematics;
   bool hands_only = false;  ///< learn from the person's head and hands instead of the robot
   HandsOnly hands;
@@ -66,8 +94,10 @@ struct Selection {
 /// not the object, bounds how close a base can stand.
 RigidTransform EdgeFrame(const sim::Surface& surface, const Eigen::Vector3d& p_W);
 
-/// Learns from the selected episodes of `store`. Errors: the store cannot be read, no episode
-/// matches, an episode's robot is not the kinematics' robot.
+/// Learns from the selected episodes of `store`, each judged in its world (LearnOptions::
+/// other_worlds; the report says where, and which episodes were left out for their world).
+/// Errors: the store cannot be read, no episode matches, an episode's robot is not the
+/// kinematics' robot.
 Result<SkillModel> Learn(record::EpisodeStore& store, const Selection& selection, const LearnOptions& options);
 
 }  // namespace deimos::learn

@@ -66,10 +66,15 @@ std::string ToJson(const SkillModel& model) {
   json j = {{"format", "deimos-skills/1"}, {"robot", model.robot}, {"source", model.source}};
   json rejected = json::object();
   for (const auto& [why, n] : model.report.rejected) rejected[why] = n;
+  json worlds = json::object(), left_out = json::object();
+  for (const auto& [name, n] : model.report.worlds) worlds[name] = n;
+  for (const auto& [why, n] : model.report.episodes_left_out) left_out[why] = n;
   j["report"] = {{"episodes", model.report.episodes},
                  {"pick_and_places", model.report.pick_and_places},
                  {"accepted", model.report.accepted},
-                 {"rejected", rejected}};
+                 {"rejected", rejected},
+                 {"worlds", worlds},
+                 {"episodes_left_out", left_out}};
   json objects = json::array();
   for (const ObjectSkill& o : model.objects) {
     json grasps = json::array(), places = json::array();
@@ -189,9 +194,11 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
     m.report.episodes = static_cast<int>(std::clamp<std::int64_t>(integer(r, "episodes"), 0, 1 << 30));
     m.report.pick_and_places = static_cast<int>(std::clamp<std::int64_t>(integer(r, "pick_and_places"), 0, 1 << 30));
     m.report.accepted = static_cast<int>(std::clamp<std::int64_t>(integer(r, "accepted"), 0, 1 << 30));
-    if (r.contains("rejected") && r["rejected"].is_object()) {
-      for (auto& [k, v] : r["rejected"].items()) {
-        if (v.is_number_integer()) m.report.rejected[k] = static_cast<int>(std::clamp<std::int64_t>(v.get<std::int64_t>(), 0, 1 << 30));
+    for (auto [field, counts] : {std::pair{"rejected", &m.report.rejected}, std::pair{"worlds", &m.report.worlds},
+                                 std::pair{"episodes_left_out", &m.report.episodes_left_out}}) {
+      if (!r.contains(field) || !r[field].is_object()) continue;
+      for (auto& [k, v] : r[field].items()) {
+        if (v.is_number_integer()) (*counts)[k] = static_cast<int>(std::clamp<std::int64_t>(v.get<std::int64_t>(), 0, 1 << 30));
       }
     }
   }

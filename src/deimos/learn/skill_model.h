@@ -71,6 +71,10 @@ struct LearnReport {
   int pick_and_places = 0;   ///< found
   int accepted = 0;
   std::map<std::string, int> rejected;  ///< reason → count ("dropped", "detached", "not placed", ...)
+  /// Where the episodes were judged: world name → episodes (LearnOptions::other_worlds).
+  std::map<std::string, int> worlds;
+  /// Whole episodes left out, by reason ("recorded in iai_kitchen, whose file has changed since").
+  std::map<std::string, int> episodes_left_out;
 };
 
 struct SkillModel {

@@ -110,6 +110,9 @@ struct Mimic {
 struct JointDynamics {
   double damping = 0;
   double friction = 0;
+  /// The URDF has a <dynamics> element for the joint (even one of zeros). Where it has none,
+  /// the simulation holds a furniture joint against gravity by defaults of its own (sim/mjcf.h).
+  bool given = false;
 };
 
 struct Joint {

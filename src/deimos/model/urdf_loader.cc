@@ -435,7 +435,7 @@ Result<std::shared_ptr<const RobotModel>> LoadUrdfString(std::string_view xml_vi
       spec.limits.effort = j->limits->effort;
       spec.limits.velocity = j->limits->velocity;
     }
-    if (j->dynamics) spec.dynamics = {j->dynamics->damping, j->dynamics->friction};
+    if (j->dynamics) spec.dynamics = {j->dynamics->damping, j->dynamics->friction, true};
     if (j->mimic && !pre.fixed_with_mimic.count(j->name)) {
       spec.mimic_joint = j->mimic->joint_name;
       spec.mimic_multiplier = j->mimic->multiplier;

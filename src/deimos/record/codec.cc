@@ -89,7 +89,7 @@ Result<EpisodeInfo> UnpackInfo(const std::function<std::string(int)>& text, cons
   static const char* kColumns[] = {"id",     "robot",          "profile", "world",      "task",   "software", "rate",
                                    "started", "ended",         "complete", "calibration", "dofs", "links",    "objects",
                                    "furniture_dofs", "arms",   "robot_urdf", "frames",  "events", "last t",
-                                   "player", "outcome",        "score"};
+                                   "player", "outcome",        "score", "world_file", "world_hash"};
   EpisodeInfo i;
   i.id = static_cast<std::int64_t>(number(0));
   const std::string at = where + ": episode " + std::to_string(i.id);
@@ -142,6 +142,8 @@ Result<EpisodeInfo> UnpackInfo(const std::function<std::string(int)>& text, cons
   i.player = get_text(20);
   i.outcome = get_text(21);
   i.score = get_text(22);
+  i.world_file = get_text(23);
+  i.world_hash = get_text(24);
   if (error) return *error;
   return i;
 }

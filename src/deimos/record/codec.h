@@ -13,7 +13,7 @@
 
 namespace deimos::record::codec {
 
-constexpr int kSchemaVersion = 2;  // 2: episodes.player, outcome, score
+constexpr int kSchemaVersion = 3;  // 2: episodes.player, outcome, score; 3: episodes.world_file, world_hash
 constexpr size_t kArmWidth = 11;  ///< doubles per arm in the `arms` blob
 
 /// 7 doubles per pose, back to back.

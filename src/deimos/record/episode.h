@@ -24,6 +24,10 @@ struct EpisodeInfo {
   std::vector<std::string> furniture_dofs;  ///< the order of Frame::furniture_q
   std::vector<std::string> arms;       ///< arm names: the order of Frame::arms
   std::string robot_urdf;       ///< the robot's URDF file, to derive link poses later
+  /// The world file it was recorded in (as the recorder was given it, made absolute) and that
+  /// world's content hash (sim::WorldModel::content_hash): learning judges the episode in that
+  /// world, and knows when the file has changed since. Empty in episodes of schema 2 and before.
+  std::string world_file, world_hash;
   bool complete = false;        ///< ended cleanly (false: still recording, or cut off)
   /// The pseudonym the person chose (the leaderboard's name); empty: none given.
   std::string player;

@@ -141,6 +141,7 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
     StringAttribute(demo, "task", info->task);
     StringAttribute(demo, "outcome", info->outcome);  // "" when not judged
     StringAttribute(demo, "robot_urdf", info->robot_urdf);
+    StringAttribute(demo, "world_hash", info->world_hash);
     auto events = store.Events(info->id);
     if (!events.ok()) return events.error();
     json ev = json::array(), picks = json::array();
@@ -183,7 +184,7 @@ Status ExportHdf5(EpisodeStore& store, const std::vector<std::int64_t>& episodes
   const json env = {{"env_name", "deimos/" + first.world},
                     {"type", 4},
                     {"env_kwargs",
-                     {{"robot", first.robot}, {"profile", first.profile}, {"world", first.world}, {"rate", first.rate},
+                     {{"robot", first.robot}, {"profile", first.profile}, {"world", first.world}, {"world_hash", first.world_hash}, {"rate", first.rate},
                       {"dofs", first.dofs}, {"objects", first.objects}, {"arms", first.arms},
                       {"furniture_dofs", first.furniture_dofs},
                       {"actions", "per arm: hand target x y z qx qy qz qw, gripper closure 0..1; then base x, y, yaw"},

@@ -18,7 +18,7 @@ Status ExportJsonLines(EpisodeStore& store, std::int64_t episode, std::ostream& 
   auto e = store.Get(episode);
   if (!e.ok()) return e.error();
   const json meta = {{"type", "episode"}, {"id", e->id},         {"task", e->task},         {"robot", e->robot},
-                     {"world", e->world}, {"rate", e->rate},     {"started", e->started},   {"complete", e->complete},
+                     {"world", e->world}, {"world_hash", e->world_hash}, {"rate", e->rate},     {"started", e->started},   {"complete", e->complete},
                      {"dofs", e->dofs},   {"objects", e->objects}, {"arms", e->arms},       {"furniture_dofs", e->furniture_dofs},
                      {"links", e->links}, {"outcome", e->outcome.empty() ? json() : json(e->outcome)},
                      {"score", e->score.empty() ? json() : json::parse(e->score, nullptr, false)}};

@@ -85,11 +85,12 @@ std::string Number(double v) {
 
 constexpr const char* kSchema =
     "CREATE TABLE deimos_store(application TEXT NOT NULL, schema_version INTEGER NOT NULL);"
-    "INSERT INTO deimos_store VALUES('deimos episodes', 2);"
+    "INSERT INTO deimos_store VALUES('deimos episodes', 3);"
     "CREATE TABLE episodes(id BIGSERIAL PRIMARY KEY, robot TEXT NOT NULL, profile TEXT, world TEXT NOT NULL, task TEXT,"
     " software TEXT, rate DOUBLE PRECISION, started DOUBLE PRECISION, ended DOUBLE PRECISION,"
     " complete BOOLEAN NOT NULL DEFAULT false, calibration TEXT, dofs TEXT, links TEXT, objects TEXT,"
-    " furniture_dofs TEXT, arms TEXT, robot_urdf TEXT, player TEXT, outcome TEXT, score TEXT);"
+    " furniture_dofs TEXT, arms TEXT, robot_urdf TEXT, player TEXT, outcome TEXT, score TEXT, world_file TEXT,"
+    " world_hash TEXT);"
     "CREATE INDEX episodes_by_task ON episodes(task, outcome);"
     "CREATE TABLE frames(episode BIGINT NOT NULL REFERENCES episodes(id) ON DELETE CASCADE, tick BIGINT NOT NULL,"
     " t DOUBLE PRECISION NOT NULL, input BYTEA, base BYTEA, q BYTEA, objects BYTEA, furniture_q BYTEA, arms BYTEA,"
@@ -224,13 +225,16 @@ class PostgresStore : public EpisodeStore {
       return InvalidInput(where_ + ": written by a newer Deimos (schema " + std::to_string(v) + "; this one reads up to " +
                           std::to_string(codec::kSchemaVersion) + ")");
     }
-    if (v < 2) {  // schema 1 (before rooms): the columns of the task game, once, whoever comes first
+    // Older schemas gain their columns once, whoever comes first: schema 1 (before rooms) the
+    // task game's, schema 2 which world an episode was recorded in.
+    if (v < 3) {
       if (Status s = Exec("BEGIN"); !s.ok()) return s;
       if (Status s = Exec("SELECT pg_advisory_xact_lock(1145392467)"); !s.ok()) return Rollback(), s;
       if (Status s = Exec("ALTER TABLE episodes ADD COLUMN IF NOT EXISTS player TEXT, ADD COLUMN IF NOT EXISTS outcome TEXT,"
-                          " ADD COLUMN IF NOT EXISTS score TEXT;"
+                          " ADD COLUMN IF NOT EXISTS score TEXT, ADD COLUMN IF NOT EXISTS world_file TEXT,"
+                          " ADD COLUMN IF NOT EXISTS world_hash TEXT;"
                           "CREATE INDEX IF NOT EXISTS episodes_by_task ON episodes(task, outcome);"
-                          "UPDATE deimos_store SET schema_version = 2;");
+                          "UPDATE deimos_store SET schema_version = 3;");
           !s.ok()) {
         return Rollback(), s;
       }
@@ -242,11 +246,12 @@ class PostgresStore : public EpisodeStore {
   Result<std::int64_t> DoBegin(const EpisodeInfo& info) override {
     auto r = Query(
         "INSERT INTO episodes(robot, profile, world, task, software, rate, started, ended, complete, calibration, dofs,"
-        " links, objects, furniture_dofs, arms, robot_urdf, player)"
-        " VALUES($1,$2,$3,$4,$5,$6,$7,0,false,$8,$9,$10,$11,$12,$13,$14,$15) RETURNING id",
+        " links, objects, furniture_dofs, arms, robot_urdf, player, world_file, world_hash)"
+        " VALUES($1,$2,$3,$4,$5,$6,$7,0,false,$8,$9,$10,$11,$12,$13,$14,$15,$16,$17) RETURNING id",
         {info.robot, info.profile, info.world, info.task, info.software, Number(info.rate), Number(info.started),
          info.calibration, codec::NamesJson(info.dofs), codec::NamesJson(info.links), codec::NamesJson(info.objects),
-         codec::NamesJson(info.furniture_dofs), codec::NamesJson(info.arms), info.robot_urdf, info.player});
+         codec::NamesJson(info.furniture_dofs), codec::NamesJson(info.arms), info.robot_urdf, info.player,
+         info.world_file, info.world_hash});
     if (!r.ok()) return r.error();
     const std::int64_t id = std::stoll(PQgetvalue(r->get(), 0, 0));
     next_seq_[id] = 0;
@@ -357,8 +362,8 @@ class PostgresStore : public EpisodeStore {
         "SELECT id, robot, profile, world, task, software, rate, started, ended, complete, calibration, dofs, links,"
         " objects, furniture_dofs, arms, robot_urdf,"
         " (SELECT count(*) FROM frames f WHERE f.episode = e.id), (SELECT count(*) FROM events v WHERE v.episode = e.id),"
-        " coalesce((SELECT max(t) FROM frames f WHERE f.episode = e.id), 0), player, outcome, score"
-        " FROM episodes e ORDER BY id");
+        " coalesce((SELECT max(t) FROM frames f WHERE f.episode = e.id), 0), player, outcome, score,"
+        " world_file, world_hash FROM episodes e ORDER BY id");
     if (!r.ok()) return r.error();
     std::vector<EpisodeInfo> out;
     PGresult* res = r->get();

@@ -81,11 +81,11 @@ class SqliteStore : public EpisodeStore {
     }
     if (tables == 0) {
       auto s = store->Exec(
-          "PRAGMA application_id=1145392467; PRAGMA user_version=2;"
+          "PRAGMA application_id=1145392467; PRAGMA user_version=3;"
           "CREATE TABLE episodes(id INTEGER PRIMARY KEY, robot TEXT NOT NULL, profile TEXT, world TEXT NOT NULL, task TEXT,"
           " software TEXT, rate REAL, started REAL, ended REAL, complete INTEGER NOT NULL DEFAULT 0, calibration TEXT,"
           " dofs TEXT, links TEXT, objects TEXT, furniture_dofs TEXT, arms TEXT, robot_urdf TEXT,"
-          " player TEXT, outcome TEXT, score TEXT);"
+          " player TEXT, outcome TEXT, score TEXT, world_file TEXT, world_hash TEXT);"
           "CREATE INDEX episodes_by_task ON episodes(task, outcome);"
           "CREATE TABLE frames(episode INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE, tick INTEGER NOT NULL,"
           " t REAL NOT NULL, input BLOB, base BLOB, q BLOB, objects BLOB, furniture_q BLOB, arms BLOB,"
@@ -98,12 +98,20 @@ class SqliteStore : public EpisodeStore {
           "CREATE INDEX events_by_subject ON events(episode, subject, t);"
           "CREATE INDEX events_by_kind ON events(episode, kind, t);");
       if (!s.ok()) return s.error();
-    } else if (version < 2) {  // schema 1 (before rooms): the columns of the task game
-      auto s = store->Exec(
-          "BEGIN; ALTER TABLE episodes ADD COLUMN player TEXT; ALTER TABLE episodes ADD COLUMN outcome TEXT;"
-          " ALTER TABLE episodes ADD COLUMN score TEXT; CREATE INDEX episodes_by_task ON episodes(task, outcome);"
-          " PRAGMA user_version=2; COMMIT;");
-      if (!s.ok()) return s.error();
+    } else {
+      if (version < 2) {  // schema 1 (before rooms): the columns of the task game
+        auto s = store->Exec(
+            "BEGIN; ALTER TABLE episodes ADD COLUMN player TEXT; ALTER TABLE episodes ADD COLUMN outcome TEXT;"
+            " ALTER TABLE episodes ADD COLUMN score TEXT; CREATE INDEX episodes_by_task ON episodes(task, outcome);"
+            " PRAGMA user_version=2; COMMIT;");
+        if (!s.ok()) return s.error();
+      }
+      if (version < 3) {  // schema 2: which world an episode was recorded in
+        auto s = store->Exec(
+            "BEGIN; ALTER TABLE episodes ADD COLUMN world_file TEXT; ALTER TABLE episodes ADD COLUMN world_hash TEXT;"
+            " PRAGMA user_version=3; COMMIT;");
+        if (!s.ok()) return s.error();
+      }
     }
     return std::unique_ptr<EpisodeStore>(std::move(store));
   }
@@ -139,7 +147,8 @@ class SqliteStore : public EpisodeStore {
   Result<std::int64_t> DoBegin(const EpisodeInfo& info) override {
     Statement s(db_,
                 "INSERT INTO episodes(robot, profile, world, task, software, rate, started, ended, complete, calibration,"
-                " dofs, links, objects, furniture_dofs, arms, robot_urdf, player) VALUES(?,?,?,?,?,?,?,0,0,?,?,?,?,?,?,?,?)");
+                " dofs, links, objects, furniture_dofs, arms, robot_urdf, player, world_file, world_hash)"
+                " VALUES(?,?,?,?,?,?,?,0,0,?,?,?,?,?,?,?,?,?,?)");
     if (!s.ok()) return Fail("preparing the episode");
     int k = 1;
     auto text = [&](const std::string& v) { sqlite3_bind_text(s.get(), k++, v.c_str(), -1, SQLITE_TRANSIENT); };
@@ -156,6 +165,8 @@ class SqliteStore : public EpisodeStore {
     }
     text(info.robot_urdf);
     text(info.player);
+    text(info.world_file);
+    text(info.world_hash);
     if (sqlite3_step(s.get()) != SQLITE_DONE) return Fail("starting an episode");
     return sqlite3_last_insert_rowid(db_);
   }
@@ -234,8 +245,8 @@ class SqliteStore : public EpisodeStore {
                 "SELECT id, robot, profile, world, task, software, rate, started, ended, complete, calibration, dofs, links,"
                 " objects, furniture_dofs, arms, robot_urdf,"
                 " (SELECT count(*) FROM frames f WHERE f.episode = e.id), (SELECT count(*) FROM events v WHERE v.episode = e.id),"
-                " (SELECT max(t) FROM frames f WHERE f.episode = e.id), player, outcome, score"
-                " FROM episodes e ORDER BY id");
+                " (SELECT max(t) FROM frames f WHERE f.episode = e.id), player, outcome, score,"
+                " world_file, world_hash FROM episodes e ORDER BY id");
     if (!s.ok()) return Fail("listing the episodes");
     std::vector<EpisodeInfo> out;
     auto text = [&](int c) {

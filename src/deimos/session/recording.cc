@@ -35,6 +35,12 @@ record::EpisodeInfo EpisodeInfoOf(const Session& session, const std::string& tas
   for (const model::Dof& d : world.furniture->dofs()) info.furniture_dofs.push_back(d.name);
   for (const embody::ArmProfile& a : session.mapping().profile().arms) info.arms.push_back(a.name);
   info.robot_urdf = robot.source().string();
+  if (!world.source.empty()) {
+    std::error_code ec;
+    const std::filesystem::path file = std::filesystem::absolute(world.source, ec);
+    info.world_file = (ec ? world.source : file).lexically_normal().string();
+  }
+  info.world_hash = world.content_hash;
   info.calibration = session.CalibrationJson();
   return info;
 }

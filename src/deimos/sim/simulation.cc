@@ -35,6 +35,45 @@ RigidTransform BodyPose(const mjData* d, int b) {
 // reports what matters as events and errors).
 void QuietWarning(const char*) {}
 
+// The friction and damping of SimOptions::furniture_hold for every furniture joint whose URDF
+// gives no <dynamics>, from the compiled model: the mass each joint carries (its subtree, with
+// the masses MuJoCo gave bodies from their geometry) and where its centre is at the start.
+void HoldFurnitureAtRest(mjModel* m, const WorldModel& world, const std::string& prefix, const SimOptions& o) {
+  mjData* d = nullptr;
+  const Eigen::Vector3d g(m->opt.gravity[0], m->opt.gravity[1], m->opt.gravity[2]);
+  for (const model::Joint& joint : world.furniture->joints()) {
+    if (joint.q_start < 0 || joint.dynamics.given) continue;
+    const int j = mj_name2id(m, mjOBJ_JOINT, (prefix + joint.name).c_str());
+    if (j < 0) continue;
+    if (!d) {
+      d = mj_makeData(m);
+      mj_forward(m, d);
+    }
+    const int b = m->jnt_bodyid[j];
+    const double mass = m->body_subtreemass[b];
+    const Eigen::Vector3d a(d->xaxis[3 * j], d->xaxis[3 * j + 1], d->xaxis[3 * j + 2]);
+    double load = 0;
+    if (m->jnt_type[j] == mjJNT_HINGE) {
+      // The torque of gravity about the axis is largest where the centre is level with it: the
+      // centre's distance from the axis times the weight across the axis.
+      const Eigen::Vector3d c(d->subtree_com[3 * b], d->subtree_com[3 * b + 1], d->subtree_com[3 * b + 2]);
+      const Eigen::Vector3d anchor(d->xanchor[3 * j], d->xanchor[3 * j + 1], d->xanchor[3 * j + 2]);
+      const Eigen::Vector3d r = c - anchor;
+      load = mass * (r - r.dot(a) * a).norm() * (g - g.dot(a) * a).norm();
+    } else if (m->jnt_type[j] == mjJNT_SLIDE) {
+      load = mass * std::abs(g.dot(a));
+    }
+    const int dof = m->jnt_dofadr[j];
+    m->dof_frictionloss[dof] = std::max(o.furniture_min_friction, o.furniture_hold * load);
+    m->dof_damping[dof] = o.furniture_damping;
+    // A near-hard friction constraint: MuJoCo's default softness lets a loaded joint creep
+    // (a door turned 0.2 rad in a minute), a hinge does not.
+    m->dof_solimp[mjNIMP * dof + 0] = 0.999;
+    m->dof_solimp[mjNIMP * dof + 1] = 0.9999;
+  }
+  if (d) mj_deleteData(d);
+}
+
 }  // namespace
 
 std::string_view ToString(EventType type) {
@@ -110,6 +149,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
   sim->body_finger_.assign(m->nbody, -1);
   sim->body_part_.assign(m->nbody, -1);
   if (world.floor) sim->body_furniture_link_[0] = world.furniture->root_link();  // the ground plane
+  HoldFurnitureAtRest(m, world, sim->furniture_prefix_, options);
   for (const model::Dof& dof : world.furniture->dofs()) {
     const int j = mj_name2id(m, mjOBJ_JOINT, (sim->furniture_prefix_ + world.furniture->joint(dof.joint).name).c_str());
     sim->furniture_dof_qpos_.push_back(j >= 0 ? m->jnt_qposadr[j] : -1);

@@ -54,6 +54,17 @@ struct SimOptions {
   double furniture_grip_damping = 120;
   double furniture_grip_max_force = 150;
   double furniture_grip_slip = 0.05;
+  /// A joint of the furniture whose URDF has no <dynamics> (the IAI kitchen's doors and
+  /// drawers) is held where it is, as a real door's hinges and a drawer's runners hold it: dry
+  /// friction (MuJoCo's frictionloss) of `furniture_hold` times the largest load gravity puts on
+  /// it anywhere in its range (N m about a hinge: the mass it carries times its centre's distance
+  /// from the axis; N along a slide: that mass's weight along it), at least
+  /// `furniture_min_friction` (N m or N), and viscous damping `furniture_damping` (N m s/rad or
+  /// N s/m). A gripper pulling its handle (up to furniture_grip_max_force) still opens it. A
+  /// joint with <dynamics> keeps what the URDF says.
+  double furniture_hold = 2.0;
+  double furniture_min_friction = 1.0;
+  double furniture_damping = 2.0;
   /// A tick in which nothing can happen is not stepped, as bodies at rest sleep in Box2D or
   /// PhysX: every object and moving part at rest, no furniture held, and the robot and what it
   /// holds at least `sleep_margin` (m) from every body at rest, what it holds also from the

@@ -1,16 +1,42 @@
 #include "deimos/sim/world.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "deimos/model/resource_resolver.h"
 #include "deimos/model/urdf_loader.h"
 
 namespace deimos::sim {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+namespace {
+
+// 64-bit FNV-1a, continued from `h` over `bytes`.
+std::uint64_t Fnv1a(std::string_view bytes, std::uint64_t h = 14695981039346656037ull) {
+  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+std::string ReadAll(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string Hex(std::uint64_t h) {
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
+}  // namespace
 
 Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& package_path, Diagnostics& diagnostics,
                              const FurniturePreparer& prepare) {
@@ -25,6 +51,7 @@ Result<WorldModel> LoadWorld(const fs::path& path, const std::vector<fs::path>& 
     w.name = (*m)->name();
     w.furniture = *m;
     w.floor = true;
+    w.content_hash = Hex(Fnv1a(ReadAll(path)));
     if (prepare) {
       auto prepared = prepare(w.furniture, diagnostics);
       if (!prepared.ok()) return prepared.error();
@@ -59,12 +86,21 @@ Result<WorldModel> ParseWorld(const std::string& text, const fs::path& path, con
     }
     return out.allFinite();
   };
+  std::uint64_t hash = Fnv1a(text);
   auto load = [&](const std::string& field, const json& v) -> Result<std::shared_ptr<const model::RobotModel>> {
     if (!v.is_string()) return field_error(field, "expected a file name");
-    fs::path urdf = v.get<std::string>();
-    if (urdf.is_relative()) urdf = path.parent_path() / urdf;
+    const std::string name = v.get<std::string>();
+    fs::path urdf = name;
+    if (name.find("://") != std::string::npos) {
+      auto found = model::ResourceResolver(model::PackageSearchPath(package_path)).Resolve(name, path.parent_path());
+      if (!found.ok()) return field_error(field, found.error().message);
+      urdf = *found;
+    } else if (urdf.is_relative()) {
+      urdf = path.parent_path() / urdf;
+    }
     auto m = model::LoadUrdfFile(urdf, options, diagnostics);
     if (!m.ok()) return field_error(field, m.error().message);
+    hash = Fnv1a(ReadAll(urdf), hash);
     return *m;
   };
   if (!j.is_object()) return InvalidInput(file + ": expected a JSON object (name, furniture, robot_start, floor, objects)");
@@ -186,6 +222,7 @@ Result<WorldModel> ParseWorld(const std::string& text, const fs::path& path, con
     }
     w.task = std::move(task);
   }
+  w.content_hash = Hex(hash);
   return w;
 }
 

@@ -61,6 +61,11 @@ struct WorldModel {
   RigidTransform X_WB_start = RigidTransform::Identity();  ///< where a robot starts (planar)
   bool floor = false;  ///< add a ground plane at z = 0 (for furniture that has no floor of its own)
   std::optional<Task> task;  ///< the world's task, if its file has one
+  /// What the world is made of, as 16 hex digits: a 64-bit FNV-1a hash of the world file's
+  /// bytes, its furniture URDF's and its objects' URDFs' (meshes and textures are not in it).
+  /// An episode records it with the world's name and file (record::EpisodeInfo), so that what
+  /// it is judged against later is the world it was recorded in.
+  std::string content_hash;
   /// The index of the object called `name`, or -1.
   int FindObject(const std::string& name) const;
 };
@@ -72,7 +77,8 @@ using FurniturePreparer = std::function<Result<std::shared_ptr<const model::Robo
 
 /// Reads a world file (JSON: name, furniture, robot_start, floor, objects[] {name, urdf, spawn},
 /// task {name, from, to, places}; docs/worlds.md);
-/// paths are relative to the file. A `.urdf` instead is a world of that furniture alone, on a
+/// paths are relative to the file, or `package://NAME/...` URIs found on `package_path` (a world
+/// file of the project's may name furniture that ships elsewhere, as the IAI kitchen's). A `.urdf` instead is a world of that furniture alone, on a
 /// floor, the robot starting at the origin. Errors name the file and the field or the URDF that
 /// failed. `prepare`, if set, is applied to the furniture.
 Result<WorldModel> LoadWorld(const std::filesystem::path& path, const std::vector<std::filesystem::path>& package_path,

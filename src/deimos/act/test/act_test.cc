@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -147,6 +148,68 @@ TEST_F(ActTest, LeavesOutADroppedPickAndPlace) {
 
 // The checker says what the simulation says: the robot driven (by ticks) to a pose touches the
 // furniture in MuJoCo exactly when the checker says it would.
+// Episodes know their world. A cup episode recorded in a copy of the rearranged kitchen, learned
+// with the project's kitchen as the given world: judged in the world it was recorded in (its
+// world file, its island turned 90 degrees), not rejected as placed elsewhere; left out or judged
+// in the given world when asked; left out, saying so, once its world file has changed.
+TEST(LearnWorldsTest, AnEpisodeIsJudgedInTheWorldItWasRecordedIn) {
+  const fs::path dir = deimos::testing::TempDir("learn_worlds");
+  fs::copy(deimos::testing::SourceDir() / "worlds/kitchen", dir / "kitchen", fs::copy_options::recursive);
+  const fs::path rearranged = dir / "kitchen/kitchen_rearranged.json";
+  auto s = KitchenSession();
+  ASSERT_TRUE(s);
+  Diagnostics d;
+  auto world = session::LoadWorld(rearranged, {}, d);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  EXPECT_EQ(world->content_hash.size(), 16u);
+  EXPECT_NE(world->content_hash, s->sim_model().world().content_hash);
+  const std::string db = (dir / "demos.db").string();
+  session::DemoOptions demos;
+  demos.objects = {"cup"};
+  demos.per_object = 1;
+  auto made = session::GenerateDemos(s->shared_robot(), s->mapping().profile(), *world, db, demos);
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  ASSERT_TRUE((*made)[0].placed);
+  auto store = record::OpenStore(db);
+  ASSERT_TRUE(store.ok());
+  auto info = (*store)->Get((*made)[0].id);
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->world, "deimos_kitchen_rearranged");
+  EXPECT_EQ(fs::path(info->world_file), fs::absolute(rearranged).lexically_normal());
+  EXPECT_EQ(info->world_hash, world->content_hash);
+
+  learn::LearnOptions o = OptionsFor(*s);  // the project's kitchen is the given world
+  o.world_name = s->sim_model().world().name;
+  o.world_hash = s->sim_model().world().content_hash;
+  auto own = learn::Learn(**store, {}, o);
+  ASSERT_TRUE(own.ok()) << own.error().message;
+  EXPECT_EQ(own->report.accepted, 1) << learn::ToJson(*own);
+  EXPECT_EQ(own->report.worlds, (std::map<std::string, int>{{"deimos_kitchen_rearranged", 1}}));
+  EXPECT_TRUE(own->report.episodes_left_out.empty());
+
+  o.other_worlds = learn::OtherWorlds::kLeaveOut;
+  auto left = learn::Learn(**store, {}, o);
+  ASSERT_TRUE(left.ok());
+  EXPECT_EQ(left->report.accepted, 0);
+  EXPECT_EQ(left->report.episodes_left_out,
+            (std::map<std::string, int>{{"recorded in deimos_kitchen_rearranged (not the given world)", 1}}));
+
+  o.other_worlds = learn::OtherWorlds::kGiven;  // the rearranged island is not where the kitchen's is
+  auto given = learn::Learn(**store, {}, o);
+  ASSERT_TRUE(given.ok());
+  EXPECT_EQ(given->report.accepted, 0);
+  EXPECT_EQ(given->report.worlds, (std::map<std::string, int>{{"deimos_kitchen", 1}}));
+
+  std::ofstream(rearranged, std::ios::app) << "\n";  // the world file changes after the recording
+  o.other_worlds = learn::OtherWorlds::kOwn;
+  auto changed = learn::Learn(**store, {}, o);
+  ASSERT_TRUE(changed.ok());
+  EXPECT_EQ(changed->report.accepted, 0);
+  ASSERT_EQ(changed->report.episodes_left_out.size(), 1u);
+  EXPECT_NE(changed->report.episodes_left_out.begin()->first.find("kitchen_rearranged.json has changed since"), std::string::npos)
+      << changed->report.episodes_left_out.begin()->first;
+}
+
 TEST(CollisionCheckerTest, AgreesWithTheSimulation) {
   auto s = KitchenSession();
   ASSERT_TRUE(s);

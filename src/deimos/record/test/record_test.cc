@@ -169,10 +169,28 @@ TEST(SqliteStoreTest, AFileOfTheFirstSchemaGainsTheOutcomeColumnsAndKeepsItsEpis
   ASSERT_EQ(list->size(), 1u);
   EXPECT_EQ((*list)[0].task, "breakfast");
   EXPECT_EQ((*list)[0].outcome, "");
+  EXPECT_EQ((*list)[0].world_hash, "") << "an old episode does not say its world's file";
   auto id = (*store)->BeginEpisode(Info());
   ASSERT_TRUE(id.ok());
   EXPECT_TRUE((*store)->EndEpisode(*id, 5, "unfinished", "{}").ok());
   EXPECT_EQ((*(*store)->List())[1].outcome, "unfinished");
+}
+
+// An episode says which world it was recorded in: the world file and its content hash come
+// back as they were written (learning judges the episode in that world).
+TEST_P(StoreTest, AnEpisodeKeepsItsWorldFileAndHash) {
+  auto store = OpenStore(Where("store_world"));
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  EpisodeInfo info = Info();
+  info.world_file = "/labs/kitchen/kitchen.json";
+  info.world_hash = "0123456789abcdef";
+  auto id = (*store)->BeginEpisode(info);
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  auto got = (*store)->Get(*id);
+  ASSERT_TRUE(got.ok()) << got.error().message;
+  EXPECT_EQ(got->world, "deimos_kitchen");
+  EXPECT_EQ(got->world_file, "/labs/kitchen/kitchen.json");
+  EXPECT_EQ(got->world_hash, "0123456789abcdef");
 }
 
 TEST_P(StoreTest, FramesThatDoNotFitTheEpisodeAreRefused) {

@@ -279,6 +279,49 @@ TEST(TaskJudgeTest, TheDrawerIsOpenWhenTheSimulationSaysSo) {
   EXPECT_EQ(nlohmann::json::parse(drawer.ScoreJson(s))["placed"], 1);
 }
 
+// A drawer held by the simulation's own defaults (its <dynamics> taken out of a copy of the
+// kitchen: 1 N of dry friction, damping 2) still opens when the scripted person pulls its handle,
+// stays open once let go of, and the card is done.
+TEST(TaskJudgeTest, ADrawerHeldByTheDefaultsStillOpensWhenPulled) {
+  const fs::path dir = deimos::testing::TempDir("drawer_defaults");
+  fs::copy(deimos::testing::SourceDir() / "worlds/kitchen", dir / "kitchen", fs::copy_options::recursive);
+  const fs::path urdf = dir / "kitchen/kitchen.urdf";
+  std::string text;
+  {
+    std::ifstream in(urdf);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string dynamics = "<dynamics damping=\"5\" friction=\"0.5\"/>";
+  ASSERT_NE(text.find(dynamics), std::string::npos);
+  text.erase(text.find(dynamics), dynamics.size());
+  std::ofstream(urdf) << text;
+  Diagnostics d;
+  const fs::path src = deimos::testing::SourceDir();
+  auto made = Session::Load(src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json", dir / "kitchen/kitchen.json", {}, d);
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  Session& s = **made;
+  const model::RobotModel& furniture = *s.sim_model().world().furniture;
+  EXPECT_FALSE(furniture.joint(*furniture.FindJoint("drawer_joint")).dynamics.given);
+  auto card = LoadTaskCard(dir / "kitchen/tasks/open_drawer.json", s.sim_model().world());
+  ASSERT_TRUE(card.ok()) << card.error().message;
+  auto parsed = embody::LoadScript(dir / "kitchen/scripts/open_drawer.json", s.sim_model().world().X_WB_start);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+  TaskProgress drawer = TaskProgress::Of(*card);
+  drawer.Start(s);
+  ScriptCommander commander(*parsed->op);
+  Command command;
+  double done = -1;
+  while (!commander.done()) {
+    commander.Next(s, command);
+    RunTick(s, command);
+    if (drawer.Update(s) && done < 0) done = s.world().time();
+  }
+  std::vector<double> q;
+  s.world().FurnitureConfiguration(q);
+  EXPECT_GT(done, 0) << "drawer at " << q[0] << " m: " << drawer.ScoreJson(s);
+  EXPECT_GE(q[0], 0.2) << "open, and still open once let go of";
+}
+
 // "Put the cup in the drawer": a place on a surface that moves. The cup's place is in the
 // drawer's frame, so it slides out with the drawer and is judged where the drawer is now; the
 // card is done when the cup stands in the drawer and the drawer is shut again, let go of.
@@ -725,6 +768,83 @@ TEST(IaiKitchenTest, CollisionGeometryFromItsMeshesHoldsACup) {
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events[0].type, sim::EventType::kSupportBegin);
   EXPECT_EQ(w.furniture->link(events[0].furniture_link).name, "kitchen_island");
+}
+
+// Furniture at rest stays at rest: the IAI kitchen's joints have no <dynamics>, and its dish
+// washer and oven doors fell open under gravity within a second. With the simulation's holding
+// friction (SimOptions::furniture_hold) every one of its 23 joints is where it started after 60 s,
+// nothing touching it and nothing asleep; without it (furniture_hold 0, no floor) the doors fall.
+TEST(IaiKitchenTest, ItsDoorsAndDrawersStayWhereTheyAreFor60Seconds) {
+  Diagnostics d;
+  const auto shared = deimos::testing::SharedDir();
+  auto loaded = LoadWorld(shared / "worlds/iai_kitchen/urdf/IAI_kitchen.urdf", {shared / "worlds"}, d);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  const sim::WorldModel& w = *loaded;
+  ASSERT_EQ(w.furniture->num_dofs(), 23);
+  auto run = [&](const sim::SimOptions& options, double seconds) {
+    auto model = sim::SimModel::Create(w, nullptr, {}, options);
+    EXPECT_TRUE(model.ok()) << model.error().message;
+    sim::WorldState state(*model);
+    std::vector<double> q0, q;
+    state.FurnitureConfiguration(q0);
+    for (int i = 0; i < static_cast<int>(seconds * 90); ++i) state.Step(1.0 / 90);
+    state.FurnitureConfiguration(q);
+    std::vector<double> moved(q.size());
+    for (size_t k = 0; k < q.size(); ++k) moved[k] = std::abs(q[k] - q0[k]);
+    return moved;
+  };
+  sim::SimOptions held;
+  held.sleep = false;
+  const std::vector<double> moved = run(held, 60);
+  for (int k = 0; k < w.furniture->num_dofs(); ++k) {
+    const model::Joint& j = w.furniture->joint(w.furniture->dofs()[k].joint);
+    const double tolerance = j.type == model::JointType::kPrismatic ? 1e-3 : 0.01;
+    EXPECT_LT(moved[k], tolerance) << j.name << " moved after 60 s";
+  }
+  sim::SimOptions loose = held;
+  loose.furniture_hold = 0;
+  loose.furniture_min_friction = 0;
+  loose.furniture_damping = 0;
+  const std::vector<double> fell = run(loose, 1);
+  const int door = w.furniture->joint(*w.furniture->FindJoint("sink_area_dish_washer_door_joint")).q_start;
+  EXPECT_GT(fell[door], 0.5) << "without the defaults the dish washer door falls open";
+}
+
+// The IAI kitchen as a world of the project's (worlds/iai_kitchen/iai_kitchen.json): its shared
+// URDF found as package://iai_kitchen, a breakfast task from beside the sink to the island. The
+// objects come to rest where they spawn on the sink area's counter, touching nothing but it, and
+// the places are on the island's top; without the package path the error names the field.
+TEST(IaiKitchenTest, ItsWorldFileLoadsTheSharedUrdfAndItsObjectsRestOnTheCounter) {
+  Diagnostics d;
+  const auto shared = deimos::testing::SharedDir();
+  const auto file = deimos::testing::SourceDir() / "worlds/iai_kitchen/iai_kitchen.json";
+  auto missing = LoadWorld(file, {}, d);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("iai_kitchen.json: furniture: "), std::string::npos) << missing.error().message;
+  EXPECT_NE(missing.error().message.find("iai_kitchen"), std::string::npos);
+  auto loaded = LoadWorld(file, {shared / "worlds"}, d);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  const sim::WorldModel& w = *loaded;
+  ASSERT_TRUE(w.task);
+  EXPECT_EQ(w.name, "iai_kitchen");
+  auto model = sim::SimModel::Create(w);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  sim::WorldState state(*model);
+  for (int i = 0; i < 180; ++i) state.Step(1.0 / 90);
+  for (int o = 0; o < model->get()->num_objects(); ++o) {
+    const Eigen::Vector3d p = state.ObjectPose(o).translation(), spawn = w.objects[o].X_WO_spawn.translation();
+    EXPECT_LT((p.head<2>() - spawn.head<2>()).norm(), 0.01) << w.objects[o].name;
+    EXPECT_NEAR(p.z(), w.task->from.X_WF.translation().z(), 0.01) << w.objects[o].name << " on the counter's top";
+    const auto [furniture, object] = state.support(o);
+    ASSERT_GE(furniture, 0) << w.objects[o].name;
+    EXPECT_EQ(w.furniture->link(furniture).name, "sink_area") << w.objects[o].name;
+  }
+  for (const sim::Placement& place : w.task->places) {
+    const Eigen::Vector3d p_F = w.task->to.X_WF.inverse() * w.task->X_WO(place).translation();
+    EXPECT_GT(p_F.x(), 0.1) << place.object;
+    EXPECT_LT(p_F.x(), w.task->to.depth - 0.1) << place.object;
+    EXPECT_LT(std::abs(p_F.y()), w.task->to.width / 2 - 0.1) << place.object;
+  }
 }
 
 TEST(IaiKitchenTest, ThePr2CollidesWithTheIsland) {

@@ -67,6 +67,27 @@ TEST(WorldTest, KitchenLoads) {
   EXPECT_EQ(w.furniture->joint(*w.furniture->FindJoint("drawer_joint")).type, model::JointType::kPrismatic);
 }
 
+// A world's content hash is its files' bytes: the same files give the same hash, another world
+// or one byte more in its furniture another.
+TEST(WorldTest, TheContentHashIsThatOfTheFiles) {
+  const WorldModel w = Kitchen();
+  EXPECT_EQ(w.content_hash.size(), 16u);
+  EXPECT_EQ(Kitchen().content_hash, w.content_hash);
+  Diagnostics d;
+  auto other = LoadWorld(deimos::testing::SourceDir() / "worlds/kitchen/kitchen_rearranged.json", {}, d);
+  ASSERT_TRUE(other.ok());
+  EXPECT_NE(other->content_hash, w.content_hash);
+  const std::filesystem::path dir = deimos::testing::TempDir("world_hash");
+  std::filesystem::copy(deimos::testing::SourceDir() / "worlds/kitchen", dir / "kitchen", std::filesystem::copy_options::recursive);
+  auto copied = LoadWorld(dir / "kitchen/kitchen.json", {}, d);
+  ASSERT_TRUE(copied.ok());
+  EXPECT_EQ(copied->content_hash, w.content_hash) << "where the files are is not in it";
+  std::ofstream(dir / "kitchen/kitchen.urdf", std::ios::app) << "\n";
+  auto edited = LoadWorld(dir / "kitchen/kitchen.json", {}, d);
+  ASSERT_TRUE(edited.ok());
+  EXPECT_NE(edited->content_hash, w.content_hash);
+}
+
 TEST(WorldTest, BadWorldFilesGiveClearErrors) {
   const fs::path dir = deimos::testing::TempDir("world");
   fs::copy(deimos::testing::SourceDir() / "worlds/kitchen/kitchen.urdf", dir / "kitchen.urdf");
