@@ -77,6 +77,7 @@ void AddExportCommand(CLI::App& app);
 void AddSimCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
 void AddEpisodesCommand(CLI::App& app);
+void AddWorldCommand(CLI::App& app);
 
 /// deimos serve for `deimos episodes replay`: the episode's robot in `world`, recording paused,
 /// printing the replay page's address (serve_command.cc).

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   deimos::app::AddExportCommand(app);
   deimos::app::AddServeCommand(app);
   deimos::app::AddSimCommand(app);
+  deimos::app::AddWorldCommand(app);
   deimos::app::AddEpisodesCommand(app);
   deimos::app::AddLearnCommands(app);
   deimos::app::AddEvalCommand(app);

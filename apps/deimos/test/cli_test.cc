@@ -236,6 +236,35 @@ TEST(CliSimTest, AScriptedEpisodePrintsItsEventsAndWhereThingsEnded) {
   EXPECT_NEAR(std::stod(r.out.substr(at + 13)), -1.30, 0.01) << "the cup ends at the island's place: " << r.out;
 }
 
+// deimos world generate writes a folder that stands alone (URDF, world, card, textures, objects),
+// the same for the same seed; a bad option is a clear error; the lobby's catalog takes the world.
+TEST(CliWorldTest, GenerateWritesAKitchenThatLoadsAndIsTheSameForItsSeed) {
+  const std::filesystem::path dir = deimos::testing::TempDir("cli_world");
+  CliRun r = Deimos("world generate --seed 5 -o " + (dir / "a").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("kitchen.json: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("room; bowl, cup, spoon from "), std::string::npos) << r.out;
+  for (const char* f : {"kitchen.urdf", "kitchen.json", "tasks/breakfast.json", "textures/wood.png", "objects/cup.urdf"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "a" / f)) << f;
+  }
+  ASSERT_EQ(Deimos("world generate --seed 5 -o " + (dir / "b").string()).exit_code, 0);
+  auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  EXPECT_EQ(read(dir / "a/kitchen.urdf"), read(dir / "b/kitchen.urdf"));
+  EXPECT_EQ(read(dir / "a/kitchen.json"), read(dir / "b/kitchen.json"));
+  CliRun many = Deimos("world generate --seed 7 --count 3 -o " + (dir / "many").string());
+  ASSERT_EQ(many.exit_code, 0) << many.err;
+  for (const char* k : {"kitchen_7", "kitchen_8", "kitchen_9"}) EXPECT_TRUE(std::filesystem::exists(dir / "many" / k / "kitchen.json")) << k;
+  CliRun bad = Deimos("world generate --seed 1 --min-height 1.2 -o " + (dir / "bad").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--min-height and --max-height: expected 0.5 <= min <= max <= 1.3 m"), std::string::npos) << bad.err;
+  CliRun sim = Deimos("sim --world " + (dir / "a/kitchen.json").string() + " --script " + Script("open_drawer.json"));
+  EXPECT_EQ(sim.exit_code, 0) << sim.err;
+  EXPECT_NE(sim.out.find("in kitchen_5"), std::string::npos) << sim.out;
+}
+
 TEST(CliSimTest, TheReachModelAndTheArmScalingAreChosenOnTheCommandLine) {
   // The same session under our reach model and the 2020 reference's: the resting hand the
   // PR2 cannot fold to detaches the arm only under the strict one.

@@ -4,11 +4,13 @@
 
 #include <cmath>
 #include <fstream>
+#include <set>
 
 #include "deimos/common/test_robots.h"
 #include "deimos/common/testing.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
+#include "deimos/sim/kitchen_generator.h"
 #include "deimos/sim/simulation.h"
 
 namespace deimos::sim {
@@ -713,6 +715,126 @@ TEST(GripperSpecTest, AHandsFingersMeetAtItsPalm) {
   auto pinch = SimModel::Create(g.world, g.robot, {{"hand", {g.finger}, {0.0}, {1.0}}});
   ASSERT_TRUE(pinch.ok()) << pinch.error().message;
   EXPECT_EQ(g.robot->link((*pinch)->palm_link(0)).name, "palm");
+}
+
+}  // namespace
+}  // namespace deimos::sim
+
+namespace deimos::sim {
+namespace {
+
+// Generated kitchens (`deimos world generate`): deterministic for a seed, bad options a clear
+// error, and valid by construction: each loads, its objects come to rest where they spawn on the
+// source surface and nowhere else, its places lie on the target's top, and its drawers and doors
+// (joints without <dynamics>) stay shut for 60 s with nothing touching them.
+Result<WorldModel> Generated(std::uint64_t seed, const std::filesystem::path& root, GeneratedKitchen* made = nullptr) {
+  KitchenOptions o;
+  o.seed = seed;
+  auto k = GenerateKitchen(o);
+  if (!k.ok()) return k.error();
+  if (made) *made = *k;
+  const std::filesystem::path dir = root / ("kitchen_" + std::to_string(seed));
+  if (Status s = WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
+  Diagnostics d;
+  return LoadWorld(dir / "kitchen.json", {}, d);
+}
+
+TEST(KitchenGeneratorTest, TheSameSeedMakesTheSameKitchenAndBadOptionsAreClearErrors) {
+  KitchenOptions o;
+  o.seed = 17;
+  auto a = GenerateKitchen(o), b = GenerateKitchen(o);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->urdf, b->urdf);
+  EXPECT_EQ(a->world_json, b->world_json);
+  o.seed = 18;
+  auto c = GenerateKitchen(o);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NE(a->urdf, c->urdf);
+  KitchenOptions bad;
+  bad.min_height = 1.1;
+  auto e = GenerateKitchen(bad);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().message.find("--min-height and --max-height"), std::string::npos) << e.error().message;
+  bad = {};
+  bad.min_obstacles = 4;
+  bad.max_obstacles = 2;
+  e = GenerateKitchen(bad);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().message.find("--obstacles"), std::string::npos) << e.error().message;
+}
+
+TEST(KitchenGeneratorTest, ThirtyKitchensVaryAndTheirObjectsRestOnTheSourceSurface) {
+  const std::filesystem::path root = deimos::testing::TempDir("kitchens");
+  std::set<std::string> sources, targets;
+  int obstacles = 0, sinks = 0, drawers = 0, doors = 0;
+  double lowest = 10, highest = 0, widest_difference = 0;
+  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+    GeneratedKitchen k;
+    auto w = Generated(seed, root, &k);
+    ASSERT_TRUE(w.ok()) << "seed " << seed << ": " << w.error().message;
+    sources.insert(k.source_kind);
+    targets.insert(k.target_kind);
+    EXPECT_GE(k.obstacles, 1);
+    EXPECT_LE(k.obstacles, 3);
+    obstacles += k.obstacles, sinks += k.sinks, drawers += k.drawers, doors += k.doors;
+    for (double h : {k.source_height, k.target_height}) lowest = std::min(lowest, h), highest = std::max(highest, h);
+    EXPECT_LE(std::abs(k.source_height - k.target_height), 0.25 + 1e-9) << "seed " << seed;
+    widest_difference = std::max(widest_difference, std::abs(k.source_height - k.target_height));
+    ASSERT_TRUE(w->task);
+    auto model = SimModel::Create(*w);
+    ASSERT_TRUE(model.ok()) << "seed " << seed << ": " << model.error().message;
+    WorldState state(*model);
+    for (int i = 0; i < 180; ++i) state.Step(1.0 / 90);
+    for (int o = 0; o < (*model)->num_objects(); ++o) {
+      const Eigen::Vector3d p = state.ObjectPose(o).translation(), spawn = w->objects[o].X_WO_spawn.translation();
+      EXPECT_LT((p.head<2>() - spawn.head<2>()).norm(), 0.01) << "seed " << seed << ", " << w->objects[o].name << " at " << p.transpose() << " from " << spawn.transpose();
+      EXPECT_NEAR(p.z(), w->task->from.X_WF.translation().z(), 0.01) << "seed " << seed << ", " << w->objects[o].name;
+      const auto [furniture, on_object] = state.support(o);
+      ASSERT_GE(furniture, 0) << "seed " << seed << ", " << w->objects[o].name;
+      EXPECT_EQ(w->furniture->link(furniture).name, w->task->from.link) << "seed " << seed << ", " << w->objects[o].name;
+    }
+    for (const Placement& place : w->task->places) {
+      const Eigen::Vector3d p_F = w->task->to.X_WF.inverse() * w->task->X_WO(place).translation();
+      EXPECT_GT(p_F.x(), 0.1) << "seed " << seed;
+      EXPECT_LT(p_F.x(), w->task->to.depth - 0.1) << "seed " << seed;
+      EXPECT_LT(std::abs(p_F.y()), w->task->to.width / 2 - 0.05) << "seed " << seed;
+    }
+  }
+  // What kitchens vary in, over thirty of them.
+  EXPECT_EQ(sources.size(), 4u) << "counters, islands, tables, shelves as the source";
+  EXPECT_EQ(targets.size(), 4u);
+  EXPECT_GT(sinks, 0);
+  EXPECT_GT(drawers, 0);
+  EXPECT_GT(doors, 0);
+  EXPECT_LT(lowest, 0.76);
+  EXPECT_GT(highest, 0.94);
+  EXPECT_GT(widest_difference, 0.15);
+  EXPECT_GT(obstacles, 40);
+}
+
+TEST(KitchenGeneratorTest, DrawersAndDoorsStayShutFor60Seconds) {
+  const std::filesystem::path root = deimos::testing::TempDir("kitchens_at_rest");
+  int joints = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    auto w = Generated(seed, root);
+    ASSERT_TRUE(w.ok()) << w.error().message;
+    SimOptions options;
+    options.sleep = false;
+    auto model = SimModel::Create(*w, nullptr, {}, options);
+    ASSERT_TRUE(model.ok()) << model.error().message;
+    WorldState state(*model);
+    std::vector<double> q0, q;
+    state.FurnitureConfiguration(q0);
+    for (int i = 0; i < 60 * 90; ++i) state.Step(1.0 / 90);
+    state.FurnitureConfiguration(q);
+    for (int k = 0; k < w->furniture->num_dofs(); ++k) {
+      const model::Joint& j = w->furniture->joint(w->furniture->dofs()[k].joint);
+      EXPECT_FALSE(j.dynamics.given);
+      EXPECT_LT(std::abs(q[k] - q0[k]), j.type == model::JointType::kPrismatic ? 1e-3 : 0.01) << "seed " << seed << ": " << j.name;
+      ++joints;
+    }
+  }
+  EXPECT_GT(joints, 5);
 }
 
 }  // namespace
