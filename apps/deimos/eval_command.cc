@@ -37,6 +37,9 @@ struct EvalArgs {
   bool json = false, no_sleep = false;
   std::string feet_offsets = "0,0.15,0.25,0.35";
   int sweep_runs = 20;
+  std::vector<fs::path> worlds;  // --worlds, --kitchens: the evaluation across worlds
+  int kitchens = 0;
+  bool conditions_given = false;
 };
 
 struct Condition {
@@ -296,6 +299,16 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
 }
 
 int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
+  if (!a.worlds.empty() || a.kitchens > 0) {
+    WorldsEvalArgs w;
+    w.model = a.model;
+    w.worlds = a.worlds;
+    w.kitchens = a.kitchens;
+    if (a.conditions_given) w.conditions = a.conditions;
+    w.runs = a.runs, w.seeds = a.seeds, w.jobs = a.jobs, w.per_object = a.per_object, w.seed_base = a.seed_base;
+    w.work = a.work, w.json = a.json, w.no_sleep = a.no_sleep;
+    return RunEvalWorlds(w);
+  }
   auto base = LoadAll(a.model);
   if (!base.ok()) {
     std::cerr << "deimos eval: " << base.error().message << "\n";
@@ -552,7 +565,13 @@ void AddEvalCommand(CLI::App& app) {
   auto* eval = app.add_subcommand("eval", "the robot alone: trials per condition on the same seeds, with success rates");
   auto a = std::make_shared<EvalArgs>();
   AddModelArgs(*eval, a->model);
-  eval->add_option("--conditions", a->conditions, "comma-separated: embodied, hands-only, heuristic, efficiency, rearranged");
+  eval->add_option("--conditions", a->conditions,
+                   "comma-separated: embodied, hands-only, heuristic, efficiency, rearranged; across worlds: embodied, transfer, "
+                   "heuristic (the default there)")
+      ->each([a](const std::string&) { a->conditions_given = true; });
+  eval->add_option("--worlds", a->worlds, "evaluate across these worlds too, beside --world (the transfer condition's source)");
+  eval->add_option("--kitchens", a->kitchens, "and across this many generated kitchens (seeds from --seed-base + 1)")
+      ->check(CLI::Range(0, 1000));
   eval->add_option("--runs", a->runs, "runs per seed and condition")->check(CLI::Range(1, 100000));
   eval->add_option("--seeds", a->seeds, "seeds (each its own demonstration set and runs)")->check(CLI::Range(1, 1000));
   eval->add_option("--seed-base", a->seed_base, "shifts every seed");

@@ -8,6 +8,7 @@
 
 #include "cli_common.h"
 #include "deimos/act/executor.h"
+#include "deimos/act/world_evaluation.h"
 #include "deimos/learn/learner.h"
 #include "deimos/record/recorder.h"
 #include "deimos/record/store.h"
@@ -39,15 +40,7 @@ Result<Loaded> LoadAll(const ModelArgs& args) {
   return l;
 }
 
-learn::RobotKinematics KinematicsOf(const Loaded& l) {
-  learn::RobotKinematics k;
-  k.robot = l.robot;
-  k.torso_dof = l.profile.torso_dof;
-  for (const embody::ArmProfile& a : l.profile.arms) {
-    k.arms.push_back({a.name, l.robot->FindLink(a.tip).value_or(-1), a.X_TC, a.hand});
-  }
-  return k;
-}
+learn::RobotKinematics KinematicsOf(const Loaded& l) { return act::KinematicsOf(l.robot, l.profile); }
 
 learn::LearnOptions LearnOptionsFor(const Loaded& l) {
   learn::LearnOptions o;

@@ -46,6 +46,19 @@ inline Result<act::Trial> RunTrial(const Loaded& l, const learn::SkillModel& ski
 /// A trial as JSON (docs/benchmarks.md: the fields of `deimos act --json` and eval's trials).
 Json TrialJson(const act::Trial& t);
 
+/// `deimos eval --worlds ... --kitchens N`: the evaluation across worlds (act/world_evaluation.h).
+struct WorldsEvalArgs {
+  ModelArgs model;  ///< the robot, and the first world (the transfer condition's source)
+  std::vector<std::filesystem::path> worlds;
+  int kitchens = 0;  ///< generated kitchens, seeds seed_base + 1 .. seed_base + kitchens
+  std::string conditions = "embodied,transfer,heuristic";
+  int runs = 10, seeds = 1, jobs = 0, per_object = 10;
+  std::uint64_t seed_base = 0;
+  std::string work;
+  bool json = false, no_sleep = false;
+};
+int RunEvalWorlds(const WorldsEvalArgs& args);
+
 void AddLearnCommands(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
 

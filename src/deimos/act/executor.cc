@@ -1,6 +1,7 @@
 #include "deimos/act/executor.h"
 
 #include <algorithm>
+#include <optional>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -213,6 +214,7 @@ struct Executor::Impl {
     }
   }
   double torso_now = 0, torso_speed = 0.1;
+  double fetch_torso = 0, deliver_torso = 0;  // the torso's targets at the source and at the target (StageTorsos)
   void SetGripper(double closure) {
     const embody::GripperProfile& g = profile->arms[arm].gripper;
     Waypoint w = cur;
@@ -308,6 +310,7 @@ struct Executor::Impl {
       return;
     }
     object = order[k];
+    if (torso_dof >= 0) travel_q[torso_dof] = fetch_torso;  // reached during the drive, awaited before the approach
     const std::string& name = world->objects[object].name;
     skill = skills.Find(name);
     place = task->PlaceOf(name);
@@ -457,7 +460,16 @@ struct Executor::Impl {
     o.margin = 0.0;
     o.ignore = {object};
     const RigidTransform X_WC = ToolNow(arm);
-    if (!Line(arm, cur.X_WB, cur.q, Lifted(X_WC, grasp->lift), o, line, why, 0.03)) {
+    // As high as the demonstrations lifted it, and higher where the target surface is: carried
+    // at the source's height, the object (and the hand) would drive into a higher target's edge.
+    const double rise = task->to.X_WF.translation().z() - task->from.X_WF.translation().z() + opt.carry_clearance;
+    bool lifted = false;
+    for (double lift : {std::max(grasp->lift, rise), grasp->lift}) {
+      line.clear();
+      lifted = Line(arm, cur.X_WB, cur.q, Lifted(X_WC, lift), o, line, why, 0.03);
+      if (lifted || lift == grasp->lift) break;
+    }
+    if (!lifted) {
       Fail("fetch", "arm_unreachable", "lift: " + why);
       return;
     }
@@ -498,6 +510,14 @@ struct Executor::Impl {
   }
 
   void DeliverBase() {
+    // A torso that rises for a higher target rises before the drive (the object goes up, away
+    // from the source), so that the robot arrives as it was checked; one that comes down does so
+    // at the target (Descend), where the object is above the surface.
+    if (torso_dof >= 0 && deliver_torso > torso_now + 1e-9) {
+      travel_q[torso_dof] = deliver_torso;
+      AwaitTorso();
+      return;
+    }
     checker->Update(state());
     const Eigen::Vector3d p = PlaceTarget();
     const RigidTransform X_WE = learn::EdgeFrame(task->to, p);
@@ -522,9 +542,11 @@ struct Executor::Impl {
       const double turn = std::remainder(YawOf(X_WB) - YawOf(cur.X_WB), 2 * M_PI);
       std::vector<double> cp, cl;
       if (why.empty()) {
-        // IK from the base's new pose: the tool turned with the base.
+        // IK from the base's new pose, the torso where it will be there: the tool turned with the base.
+        std::vector<double> q_at = cur.q;
+        if (torso_dof >= 0) q_at[torso_dof] = deliver_torso;
         const RigidTransform X_WC = PlaceTool(p, turn);
-        if (!(Ik(arm, X_WB, cur.q, Lifted(X_WC, opt.place_above), cp) && Ik(arm, X_WB, WithArm(cur.q, arm, cp), X_WC, cl))) {
+        if (!(Ik(arm, X_WB, q_at, Lifted(X_WC, opt.place_above), cp) && Ik(arm, X_WB, WithArm(q_at, arm, cp), X_WC, cl))) {
           why = "arm pose unreachable";
         }
       }
@@ -554,6 +576,11 @@ struct Executor::Impl {
   void Descend() {
     if (state().held_object(gripper()) != object) {
       Fail("deliver", "dropped", "the " + run().object + " fell while carrying");
+      return;
+    }
+    if (torso_dof >= 0 && std::abs(torso_now - deliver_torso) > 1e-9) {
+      travel_q[torso_dof] = deliver_torso;
+      AwaitTorso();  // the place was checked at the target's torso height
       return;
     }
     checker->Update(state());
@@ -635,10 +662,23 @@ struct Executor::Impl {
 
   void ToTravel() {
     checker->Update(state());
+    std::vector<int> ignore;
+    if (object >= 0) ignore.push_back(object);
+    BackOut(0.005, ignore);
+    // Where the travel posture itself touches the furniture here (the arm that did nothing over
+    // a higher surface), the base backs out, the arms as they are, until it does not.
     {
-      std::vector<int> ignore;
-      if (object >= 0) ignore.push_back(object);
-      BackOut(0.005, ignore);
+      std::vector<double> goal = cur.q;
+      for (size_t a = 0; a < profile->arms.size(); ++a) {
+        for (const kinematics::ChainDof& dof : chain(static_cast<int>(a)).dofs()) goal[dof.model_dof] = travel_q[dof.model_dof];
+      }
+      const double yaw = YawOf(cur.X_WB);
+      for (double d = 0.05; d <= 0.6 && checker->Check(cur.X_WB, goal, {}, ignore, 0.005).colliding; d += 0.05) {
+        Waypoint w = cur;
+        w.X_WB.translation() -= 0.05 * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
+        if (checker->Check(w.X_WB, cur.q, {}, ignore, 0.0).colliding) break;
+        Move({w});
+      }
     }
     for (size_t a = 0; a < profile->arms.size(); ++a) {
       std::vector<double> goal(chain(a).num_dofs()), now_q(chain(a).num_dofs());
@@ -694,11 +734,60 @@ struct Executor::Impl {
       const Eigen::Vector3d p_shoulder = fk->X_WL(shoulder).translation();
       RigidTransform X_WC = RigidTransform::Identity();
       X_WC.linear() = R_BC;
-      X_WC.translation() = Eigen::Vector3d(p_shoulder.x() + 0.30, p_shoulder.y(), task->from.X_WF.translation().z() + 0.22);
-      std::vector<double> q;
-      if (Ik(static_cast<int>(a), X_WB, travel_q, X_WC, q)) travel_q = WithArm(travel_q, static_cast<int>(a), q);
+      // Above the higher of the two surfaces the robot works at, so that standing at either the
+      // arm it does not use clears it (the source's height alone put the arms into a higher target).
+      const double top = std::max(task->from.X_WF.translation().z(), task->to.X_WF.translation().z());
+      bool found = false;
+      for (double ahead : {0.30, 0.20, 0.40}) {
+        for (double above : {0.22, 0.30, 0.15, 0.10}) {
+          X_WC.translation() = Eigen::Vector3d(p_shoulder.x() + ahead, p_shoulder.y(), top + above);
+          std::vector<double> q;
+          if (!found && Ik(static_cast<int>(a), X_WB, travel_q, X_WC, q)) {
+            travel_q = WithArm(travel_q, static_cast<int>(a), q);
+            found = true;
+          }
+        }
+      }
     }
     skill = nullptr;
+  }
+
+  // The torso at the source and at the target: what the demonstrations held there (the median
+  // of the grasps' and of the places'), raised or lowered by how much higher this trial's surface
+  // is than theirs, for a torso that slides along the vertical, within its limits. A skill file
+  // that does not say its surfaces' heights gives the grasps' median for both. False: no grasp
+  // to take it from.
+  bool StageTorsos() {
+    std::vector<double> grasp_torso, place_torso, from, to;
+    for (const learn::ObjectSkill& s : skills.objects) {
+      for (const learn::GraspCandidate& g : s.grasps) {
+        grasp_torso.push_back(g.torso);
+        if (std::isfinite(g.surface)) from.push_back(g.surface);
+      }
+      for (const learn::PlaceCandidate& p : s.places) {
+        place_torso.push_back(p.torso);
+        if (std::isfinite(p.surface)) to.push_back(p.surface);
+      }
+    }
+    if (grasp_torso.empty()) return false;
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    const model::Dof& d = robot->dofs()[torso_dof];
+    const model::Joint& j = robot->joint(d.joint);
+    double vertical = 0;  // how much of the torso's travel is up, in the base's frame
+    if (j.type == model::JointType::kPrismatic) {
+      kinematics::ForwardKinematics(*robot, *fk, travel_q, RigidTransform::Identity());
+      vertical = ((fk->X_WL(j.parent_link) * j.X_PJ).linear() * j.axis).z();
+    }
+    auto follow = [&](double torso, double height_change) {
+      return std::clamp(torso + (std::abs(vertical) > 0.5 ? height_change / vertical : 0.0), d.lower, d.upper);
+    };
+    fetch_torso = follow(median(grasp_torso), from.empty() ? 0.0 : task->from.X_WF.translation().z() - median(from));
+    deliver_torso = to.empty() || place_torso.empty() ? fetch_torso
+                                                      : follow(median(place_torso), task->to.X_WF.translation().z() - median(to));
+    return true;
   }
 
   void Recover() {
@@ -785,25 +874,21 @@ Result<std::unique_ptr<Executor>> Executor::Create(const session::Session& sessi
     impl->solvers.push_back(std::move(*solver));
   }
   impl->checker = std::make_unique<sim::CollisionChecker>(session.shared_sim_model());
-  // Travel posture: the mapping's rest posture, grippers open, the torso at the skills' median.
+  // Travel posture: the mapping's rest posture, grippers open, the torso at the stage height
+  // (StageTorsos) of the higher surface, where TravelPosture holds the arms above it: at the
+  // other stage the torso is lower by at most the surfaces' difference, the arms above the other.
   impl->travel_q = session.mapping().MakeState().last().q;
   impl->torso_dof = impl->profile->torso_dof;
+  impl->fk = std::make_unique<kinematics::KinematicsData>(*impl->robot);
   if (impl->torso_dof >= 0) {
-    std::vector<double> t;
-    for (const learn::ObjectSkill& s : impl->skills.objects) {
-      for (const learn::GraspCandidate& g : s.grasps) t.push_back(g.torso);
-    }
-    if (!t.empty()) {
-      std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-      const model::Dof& d = impl->robot->dofs()[impl->torso_dof];
-      impl->travel_q[impl->torso_dof] = std::clamp(t[t.size() / 2], d.lower, d.upper);
-    }
+    if (!impl->StageTorsos()) impl->fetch_torso = impl->deliver_torso = impl->travel_q[impl->torso_dof];
+    const bool target_higher = impl->task->to.X_WF.translation().z() >= impl->task->from.X_WF.translation().z();
+    impl->travel_q[impl->torso_dof] = target_higher ? impl->deliver_torso : impl->fetch_torso;
   }
   for (size_t a = 0; a < impl->profile->arms.size(); ++a) {
     const embody::GripperProfile& g = impl->profile->arms[a].gripper;
     for (size_t i = 0; i < g.dofs.size(); ++i) impl->travel_q[g.dofs[i]] = g.open[i];
   }
-  impl->fk = std::make_unique<kinematics::KinematicsData>(*impl->robot);
 
   impl->cur.X_WB = session.world().X_WB();
   const auto q = session.world().robot_q();
@@ -817,6 +902,7 @@ Result<std::unique_ptr<Executor>> Executor::Create(const session::Session& sessi
   // The arms travel ready above the source surface, the tool as the most typical grasp holds
   // it, beside the shoulder: a rest posture hangs the arms forward at counter height.
   executor->impl_->TravelPosture();
+  if (executor->impl_->torso_dof >= 0) executor->impl_->travel_q[executor->impl_->torso_dof] = executor->impl_->fetch_torso;
   return executor;
 }
 

@@ -38,6 +38,9 @@ struct ExecutorOptions {
   double place_clearance = 0.01; ///< m above the surface where the object is let go
   double place_above = 0.08;     ///< m above that, the pre-place
   double retreat = 0.10;         ///< m up after letting go
+  /// m the carried object's bottom clears a target surface higher than the source by (it is
+  /// lifted that much higher than the demonstrations lifted it, where the arm reaches).
+  double carry_clearance = 0.06;
   double settle = 0.4;           ///< s the gripper holds still after closing or opening
   double base_margin = 0.01;     ///< m of clearance the robot keeps from furniture at a base pose and driving
   BaseLimits base;

@@ -189,6 +189,7 @@ class EpisodeView {
       if (oi < static_cast<int>(f.objects.size())) top = std::max(top, f.objects[oi][2]);
     }
     g.lift = std::clamp(top - X_WO.translation().z(), 0.05, 0.20);
+    g.surface = task.from.X_WF.translation().z();
     const RigidTransform X_WO_placed = ToTransform(p.object_placed);
     const record::Frame& fr = At(frames_, p.release);
     PlaceCandidate pc;
@@ -196,6 +197,7 @@ class EpisodeView {
     pc.torso = Torso(fr);
     pc.arm = p.gripper;
     pc.error = (X_WO_placed.translation().head<2>() - task.X_WO(target).translation().head<2>()).norm();
+    pc.surface = task.to.X_WF.translation().z();
     pc.episode = e_.id;
     return {g, pc};
   }

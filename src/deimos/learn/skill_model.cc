@@ -85,10 +85,12 @@ std::string ToJson(const SkillModel& model) {
                         {"tool", PoseJson(g.X_OC)},
                         {"approach", {g.approach.x(), g.approach.y(), g.approach.z()}},
                         {"lift", g.lift},
+                        {"surface", std::isfinite(g.surface) ? json(g.surface) : json()},
                         {"episode", g.episode}});
     }
     for (const PlaceCandidate& p : o.places) {
-      places.push_back({{"base", p.base}, {"torso", p.torso}, {"arm", p.arm}, {"error", p.error}, {"episode", p.episode}});
+      places.push_back({{"base", p.base}, {"torso", p.torso}, {"arm", p.arm}, {"error", p.error},
+                        {"surface", std::isfinite(p.surface) ? json(p.surface) : json()}, {"episode", p.episode}});
     }
     objects.push_back({{"object", o.object},
                        {"lying", o.lying},
@@ -127,6 +129,9 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
     if (!o[key].is_number() || !std::isfinite(o[key].get<double>())) return false;
     out = o[key].get<double>();
     return true;
+  };
+  auto optional_number = [&](const json& o, const char* key, double& out) {  // absent or null: stays NaN
+    return !o.contains(key) || o[key].is_null() || number(o, key, out);
   };
   auto gaussian = [&](const json& v, PlanarGaussian& g) {
     if (!v.is_object() || !numbers(v.value("mean", json()), 3, g.mean.data())) return false;
@@ -171,6 +176,7 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
       c.approach = Eigen::Vector3d(approach[0], approach[1], approach[2]);
       if (c.approach.norm() < 1e-6) return err(gf + ".approach", "the direction is zero");
       c.approach.normalize();
+      if (!optional_number(g, "surface", c.surface)) return err(gf + ".surface", "expected a number (m) or null");
       c.episode = integer(g, "episode");
       s.grasps.push_back(c);
     }
@@ -182,6 +188,7 @@ Result<SkillModel> ParseSkills(const std::string& text, const std::filesystem::p
       if (!number(p, "torso", c.torso)) return err(pf + ".torso", "expected a number");
       if (!number(p, "error", c.error)) return err(pf + ".error", "expected a number");
       c.arm = text_of(p, "arm");
+      if (!optional_number(p, "surface", c.surface)) return err(pf + ".surface", "expected a number (m) or null");
       c.episode = integer(p, "episode");
       s.places.push_back(c);
     }

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -45,6 +46,9 @@ struct GraspCandidate {
   RigidTransform X_OC = RigidTransform::Identity();  ///< the tool centre in O' at the grasp
   Eigen::Vector3d approach = Eigen::Vector3d(0, 0, -1);  ///< unit direction the tool moved in on, O'
   double lift = 0.1;     ///< m the object was raised before carrying
+  /// m: the height of the surface it was grasped from in the episode's world (NaN: not known, a
+  /// skill file from before), so that the torso follows the trial's surfaces (act/executor.h).
+  double surface = std::numeric_limits<double>::quiet_NaN();
   std::int64_t episode = 0;
 };
 
@@ -54,6 +58,7 @@ struct PlaceCandidate {
   double torso = 0;
   std::string arm;
   double error = 0;  ///< m from the task's target, as the person put it
+  double surface = std::numeric_limits<double>::quiet_NaN();  ///< m: the target surface's height there
   std::int64_t episode = 0;
 };
 

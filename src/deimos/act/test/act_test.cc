@@ -11,6 +11,8 @@
 
 #include "deimos/act/evaluation.h"
 #include "deimos/act/planning.h"
+#include "deimos/act/world_evaluation.h"
+#include "deimos/sim/kitchen_generator.h"
 #include "deimos/common/testing.h"
 #include "deimos/learn/learner.h"
 #include "deimos/session/demonstrations.h"
@@ -421,6 +423,98 @@ TEST(EvaluationTest, WilsonIntervals) {
   auto [lo0, hi0] = Wilson(0, 10);
   EXPECT_EQ(lo0, 0.0);
   EXPECT_NEAR(hi0, 0.2775, 1e-3);
+}
+
+}  // namespace
+}  // namespace deimos::act
+
+namespace deimos::act {
+namespace {
+
+// A generated kitchen whose source is a table (0.72 m) and whose target an island (0.94 m),
+// 0.22 m higher: the kitchen of seed 16.
+Result<sim::WorldModel> LowTableHighIsland(const fs::path& dir) {
+  sim::KitchenOptions o;
+  o.seed = 16;
+  auto k = sim::GenerateKitchen(o);
+  if (!k.ok()) return k.error();
+  if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
+  Diagnostics d;
+  return session::LoadWorld(dir / "kitchen.json", {}, d);
+}
+
+// A skill learned at the project's counter (0.90 m to 0.92 m) carries the cup from a table at
+// 0.72 m to an island at 0.94 m: the travel posture clears the higher surface, the torso follows
+// each surface's height from the demonstrations' (the skill says theirs) and the cup is lifted
+// above the higher one. With neither the torso following (a skill file that does not say its
+// surfaces' heights) nor the carry clearance, every delivery pose puts the gripper into the
+// island's edge.
+TEST_F(ActTest, ASkillFromTheCounterCarriesFromALowTableToAHigherIsland) {
+  ASSERT_TRUE(skills_);
+  auto world = LowTableHighIsland(*dir_ / "kitchen_16");
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  ASSERT_NEAR(world->task->to.X_WF.translation().z() - world->task->from.X_WF.translation().z(), 0.22, 0.01);
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  TrialSpec spec;
+  spec.seed = 3;
+  spec.options.objects = {"cup"};
+  auto t = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills_, spec);
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  ASSERT_EQ(t->objects.size(), 1u);
+  EXPECT_TRUE(t->objects[0].success) << t->objects[0].stage << "/" << t->objects[0].reason;
+  spec.options.carry_clearance = -1;  // the demonstration's lift only
+  learn::SkillModel unknown = *skills_;
+  for (learn::ObjectSkill& s : unknown.objects) {
+    for (learn::GraspCandidate& g : s.grasps) g.surface = std::numeric_limits<double>::quiet_NaN();
+    for (learn::PlaceCandidate& p : s.places) p.surface = std::numeric_limits<double>::quiet_NaN();
+  }
+  auto low = RunTrial(base->shared_robot(), base->mapping().profile(), *world, unknown, spec);
+  ASSERT_TRUE(low.ok());
+  EXPECT_FALSE(low->objects[0].success);
+  EXPECT_EQ(low->objects[0].stage + "/" + low->objects[0].reason, "deliver/no_base_pose");
+}
+
+// The evaluation across worlds: per world its own demonstrations, skills and the three
+// conditions (transfer left out in the first world, its source), the scripted person's
+// figures; the same results on one thread and on two.
+TEST(WorldEvaluationTest, EveryWorldAndConditionOnceTheSameOnOneOrTwoThreads) {
+  const fs::path dir = deimos::testing::TempDir("world_eval");
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  auto kitchen = LowTableHighIsland(dir / "kitchen_16");
+  ASSERT_TRUE(kitchen.ok()) << kitchen.error().message;
+  const std::vector<EvalWorld> worlds{{"deimos_kitchen", base->sim_model().world()}, {"kitchen_16", *kitchen}};
+  WorldEvalSpec spec;
+  spec.runs = 1;
+  spec.per_object = 1;
+  spec.work = dir / "work";
+  spec.jobs = 1;
+  auto one = EvaluateWorlds(base->shared_robot(), base->mapping().profile(), worlds, spec);
+  ASSERT_TRUE(one.ok()) << one.error().message;
+  spec.jobs = 2;
+  auto two = EvaluateWorlds(base->shared_robot(), base->mapping().profile(), worlds, spec);
+  ASSERT_TRUE(two.ok()) << two.error().message;
+  std::vector<std::string> rows;
+  for (const ConditionResult& r : one->results) rows.push_back(r.world + " " + r.condition);
+  EXPECT_EQ(rows, (std::vector<std::string>{"deimos_kitchen embodied", "deimos_kitchen heuristic", "kitchen_16 embodied",
+                                            "kitchen_16 transfer", "kitchen_16 heuristic"}));
+  ASSERT_EQ(two->results.size(), one->results.size());
+  for (size_t i = 0; i < one->results.size(); ++i) {
+    EXPECT_EQ(one->results[i].runs, 1);
+    EXPECT_EQ(one->results[i].objects, 3);
+    EXPECT_EQ(one->results[i].successes, two->results[i].successes) << rows[i];
+    EXPECT_EQ(one->results[i].failures, two->results[i].failures) << rows[i];
+  }
+  ASSERT_EQ(one->demos.size(), 2u);
+  for (const DemoResult& d : one->demos) {
+    EXPECT_EQ(d.episodes, 3) << d.world << ": one pick-and-place of each object";
+    EXPECT_GE(d.placed, d.learned);
+  }
+  spec.conditions = {"embodied", "rearranged"};
+  auto bad = EvaluateWorlds(base->shared_robot(), base->mapping().profile(), worlds, spec);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("'rearranged' is not a condition across worlds"), std::string::npos);
 }
 
 }  // namespace
