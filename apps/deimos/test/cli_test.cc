@@ -265,6 +265,14 @@ TEST(CliWorldTest, GenerateWritesAKitchenThatLoadsAndIsTheSameForItsSeed) {
   EXPECT_NE(sim.out.find("in kitchen_5"), std::string::npos) << sim.out;
 }
 
+// Across worlds the conditions are embodied, transfer and heuristic; another is refused, naming them.
+TEST(CliWorldTest, EvalAcrossWorldsRefusesAConditionOfOneWorld) {
+  const std::filesystem::path dir = deimos::testing::TempDir("cli_eval_worlds");
+  CliRun r = Deimos("eval --kitchens 1 --conditions embodied,rearranged --work " + dir.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("'rearranged' is not a condition across worlds (embodied, transfer, heuristic)"), std::string::npos) << r.err;
+}
+
 TEST(CliSimTest, TheReachModelAndTheArmScalingAreChosenOnTheCommandLine) {
   // The same session under our reach model and the 2020 reference's: the resting hand the
   // PR2 cannot fold to detaches the arm only under the strict one.

@@ -1,7 +1,7 @@
 # The robot alone: base and arm motion planning (OMPL), the executor of a world's task with a
 # skill model, evaluation trials.
 deimos_add_library(act
-  SOURCES planning.cc executor.cc evaluation.cc world_evaluation.cc
+  SOURCES planning.cc executor.cc executor_base_poses.cc executor_stages.cc executor_posture.cc evaluation.cc world_evaluation.cc
   DEPS deimos::learn deimos::session deimos::sim
   PRIVATE_DEPS ompl::ompl nlohmann_json::nlohmann_json)
 

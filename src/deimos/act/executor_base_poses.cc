@@ -1,0 +1,216 @@
+// Where the base stands: the candidates (the skill model's, or the heuristic's) for fetching and
+// for delivering, each checked for collisions, reach and a path.
+#include <algorithm>
+#include <cmath>
+
+#include "deimos/act/executor_internal.h"
+#include "deimos/learn/learner.h"
+
+namespace deimos::act {
+
+using namespace internal;
+
+// Candidate base poses (world) around frame X_WF: the skill's, most typical first, then its fit's
+// samples; or, heuristically, poses facing the frame's edge, clear of it.
+std::vector<RigidTransform> Executor::Impl::Candidates(const RigidTransform& X_WF, const learn::PlanarGaussian& fit,
+                                       std::vector<learn::Planar> known) {
+  std::vector<RigidTransform> out;
+  const int max = opt.base_poses == BasePoses::kHeuristic ? opt.max_heuristic_candidates : opt.max_base_candidates;
+  if (opt.base_poses == BasePoses::kHeuristic) {
+    // What one writes by hand from the robot's shape: stand facing the surface's edge, just
+    // clear of it, the object in front; samples around that, the nearest to it first.
+    double front = 0.3;  // the base's front from its frame (the footprint's), or a guess
+    if (!profile->footprint.empty()) {
+      front = 0;
+      for (const auto& xy : profile->footprint) front = std::max(front, xy[0]);
+    }
+    std::vector<std::pair<double, RigidTransform>> scored;
+    for (int i = 0; i < max; ++i) {
+      const double back = front + rng.Uniform(0.0, 0.35), y = rng.Uniform(-0.4, 0.4), yaw = rng.Uniform(-0.5, 0.5);
+      const double gap = back - front - 0.05;
+      scored.push_back({gap * gap / 0.01 + y * y / 0.0225 + yaw * yaw / 0.09, X_WF * YawFrame(Eigen::Vector3d(-back, y, 0), yaw)});
+    }
+    std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [score, X_WB] : scored) out.push_back(X_WB);
+    return out;
+  }
+  std::sort(known.begin(), known.end(),
+            [&](const learn::Planar& a, const learn::Planar& b) { return fit.Distance2(a) < fit.Distance2(b); });
+  for (const learn::Planar& p : known) {
+    if (static_cast<int>(out.size()) >= max) break;
+    if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) out.push_back(X_WF * FromPlanar(p));
+  }
+  // Samples of the fitted Gaussian (Cholesky of the covariance, a floor on each spread).
+  Eigen::Matrix3d C;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) C(i, j) = fit.covariance[i][j];
+  C += Eigen::Vector3d(0.02 * 0.02, 0.02 * 0.02, 0.05 * 0.05).asDiagonal();
+  Eigen::LLT<Eigen::Matrix3d> llt(C);
+  // A covariance from a skill file that is not one (not positive definite, not finite): the floor alone.
+  const Eigen::Matrix3d L = llt.info() == Eigen::Success && llt.matrixL().toDenseMatrix().allFinite()
+                                ? Eigen::Matrix3d(llt.matrixL())
+                                : Eigen::Matrix3d(Eigen::Vector3d(0.02, 0.02, 0.05).asDiagonal());
+  while (static_cast<int>(out.size()) < max) {
+    Eigen::Vector3d z;
+    for (int i = 0; i < 3; ++i) {  // Box-Muller
+      const double u1 = std::max(1e-12, rng.Uniform(0, 1)), u2 = rng.Uniform(0, 1);
+      z[i] = std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+    }
+    // Wider as the tries go on: the people may all have stood where this object is not.
+    const double widen = 1.0 + 0.1 * (out.size() - std::min(out.size(), known.size()));
+    Eigen::Vector3d p = Eigen::Vector3d(fit.mean[0], fit.mean[1], fit.mean[2]) + widen * (L * z);
+    if (!p.allFinite()) p = widen * (L * z);  // a mean that is not a number: around the frame
+    out.push_back(X_WF * YawFrame(Eigen::Vector3d(p.x(), p.y(), 0), p.z()));
+  }
+  return out;
+}
+
+void Executor::Impl::FetchBase() {
+  checker->Update(state());
+  const RigidTransform X_WO_ = GraspFrame();
+  rest_height = state().ObjectPose(object).translation().z() - task->from.X_WF.translation().z();
+  std::vector<learn::Planar> known;
+  for (const learn::GraspCandidate& g : skill->grasps) known.push_back(g.base);
+  const std::vector<RigidTransform> cands =
+      Candidates(learn::EdgeFrame(task->from, X_WO_.translation()), skill->grasp_base, known);
+  int tried = 0;
+  for (size_t c = 0; c < cands.size(); ++c) {
+    ++tried;
+    ++run().fetch_candidates;
+    RigidTransform X_WB = cands[c];
+    X_WB.translation().z() = cur.X_WB.translation().z();
+    // The grasp to reach: the candidate's own (skill order), or the most typical one.
+    const learn::GraspCandidate& g =
+        (opt.base_poses == BasePoses::kSkills && c < skill->grasps.size()) ? *NthTypical(c) : *NthTypical(0);
+    std::string why;
+    const int a = ArmIndex(g.arm, X_WB, X_WO_);
+    std::vector<double> q = travel_q;
+    const sim::Collision col = checker->Check(X_WB, q, {}, {}, opt.base_margin);
+    if (col.colliding) why = Describe(session->sim_model(), col);
+    std::vector<double> cg, cp, cl;
+    const RigidTransform X_WC = X_WO_ * g.X_OC;
+    const RigidTransform X_WC_pre = Pregrasp(X_WC, X_WO_, g);
+    const RigidTransform X_WC_lift = Lifted(X_WC, g.lift);
+    if (why.empty() && !(Ik(a, X_WB, q, X_WC_pre, cp) && Ik(a, X_WB, WithArm(q, a, cp), X_WC, cg) &&
+                         Ik(a, X_WB, WithArm(q, a, cg), X_WC_lift, cl))) {
+      why = "arm pose unreachable";
+    }
+    if (why.empty()) {
+      const std::vector<int> ignore{object};
+      const sim::Collision cc = checker->Check(X_WB, WithArm(q, a, cg), {}, ignore, 0.0);
+      if (cc.colliding) why = "at the grasp " + Describe(session->sim_model(), cc);
+    }
+    Result<BasePlan> path = InvalidInput("");
+    if (why.empty()) {
+      Obstacles o;
+      o.margin = opt.base_margin;
+      path = PlanBase(*checker, cur.X_WB, X_WB, cur.q, o, opt.base_plan);
+      if (!path.ok()) why = "no base path: " + path.error().message;
+    }
+    const double yaw = YawOf(X_WB);
+    if (!why.empty()) {
+      Emit({0, run().object, "fetch", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
+      continue;
+    }
+    Emit({0, run().object, "fetch", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
+    arm = a;
+    grasp = &g;
+    std::vector<Waypoint> drive;
+    for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], travel_q});
+    Move(drive);
+    stage = Stage::kApproach;
+    return;
+  }
+  Fail("fetch", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
+}
+
+// The n-th most typical grasp of the skill (its base nearest the fit's mean).
+const learn::GraspCandidate* Executor::Impl::NthTypical(size_t n) {
+  std::vector<const learn::GraspCandidate*> v;
+  for (const learn::GraspCandidate& g : skill->grasps) v.push_back(&g);
+  std::stable_sort(v.begin(), v.end(), [&](auto* a, auto* b) {
+    return skill->grasp_base.Distance2(a->base) < skill->grasp_base.Distance2(b->base);
+  });
+  return v[std::min(n, v.size() - 1)];
+}
+
+// The arm a candidate uses: the skill's; for heuristic poses, the arm on the object's side.
+int Executor::Impl::ArmIndex(const std::string& name, const RigidTransform& X_WB, const RigidTransform& X_WO) const {
+  if (opt.base_poses == BasePoses::kHeuristic) {
+    const double side = (X_WB.inverse() * X_WO.translation()).y();
+    const std::string want = side < 0 ? "right" : "left";
+    for (size_t a = 0; a < profile->arms.size(); ++a) {
+      if (profile->arms[a].name == want) return static_cast<int>(a);
+    }
+  }
+  for (size_t a = 0; a < profile->arms.size(); ++a) {
+    if (profile->arms[a].name == name) return static_cast<int>(a);
+  }
+  return 0;
+}
+
+void Executor::Impl::DeliverBase() {
+  // A torso that rises for a higher target rises before the drive (the object goes up, away
+  // from the source), so that the robot arrives as it was checked; one that comes down does so
+  // at the target (Descend), where the object is above the surface.
+  if (torso_dof >= 0 && deliver_torso > torso_now + 1e-9) {
+    travel_q[torso_dof] = deliver_torso;
+    AwaitTorso();
+    return;
+  }
+  checker->Update(state());
+  const Eigen::Vector3d p = PlaceTarget();
+  const RigidTransform X_WE = learn::EdgeFrame(task->to, p);
+  std::vector<learn::Planar> known;
+  for (const learn::PlaceCandidate& c : skill->places) {
+    if (c.arm == profile->arms[arm].name || opt.base_poses == BasePoses::kHeuristic) known.push_back(c.base);
+  }
+  if (known.empty()) {
+    for (const learn::PlaceCandidate& c : skill->places) known.push_back(c.base);
+  }
+  const std::vector<RigidTransform> cands = Candidates(X_WE, skill->place_base, known);
+  const sim::HeldObject held = Held();
+  int tried = 0;
+  for (const RigidTransform& cand : cands) {
+    ++tried;
+    ++run().deliver_candidates;
+    RigidTransform X_WB = cand;
+    X_WB.translation().z() = cur.X_WB.translation().z();
+    std::string why;
+    const sim::Collision col = checker->Check(X_WB, cur.q, held, {}, opt.base_margin);
+    if (col.colliding) why = Describe(session->sim_model(), col);
+    const double turn = std::remainder(YawOf(X_WB) - YawOf(cur.X_WB), 2 * M_PI);
+    std::vector<double> cp, cl;
+    if (why.empty()) {
+      // IK from the base's new pose, the torso where it will be there: the tool turned with the base.
+      std::vector<double> q_at = cur.q;
+      if (torso_dof >= 0) q_at[torso_dof] = deliver_torso;
+      const RigidTransform X_WC = PlaceTool(p, turn);
+      if (!(Ik(arm, X_WB, q_at, Lifted(X_WC, opt.place_above), cp) && Ik(arm, X_WB, WithArm(q_at, arm, cp), X_WC, cl))) {
+        why = "arm pose unreachable";
+      }
+    }
+    Result<BasePlan> path = InvalidInput("");
+    if (why.empty()) {
+      Obstacles o;
+      o.held = held;
+      o.margin = opt.base_margin;
+      path = PlanBase(*checker, cur.X_WB, X_WB, cur.q, o, opt.base_plan);
+      if (!path.ok()) why = "no base path: " + path.error().message;
+    }
+    if (!why.empty()) {
+      Emit({0, run().object, "deliver", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(),
+            YawOf(X_WB)});
+      continue;
+    }
+    Emit({0, run().object, "deliver", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
+    std::vector<Waypoint> drive;
+    for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], cur.q});
+    Move(drive);
+    stage = Stage::kDescend;
+    return;
+  }
+  Fail("deliver", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
+}
+
+}  // namespace deimos::act
