@@ -1,6 +1,7 @@
 // The episode stores (SQLite and a real PostgreSQL server, the same tests) and the recorder:
 // round trips, order, files and databases that are not ours, a database that goes away.
 #include <gtest/gtest.h>
+#include <regex>
 
 #include <fstream>
 #include <functional>
@@ -307,6 +308,44 @@ TEST_P(StoreTest, RecorderWritesEveryFrameAddedFromTheTickThread) {
   EXPECT_EQ((*list)[0].frames, 2000);
   EXPECT_EQ((*list)[0].events, 20);
   EXPECT_TRUE((*list)[0].complete);
+}
+
+// A PostgreSQL database of schema 2 (before episodes said their world file and hash) gains the
+// two columns when opened, keeps its episodes, and takes new ones with their world.
+TEST(PostgresStoreTest, ADatabaseOfTheSecondSchemaGainsTheWorldColumnsAndKeepsItsEpisodes) {
+  const std::string url = deimos::testing::PostgresDatabase("main", "t_schema2_" + std::to_string(::getpid()));
+  ASSERT_FALSE(url.empty());
+  const std::string v2 =
+      "CREATE TABLE deimos_store(application TEXT NOT NULL, schema_version INTEGER NOT NULL);"
+      "INSERT INTO deimos_store VALUES('deimos episodes', 2);"
+      "CREATE TABLE episodes(id BIGSERIAL PRIMARY KEY, robot TEXT NOT NULL, profile TEXT, world TEXT NOT NULL, task TEXT,"
+      " software TEXT, rate DOUBLE PRECISION, started DOUBLE PRECISION, ended DOUBLE PRECISION,"
+      " complete BOOLEAN NOT NULL DEFAULT false, calibration TEXT, dofs TEXT, links TEXT, objects TEXT,"
+      " furniture_dofs TEXT, arms TEXT, robot_urdf TEXT, player TEXT, outcome TEXT, score TEXT);"
+      "CREATE TABLE frames(episode BIGINT NOT NULL REFERENCES episodes(id) ON DELETE CASCADE, tick BIGINT NOT NULL,"
+      " t DOUBLE PRECISION NOT NULL, input BYTEA, base BYTEA, q BYTEA, objects BYTEA, furniture_q BYTEA, arms BYTEA,"
+      " PRIMARY KEY(episode, tick));"
+      "CREATE TABLE events(episode BIGINT NOT NULL REFERENCES episodes(id) ON DELETE CASCADE, seq BIGINT NOT NULL,"
+      " t DOUBLE PRECISION NOT NULL, kind TEXT NOT NULL, subject TEXT, other TEXT, value DOUBLE PRECISION, json TEXT,"
+      " PRIMARY KEY(episode, seq));"
+      "INSERT INTO episodes(robot, profile, world, task, software, rate, started, ended, complete, calibration, dofs, links,"
+      " objects, furniture_dofs, arms, robot_urdf) VALUES('pr2', 'pr2.json', 'deimos_kitchen', 'breakfast', 'deimos 0.1', 90,"
+      " 1000, 1010, true, '', '[\"a\"]', '[]', '[]', '[]', '[]', 'pr2.urdf');";
+  ASSERT_EQ(deimos::testing::RunCommand("psql '" + url + "' -qc \"" + std::regex_replace(v2, std::regex("\""), "\\\"") + "\"").exit_code, 0);
+  auto store = OpenStore(url);
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto list = (*store)->List();
+  ASSERT_TRUE(list.ok()) << list.error().message;
+  ASSERT_EQ(list->size(), 1u);
+  EXPECT_EQ((*list)[0].task, "breakfast");
+  EXPECT_EQ((*list)[0].world_hash, "");
+  EpisodeInfo info = Info();
+  info.world_file = "/labs/kitchen.json";
+  info.world_hash = "00000000deadbeef";
+  auto id = (*store)->BeginEpisode(info);
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_EQ((*(*store)->Get(*id)).world_hash, "00000000deadbeef");
+  EXPECT_EQ(deimos::testing::RunCommand("psql '" + url + "' -tAc 'SELECT schema_version FROM deimos_store'").out, "3\n");
 }
 
 TEST(PostgresStoreTest, DatabasesThatAreNotOursAndServersThatAreNotThereGiveAClearError) {
