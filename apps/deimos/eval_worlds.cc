@@ -96,7 +96,7 @@ int RunEvalWorlds(const WorldsEvalArgs& a) {
     const fs::path dir = work / "kitchens" / made->name;
     if (Status s = sim::WriteKitchen(*made, dir, DataDir() / "worlds/kitchen"); !s.ok()) return fail(s.error().message);
     Diagnostics d;
-    auto w = session::LoadWorld(dir / "kitchen.json", {}, d);
+    auto w = session::LoadWorld(dir / made->world_file, {}, d);
     if (!w.ok()) return fail(w.error().message);
     worlds.push_back({w->name, *w});
   }

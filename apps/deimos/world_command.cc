@@ -27,7 +27,7 @@ Result<sim::GeneratedKitchen> MakeOne(sim::KitchenOptions options, std::uint64_t
   if (!kitchen.ok()) return kitchen.error();
   if (Status s = sim::WriteKitchen(*kitchen, dir, DataDir() / "worlds/kitchen"); !s.ok()) return s.error();
   Diagnostics diagnostics;
-  auto world = session::LoadWorld(dir / "kitchen.json", {}, diagnostics);
+  auto world = session::LoadWorld(dir / kitchen->world_file, {}, diagnostics);
   if (!world.ok()) return world.error();
   auto model = sim::SimModel::Create(*world);
   if (!model.ok()) return model.error();
@@ -46,7 +46,7 @@ int Run(const GenerateArgs& a) {
       std::cerr << "deimos world generate: " << made.error().message << "\n";
       return 1;
     }
-    std::printf("%s: %s\n", (dir / "kitchen.json").c_str(), made->summary.c_str());
+    std::printf("%s: %s\n", (dir / made->world_file).c_str(), made->summary.c_str());
   }
   return 0;
 }

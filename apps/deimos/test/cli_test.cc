@@ -242,9 +242,9 @@ TEST(CliWorldTest, GenerateWritesAKitchenThatLoadsAndIsTheSameForItsSeed) {
   const std::filesystem::path dir = deimos::testing::TempDir("cli_world");
   CliRun r = Deimos("world generate --seed 5 -o " + (dir / "a").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("kitchen.json: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("kitchen_5.json: "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("room; bowl, cup, spoon from "), std::string::npos) << r.out;
-  for (const char* f : {"kitchen.urdf", "kitchen.json", "tasks/breakfast.json", "textures/wood.png", "objects/cup.urdf"}) {
+  for (const char* f : {"kitchen_5.urdf", "kitchen_5.json", "tasks/breakfast.json", "textures/wood.png", "objects/cup.urdf"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "a" / f)) << f;
   }
   ASSERT_EQ(Deimos("world generate --seed 5 -o " + (dir / "b").string()).exit_code, 0);
@@ -252,15 +252,15 @@ TEST(CliWorldTest, GenerateWritesAKitchenThatLoadsAndIsTheSameForItsSeed) {
     std::ifstream in(p);
     return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   };
-  EXPECT_EQ(read(dir / "a/kitchen.urdf"), read(dir / "b/kitchen.urdf"));
-  EXPECT_EQ(read(dir / "a/kitchen.json"), read(dir / "b/kitchen.json"));
+  EXPECT_EQ(read(dir / "a/kitchen_5.urdf"), read(dir / "b/kitchen_5.urdf"));
+  EXPECT_EQ(read(dir / "a/kitchen_5.json"), read(dir / "b/kitchen_5.json"));
   CliRun many = Deimos("world generate --seed 7 --count 3 -o " + (dir / "many").string());
   ASSERT_EQ(many.exit_code, 0) << many.err;
-  for (const char* k : {"kitchen_7", "kitchen_8", "kitchen_9"}) EXPECT_TRUE(std::filesystem::exists(dir / "many" / k / "kitchen.json")) << k;
+  for (const char* k : {"kitchen_7", "kitchen_8", "kitchen_9"}) EXPECT_TRUE(std::filesystem::exists(dir / "many" / k / (std::string(k) + ".json"))) << k;
   CliRun bad = Deimos("world generate --seed 1 --min-height 1.2 -o " + (dir / "bad").string());
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("--min-height and --max-height: expected 0.5 <= min <= max <= 1.3 m"), std::string::npos) << bad.err;
-  CliRun sim = Deimos("sim --world " + (dir / "a/kitchen.json").string() + " --script " + Script("open_drawer.json"));
+  CliRun sim = Deimos("sim --world " + (dir / "a/kitchen_5.json").string() + " --script " + Script("open_drawer.json"));
   EXPECT_EQ(sim.exit_code, 0) << sim.err;
   EXPECT_NE(sim.out.find("in kitchen_5"), std::string::npos) << sim.out;
 }

@@ -37,8 +37,11 @@ struct KitchenOptions {
 /// What a generated kitchen is, for reports and tests (world frame, m, rad).
 struct GeneratedKitchen {
   std::string name;        ///< "kitchen_<seed>"
-  std::string urdf;        ///< the furniture: kitchen.urdf
-  std::string world_json;  ///< the world file: kitchen.json (furniture kitchen.urdf, objects objects/*.urdf)
+  /// The world file's name, `<name>.json` (its stem names the world in the lobby: not the
+  /// project's `kitchen`), and its furniture's, `<name>.urdf`.
+  std::string world_file, furniture_file;
+  std::string urdf;        ///< the furniture URDF's text
+  std::string world_json;  ///< the world file's (furniture `furniture_file`, objects objects/*.urdf)
   std::string task_card;   ///< tasks/breakfast.json
   std::string summary;     ///< one line: the room, the source and target (kind, height), obstacles
   std::string source_kind, target_kind;  ///< counter, island, table, shelf
@@ -50,7 +53,7 @@ struct GeneratedKitchen {
 /// the option and its range); no valid layout in 500 attempts (not seen for heights 0.70-1.00).
 Result<GeneratedKitchen> GenerateKitchen(const KitchenOptions& options);
 
-/// Writes `kitchen` into `dir` (made if missing): kitchen.urdf, kitchen.json, tasks/breakfast.json,
+/// Writes `kitchen` into `dir` (made if missing): its world file, its URDF, tasks/breakfast.json,
 /// and copies textures/*.png and objects/{bowl,cup,spoon}.urdf from `assets` (the project's
 /// worlds/kitchen), so the folder stands alone. Errors name the file that could not be written.
 Status WriteKitchen(const GeneratedKitchen& kitchen, const std::filesystem::path& dir, const std::filesystem::path& assets);

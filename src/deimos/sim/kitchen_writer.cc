@@ -211,6 +211,8 @@ std::string Colour(Random& r, double red, double green, double blue, double spre
 GeneratedKitchen WriteLayout(const Layout& l, const KitchenOptions& o) {
   GeneratedKitchen k;
   k.name = "kitchen_" + std::to_string(o.seed);
+  k.world_file = k.name + ".json";
+  k.furniture_file = k.name + ".urdf";
   Random colours(o.seed ^ 0xC0105ull);
   std::ostringstream u;
   // (No double hyphen in an XML comment: "seed N", not the option.)
@@ -286,7 +288,7 @@ GeneratedKitchen WriteLayout(const Layout& l, const KitchenOptions& o) {
   }
   json world = {
       {"name", k.name},
-      {"furniture", "kitchen.urdf"},
+      {"furniture", k.furniture_file},
       {"robot_start", {{"xyz", {std::round(l.start.x() * 1e4) / 1e4, std::round(l.start.y() * 1e4) / 1e4, 0.0}}, {"yaw", std::round(l.start_yaw * 1e4) / 1e4}}},
       {"objects", j_objects},
       {"task", {{"name", "breakfast"}, {"from", from}, {"to", to}, {"places", places}}}};
@@ -321,8 +323,8 @@ Status WriteKitchen(const GeneratedKitchen& kitchen, const std::filesystem::path
     fs::create_directories(d, ec);
     if (ec) return Error{ErrorCode::kIo, d.string() + ": cannot make the folder: " + ec.message()};
   }
-  for (const auto& [name, text] : {std::pair{"kitchen.urdf", &kitchen.urdf}, std::pair{"kitchen.json", &kitchen.world_json},
-                                   std::pair{"tasks/breakfast.json", &kitchen.task_card}}) {
+  for (const auto& [name, text] : {std::pair{kitchen.furniture_file, &kitchen.urdf}, std::pair{kitchen.world_file, &kitchen.world_json},
+                                   std::pair{std::string("tasks/breakfast.json"), &kitchen.task_card}}) {
     std::ofstream out(dir / name);
     out << *text;
     if (!out.flush()) return Error{ErrorCode::kIo, (dir / name).string() + ": cannot write"};

@@ -440,7 +440,7 @@ Result<sim::WorldModel> LowTableHighIsland(const fs::path& dir) {
   if (!k.ok()) return k.error();
   if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
   Diagnostics d;
-  return session::LoadWorld(dir / "kitchen.json", {}, d);
+  return session::LoadWorld(dir / k->world_file, {}, d);
 }
 
 // A skill learned at the project's counter (0.90 m to 0.92 m) carries the cup from a table at

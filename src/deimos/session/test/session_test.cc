@@ -15,7 +15,9 @@
 #include "deimos/embody/script.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
+#include "deimos/session/catalog.h"
 #include "deimos/session/session.h"
+#include "deimos/sim/kitchen_generator.h"
 #include "deimos/session/task_card.h"
 #include "deimos/session/task_judge.h"
 #include "deimos/session/demonstrations.h"
@@ -728,6 +730,30 @@ TEST(SessionLoadTest, InsideTiagoAPersonTakesTheCupWithItsHand) {
   ASSERT_EQ(made->size(), 1u);
   EXPECT_EQ((*made)[0].hand, "right");
   EXPECT_TRUE((*made)[0].placed) << "the cup on the island";
+}
+
+// The lobby offers a generated kitchen: its world and its task card load into the catalog beside
+// the project's kitchen, and a room made of it is a session in that kitchen.
+TEST(CatalogTest, TheLobbyOffersAGeneratedKitchenWithItsCard) {
+  const fs::path dir = deimos::testing::TempDir("catalog_generated");
+  sim::KitchenOptions o;
+  o.seed = 3;
+  auto k = sim::GenerateKitchen(o);
+  ASSERT_TRUE(k.ok()) << k.error().message;
+  ASSERT_TRUE(sim::WriteKitchen(*k, dir / "kitchen_3", deimos::testing::SourceDir() / "worlds/kitchen").ok());
+  const fs::path src = deimos::testing::SourceDir();
+  Diagnostics d;
+  auto catalog = Catalog::Load({{src / "robots/pr2/pr2.urdf", src / "profiles/pr2.json"}},
+                               {src / "worlds/kitchen/kitchen.json", dir / "kitchen_3" / k->world_file}, {}, d);
+  ASSERT_TRUE(catalog.ok()) << catalog.error().message;
+  ASSERT_EQ((*catalog)->worlds().size(), 2u);
+  const Catalog::World& w = (*catalog)->worlds()[1];
+  EXPECT_EQ(w.model->name, "kitchen_3");
+  ASSERT_FALSE(w.tasks.empty());
+  EXPECT_EQ(w.tasks.back().name, "breakfast");
+  auto made = (*catalog)->Create("", "kitchen_3", "breakfast");
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  EXPECT_EQ(made->session->sim_model().world().name, "kitchen_3");
 }
 
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from

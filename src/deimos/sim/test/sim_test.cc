@@ -736,7 +736,7 @@ Result<WorldModel> Generated(std::uint64_t seed, const std::filesystem::path& ro
   const std::filesystem::path dir = root / ("kitchen_" + std::to_string(seed));
   if (Status s = WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
   Diagnostics d;
-  return LoadWorld(dir / "kitchen.json", {}, d);
+  return LoadWorld(dir / k->world_file, {}, d);
 }
 
 TEST(KitchenGeneratorTest, TheSameSeedMakesTheSameKitchenAndBadOptionsAreClearErrors) {
