@@ -151,9 +151,11 @@ struct Executor::Impl {
   // Back to the travel posture (after a delivery or a failure), then the next object.
   void Retreat();
 
-  // When the robot as it stands touches the furniture (within `margin`), the base backs
-  // straight out, 5 cm at a time, until it does not (the arms slide out level).
-  void BackOut(double margin, std::span<const int> ignore);
+  // While the robot with configuration `q` (null: the robot as it stands, its torso moving on)
+  // touches the furniture (within `margin`) where the base stands, the base backs straight out, 5 cm at a time, at most `max` m, the robot as it
+  // stands sliding out level. With `keep_clear`, a step that would put the robot as it stands
+  // into the furniture is not taken.
+  void BackOut(const std::vector<double>* q, double margin, std::span<const int> ignore, double max, bool keep_clear);
 
   void ToTravel();
 

@@ -10,13 +10,16 @@ namespace deimos::act {
 
 using namespace internal;
 
-// When the robot as it stands touches the furniture (within `margin`), the base backs
-// straight out, 5 cm at a time, until it does not (the arms slide out level).
-void Executor::Impl::BackOut(double margin, std::span<const int> ignore) {
+// While the robot with configuration `q` (null: the robot as it stands, its torso moving on)
+// touches the furniture (within `margin`) where the base stands, the base backs straight out, 5 cm at a time, at most `max` m, the robot as it
+// stands sliding out level. With `keep_clear`, a step that would put the robot as it stands
+// into the furniture is not taken.
+void Executor::Impl::BackOut(const std::vector<double>* q, double margin, std::span<const int> ignore, double max, bool keep_clear) {
   const double yaw = YawOf(cur.X_WB);
-  for (double d = 0.05; d <= 1.0 && checker->Check(cur.X_WB, cur.q, {}, ignore, margin).colliding; d += 0.05) {
+  for (double d = 0.05; d <= max && checker->Check(cur.X_WB, q ? *q : cur.q, {}, ignore, margin).colliding; d += 0.05) {
     Waypoint w = cur;
     w.X_WB.translation() -= 0.05 * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
+    if (keep_clear && checker->Check(w.X_WB, cur.q, {}, ignore, 0.0).colliding) break;
     Move({w});
   }
 }
@@ -25,22 +28,14 @@ void Executor::Impl::ToTravel() {
   checker->Update(state());
   std::vector<int> ignore;
   if (object >= 0) ignore.push_back(object);
-  BackOut(0.005, ignore);
+  BackOut(nullptr, 0.005, ignore, 1.0, false);
   // Where the travel posture itself touches the furniture here (the arm that did nothing over
   // a higher surface), the base backs out, the arms as they are, until it does not.
-  {
-    std::vector<double> goal = cur.q;
-    for (size_t a = 0; a < profile->arms.size(); ++a) {
-      for (const kinematics::ChainDof& dof : chain(static_cast<int>(a)).dofs()) goal[dof.model_dof] = travel_q[dof.model_dof];
-    }
-    const double yaw = YawOf(cur.X_WB);
-    for (double d = 0.05; d <= 0.6 && checker->Check(cur.X_WB, goal, {}, ignore, 0.005).colliding; d += 0.05) {
-      Waypoint w = cur;
-      w.X_WB.translation() -= 0.05 * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
-      if (checker->Check(w.X_WB, cur.q, {}, ignore, 0.0).colliding) break;
-      Move({w});
-    }
+  std::vector<double> arms_at_travel = cur.q;
+  for (size_t a = 0; a < profile->arms.size(); ++a) {
+    for (const kinematics::ChainDof& dof : chain(static_cast<int>(a)).dofs()) arms_at_travel[dof.model_dof] = travel_q[dof.model_dof];
   }
+  BackOut(&arms_at_travel, 0.005, ignore, 0.6, true);
   for (size_t a = 0; a < profile->arms.size(); ++a) {
     std::vector<double> goal(chain(a).num_dofs()), now_q(chain(a).num_dofs());
     chain(a).FromModel(travel_q, goal);
