@@ -14,6 +14,7 @@
 #include <optional>
 #include <unistd.h>
 
+#include "deimos/act/world_evaluation.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/record/store.h"
 #include "deimos/session/demonstrations.h"
@@ -346,17 +347,7 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
     o.hands_only = hands;
     std::fprintf(stderr, "  demonstrations %s, seed %llu\n", hands ? "hands-only" : "embodied",
                  static_cast<unsigned long long>(o.seed));
-    // Made under another name and renamed when whole: an eval cut off half-way leaves no set
-    // that the next one would take for finished.
-    fs::path part = db;
-    part += ".part";
-    for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(part.string() + suffix);
-    auto made = session::GenerateDemos(base->robot, base->profile, base->world, part.string(), o);
-    if (!made.ok()) return made.error();
-    std::error_code ec;
-    fs::rename(part, db, ec);
-    if (ec) return Error{ErrorCode::kIo, "cannot rename " + part.string() + " to " + db.string() + ": " + ec.message()};
-    return db.string();
+    return act::RecordDemoSet(base->robot, base->profile, base->world, db, o);
   };
   auto learn_from = [&](const std::string& db, bool hands, double feet, int per_object) -> Result<learn::SkillModel> {
     auto store = record::OpenStore(db);

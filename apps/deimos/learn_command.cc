@@ -40,16 +40,9 @@ Result<Loaded> LoadAll(const ModelArgs& args) {
   return l;
 }
 
-learn::RobotKinematics KinematicsOf(const Loaded& l) { return act::KinematicsOf(l.robot, l.profile); }
-
 learn::LearnOptions LearnOptionsFor(const Loaded& l) {
-  learn::LearnOptions o;
-  o.task = *l.world.task;
-  o.X_WS = l.world.X_WB_start;
-  o.world_name = l.world.name;
-  o.world_hash = l.world.content_hash;
+  learn::LearnOptions o = act::LearnOptionsIn(l.robot, l.profile, l.world);
   o.package_path = l.package_path;
-  o.kinematics = KinematicsOf(l);
   return o;
 }
 

@@ -32,7 +32,6 @@ void AddModelArgs(CLI::App& cmd, ModelArgs& args);
 /// Loads robot, profile and world (defaults: the project's PR2 in its kitchen). Errors: what
 /// failed to load, a world without a task.
 Result<Loaded> LoadAll(const ModelArgs& args);
-learn::RobotKinematics KinematicsOf(const Loaded& loaded);
 /// Learning's options for the loaded robot in the loaded world (the given world: its task, stage,
 /// name and content hash; the package path to load the worlds other episodes were recorded in).
 learn::LearnOptions LearnOptionsFor(const Loaded& loaded);

@@ -6,7 +6,6 @@
 #include <thread>
 
 #include "deimos/record/store.h"
-#include "deimos/session/demonstrations.h"
 
 namespace deimos::act {
 
@@ -18,6 +17,31 @@ learn::RobotKinematics KinematicsOf(std::shared_ptr<const model::RobotModel> rob
   k.torso_dof = profile.torso_dof;
   for (const embody::ArmProfile& a : profile.arms) k.arms.push_back({a.name, robot->FindLink(a.tip).value_or(-1), a.X_TC, a.hand});
   return k;
+}
+
+learn::LearnOptions LearnOptionsIn(std::shared_ptr<const model::RobotModel> robot, const embody::RobotProfile& profile,
+                                   const sim::WorldModel& world) {
+  learn::LearnOptions o;
+  o.task = *world.task;
+  o.X_WS = world.X_WB_start;
+  o.world_name = world.name;
+  o.world_hash = world.content_hash;
+  o.kinematics = KinematicsOf(std::move(robot), profile);
+  return o;
+}
+
+Result<std::string> RecordDemoSet(std::shared_ptr<const model::RobotModel> robot, const embody::RobotProfile& profile,
+                                  const sim::WorldModel& world, const fs::path& db, const session::DemoOptions& options) {
+  if (fs::exists(db)) return db.string();
+  fs::path part = db;
+  part += ".part";
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(part.string() + suffix, ec);
+  auto made = session::GenerateDemos(std::move(robot), profile, world, part.string(), options);
+  if (!made.ok()) return made.error();
+  fs::rename(part, db, ec);
+  if (ec) return Error{ErrorCode::kIo, "cannot rename " + part.string() + " to " + db.string() + ": " + ec.message()};
+  return db.string();
 }
 
 double Median(std::vector<int> v) {
@@ -49,34 +73,19 @@ Result<std::string> DemoSet(const std::shared_ptr<const model::RobotModel>& robo
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return Error{ErrorCode::kIo, dir.string() + ": cannot make the folder: " + ec.message()};
-  const fs::path db = dir / ("embodied_" + std::to_string(seed) + ".db");
-  if (fs::exists(db)) return db.string();
   session::DemoOptions o;
   o.per_object = spec.per_object;
   o.seed = seed;
-  // Made under another name and renamed when whole: a run cut off half-way leaves no set that
-  // the next one would take for finished.
-  fs::path part = db;
-  part += ".part";
-  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(part.string() + suffix, ec);
-  auto made = session::GenerateDemos(robot, profile, w.world, part.string(), o);
-  if (!made.ok()) return Error{made.error().code, w.name + ": " + made.error().message};
-  fs::rename(part, db, ec);
-  if (ec) return Error{ErrorCode::kIo, "cannot rename " + part.string() + " to " + db.string() + ": " + ec.message()};
-  return db.string();
+  auto db = RecordDemoSet(robot, profile, w.world, dir / ("embodied_" + std::to_string(seed) + ".db"), o);
+  if (!db.ok()) return Error{db.error().code, w.name + ": " + db.error().message};
+  return db;
 }
 
 Result<learn::SkillModel> LearnIn(const std::shared_ptr<const model::RobotModel>& robot, const embody::RobotProfile& profile,
                                   const EvalWorld& w, const std::string& db) {
   auto store = record::OpenStore(db);
   if (!store.ok()) return store.error();
-  learn::LearnOptions o;
-  o.task = *w.world.task;
-  o.X_WS = w.world.X_WB_start;
-  o.world_name = w.world.name;
-  o.world_hash = w.world.content_hash;
-  o.kinematics = KinematicsOf(robot, profile);
-  auto skills = learn::Learn(**store, {}, o);
+  auto skills = learn::Learn(**store, {}, LearnOptionsIn(robot, profile, w.world));
   if (!skills.ok()) return Error{skills.error().code, w.name + ": " + skills.error().message};
   return skills;
 }

@@ -22,11 +22,24 @@
 
 #include "deimos/act/evaluation.h"
 #include "deimos/learn/learner.h"
+#include "deimos/session/demonstrations.h"
 
 namespace deimos::act {
 
 /// What learning needs of a robot: each arm's tool frame and hand, the torso DOF (from its profile).
 learn::RobotKinematics KinematicsOf(std::shared_ptr<const model::RobotModel> robot, const embody::RobotProfile& profile);
+
+/// Learning's options for `robot` with `world` as the given world: its task, stage, name and
+/// content hash (learn::LearnOptions).
+learn::LearnOptions LearnOptionsIn(std::shared_ptr<const model::RobotModel> robot, const embody::RobotProfile& profile,
+                                   const sim::WorldModel& world);
+
+/// The scripted person's demonstration set at `db` (session::GenerateDemos in `world`), recorded
+/// when there is none yet: under `db`.part, renamed when whole, so that a run cut off half-way
+/// leaves no set the next one would take for finished. Returns `db`.
+Result<std::string> RecordDemoSet(std::shared_ptr<const model::RobotModel> robot, const embody::RobotProfile& profile,
+                                  const sim::WorldModel& world, const std::filesystem::path& db,
+                                  const session::DemoOptions& options);
 
 struct WorldEvalSpec {
   std::vector<std::string> conditions{"embodied", "transfer", "heuristic"};
