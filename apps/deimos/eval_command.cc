@@ -109,6 +109,15 @@ std::vector<Result1> RunAll(const std::vector<Condition>& conditions, const std:
   return results;
 }
 
+}  // namespace
+
+Json RateJson(int success, int trials) {
+  const auto [lo, hi] = act::Wilson(success, trials);
+  return {{"success", success}, {"trials", trials}, {"rate", trials ? double(success) / trials : 0.0}, {"wilson95", {lo, hi}}};
+}
+
+namespace {
+
 Json Summary(const Condition& c, const std::vector<Result1>& results, int index, double wall, int jobs) {
   std::map<std::string, std::pair<int, int>> per_object;  // object -> (successes, trials)
   std::map<std::string, int> failures;                    // "stage/reason" -> count
@@ -144,12 +153,8 @@ Json Summary(const Condition& c, const std::vector<Result1>& results, int index,
   for (const auto& [name, po] : per_object) {
     ok += po.first;
     n += po.second;
-    const auto [lo, hi] = act::Wilson(po.first, po.second);
-    objects[name] = {{"success", po.first}, {"trials", po.second}, {"rate", po.second ? double(po.first) / po.second : 0},
-                     {"wilson95", {lo, hi}}};
+    objects[name] = RateJson(po.first, po.second);
   }
-  const auto [lo, hi] = act::Wilson(ok, n);
-  const auto [flo, fhi] = act::Wilson(full, trials);
   Json fail = Json::object();
   for (const auto& [k, v] : failures) fail[k] = v;
   return {{"type", "condition"},
@@ -157,8 +162,8 @@ Json Summary(const Condition& c, const std::vector<Result1>& results, int index,
           {"note", c.note},
           {"trials", trials},
           {"errors", errors},
-          {"per_object", {{"success", ok}, {"trials", n}, {"rate", n ? double(ok) / n : 0}, {"wilson95", {lo, hi}}}},
-          {"full_runs", {{"success", full}, {"trials", trials}, {"rate", trials ? double(full) / trials : 0}, {"wilson95", {flo, fhi}}}},
+          {"per_object", RateJson(ok, n)},
+          {"full_runs", RateJson(full, trials)},
           {"objects", objects},
           {"failures", fail},
           {"base_candidates_fetch", {{"median", Quantile(fetch, 0.5)}, {"p90", Quantile(fetch, 0.9)}}},

@@ -17,29 +17,24 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// k of n with its Wilson interval, as JSON and as text.
-Json Rate(int k, int n) {
-  const auto [lo, hi] = act::Wilson(k, n);
-  return Json{{"k", k}, {"n", n}, {"rate", n ? double(k) / n : 0.0}, {"lo", lo}, {"hi", hi}};
-}
-
+// A rate (RateJson) as text: its percentage and Wilson interval.
 std::string RateText(const Json& r) {
   char b[64];
-  std::snprintf(b, sizeof b, "%5.1f %% [%5.1f, %5.1f]", 100 * r["rate"].get<double>(), 100 * r["lo"].get<double>(),
-                100 * r["hi"].get<double>());
+  std::snprintf(b, sizeof b, "%5.1f %% [%5.1f, %5.1f]", 100 * r["rate"].get<double>(), 100 * r["wilson95"][0].get<double>(),
+                100 * r["wilson95"][1].get<double>());
   return b;
 }
 
 Json ResultJson(const act::ConditionResult& r, const std::string& type) {
   Json per_object = Json::object();
-  for (const auto& [o, kn] : r.per_object) per_object[o] = Rate(kn.first, kn.second);
+  for (const auto& [o, kn] : r.per_object) per_object[o] = RateJson(kn.first, kn.second);
   Json failures = Json::object();
   for (const auto& [why, n] : r.failures) failures[why] = n;
   return Json{{"type", type},
               {"world", r.world},
               {"condition", r.condition},
-              {"per_object", Rate(r.successes, r.objects)},
-              {"full_runs", Rate(r.full, r.runs)},
+              {"per_object", RateJson(r.successes, r.objects)},
+              {"full_runs", RateJson(r.full, r.runs)},
               {"objects", per_object},
               {"failures", failures},
               {"errors", r.errors},
@@ -149,7 +144,7 @@ int RunEvalWorlds(const WorldsEvalArgs& a) {
       for (const act::ConditionResult* r : (*group)[c]) {
         if (!worst || r->successes * worst->objects < worst->successes * r->objects) worst = r;
       }
-      if (worst) j["lowest"] = {{"world", worst->world}, {"per_object", Rate(worst->successes, worst->objects)}};
+      if (worst) j["lowest"] = {{"world", worst->world}, {"per_object", RateJson(worst->successes, worst->objects)}};
       if (a.json) {
         std::cout << j.dump() << "\n";
         continue;

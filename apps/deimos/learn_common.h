@@ -44,6 +44,8 @@ inline Result<act::Trial> RunTrial(const Loaded& l, const learn::SkillModel& ski
 }
 /// A trial as JSON (docs/benchmarks.md: the fields of `deimos act --json` and eval's trials).
 Json TrialJson(const act::Trial& t);
+/// `success` of `trials` as eval's JSON writes a rate: {success, trials, rate, wilson95: [lower, upper]}.
+Json RateJson(int success, int trials);
 
 /// `deimos eval --worlds ... --kitchens N`: the evaluation across worlds (act/world_evaluation.h).
 struct WorldsEvalArgs {
