@@ -303,7 +303,9 @@ bool TryLayout(const KitchenOptions& o, Random& r, Layout& l) {
   const int others = r.Int(0, 2);
   for (int k = 0; k < others; ++k) {
     const PieceKind kind = kinds[r.Int(0, 3)];
-    Piece p = MakePiece(kind, HeightFor(kind, o, r, 0, 10), r);
+    const double height = HeightFor(kind, o, r, 0, 10);
+    if (height < 0) continue;  // a kind the options' heights leave out (a table above 0.82 m)
+    Piece p = MakePiece(kind, height, r);
     for (int t = 0; t < 20; ++t) {
       Place(p, l, kind == PieceKind::kCounter || kind == PieceKind::kShelf, r);
       if (Fits(p, l, o.front_zone)) {

@@ -763,6 +763,21 @@ TEST(KitchenGeneratorTest, TheSameSeedMakesTheSameKitchenAndBadOptionsAreClearEr
   EXPECT_NE(e.error().message.find("--obstacles"), std::string::npos) << e.error().message;
 }
 
+// Heights the options narrow leave out the kinds that cannot stand in them: above 0.90 m no table
+// (they stand at most 0.82 m), as the source, the target or any other piece.
+TEST(KitchenGeneratorTest, NarrowHeightsLeaveOutWhatCannotStandInThem) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    KitchenOptions o;
+    o.seed = seed;
+    o.min_height = 0.90;
+    auto k = GenerateKitchen(o);
+    ASSERT_TRUE(k.ok()) << k.error().message;
+    EXPECT_GE(k->source_height, 0.90);
+    EXPECT_GE(k->target_height, 0.90);
+    EXPECT_EQ(k->urdf.find("<link name=\"table"), std::string::npos) << "seed " << seed;
+  }
+}
+
 TEST(KitchenGeneratorTest, ThirtyKitchensVaryAndTheirObjectsRestOnTheSourceSurface) {
   const std::filesystem::path root = deimos::testing::TempDir("kitchens");
   std::set<std::string> sources, targets;
