@@ -46,7 +46,7 @@ Result<LearnWorld> LoadLearnWorld(const std::filesystem::path& file, const std::
   auto w = sim::LoadWorld(file, package_path, diagnostics);
   if (!w.ok()) return w.error();
   if (!w->task) return InvalidInput(file.string() + ": the world has no task (docs/worlds.md)");
-  return LearnWorld{w->name, w->content_hash, file.string(), *w->task, w->X_WB_start};
+  return LearnWorld{w->name, w->content_hash, *w->task, w->X_WB_start};
 }
 
 namespace {
@@ -66,7 +66,7 @@ std::vector<record::EpisodeInfo> Select(const std::vector<record::EpisodeInfo>& 
 // The world each episode is judged in (LearnOptions::other_worlds), each world file loaded once.
 class Worlds {
  public:
-  explicit Worlds(const LearnOptions& o) : o_(o), given_{o.world_name, o.world_hash, "", o.task, o.X_WS} {}
+  explicit Worlds(const LearnOptions& o) : o_(o), given_{o.world_name, o.world_hash, o.task, o.X_WS} {}
 
   // The world of `e`, or why it is left out.
   std::variant<const LearnWorld*, std::string> Of(const record::EpisodeInfo& e) {

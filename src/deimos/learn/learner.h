@@ -46,7 +46,6 @@ struct HandsOnly {
 /// A world episodes are judged in: its task's surfaces and places, the person's stage.
 struct LearnWorld {
   std::string name, hash;  ///< sim::WorldModel::name and content_hash
-  std::string file;        ///< its world file
   sim::Task task;
   RigidTransform X_WS = RigidTransform::Identity();
 };
