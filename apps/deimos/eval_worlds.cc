@@ -8,7 +8,6 @@
 
 #include "deimos/act/world_evaluation.h"
 #include "deimos/session/session.h"
-#include "deimos/sim/kitchen_generator.h"
 #include "learn_common.h"
 
 namespace deimos::app {
@@ -86,12 +85,7 @@ int RunEvalWorlds(const WorldsEvalArgs& a) {
   for (int k = 0; k < a.kitchens; ++k) {
     sim::KitchenOptions o;
     o.seed = a.seed_base + k + 1;
-    auto made = sim::GenerateKitchen(o);
-    if (!made.ok()) return fail(made.error().message);
-    const fs::path dir = work / "kitchens" / made->name;
-    if (Status s = sim::WriteKitchen(*made, dir, DataDir() / "worlds/kitchen"); !s.ok()) return fail(s.error().message);
-    Diagnostics d;
-    auto w = session::LoadWorld(dir / made->world_file, {}, d);
+    auto w = MakeKitchen(o, work / "kitchens" / ("kitchen_" + std::to_string(o.seed)));
     if (!w.ok()) return fail(w.error().message);
     worlds.push_back({w->name, *w});
   }

@@ -11,6 +11,7 @@
 #include "deimos/act/evaluation.h"
 #include "deimos/embody/profile.h"
 #include "deimos/learn/learner.h"
+#include "deimos/sim/kitchen_generator.h"
 #include "deimos/sim/world.h"
 
 namespace deimos::app {
@@ -46,6 +47,12 @@ inline Result<act::Trial> RunTrial(const Loaded& l, const learn::SkillModel& ski
 Json TrialJson(const act::Trial& t);
 /// `success` of `trials` as eval's JSON writes a rate: {success, trials, rate, wilson95: [lower, upper]}.
 Json RateJson(int success, int trials);
+
+/// The kitchen of `options.seed` written into `dir` (with the project's textures and objects) and
+/// loaded back as a session loads a world; `made`, if given, says what it is. Errors: the
+/// generator's, a file that could not be written, the world that does not load.
+Result<sim::WorldModel> MakeKitchen(const sim::KitchenOptions& options, const std::filesystem::path& dir,
+                                    sim::GeneratedKitchen* made = nullptr);
 
 /// `deimos eval --worlds ... --kitchens N`: the evaluation across worlds (act/world_evaluation.h).
 struct WorldsEvalArgs {

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "learn_common.h"
 #include "deimos/session/session.h"
 #include "deimos/sim/kitchen_generator.h"
 #include "deimos/sim/simulation.h"
@@ -19,15 +20,27 @@ struct GenerateArgs {
   std::vector<double> room;
 };
 
-// Writes the kitchen of `seed` into `dir` and loads it back as a session would: the world file,
-// its furniture, its simulation.
-Result<sim::GeneratedKitchen> MakeOne(sim::KitchenOptions options, std::uint64_t seed, const std::filesystem::path& dir) {
-  options.seed = seed;
+}  // namespace
+
+Result<sim::WorldModel> MakeKitchen(const sim::KitchenOptions& options, const std::filesystem::path& dir,
+                                    sim::GeneratedKitchen* made) {
   auto kitchen = sim::GenerateKitchen(options);
   if (!kitchen.ok()) return kitchen.error();
   if (Status s = sim::WriteKitchen(*kitchen, dir, DataDir() / "worlds/kitchen"); !s.ok()) return s.error();
   Diagnostics diagnostics;
   auto world = session::LoadWorld(dir / kitchen->world_file, {}, diagnostics);
+  if (world.ok() && made) *made = std::move(kitchen).value();
+  return world;
+}
+
+namespace {
+
+// Writes the kitchen of `seed` into `dir` and loads it back as a session would: the world file,
+// its furniture, its simulation.
+Result<sim::GeneratedKitchen> MakeOne(sim::KitchenOptions options, std::uint64_t seed, const std::filesystem::path& dir) {
+  options.seed = seed;
+  sim::GeneratedKitchen kitchen;
+  auto world = MakeKitchen(options, dir, &kitchen);
   if (!world.ok()) return world.error();
   auto model = sim::SimModel::Create(*world);
   if (!model.ok()) return model.error();
