@@ -113,15 +113,18 @@ int RunDemos(const DemosArgs& a) {
     std::cerr << "deimos demos generate: " << demos.error().message << "\n";
     return 1;
   }
-  int placed = 0, corrections = 0;
+  int placed = 0, corrections = 0, round = 0;
   for (const session::DemoEpisode& e : *demos) {
     placed += e.placed;
     corrections += e.corrections;
-    std::printf("episode %lld  %-6s  height %.2f m  %-5s hand  %d corrections  %s\n", static_cast<long long>(e.id),
-                e.object.c_str(), e.height, e.hand.c_str(), e.corrections, e.placed ? "placed" : "NOT placed");
+    round += e.walks_round > 0;
+    std::printf("episode %lld  %-6s  height %.2f m  %-5s hand  %d corrections  %s%s\n", static_cast<long long>(e.id),
+                e.object.c_str(), e.height, e.hand.c_str(), e.corrections, e.placed ? "placed" : "NOT placed",
+                e.walks_round > 0 ? "  (walked round)" : "");
   }
-  std::printf("%zu episodes into %s: %d placed on the target surface, %d corrections%s\n", demos->size(), a.db.c_str(),
-              placed, corrections, a.hands_only ? " (hands only: the person ignores the robot)" : "");
+  std::printf("%zu episodes into %s: %d placed on the target surface, %d corrections, %d walked round something%s\n",
+              demos->size(), a.db.c_str(), placed, corrections, round,
+              a.hands_only ? " (hands only: the person ignores the robot)" : "");
   return 0;
 }
 

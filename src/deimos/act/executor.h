@@ -43,6 +43,10 @@ struct ExecutorOptions {
   double carry_clearance = 0.06;
   double settle = 0.4;           ///< s the gripper holds still after closing or opening
   double base_margin = 0.01;     ///< m of clearance the robot keeps from furniture at a base pose and driving
+  /// Where an arm that does nothing touches something beside the work area in the travel
+  /// posture, it is folded in over the base: the tool this far in front of its shoulder and
+  /// below it (m; the first pair the arm reaches, short of the footprint's front).
+  std::vector<double> tuck_ahead{0.25, 0.20, 0.30}, tuck_below{0.30, 0.25, 0.35, 0.20};
   BaseLimits base;
   BasePlanOptions base_plan;
   ArmPlanOptions arm_plan;

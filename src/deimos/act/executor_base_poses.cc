@@ -19,11 +19,7 @@ std::vector<RigidTransform> Executor::Impl::Candidates(const RigidTransform& X_W
   if (opt.base_poses == BasePoses::kHeuristic) {
     // What one writes by hand from the robot's shape: stand facing the surface's edge, just
     // clear of it, the object in front; samples around that, the nearest to it first.
-    double front = 0.3;  // the base's front from its frame (the footprint's), or a guess
-    if (!profile->footprint.empty()) {
-      front = 0;
-      for (const auto& xy : profile->footprint) front = std::max(front, xy[0]);
-    }
+    const double front = profile->BaseFront();  // the base's front from its frame (the footprint's), or a guess
     std::vector<std::pair<double, RigidTransform>> scored;
     for (int i = 0; i < max; ++i) {
       const double back = front + rng.Uniform(0.0, 0.35), y = rng.Uniform(-0.4, 0.4), yaw = rng.Uniform(-0.5, 0.5);
@@ -85,7 +81,8 @@ void Executor::Impl::FetchBase() {
     std::string why;
     const int a = ArmIndex(g.arm, X_WB, X_WO_);
     std::vector<double> q = travel_q;
-    const sim::Collision col = checker->Check(X_WB, q, {}, {}, opt.base_margin);
+    sim::Collision col = checker->Check(X_WB, q, {}, {}, opt.base_margin);
+    const bool tucked = TuckIdle(a, X_WB, q, col, {});
     if (col.colliding) why = Describe(session->sim_model(), col);
     std::vector<double> cg, cp, cl;
     const RigidTransform X_WC = X_WO_ * g.X_OC;
@@ -104,9 +101,10 @@ void Executor::Impl::FetchBase() {
     if (why.empty()) {
       Obstacles o;
       o.margin = opt.base_margin;
-      path = PlanBase(*checker, cur.X_WB, X_WB, cur.q, o, opt.base_plan);
+      path = PlanBase(*checker, cur.X_WB, X_WB, tucked ? q : cur.q, o, opt.base_plan);
       if (!path.ok()) why = "no base path: " + path.error().message;
     }
+    if (why.empty() && tucked) IdleArmsTo(a, q, {}, why);
     const double yaw = YawOf(X_WB);
     if (!why.empty()) {
       Emit({0, run().object, "fetch", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
@@ -116,7 +114,7 @@ void Executor::Impl::FetchBase() {
     arm = a;
     grasp = &g;
     std::vector<Waypoint> drive;
-    for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], travel_q});
+    for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], tucked ? q : travel_q});
     Move(drive);
     stage = Stage::kApproach;
     return;
@@ -177,13 +175,15 @@ void Executor::Impl::DeliverBase() {
     RigidTransform X_WB = cand;
     X_WB.translation().z() = cur.X_WB.translation().z();
     std::string why;
-    const sim::Collision col = checker->Check(X_WB, cur.q, held, {}, opt.base_margin);
+    std::vector<double> q = cur.q;
+    sim::Collision col = checker->Check(X_WB, q, held, {}, opt.base_margin);
+    const bool tucked = TuckIdle(arm, X_WB, q, col, held);
     if (col.colliding) why = Describe(session->sim_model(), col);
     const double turn = std::remainder(YawOf(X_WB) - YawOf(cur.X_WB), 2 * M_PI);
     std::vector<double> cp, cl;
     if (why.empty()) {
       // IK from the base's new pose, the torso where it will be there: the tool turned with the base.
-      std::vector<double> q_at = cur.q;
+      std::vector<double> q_at = q;
       if (torso_dof >= 0) q_at[torso_dof] = deliver_torso;
       const RigidTransform X_WC = PlaceTool(p, turn);
       if (!(Ik(arm, X_WB, q_at, Lifted(X_WC, opt.place_above), cp) && Ik(arm, X_WB, WithArm(q_at, arm, cp), X_WC, cl))) {
@@ -195,9 +195,10 @@ void Executor::Impl::DeliverBase() {
       Obstacles o;
       o.held = held;
       o.margin = opt.base_margin;
-      path = PlanBase(*checker, cur.X_WB, X_WB, cur.q, o, opt.base_plan);
+      path = PlanBase(*checker, cur.X_WB, X_WB, q, o, opt.base_plan);
       if (!path.ok()) why = "no base path: " + path.error().message;
     }
+    if (why.empty() && tucked) IdleArmsTo(arm, q, held, why);
     if (!why.empty()) {
       Emit({0, run().object, "deliver", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(),
             YawOf(X_WB)});
@@ -205,7 +206,7 @@ void Executor::Impl::DeliverBase() {
     }
     Emit({0, run().object, "deliver", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
     std::vector<Waypoint> drive;
-    for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], cur.q});
+    for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], tucked ? q : cur.q});
     Move(drive);
     stage = Stage::kDescend;
     return;

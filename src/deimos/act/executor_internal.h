@@ -160,6 +160,19 @@ struct Executor::Impl {
   void ToTravel();
 
   void TravelPosture();
+  // Per arm, its chain folded in over the base (TravelPosture; empty where none was found): what
+  // an arm that does nothing takes where the travel posture would put it into something beside
+  // the work area (the IAI kitchen's tall cabinet beside its counter).
+  std::vector<std::vector<double>> tuck_q;
+  void TuckPostures(const Eigen::Matrix3d& R_BC);
+  // The arm a robot link belongs to (a link of its chain or hanging from one: its gripper), or -1.
+  int ArmOfLink(int link) const;
+  // When `col` (the robot at X_WB with q) is an arm other than `a` touching something, that arm
+  // (and any other idle one) folded instead: q changed and `col` checked again. True when q changed.
+  bool TuckIdle(int a, const RigidTransform& X_WB, std::vector<double>& q, sim::Collision& col, const sim::HeldObject& held);
+  // The arms other than `a` brought (planned, at the base as it stands) to their configuration
+  // in q; false with `why` when one cannot be.
+  bool IdleArmsTo(int a, const std::vector<double>& q, const sim::HeldObject& held, std::string& why);
 
   // The torso at the source and at the target: what the demonstrations held there (the median
   // of the grasps' and of the places'), raised or lowered by how much higher this trial's surface

@@ -105,7 +105,79 @@ void Executor::Impl::TravelPosture() {
       }
     }
   }
+  TuckPostures(R_BC);
   skill = nullptr;
+}
+
+// Folded: the tool below the shoulder and in front of it, over the base (short of its
+// footprint's front), held as in travel or pointing down.
+void Executor::Impl::TuckPostures(const Eigen::Matrix3d& R_BC) {
+  const double front = profile->BaseFront();
+  tuck_q.assign(profile->arms.size(), {});
+  kinematics::ForwardKinematics(*robot, *fk, travel_q, RigidTransform::Identity());
+  const Eigen::Matrix3d R_down = RotationFromRpy(M_PI / 2, M_PI / 2, 0);
+  for (size_t a = 0; a < profile->arms.size(); ++a) {
+    const kinematics::KinematicChain& c = chain(static_cast<int>(a));
+    const Eigen::Vector3d p_shoulder = fk->X_WL(robot->joint(c.model_joints().front()).child_link).translation();
+    for (const Eigen::Matrix3d& R : {R_BC, R_down}) {
+      for (double ahead : opt.tuck_ahead) {
+        for (double below : opt.tuck_below) {
+          if (!tuck_q[a].empty() || p_shoulder.x() + ahead > front - 0.02) continue;
+          RigidTransform X_BC = RigidTransform::Identity();
+          X_BC.linear() = R;
+          X_BC.translation() = p_shoulder + Eigen::Vector3d(ahead, 0, -below);
+          std::vector<double> q;
+          if (Ik(static_cast<int>(a), RigidTransform::Identity(), travel_q, X_BC, q)) tuck_q[a] = q;
+        }
+      }
+    }
+  }
+}
+
+int Executor::Impl::ArmOfLink(int link) const {
+  for (int l = link; l > 0; l = robot->link(l).parent_link) {
+    const int j = robot->link(l).parent_joint;
+    for (size_t a = 0; a < profile->arms.size(); ++a) {
+      const std::span<const int> joints = chain(static_cast<int>(a)).model_joints();
+      if (std::find(joints.begin(), joints.end(), j) != joints.end()) return static_cast<int>(a);
+    }
+  }
+  return -1;
+}
+
+bool Executor::Impl::TuckIdle(int a, const RigidTransform& X_WB, std::vector<double>& q, sim::Collision& col,
+                              const sim::HeldObject& held) {
+  if (!col.colliding || col.robot_link < 0) return false;
+  const int idle = ArmOfLink(col.robot_link);
+  if (idle < 0 || idle == a || static_cast<size_t>(idle) >= tuck_q.size() || tuck_q[idle].empty()) return false;
+  std::vector<double> folded = q;
+  for (size_t b = 0; b < tuck_q.size(); ++b) {
+    if (static_cast<int>(b) != a && !tuck_q[b].empty()) folded = WithArm(folded, static_cast<int>(b), tuck_q[b]);
+  }
+  q = folded;
+  col = checker->Check(X_WB, q, held, {}, opt.base_margin);
+  return true;
+}
+
+bool Executor::Impl::IdleArmsTo(int a, const std::vector<double>& q, const sim::HeldObject& held, std::string& why) {
+  for (size_t b = 0; b < profile->arms.size(); ++b) {
+    if (static_cast<int>(b) == a) continue;
+    std::vector<double> goal(chain(b).num_dofs()), now_q(chain(b).num_dofs());
+    chain(b).FromModel(q, goal);
+    chain(b).FromModel(cur.q, now_q);
+    if ((Eigen::Map<const Eigen::VectorXd>(goal.data(), goal.size()) -
+         Eigen::Map<const Eigen::VectorXd>(now_q.data(), now_q.size())).cwiseAbs().maxCoeff() < 1e-6) {
+      continue;
+    }
+    Obstacles o;
+    o.held = held;
+    o.margin = 0.005;
+    if (!PlanArmTo(static_cast<int>(b), goal, o, why)) {
+      why = "cannot fold the " + profile->arms[b].name + " arm: " + why;
+      return false;
+    }
+  }
+  return true;
 }
 
 // The torso at the source and at the target: what the demonstrations held there (the median

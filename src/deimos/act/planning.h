@@ -1,9 +1,9 @@
 #pragma once
 /// @file
-/// Motion planning for the robot alone: the base along a collision-free path on the floor, an
-/// arm with OMPL's RRTConnect (our forward kinematics and the simulation's collision geometry
-/// as the validity check, then shortcutting), and time scaling of either into per-tick
-/// commands within the URDF's velocity limits. Deterministic for a given seed: the planner's
+/// Motion planning for the robot alone: the base along a collision-free path on the floor
+/// (sim/base_path.h), an arm with OMPL's RRTConnect (our forward kinematics and the
+/// simulation's collision geometry as the validity check, then shortcutting), and time scaling
+/// of either into per-tick commands within the URDF's velocity limits. Deterministic for a given seed: the planner's
 /// sampler and random generator are seeded, its nearest neighbours are exact, and it stops
 /// after a number of iterations (a wall-clock budget only stops one that would fail anyway).
 
@@ -15,36 +15,16 @@
 #include "deimos/common/result.h"
 #include "deimos/common/transform.h"
 #include "deimos/kinematics/chain.h"
+#include "deimos/sim/base_path.h"
 #include "deimos/sim/collision_checker.h"
 
 namespace deimos::act {
 
-/// What a motion must not touch, and with what.
-struct Obstacles {
-  sim::HeldObject held;     ///< moves with its gripper
-  std::vector<int> ignore;  ///< objects the motion may touch (the one being grasped)
-  double margin = 0.02;     ///< m of clearance
-};
-
-struct BasePlanOptions {
-  double grid = 0.05;        ///< m, cell of the floor grid searched
-  int max_cells = 40000;     ///< cells expanded before giving up
-  double step = 0.02;        ///< m between checks along a segment
-  double yaw_step = 0.04;    ///< rad between checks along a segment
-  double backoff_max = 0.6;  ///< m the base backs out (from the start) or in (to the goal) straight
-};
-
-struct BasePlan {
-  std::vector<RigidTransform> path;  ///< from .. to, each segment straight (x, y and yaw linear)
-  long checks = 0;
-  double seconds = 0;  ///< planning wall time
-};
-
-/// A path of the base (with the robot's other joints at `q`) from `from` to `to`: straight if
-/// that is free, else backing out, turning to the goal's heading, an A* search on the floor
-/// grid and shortcutting. Errors: the goal (or the start) collides, no path within max_cells.
-Result<BasePlan> PlanBase(sim::CollisionChecker& checker, const RigidTransform& from, const RigidTransform& to,
-                          std::span<const double> q, const Obstacles& obstacles, const BasePlanOptions& options = {});
+using sim::BasePlan;
+using sim::BasePlanOptions;
+using sim::Describe;
+using sim::Obstacles;
+using sim::PlanBase;
 
 struct ArmPlanOptions {
   int max_iterations = 4000;  ///< RRTConnect iterations
@@ -85,8 +65,5 @@ struct Waypoint {
 /// DOFs without one at 1 rad/s or 0.1 m/s). The first tick is one step after `from`.
 void TimeScale(const model::RobotModel& robot, const Waypoint& from, std::span<const Waypoint> path, double dt,
                const BaseLimits& base, std::vector<Waypoint>& out, double fraction = 0.9);
-
-/// "name touches other" for an error message.
-std::string Describe(const sim::SimModel& model, const sim::Collision& c);
 
 }  // namespace deimos::act

@@ -204,6 +204,10 @@ class BodyMapping {
   const model::RobotModel& robot() const { return *robot_; }
   const RobotProfile& profile() const { return profile_; }
   const MappingOptions& options() const { return options_; }
+  /// Where the person's head is over the robot's base (base frame, x and y): the head's pan
+  /// axis, or the eye link for a robot without a pan joint. The base follows the head so that
+  /// the head stays there (BaseMode::kFollowHeadset): the base's x, y = head - R(yaw) * this.
+  const Eigen::Vector2d& head_axis_B() const { return pan_axis_B_; }
   const kinematics::KinematicChain& chain(int arm) const { return *chains_[arm]; }
 
   /// A fresh state: the robot at its rest posture, base at options.X_WS.

@@ -71,6 +71,14 @@ struct RobotProfile {
   std::string robot;  ///< the robot's URDF name it was written for
   std::filesystem::path source;
   std::vector<std::array<double, 2>> footprint;  ///< base outline in the base frame, m
+  /// How far the base reaches forward of its frame (the footprint's largest x), or `guess`
+  /// (m) for a profile without a footprint.
+  double BaseFront(double guess = 0.3) const {
+    if (footprint.empty()) return guess;
+    double front = footprint[0][0];
+    for (const auto& xy : footprint) front = std::max(front, xy[0]);
+    return front;
+  }
   /// The base walks with the thumbstick (robots a person should not drag around the room, or
   /// rooms smaller than the world) instead of following where the person stands.
   bool locomotion = false;

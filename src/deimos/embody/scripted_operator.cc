@@ -115,6 +115,21 @@ ScriptedOperator& ScriptedOperator::Reach(int hand, const RigidTransform& X_SG, 
   return *this;
 }
 
+ScriptedOperator& ScriptedOperator::HoldUp(int hand, double x_max, double z_min, double duration) {
+  auto from = std::make_shared<RigidTransform>();
+  auto to = std::make_shared<RigidTransform>();
+  Push(duration,
+       [this, hand, from, to, x_max, z_min](double) {
+         *from = *to = X_BG_[hand];
+         if (to->translation().z() < z_min) {
+           to->translation().x() = std::min(to->translation().x(), x_max);
+           to->translation().z() = z_min;
+         }
+       },
+       [this, hand, from, to](double s) { X_BG_[hand] = Interpolate(*from, *to, MinJerk(s)); });
+  return *this;
+}
+
 ScriptedOperator& ScriptedOperator::Rest(int hand, double duration) {
   auto from = std::make_shared<RigidTransform>();
   Push(duration, [this, hand, from](double) { *from = X_BG_[hand]; },

@@ -33,6 +33,10 @@ class ScriptedOperator {
   ScriptedOperator& LookAhead(double duration = 0.3);
   /// Moves the grip of `hand` (0 left, 1 right) to X_SG (stage frame) on a minimum-jerk path.
   ScriptedOperator& Reach(int hand, const RigidTransform& X_SG, double duration = 1.0);
+  /// A grip of `hand` lower than `z_min` is raised to it and brought no further in front of the
+  /// body than `x_max` (m, body frame: x forward, z up from the floor); one as high stays: a
+  /// person stepping up to a counter higher than their hands holds them up, in front of the chest.
+  ScriptedOperator& HoldUp(int hand, double x_max, double z_min, double duration = 0.5);
   /// Brings the grip of `hand` back to its resting pose beside the body.
   ScriptedOperator& Rest(int hand, double duration = 0.8);
   ScriptedOperator& Squeeze(int hand, double trigger, double duration = 0.3);

@@ -5,6 +5,7 @@
 
 #include "deimos/common/random.h"
 #include "deimos/record/recorder.h"
+#include "deimos/sim/base_path.h"
 #include "deimos/session/recording.h"
 #include "deimos/session/tick.h"
 
@@ -101,16 +102,21 @@ class Demonstrator {
   Demonstrator(Session& session, record::Recorder* recorder, const PersonModel& model, const embody::VirtualPerson& person,
                int hand, bool hands_only, SplitMix64& rng)
       : s_(session), recorder_(recorder), model_(model), op_(person, session.rate()), hand_(hand), hands_only_(hands_only),
-        rng_(rng) {
+        rng_(rng), checker_(session.shared_sim_model()) {
     const embody::RobotProfile& profile = session.mapping().profile();
     for (size_t a = 0; a < profile.arms.size(); ++a) {
       if (profile.arms[a].hand == hand) arm_ = static_cast<int>(a);
     }
     X_SW_ = session.mapping().options().X_WS.inverse();
+    // The body as the person stands at the start (before the first tick it is the URDF's zero
+    // posture, the PR2's arms straight out).
+    op_.Wait(1.0 / session.rate());
+    Play();
   }
 
   int arm() const { return arm_; }
   int corrections() const { return corrections_; }
+  int walks_round() const { return walks_round_; }
 
   // Runs the queued activities; true when the arm was attached at the end.
   bool Play() {
@@ -156,9 +162,23 @@ class Demonstrator {
       Play();
       return;
     }
-    back_ = back + 0.5;
-    Go();
-    Play();
+    // Where a stool or a bin stands in the spot, beside it: the nearest place along the edge
+    // with room for the robot.
+    for (double shift = model_.sidestep; std::abs(shift) <= model_.sidestep_max + 1e-9 && !RoomAt(back);
+         shift = shift > 0 ? -shift : -shift + model_.sidestep) {
+      along_ = along + shift;
+    }
+    if (!RoomAt(back)) along_ = along;
+    // From half a metre further back, or less where the room has no more (a wall behind).
+    back_ = back + model_.approach_from;
+    while (back_ > back + 0.1 && !FreeToStand()) back_ -= 0.1;
+    WalkRound();
+    // Coming in, the hands that hold nothing are held up over the surface's height (a short
+    // person's hands at rest are below a high counter, and the robot's arms would go into it).
+    const double top = surface.X_WF.translation().z() + model_.hands_over;
+    for (int h = 0; h < 2; ++h) {
+      if (h != hand_ || arm_ < 0 || s_.world().held_object(arm_) < 0) op_.HoldUp(h, model_.hands_in, top, 0.5);
+    }
     while (back_ > back + 1e-9) {
       back_ = std::max(back, back_ - model_.step_back);
       Go();
@@ -252,11 +272,76 @@ class Demonstrator {
   }
 
  private:
-  void Go() {
-    const Eigen::Vector3d p = eyes_W();
-    const Eigen::Vector3d p_S = X_SW_ * p;
-    const double yaw_S = yaw_W() + YawOf(X_SW_);
-    op_.WalkTo(p_S.x(), p_S.y(), yaw_S);
+  void Go() { WalkEyes(eyes_W().head<2>(), yaw_W()); }
+  void WalkEyes(const Eigen::Vector2d& p_W, double yaw_W) {
+    const Eigen::Vector3d p_S = X_SW_ * Eigen::Vector3d(p_W.x(), p_W.y(), 0);
+    op_.WalkTo(p_S.x(), p_S.y(), yaw_W + YawOf(X_SW_));
+  }
+  // The robot's base where Go() would put it.
+  RigidTransform BaseThere() const {
+    const double yaw = yaw_W();
+    const Eigen::Vector2d p = eyes_W().head<2>() - Eigen::Rotation2Dd(yaw) * s_.mapping().head_axis_B();
+    return YawFrame(Eigen::Vector3d(p.x(), p.y(), s_.body().X_WB.translation().z()), yaw);
+  }
+  sim::Obstacles Carried() const {
+    sim::Obstacles o;
+    o.margin = 0;
+    if (arm_ >= 0 && s_.world().held_object(arm_) >= 0) {
+      o.held = {arm_, s_.world().held_object(arm_), s_.world().HeldPose(arm_)};
+    }
+    return o;
+  }
+  // Whether the robot, as it is now, would stand there touching nothing.
+  bool FreeToStand() {
+    checker_.Update(s_.world());
+    const sim::Obstacles o = Carried();
+    return !checker_.Check(BaseThere(), s_.body().q, o.held, o.ignore, model_.walk_clearance).colliding;
+  }
+  // Whether the robot's base, come in to `back` at along_ (or to `room_gap` short of the edge,
+  // clear of a drawer's handle, where its front would be further in), touches nothing.
+  bool RoomAt(double back) {
+    const double keep = back_;
+    back_ = std::max(back, s_.mapping().profile().BaseFront() - s_.mapping().head_axis_B().x() + model_.room_gap);
+    checker_.Update(s_.world());
+    const sim::Obstacles o = Carried();
+    const bool free = !checker_.Check(BaseThere(), s_.body().q, o.held, o.ignore, 0.0).colliding;
+    back_ = keep;
+    return free;
+  }
+  // Walks to where Go() sends the person, round the furniture in the way: a person inside the
+  // robot sees the table between them and where they go, and walks round it. When the straight
+  // walk would take the robot's base (the arms as they are, with what the hand holds) through
+  // something, the walk follows a path the base can take (sim::PlanBase, `walk_clearance`
+  // from everything), the head straight ahead so that the body keeps its heading; with no such
+  // path, straight as before (and the bumps show).
+  void WalkRound() {
+    const Eigen::Vector2d axis = s_.mapping().head_axis_B();
+    const RigidTransform X_WB = s_.body().X_WB;
+    const RigidTransform goal = BaseThere();
+    checker_.Update(s_.world());
+    sim::Obstacles o = Carried();
+    const std::vector<double>& q = s_.body().q;
+    if (model_.walk_round && !sim::BaseMotionFree(checker_, X_WB, goal, q, o)) {
+      sim::BasePlanOptions po;
+      po.backoff_max = model_.walk_backoff;
+      o.margin = model_.walk_clearance;
+      auto plan = sim::PlanBase(checker_, X_WB, goal, q, o, po);
+      if (!plan.ok()) {  // too close to something already: touching is better than through
+        o.margin = 0;
+        plan = sim::PlanBase(checker_, X_WB, goal, q, o, po);
+      }
+      if (plan.ok()) {
+        op_.LookAhead(0.3);
+        for (size_t i = 1; i + 1 < plan->path.size(); ++i) {
+          const RigidTransform& X = plan->path[i];
+          WalkEyes(X.translation().head<2>() + Eigen::Rotation2Dd(YawOf(X)) * axis, YawOf(X));
+          op_.Wait(model_.walk_pause);
+        }
+        ++walks_round_;
+      }
+    }
+    Go();
+    Play();
   }
 
   Session& s_;
@@ -269,7 +354,8 @@ class Demonstrator {
   RigidTransform X_SW_ = RigidTransform::Identity();
   const sim::Surface* surface_ = nullptr;
   double back_ = 0.25, along_ = 0;
-  int corrections_ = 0;
+  int corrections_ = 0, walks_round_ = 0;
+  sim::CollisionChecker checker_;
 };
 
 }  // namespace
@@ -435,6 +521,7 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       d.Reach(X_up, 0.7);
       d.Rest();
       ep.corrections += d.corrections();
+      ep.walks_round = d.walks_round();
       const auto [link, on_object] = s.world().support(obj);
       ep.placed = link >= 0 && w.furniture->link(link).name == task.to.link;
       (void)on_object;

@@ -32,10 +32,24 @@ struct PersonModel {
   /// A hand (three fingers or more) holds an object round its side up to this radius (m), a
   /// wider open one by its rim; the side grasp this high above the object's foot.
   double hand_wrap_max_radius = 0.06, hand_wrap_height = 0.09;
+  /// Where the robot has no room to stand (a stool, a bin: its base `room_gap` short of the
+  /// edge touches something), the person stands `sidestep`, then twice that, ... up to
+  /// `sidestep_max` along the edge, either way, the nearest first.
+  double room_gap = 0.12, sidestep = 0.1, sidestep_max = 0.5;
+  double approach_from = 0.5;   ///< m further back than where they stand, where they come in from (less by a wall)
+  /// Coming in to a surface, hands that hold nothing are held at least `hands_over` above its
+  /// height and no further than `hands_in` in front of the body.
+  double hands_over = 0.08, hands_in = 0.20;
   double step_back = 0.05;      ///< steps coming in to a surface inside the robot
   double bump_back = 0.08;      ///< back off this far when the robot's base bumps into furniture
   double step_closer = 0.06;    ///< when the gripper detaches
   int max_retries = 4;          ///< corrections per reach
+  /// Walking from one surface to another, a person walks round what stands in the robot's way
+  /// (the straight walk would take its base or arms through it) this far from everything,
+  /// backing away from a surface up to `walk_backoff` before turning, and pauses `walk_pause`
+  /// (s) at each turn of the way.
+  double walk_clearance = 0.05, walk_backoff = 1.0, walk_pause = 0.1;
+  bool walk_round = true;  ///< false: straight, through what is in the way (the person before issue 30)
 };
 
 struct DemoOptions {
@@ -55,6 +69,7 @@ struct DemoEpisode {
   double height = 0;
   std::string hand;
   int corrections = 0;  ///< steps back or closer, and retries
+  int walks_round = 0;  ///< walks that went round something in the way (PersonModel::walk_round)
   bool placed = false;  ///< the object came to rest on the target surface
 };
 

@@ -4,7 +4,7 @@ if(DEIMOS_FUZZ_ONLY)
 endif()
 
 deimos_add_library(sim
-  SOURCES world.cc mjcf.cc simulation.cc collision_checker.cc kitchen_generator.cc kitchen_writer.cc
+  SOURCES world.cc mjcf.cc simulation.cc collision_checker.cc base_path.cc kitchen_generator.cc kitchen_writer.cc
   DEPS deimos::kinematics
   PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json)
 

@@ -756,6 +756,41 @@ TEST(CatalogTest, TheLobbyOffersAGeneratedKitchenWithItsCard) {
   EXPECT_EQ(made->session->sim_model().world().name, "kitchen_3");
 }
 
+// In the generated kitchen of seed 1020 the source table stands between where the robot starts
+// and the island it goes to, the island's side to work at facing away: the scripted person walks
+// round the table to it and round both to the island, and puts every object on its place.
+// Walking straight (the person before it walked round), the robot's body sweeps the objects
+// off the table on the way in, and none is placed.
+TEST(DemonstrationsTest, TheScriptedPersonWalksRoundWhatStandsInTheWay) {
+  const fs::path dir = deimos::testing::TempDir("walk_round");
+  sim::KitchenOptions ko;
+  ko.seed = 1020;
+  auto k = sim::GenerateKitchen(ko);
+  ASSERT_TRUE(k.ok()) << k.error().message;
+  ASSERT_TRUE(sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen").ok());
+  Diagnostics d;
+  auto world = LoadWorld(dir / k->world_file, {}, d);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  DemoOptions o;
+  o.per_object = 1;
+  auto made = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, (dir / "round.db").string(), o);
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  ASSERT_EQ(made->size(), 3u);
+  for (const DemoEpisode& e : *made) {
+    EXPECT_TRUE(e.placed) << e.object;
+    EXPECT_GE(e.walks_round, 1) << e.object;
+  }
+  o.person.walk_round = false;
+  auto straight = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, (dir / "straight.db").string(), o);
+  ASSERT_TRUE(straight.ok()) << straight.error().message;
+  for (const DemoEpisode& e : *straight) {
+    EXPECT_FALSE(e.placed) << e.object << ": walking through the table";
+    EXPECT_EQ(e.walks_round, 0);
+  }
+}
+
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
 // its meshes. A cup dropped over the kitchen island lands on it, and the PR2 driven into the
 // island collides with it.
