@@ -130,6 +130,18 @@ ScriptedOperator& ScriptedOperator::HoldUp(int hand, double x_max, double z_min,
   return *this;
 }
 
+ScriptedOperator& ScriptedOperator::DrawIn(int hand, double x_max, double duration) {
+  auto from = std::make_shared<RigidTransform>();
+  auto to = std::make_shared<RigidTransform>();
+  Push(duration,
+       [this, hand, from, to, x_max](double) {
+         *from = *to = X_BG_[hand];
+         to->translation().x() = std::min(to->translation().x(), x_max);
+       },
+       [this, hand, from, to](double s) { X_BG_[hand] = Interpolate(*from, *to, MinJerk(s)); });
+  return *this;
+}
+
 ScriptedOperator& ScriptedOperator::Rest(int hand, double duration) {
   auto from = std::make_shared<RigidTransform>();
   Push(duration, [this, hand, from](double) { *from = X_BG_[hand]; },

@@ -37,6 +37,9 @@ class ScriptedOperator {
   /// body than `x_max` (m, body frame: x forward, z up from the floor); one as high stays: a
   /// person stepping up to a counter higher than their hands holds them up, in front of the chest.
   ScriptedOperator& HoldUp(int hand, double x_max, double z_min, double duration = 0.5);
+  /// Brings the grip of `hand` no further in front of the body than `x_max` (m, body frame),
+  /// its height and turn as they are: a person carrying something holds it near the body.
+  ScriptedOperator& DrawIn(int hand, double x_max, double duration = 0.6);
   /// Brings the grip of `hand` back to its resting pose beside the body.
   ScriptedOperator& Rest(int hand, double duration = 0.8);
   ScriptedOperator& Squeeze(int hand, double trigger, double duration = 0.3);

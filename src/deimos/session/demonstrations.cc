@@ -169,9 +169,11 @@ class Demonstrator {
       along_ = along + shift;
     }
     if (!RoomAt(back)) along_ = along;
-    // From half a metre further back, or less where the room has no more (a wall behind).
-    back_ = back + model_.approach_from;
-    while (back_ > back + 0.1 && !FreeToStand()) back_ -= 0.1;
+    // From half a metre further back, or less where the room has no more (a wall behind), but
+    // not so near that the robot's base would stand in the furniture.
+    const double clear = s_.mapping().profile().BaseFront() - s_.mapping().head_axis_B().x() + model_.walk_clearance + 0.02;
+    back_ = std::max(back + model_.approach_from, clear);
+    while (back_ > std::max(back + 0.1, clear) + 1e-9 && !FreeToStand()) back_ = std::max(back_ - 0.1, clear);
     WalkRound();
     // Coming in, the hands that hold nothing are held up over the surface's height (a short
     // person's hands at rest are below a high counter, and the robot's arms would go into it).
@@ -264,6 +266,12 @@ class Demonstrator {
   void Rest() {
     op_.Rest(hand_);
     op_.Wait(1.0);
+    Play();
+  }
+  // The hand holding the object drawn in towards the body for the walk (its height kept).
+  void DrawIn(double x_max) {
+    if (hands_only_) return;
+    op_.DrawIn(hand_, x_max);
     Play();
   }
   void Look(const Eigen::Vector3d& p_W) {
@@ -482,12 +490,22 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       d.Reach(X_pre, 1.2);
       d.Reach(X_grasp, 1.0);
       d.Squeeze(1.0);
-      if (d.arm() >= 0 && s.world().held_object(d.arm()) != obj && !options.hands_only) {
-        // Missed: open, up, a little lower, again.
+      for (int retry = 0; retry < pm.grasp_retries && d.arm() >= 0 && s.world().held_object(d.arm()) != obj &&
+                          !options.hands_only;
+           ++retry) {
+        // Missed: open, up, and again where the object is now (a knock moved it), the first
+        // time a little lower.
         ++ep.corrections;
         d.Squeeze(0.0);
         d.Reach(X_pre, 0.6);
-        X_grasp.translation().z() -= 0.01;
+        const Eigen::Vector3d p_now = s.world().ObjectPose(obj).translation();
+        Eigen::Vector3d moved = p_now - X_WO.translation() - (X_grasp.translation() - p_grasp);
+        moved.z() = 0;
+        if (moved.norm() < 0.005) moved.setZero();
+        X_grasp.translation() += moved;
+        X_pre.translation() += moved;
+        if (retry == 0) X_grasp.translation().z() -= 0.01;
+        if (moved.norm() > 0) d.Reach(X_pre, 0.6);
         d.Reach(X_grasp, 0.8);
         d.Squeeze(1.0);
       }
@@ -495,6 +513,7 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       RigidTransform X_lift = X_grasp;
       X_lift.translation().z() += lift;
       d.Reach(X_lift, 0.9);
+      d.DrawIn(pm.carry_in);
       // Carry to the target surface and put it at its place, held as it was grasped.
       const RigidTransform X_WT = task.X_WO(place);
       const Eigen::Vector3d p_FT = place.X_FO.translation();

@@ -44,11 +44,17 @@ struct PersonModel {
   double bump_back = 0.08;      ///< back off this far when the robot's base bumps into furniture
   double step_closer = 0.06;    ///< when the gripper detaches
   int max_retries = 4;          ///< corrections per reach
+  /// A grasp that closes on nothing is tried again this many times, where the object is then
+  /// (the first time 1 cm lower).
+  int grasp_retries = 2;
   /// Walking from one surface to another, a person walks round what stands in the robot's way
   /// (the straight walk would take its base or arms through it) this far from everything,
   /// backing away from a surface up to `walk_backoff` before turning, and pauses `walk_pause`
   /// (s) at each turn of the way.
   double walk_clearance = 0.05, walk_backoff = 1.0, walk_pause = 0.1;
+  /// After the lift, inside the robot, the object is carried at most this far in front of the
+  /// body (m; the hand's height kept), as a person carries a bowl across a kitchen.
+  double carry_in = 0.40;
   bool walk_round = true;  ///< false: straight, through what is in the way (the person before issue 30)
 };
 

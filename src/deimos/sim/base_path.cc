@@ -206,25 +206,34 @@ Result<BasePlan> PlanBase(CollisionChecker& checker, const RigidTransform& from,
   if (Collision c = bc.At(b); c.colliding) return InvalidInput("the base's goal collides: " + Describe(checker.model(), c));
   if (bc.Free(a, b)) return done({a, b});
 
-  std::optional<std::vector<Pose2>> out = TurnOut(bc, a, b.z());
-  if (!out) {
-    return InvalidInput("the base cannot turn towards its goal within " + std::to_string(options.backoff_max) +
-                        " m of its start");
-  }
-  std::vector<Pose2> path{a};
-  path.insert(path.end(), out->begin(), out->end());
-  const Pose2 s = path.back(), g = ComeInFrom(bc, b);
+  const Pose2 g = ComeInFrom(bc, b);
   std::vector<Pose2> tail{b};
   if (g != b) tail.insert(tail.begin(), g);
-  if (!bc.Free(s, g)) {
-    int expanded = 0;
-    std::optional<std::vector<Pose2>> cells = GridSearch(bc, s, g, expanded);
-    if (!cells) return InvalidInput("no collision-free path for the base (" + std::to_string(expanded) + " cells searched)");
-    const std::vector<Pose2> kept = Shortcut(bc, *cells);
-    path.insert(path.end(), kept.begin() + 1, kept.end() - 1);
+  // Turned near the start, then across at the goal's heading; else (a narrow way the base
+  // passes only as it stands) across at the start's heading and turned near the goal.
+  std::string why = "the base cannot turn towards its goal within " + std::to_string(options.backoff_max) + " m of its start";
+  for (bool turn_first : {true, false}) {
+    std::optional<std::vector<Pose2>> turn = TurnOut(bc, turn_first ? a : g, turn_first ? b.z() : a.z());
+    if (!turn) continue;
+    std::vector<Pose2> path{a}, end;  // end: before g, the turn out of its approach walked backwards
+    if (turn_first) path.insert(path.end(), turn->begin(), turn->end());
+    else end.assign(turn->rbegin(), turn->rend());
+    const Pose2 from = path.back(), to = end.empty() ? g : end.front();
+    if (!bc.Free(from, to)) {
+      int expanded = 0;
+      std::optional<std::vector<Pose2>> cells = GridSearch(bc, from, to, expanded);
+      if (!cells) {
+        why = "no collision-free path for the base (" + std::to_string(expanded) + " cells searched)";
+        continue;
+      }
+      const std::vector<Pose2> kept = Shortcut(bc, *cells);
+      if (kept.size() > 2) path.insert(path.end(), kept.begin() + 1, kept.end() - 1);
+    }
+    path.insert(path.end(), end.begin(), end.end());
+    path.insert(path.end(), tail.begin(), tail.end());
+    return done(path);
   }
-  path.insert(path.end(), tail.begin(), tail.end());
-  return done(path);
+  return InvalidInput(why);
 }
 
 }  // namespace deimos::sim
