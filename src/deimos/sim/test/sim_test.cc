@@ -10,6 +10,8 @@
 #include "deimos/common/testing.h"
 #include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/model/urdf_loader.h"
+#include "deimos/sim/base_path.h"
+#include "deimos/sim/collision_checker.h"
 #include "deimos/sim/kitchen_generator.h"
 #include "deimos/sim/simulation.h"
 
@@ -208,6 +210,50 @@ std::vector<double> Tucked(const model::RobotModel& pr2) {
 
 RigidTransform Base(double x, double y, double yaw) {
   return MakeTransformRpy(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(0, 0, yaw));
+}
+
+// A wall with a door 0.84 m wide: the PR2's square base (0.67 m) passes it facing the door, not
+// turned 45 degrees (0.95 m across). To a goal beyond it turned 45 degrees, the base planner
+// crosses as the robot stands and turns after the door (turning first, no path crosses within
+// the cells it may search); every pose of the path touches nothing.
+TEST(BasePathTest, ThroughANarrowDoorAsItStandsThenTurned) {
+  const std::string urdf = R"(<robot name="door"><link name="room">
+    <collision><origin xyz="2.0 2.92 0.5"/><geometry><box size="0.2 5.0 1.0"/></geometry></collision>
+    <collision><origin xyz="2.0 -2.92 0.5"/><geometry><box size="0.2 5.0 1.0"/></geometry></collision>
+    </link></robot>)";
+  Diagnostics d;
+  auto furniture = model::LoadUrdfString(urdf, "door.urdf", {}, d);
+  ASSERT_TRUE(furniture.ok()) << d.Format();
+  WorldModel w = Kitchen();
+  w.furniture = *furniture;
+  w.objects.clear();
+  w.task.reset();
+  w.floor = true;
+  auto robot = ProjectPr2();
+  auto m = SimModel::Create(w, robot);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  WorldState state(*m);
+  CollisionChecker checker(*m);
+  checker.Update(state);
+  const std::vector<double> q = Tucked(*robot);
+  BasePlanOptions o;
+  o.max_cells = 4000;
+  const RigidTransform from = Base(0.5, 0, 0), to = Base(3.5, 0, M_PI / 4);
+  EXPECT_FALSE(BaseMotionFree(checker, from, to, q, {}, o)) << "turning in the door";
+  auto plan = PlanBase(checker, from, to, q, {}, o);
+  ASSERT_TRUE(plan.ok()) << plan.error().message;
+  ASSERT_GE(plan->path.size(), 3u);
+  EXPECT_TRUE(plan->path.back().isApprox(to, 1e-9));
+  Obstacles touching;
+  touching.margin = 0;
+  for (size_t i = 0; i + 1 < plan->path.size(); ++i) {
+    EXPECT_TRUE(BaseMotionFree(checker, plan->path[i], plan->path[i + 1], q, touching, o)) << "segment " << i;
+    const double x0 = plan->path[i].translation().x(), x1 = plan->path[i + 1].translation().x();
+    if (x0 < 2.0 && x1 > 2.0) {  // the segment through the door: facing it
+      EXPECT_NEAR(YawOf(plan->path[i]), 0.0, 1e-9) << "segment " << i;
+      EXPECT_NEAR(YawOf(plan->path[i + 1]), 0.0, 1e-9) << "segment " << i;
+    }
+  }
 }
 
 TEST(RobotSimulationTest, ThePr2StandsInTheKitchenTouchingNothing) {
