@@ -152,9 +152,9 @@ struct Executor::Impl {
   void Retreat();
 
   // While the robot with configuration `q` (null: the robot as it stands, its torso moving on)
-  // touches the furniture (within `margin`) where the base stands, the base backs straight out, 5 cm at a time, at most `max` m, the robot as it
-  // stands sliding out level. With `keep_clear`, a step that would put the robot as it stands
-  // into the furniture is not taken.
+  // touches the furniture (within `margin`) where the base stands, the base backs straight out,
+  // 5 cm at a time, at most `max` m, the robot as it stands sliding out level. With
+  // `keep_clear`, a step that would put the robot as it stands into the furniture is not taken.
   void BackOut(const std::vector<double>* q, double margin, std::span<const int> ignore, double max, bool keep_clear);
 
   void ToTravel();
@@ -170,6 +170,9 @@ struct Executor::Impl {
   // When `col` (the robot at X_WB with q) is an arm other than `a` touching something, that arm
   // (and any other idle one) folded instead: q changed and `col` checked again. True when q changed.
   bool TuckIdle(int a, const RigidTransform& X_WB, std::vector<double>& q, sim::Collision& col, const sim::HeldObject& held);
+  // Arm `a`'s chain configuration in the model configuration q (into `goal`), and whether the
+  // current command already has it there (within 1e-6).
+  bool ArmThere(int a, std::span<const double> q, std::vector<double>& goal) const;
   // The arms other than `a` brought (planned, at the base as it stands) to their configuration
   // in q; false with `why` when one cannot be.
   bool IdleArmsTo(int a, const std::vector<double>& q, const sim::HeldObject& held, std::string& why);

@@ -11,9 +11,9 @@ namespace deimos::act {
 using namespace internal;
 
 // While the robot with configuration `q` (null: the robot as it stands, its torso moving on)
-// touches the furniture (within `margin`) where the base stands, the base backs straight out, 5 cm at a time, at most `max` m, the robot as it
-// stands sliding out level. With `keep_clear`, a step that would put the robot as it stands
-// into the furniture is not taken.
+// touches the furniture (within `margin`) where the base stands, the base backs straight out,
+// 5 cm at a time, at most `max` m, the robot as it stands sliding out level. With `keep_clear`,
+// a step that would put the robot as it stands into the furniture is not taken.
 void Executor::Impl::BackOut(const std::vector<double>* q, double margin, std::span<const int> ignore, double max, bool keep_clear) {
   const double yaw = YawOf(cur.X_WB);
   for (double d = 0.05; d <= max && checker->Check(cur.X_WB, q ? *q : cur.q, {}, ignore, margin).colliding; d += 0.05) {
@@ -37,12 +37,8 @@ void Executor::Impl::ToTravel() {
   }
   BackOut(&arms_at_travel, 0.005, ignore, 0.6, true);
   for (size_t a = 0; a < profile->arms.size(); ++a) {
-    std::vector<double> goal(chain(a).num_dofs()), now_q(chain(a).num_dofs());
-    chain(a).FromModel(travel_q, goal);
-    chain(a).FromModel(cur.q, now_q);
-    bool same = true;
-    for (size_t j = 0; j < goal.size(); ++j) same = same && std::abs(goal[j] - now_q[j]) < 1e-6;
-    if (same) continue;
+    std::vector<double> goal;
+    if (ArmThere(static_cast<int>(a), travel_q, goal)) continue;
     Obstacles o;
     o.margin = 0.005;
     if (object >= 0) o.ignore = {object};
@@ -134,6 +130,17 @@ void Executor::Impl::TuckPostures(const Eigen::Matrix3d& R_BC) {
   }
 }
 
+bool Executor::Impl::ArmThere(int a, std::span<const double> q, std::vector<double>& goal) const {
+  std::vector<double> now(chain(a).num_dofs());
+  goal.resize(chain(a).num_dofs());
+  chain(a).FromModel(q, goal);
+  chain(a).FromModel(cur.q, now);
+  for (size_t j = 0; j < goal.size(); ++j) {
+    if (std::abs(goal[j] - now[j]) >= 1e-6) return false;
+  }
+  return true;
+}
+
 int Executor::Impl::ArmOfLink(int link) const {
   for (int l = link; l > 0; l = robot->link(l).parent_link) {
     const int j = robot->link(l).parent_joint;
@@ -150,25 +157,17 @@ bool Executor::Impl::TuckIdle(int a, const RigidTransform& X_WB, std::vector<dou
   if (!col.colliding || col.robot_link < 0) return false;
   const int idle = ArmOfLink(col.robot_link);
   if (idle < 0 || idle == a || static_cast<size_t>(idle) >= tuck_q.size() || tuck_q[idle].empty()) return false;
-  std::vector<double> folded = q;
   for (size_t b = 0; b < tuck_q.size(); ++b) {
-    if (static_cast<int>(b) != a && !tuck_q[b].empty()) folded = WithArm(folded, static_cast<int>(b), tuck_q[b]);
+    if (static_cast<int>(b) != a && !tuck_q[b].empty()) q = WithArm(q, static_cast<int>(b), tuck_q[b]);
   }
-  q = folded;
   col = checker->Check(X_WB, q, held, {}, opt.base_margin);
   return true;
 }
 
 bool Executor::Impl::IdleArmsTo(int a, const std::vector<double>& q, const sim::HeldObject& held, std::string& why) {
   for (size_t b = 0; b < profile->arms.size(); ++b) {
-    if (static_cast<int>(b) == a) continue;
-    std::vector<double> goal(chain(b).num_dofs()), now_q(chain(b).num_dofs());
-    chain(b).FromModel(q, goal);
-    chain(b).FromModel(cur.q, now_q);
-    if ((Eigen::Map<const Eigen::VectorXd>(goal.data(), goal.size()) -
-         Eigen::Map<const Eigen::VectorXd>(now_q.data(), now_q.size())).cwiseAbs().maxCoeff() < 1e-6) {
-      continue;
-    }
+    std::vector<double> goal;
+    if (static_cast<int>(b) == a || ArmThere(static_cast<int>(b), q, goal)) continue;
     Obstacles o;
     o.held = held;
     o.margin = 0.005;

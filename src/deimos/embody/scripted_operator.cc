@@ -103,50 +103,45 @@ ScriptedOperator& ScriptedOperator::LookAhead(double duration) {
   return *this;
 }
 
-ScriptedOperator& ScriptedOperator::Reach(int hand, const RigidTransform& X_SG, double duration) {
+ScriptedOperator& ScriptedOperator::MoveGrip(int hand, std::function<RigidTransform(const RigidTransform&)> target,
+                                             double duration) {
   auto from = std::make_shared<RigidTransform>();
   auto to = std::make_shared<RigidTransform>();
   Push(duration,
-       [this, hand, from, to, X_SG](double) {
+       [this, hand, from, to, target = std::move(target)](double) {
          *from = X_BG_[hand];
-         *to = Body(x_, y_, yaw_).inverse() * X_SG;  // held in the body frame afterwards
+         *to = target(*from);
        },
        [this, hand, from, to](double s) { X_BG_[hand] = Interpolate(*from, *to, MinJerk(s)); });
   return *this;
+}
+
+ScriptedOperator& ScriptedOperator::Reach(int hand, const RigidTransform& X_SG, double duration) {
+  // Held in the body frame afterwards.
+  return MoveGrip(hand, [this, X_SG](const RigidTransform&) { return Body(x_, y_, yaw_).inverse() * X_SG; }, duration);
 }
 
 ScriptedOperator& ScriptedOperator::HoldUp(int hand, double x_max, double z_min, double duration) {
-  auto from = std::make_shared<RigidTransform>();
-  auto to = std::make_shared<RigidTransform>();
-  Push(duration,
-       [this, hand, from, to, x_max, z_min](double) {
-         *from = *to = X_BG_[hand];
-         if (to->translation().z() < z_min) {
-           to->translation().x() = std::min(to->translation().x(), x_max);
-           to->translation().z() = z_min;
-         }
-       },
-       [this, hand, from, to](double s) { X_BG_[hand] = Interpolate(*from, *to, MinJerk(s)); });
-  return *this;
+  return MoveGrip(hand, [x_max, z_min](const RigidTransform& now) {
+    RigidTransform to = now;
+    if (to.translation().z() < z_min) {
+      to.translation().x() = std::min(to.translation().x(), x_max);
+      to.translation().z() = z_min;
+    }
+    return to;
+  }, duration);
 }
 
 ScriptedOperator& ScriptedOperator::DrawIn(int hand, double x_max, double duration) {
-  auto from = std::make_shared<RigidTransform>();
-  auto to = std::make_shared<RigidTransform>();
-  Push(duration,
-       [this, hand, from, to, x_max](double) {
-         *from = *to = X_BG_[hand];
-         to->translation().x() = std::min(to->translation().x(), x_max);
-       },
-       [this, hand, from, to](double s) { X_BG_[hand] = Interpolate(*from, *to, MinJerk(s)); });
-  return *this;
+  return MoveGrip(hand, [x_max](const RigidTransform& now) {
+    RigidTransform to = now;
+    to.translation().x() = std::min(to.translation().x(), x_max);
+    return to;
+  }, duration);
 }
 
 ScriptedOperator& ScriptedOperator::Rest(int hand, double duration) {
-  auto from = std::make_shared<RigidTransform>();
-  Push(duration, [this, hand, from](double) { *from = X_BG_[hand]; },
-       [this, hand, from](double s) { X_BG_[hand] = Interpolate(*from, RestHand(person_, hand), MinJerk(s)); });
-  return *this;
+  return MoveGrip(hand, [this, hand](const RigidTransform&) { return RestHand(person_, hand); }, duration);
 }
 
 ScriptedOperator& ScriptedOperator::Squeeze(int hand, double trigger, double duration) {

@@ -79,6 +79,9 @@ class ScriptedOperator {
     int phase = 0;
   };
   void Push(double duration, std::function<void(double)> start, std::function<void(double)> update);
+  // Moves the grip of `hand` on a minimum-jerk path to `target` of where it is when the activity
+  // starts (body frame).
+  ScriptedOperator& MoveGrip(int hand, std::function<RigidTransform(const RigidTransform&)> target, double duration);
   double Noise();
 
   VirtualPerson person_;

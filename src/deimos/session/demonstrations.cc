@@ -171,7 +171,7 @@ class Demonstrator {
     if (!RoomAt(back)) along_ = along;
     // From half a metre further back, or less where the room has no more (a wall behind), but
     // not so near that the robot's base would stand in the furniture.
-    const double clear = s_.mapping().profile().BaseFront() - s_.mapping().head_axis_B().x() + model_.walk_clearance + 0.02;
+    const double clear = BackWithFrontShort(model_.walk_clearance + 0.02);
     back_ = std::max(back + model_.approach_from, clear);
     while (back_ > std::max(back + 0.1, clear) + 1e-9 && !FreeToStand()) back_ = std::max(back_ - 0.1, clear);
     WalkRound();
@@ -299,20 +299,24 @@ class Demonstrator {
     }
     return o;
   }
-  // Whether the robot, as it is now, would stand there touching nothing.
-  bool FreeToStand() {
+  // How far behind the edge the eyes stand when the robot's base, facing the surface, has its
+  // front `gap` short of the edge.
+  double BackWithFrontShort(double gap) const {
+    return s_.mapping().profile().BaseFront() - s_.mapping().head_axis_B().x() + gap;
+  }
+  // Whether the robot, as it is now, would stand there with `margin` (m) from everything.
+  bool FreeToStand(double margin) {
     checker_.Update(s_.world());
     const sim::Obstacles o = Carried();
-    return !checker_.Check(BaseThere(), s_.body().q, o.held, o.ignore, model_.walk_clearance).colliding;
+    return !checker_.Check(BaseThere(), s_.body().q, o.held, o.ignore, margin).colliding;
   }
+  bool FreeToStand() { return FreeToStand(model_.walk_clearance); }
   // Whether the robot's base, come in to `back` at along_ (or to `room_gap` short of the edge,
   // clear of a drawer's handle, where its front would be further in), touches nothing.
   bool RoomAt(double back) {
     const double keep = back_;
-    back_ = std::max(back, s_.mapping().profile().BaseFront() - s_.mapping().head_axis_B().x() + model_.room_gap);
-    checker_.Update(s_.world());
-    const sim::Obstacles o = Carried();
-    const bool free = !checker_.Check(BaseThere(), s_.body().q, o.held, o.ignore, 0.0).colliding;
+    back_ = std::max(back, BackWithFrontShort(model_.room_gap));
+    const bool free = FreeToStand(0.0);
     back_ = keep;
     return free;
   }

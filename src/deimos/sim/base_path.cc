@@ -49,7 +49,6 @@ struct BaseChecker {
 // `p` moved `d` backwards along its own heading.
 Pose2 Behind(const Pose2& p, double d) { return {p.x() - d * std::cos(p.z()), p.y() - d * std::sin(p.z()), p.z()}; }
 
-
 // Moves out of the start straight (backwards, else back and to a side, else to a side) until
 // the base can turn to `yaw` there the shorter way round; failing that anywhere, the longer way.
 // The poses after the start, ending turned; nothing when it cannot turn within backoff_max.
