@@ -136,7 +136,7 @@ Result<WorldEvaluation> EvaluateWorlds(std::shared_ptr<const model::RobotModel> 
       for (const auto& [why, n] : r.rejected) {
         d.left_out[why] += n;
         // Put on its place all the same: only how it got there (or the per-object limit) left it out.
-        if (why == "detached mid-way" || why == "beyond the per-object limit") d.placed += n;
+        if (why == "released detached" || why == "beyond the per-object limit") d.placed += n;
       }
     }
     out.demos.push_back(d);

@@ -108,15 +108,22 @@ std::optional<std::string> Rejected(const record::PickAndPlace& p, const std::ve
   if (!target) return "not a task object";
   if (arm < 0) return "unknown arm";
   const double end = p.release_end > 0 ? p.release_end : p.release;
+  // A gripper that detached on the way and was attached again before the release made a
+  // demonstration all the same: the robot's recorded motion is what its arm did (it held still
+  // while detached), and the grasp and the release, which the skill learns from, were made on
+  // the person's hand. Detached at the release, the person let go of an object where the robot
+  // was not.
   bool dropped = false, detached = false;
   for (const record::EventRecord& ev : events) {
+    if ((ev.kind == "detached" || ev.kind == "reattached") && ev.subject == p.gripper && ev.t <= p.release) {
+      detached = ev.kind == "detached";
+    }
     if (ev.t < p.grasp || ev.t > end + 1.0) continue;
     if ((ev.kind == "dropped" || ev.kind == "fell_to_floor") && ev.subject == p.object) dropped = true;
-    if (ev.kind == "detached" && ev.subject == p.gripper && ev.t <= p.release) detached = true;
   }
   if (p.release < 0 || p.set_down < 0) return "never placed";
   if (dropped) return "dropped";
-  if (detached && !options.hands_only) return "detached mid-way";
+  if (detached && !options.hands_only) return "released detached";
   if (p.to != world.task.to.link) return "placed elsewhere";
   const Eigen::Vector2d placed(p.object_placed[0], p.object_placed[1]);
   if ((placed - world.task.X_WO(*target).translation().head<2>()).norm() > options.max_place_error) {
