@@ -37,6 +37,9 @@ struct ExecutorOptions {
   double pregrasp = 0.10;        ///< m back along the approach before the grasp
   double place_clearance = 0.01; ///< m above the surface where the object is let go
   double place_above = 0.08;     ///< m above that, the pre-place
+  /// A place out of reach at the target's torso height is tried with the torso raised, in this
+  /// many steps up to its upper limit (0: never).
+  int torso_raises = 2;
   double retreat = 0.10;         ///< m up after letting go
   /// m the carried object's bottom clears a target surface higher than the source by (it is
   /// lifted that much higher than the demonstrations lifted it, where the arm reaches).

@@ -88,13 +88,21 @@ void Executor::Impl::FetchBase() {
     const RigidTransform X_WC = X_WO_ * g.X_OC;
     const RigidTransform X_WC_pre = Pregrasp(X_WC, X_WO_, g);
     const RigidTransform X_WC_lift = Lifted(X_WC, g.lift);
-    if (why.empty() && !(Ik(a, X_WB, q, X_WC_pre, cp) && Ik(a, X_WB, WithArm(q, a, cp), X_WC, cg) &&
-                         Ik(a, X_WB, WithArm(q, a, cg), X_WC_lift, cl))) {
-      why = "arm pose unreachable";
+    // Out of reach at the travel height, the torso higher (RaisedTorso): Approach waits for it.
+    std::vector<double> q_at = q;
+    double torso_here = torso_dof >= 0 ? q[torso_dof] : 0;
+    if (why.empty()) {
+      const bool reached = RaisedTorso(torso_here, [&](double torso) {
+        q_at = q;
+        if (torso_dof >= 0) q_at[torso_dof] = torso;
+        return Ik(a, X_WB, q_at, X_WC_pre, cp) && Ik(a, X_WB, WithArm(q_at, a, cp), X_WC, cg) &&
+               Ik(a, X_WB, WithArm(q_at, a, cg), X_WC_lift, cl);
+      });
+      if (!reached) why = "arm pose unreachable";
     }
     if (why.empty()) {
       const std::vector<int> ignore{object};
-      const sim::Collision cc = checker->Check(X_WB, WithArm(q, a, cg), {}, ignore, 0.0);
+      const sim::Collision cc = checker->Check(X_WB, WithArm(q_at, a, cg), {}, ignore, 0.0);
       if (cc.colliding) why = "at the grasp " + Describe(session->sim_model(), cc);
     }
     Result<BasePlan> path = InvalidInput("");
@@ -110,6 +118,7 @@ void Executor::Impl::FetchBase() {
       Emit({0, run().object, "fetch", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
       continue;
     }
+    if (torso_dof >= 0) fetch_torso = travel_q[torso_dof] = torso_here;
     Emit({0, run().object, "fetch", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
     arm = a;
     grasp = &g;
@@ -120,6 +129,23 @@ void Executor::Impl::FetchBase() {
     return;
   }
   Fail("fetch", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
+}
+
+// Whether `reach` holds at the torso height `torso` or, failing that, at one of
+// `opt.torso_raises` heights evenly up to the torso's upper limit (the robot is free to rise
+// where the people of the demonstrations stood lower); `torso` becomes the one that held.
+bool Executor::Impl::RaisedTorso(double& torso, const std::function<bool(double)>& reach) const {
+  if (reach(torso)) return true;
+  if (torso_dof < 0) return false;
+  const model::Dof& d = robot->dofs()[torso_dof];
+  if (!d.bounded || d.upper <= torso + 1e-3) return false;
+  const double from = torso;
+  for (int k = 1; k <= opt.torso_raises; ++k) {
+    torso = from + (d.upper - from) * k / opt.torso_raises;
+    if (reach(torso)) return true;
+  }
+  torso = from;
+  return false;
 }
 
 // The n-th most typical grasp of the skill (its base nearest the fit's mean).
@@ -181,14 +207,19 @@ void Executor::Impl::DeliverBase() {
     if (col.colliding) why = Describe(session->sim_model(), col);
     const double turn = std::remainder(YawOf(X_WB) - YawOf(cur.X_WB), 2 * M_PI);
     std::vector<double> cp, cl;
+    double torso_here = deliver_torso;
     if (why.empty()) {
-      // IK from the base's new pose, the torso where it will be there: the tool turned with the base.
-      std::vector<double> q_at = q;
-      if (torso_dof >= 0) q_at[torso_dof] = deliver_torso;
+      // IK from the base's new pose, the torso where it will be there: the tool turned with the
+      // base. Out of reach at the demonstrations' torso height, the torso higher (a target above
+      // what the people could reach standing where this base stands): the robot is free to
+      // rise, Descend takes it there.
       const RigidTransform X_WC = PlaceTool(p, turn);
-      if (!(Ik(arm, X_WB, q_at, Lifted(X_WC, opt.place_above), cp) && Ik(arm, X_WB, WithArm(q_at, arm, cp), X_WC, cl))) {
-        why = "arm pose unreachable";
-      }
+      const bool reached = RaisedTorso(torso_here, [&](double torso) {
+        std::vector<double> q_at = q;
+        if (torso_dof >= 0) q_at[torso_dof] = torso;
+        return Ik(arm, X_WB, q_at, Lifted(X_WC, opt.place_above), cp) && Ik(arm, X_WB, WithArm(q_at, arm, cp), X_WC, cl);
+      });
+      if (!reached) why = "arm pose unreachable";
     }
     Result<BasePlan> path = InvalidInput("");
     if (why.empty()) {
@@ -204,6 +235,7 @@ void Executor::Impl::DeliverBase() {
             YawOf(X_WB)});
       continue;
     }
+    deliver_torso = torso_here;
     Emit({0, run().object, "deliver", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
     std::vector<Waypoint> drive;
     for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], tucked ? q : cur.q});

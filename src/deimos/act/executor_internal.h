@@ -7,6 +7,7 @@
 /// posture, the torso's heights and getting back to them.
 
 #include <chrono>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -122,6 +123,7 @@ struct Executor::Impl {
 
   // The n-th most typical grasp of the skill (its base nearest the fit's mean).
   const learn::GraspCandidate* NthTypical(size_t n);
+  bool RaisedTorso(double& torso, const std::function<bool(double)>& reach) const;
 
   // The arm a candidate uses: the skill's; for heuristic poses, the arm on the object's side.
   int ArmIndex(const std::string& name, const RigidTransform& X_WB, const RigidTransform& X_WO) const;
