@@ -108,6 +108,14 @@ class Demonstrator {
       if (profile.arms[a].hand == hand) arm_ = static_cast<int>(a);
     }
     X_SW_ = session.mapping().options().X_WS.inverse();
+    // The base and what is fixed to it: links whose chain to the root has no moving joint.
+    const model::RobotModel& robot = session.mapping().robot();
+    base_links_.assign(robot.num_links(), 0);
+    for (int l0 = 0; l0 < robot.num_links(); ++l0) {
+      int l = l0;
+      while (l > 0 && robot.joint(robot.link(l).parent_joint).type == model::JointType::kFixed) l = robot.link(l).parent_link;
+      base_links_[l0] = l <= 0;
+    }
     // The body as the person stands at the start (before the first tick it is the URDF's zero
     // posture, the PR2's arms straight out).
     op_.Wait(1.0 / session.rate());
@@ -131,20 +139,8 @@ class Demonstrator {
   bool BaseBumps() {
     std::vector<sim::RobotContact> contacts;
     s_.world().RobotFurnitureContacts(contacts);
-    const model::RobotModel& robot = s_.mapping().robot();
     for (const sim::RobotContact& c : contacts) {
-      // The base and what is fixed to it: links whose chain to the root has no moving joint.
-      int l = c.robot_link;
-      bool base = true;
-      while (l > 0) {
-        const model::Joint& j = robot.joint(robot.link(l).parent_joint);
-        if (j.type != model::JointType::kFixed) {
-          base = false;
-          break;
-        }
-        l = robot.link(l).parent_link;
-      }
-      if (base) return true;
+      if (c.robot_link >= 0 && c.robot_link < static_cast<int>(base_links_.size()) && base_links_[c.robot_link]) return true;
     }
     return false;
   }
@@ -152,8 +148,12 @@ class Demonstrator {
   // Walks so that the eyes stand `back` behind the edge of `surface` at `along` (surface y),
   // facing into it. Inside the robot the person comes in the last half metre in small steps
   // and stops, one step back, when the robot's base bumps into the furniture (they see it).
-  void Stand(const sim::Surface& surface, double back, double along) {
+  // The body faces `work` (world), what the hands will work on: a person stands turned to the
+  // bowl they are about to take, not square to the counter and then turned to it by looking
+  // (the turn would swing the robot's base into what it stands beside).
+  void Stand(const sim::Surface& surface, double back, double along, const Eigen::Vector3d& work) {
     surface_ = &surface;
+    work_ = work;
     along_ = along;
     if (hands_only_) {
       back_ = back;
@@ -182,7 +182,17 @@ class Demonstrator {
       if (h != hand_ || arm_ < 0 || s_.world().held_object(arm_) < 0) op_.HoldUp(h, model_.hands_in, top, 0.5);
     }
     while (back_ > back + 1e-9) {
-      back_ = std::max(back, back_ - model_.step_back);
+      // A person sees the counter come near and does not walk the robot into it: the step
+      // that would make the robot touch something is not taken (half of it, if that is free).
+      const double next = std::max(back, back_ - model_.step_back);
+      if (!BaseFreeAt(next)) {
+        if (BaseFreeAt(0.5 * (back_ + next))) back_ = 0.5 * (back_ + next);
+        Go();
+        op_.Wait(0.1);
+        Play();
+        break;
+      }
+      back_ = next;
       Go();
       op_.Wait(0.1);
       Play();
@@ -198,6 +208,10 @@ class Demonstrator {
   }
   // A step towards the surface (`by` < 0) or away from it.
   void Step(double by) {
+    if (by < 0 && !BaseFreeAt(back_ + by)) {  // no room closer: the arm will have to do
+      if (!BaseFreeAt(back_ + 0.5 * by)) return;
+      by *= 0.5;
+    }
     back_ += by;
     ++corrections_;
     Go();
@@ -209,7 +223,10 @@ class Demonstrator {
       Play();
     }
   }
-  double yaw_W() const { return YawOf(surface_->X_WF); }
+  double yaw_W() const {
+    const Eigen::Vector2d to = work_.head<2>() - eyes_W().head<2>();
+    return to.norm() > 0.05 ? std::atan2(to.y(), to.x()) : YawOf(surface_->X_WF);
+  }
   Eigen::Vector3d eyes_W() const {
     return (surface_->X_WF * Eigen::Vector3d(-back_, along_, 0));
   }
@@ -240,6 +257,16 @@ class Demonstrator {
       if (now > gap + 0.005) step = -step;
       gap = now;
     }
+    if (!attached && !hands_only_ && !on_toes_ && model_.tiptoe > 0) {
+      on_toes_ = true;
+      ++corrections_;
+      op_.Crouch(op_.eye_height() + model_.tiptoe, 0.4);
+      Play();
+      WaitForTorso();
+      op_.Reach(hand_, X_SW_ * X_WC, 0.6);
+      op_.Wait(0.2);
+      attached = Play();
+    }
     return attached;
   }
   // Squeezes (or lets go of) the trigger, then waits as a person watching the gripper does:
@@ -265,13 +292,16 @@ class Demonstrator {
   }
   void Rest() {
     op_.Rest(hand_);
+    OffToes();
     op_.Wait(1.0);
     Play();
   }
-  // The hand holding the object drawn in towards the body for the walk (its height kept).
+  // The hand holding the object drawn in towards the body for the walk (its height kept), and
+  // the person down from tiptoe.
   void DrawIn(double x_max) {
     if (hands_only_) return;
     op_.DrawIn(hand_, x_max);
+    OffToes();
     Play();
   }
   void Look(const Eigen::Vector3d& p_W) {
@@ -281,6 +311,22 @@ class Demonstrator {
 
  private:
   void Go() { WalkEyes(eyes_W().head<2>(), yaw_W()); }
+  // Waits while the robot's torso still moves (the PR2's rises 13 mm/s: a person on tiptoe
+  // sees it come up), at most `torso_wait` s.
+  void WaitForTorso() {
+    const int t = s_.mapping().profile().torso_dof;
+    if (t < 0) return;
+    for (double waited = 0; waited < model_.torso_wait; waited += 0.2) {
+      const double before = s_.body().q[t];
+      op_.Wait(0.2);
+      Play();
+      if (std::abs(s_.body().q[t] - before) < 1e-4) break;
+    }
+  }
+  void OffToes() {
+    if (on_toes_) op_.Crouch(op_.eye_height() - model_.tiptoe, 0.4);
+    on_toes_ = false;
+  }
   void WalkEyes(const Eigen::Vector2d& p_W, double yaw_W) {
     const Eigen::Vector3d p_S = X_SW_ * Eigen::Vector3d(p_W.x(), p_W.y(), 0);
     op_.WalkTo(p_S.x(), p_S.y(), yaw_W + YawOf(X_SW_));
@@ -311,15 +357,28 @@ class Demonstrator {
     return !checker_.Check(BaseThere(), s_.body().q, o.held, o.ignore, margin).colliding;
   }
   bool FreeToStand() { return FreeToStand(model_.walk_clearance); }
-  // Whether the robot's base, come in to `back` at along_ (or to `room_gap` short of the edge,
-  // clear of a drawer's handle, where its front would be further in), touches nothing.
-  bool RoomAt(double back) {
+  // Whether the robot, as it is now, would stand `back` behind the edge touching nothing
+  // nearer than `margin`.
+  bool FreeAt(double back, double margin) {
     const double keep = back_;
-    back_ = std::max(back, BackWithFrontShort(model_.room_gap));
-    const bool free = FreeToStand(0.0);
+    back_ = back;
+    const bool free = FreeToStand(margin);
     back_ = keep;
     return free;
   }
+  // Whether the robot's base would stand `back` behind the edge touching nothing (its arms
+  // find their way again from there).
+  bool BaseFreeAt(double back) {
+    const double keep = back_;
+    back_ = back;
+    checker_.Update(s_.world());
+    const bool free = !checker_.CheckLinks(BaseThere(), s_.body().q, base_links_).colliding;
+    back_ = keep;
+    return free;
+  }
+  // Whether the robot's base, come in to `back` at along_ (or to `room_gap` short of the edge,
+  // clear of a drawer's handle, where its front would be further in), touches nothing.
+  bool RoomAt(double back) { return FreeAt(std::max(back, BackWithFrontShort(model_.room_gap)), 0.0); }
   // Walks to where Go() sends the person, round the furniture in the way: a person inside the
   // robot sees the table between them and where they go, and walks round it. When the straight
   // walk would take the robot's base (the arms as they are, with what the hand holds) through
@@ -365,9 +424,12 @@ class Demonstrator {
   SplitMix64& rng_;
   RigidTransform X_SW_ = RigidTransform::Identity();
   const sim::Surface* surface_ = nullptr;
+  Eigen::Vector3d work_ = Eigen::Vector3d::Zero();
   double back_ = 0.25, along_ = 0;
+  bool on_toes_ = false;
   int corrections_ = 0, walks_round_ = 0;
   sim::CollisionChecker checker_;
+  std::vector<std::uint8_t> base_links_;  // per robot link: the base or fixed to it
 };
 
 }  // namespace
@@ -421,7 +483,7 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       const double side = hand == 1 ? 1.0 : -1.0;  // the object to the person's right: stand at larger y
       const Eigen::Vector3d p_FO = task.from.X_WF.inverse() * X_WO.translation();
       d.Stand(task.from, rng.Uniform(pm.eyes_to_edge_min, pm.eyes_to_edge_max),
-              p_FO.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max));
+              p_FO.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max), X_WO.translation());
       d.Look(X_WO.translation());
       // The grasp: the near rim of an open object, the middle of a flat one, the top of others;
       // the hand pointing down, turned a little, the fingers across a flat object's long side.
@@ -522,7 +584,7 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       const RigidTransform X_WT = task.X_WO(place);
       const Eigen::Vector3d p_FT = place.X_FO.translation();
       d.Stand(task.to, rng.Uniform(pm.eyes_to_edge_min, pm.eyes_to_edge_max),
-              p_FT.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max));
+              p_FT.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max), X_WT.translation());
       const double turn = YawOf(task.to.X_WF) - YawOf(task.from.X_WF);
       const Eigen::Matrix3d Rz = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       const Eigen::Vector3d offset = Rz * (p_grasp - X_WO.translation());

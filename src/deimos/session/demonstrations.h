@@ -44,6 +44,11 @@ struct PersonModel {
   double bump_back = 0.08;      ///< back off this far when the robot's base bumps into furniture
   double step_closer = 0.06;    ///< when the gripper detaches
   int max_retries = 4;          ///< corrections per reach
+  /// Still detached after those, the person rises on tiptoe (m their eyes go up; the robot's
+  /// torso follows them) and reaches again, and stands down when the hand comes back to rest:
+  /// a short person putting a bowl on a high shelf. 0: never.
+  double tiptoe = 0.07;
+  double torso_wait = 8.0;  ///< s at most that the person on tiptoe waits for the robot's torso to rise
   /// A grasp that closes on nothing is tried again this many times, where the object is then
   /// (the first time 1 cm lower).
   int grasp_retries = 2;

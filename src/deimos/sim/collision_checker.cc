@@ -117,4 +117,21 @@ Collision CollisionChecker::Check(const RigidTransform& X_WB, std::span<const do
   return {};
 }
 
+Collision CollisionChecker::CheckLinks(const RigidTransform& X_WB, std::span<const double> q,
+                                       std::span<const std::uint8_t> links, double margin) {
+  ++checks_;
+  const mjModel* m = model_->model_;
+  kinematics::ForwardKinematics(*model_->robot(), *fk_, q, X_WB);
+  Eigen::Vector3d lo, hi;
+  for (int g : robot_geoms_) {
+    const int link = model_->body_robot_link_[m->geom_bodyid[g]];
+    if (link < 0 || link >= static_cast<int>(links.size()) || !links[link]) continue;
+    Place(g, fk_->X_WL(link) * geom_local_[g]);
+    GeomBox(m, data_, g, lo, hi, margin);
+    Collision c = Against(g, lo, hi, model_->geom_robot_link_[g], {}, {}, margin);
+    if (c.colliding) return c;
+  }
+  return {};
+}
+
 }  // namespace deimos::sim

@@ -5,6 +5,7 @@
 /// geometry and MuJoCo's own narrow phase on a scratch copy of a world, so a plan that passes
 /// it does not collide in the simulation (up to the margin). One per thread.
 
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
@@ -52,6 +53,10 @@ class CollisionChecker {
   /// not either. Contacts closer than `margin` (m) count. Never allocates.
   Collision Check(const RigidTransform& X_WB, std::span<const double> q, const HeldObject& held = {},
                   std::span<const int> ignore = {}, double margin = 0.0);
+  /// The same for only the robot's links with `links[link]` != 0 (robot link index; the held
+  /// object is not checked): whether the base alone would touch something, say.
+  Collision CheckLinks(const RigidTransform& X_WB, std::span<const double> q, std::span<const std::uint8_t> links,
+                       double margin = 0.0);
   /// Number of Check() calls so far.
   long checks() const { return checks_; }
 
