@@ -148,6 +148,65 @@ TEST_F(ActTest, LeavesOutADroppedPickAndPlace) {
   EXPECT_GE(left_out, 1);
 }
 
+// A gripper that detached on the way (the hand raised out of the arm's reach with the cup, then
+// lowered again) and was attached again before the release leaves a demonstration; one that
+// is still detached when the hand lets go (pushed on along the island, past the arm's reach) is left out as
+// "released detached".
+TEST_F(ActTest, ADetachOnTheWayIsKeptAReleaseDetachedIsLeftOut) {
+  auto record = [&](const std::string& name, const std::string& carry, const std::string& release) {
+    auto s = KitchenSession();
+    EXPECT_TRUE(s);
+    const std::string db = (*dir_ / (name + ".db")).string();
+    auto store = record::OpenStore(db);
+    EXPECT_TRUE(store.ok());
+    auto recorder = record::Recorder::Start(std::move(store).value(), session::EpisodeInfoOf(*s, "breakfast", "test"));
+    EXPECT_TRUE(recorder.ok());
+    const std::string script = R"({"name": ")" + name + R"(", "person": {"height": 1.75, "seed": 1}, "steps": [
+      {"do": "walk_to", "xy": [0.70, -0.45], "yaw": 0},
+      {"do": "look_at", "xyz": [1.40, -0.45, 0.90]},
+      {"do": "reach", "hand": "right", "xyz": [1.358, -0.45, 1.10], "rpy": [1.5708, 1.5708, 0], "duration": 1.5},
+      {"do": "reach", "hand": "right", "xyz": [1.358, -0.45, 0.985], "rpy": [1.5708, 1.5708, 0], "duration": 1.0},
+      {"do": "squeeze", "hand": "right", "trigger": 1.0, "duration": 1.2},
+      {"do": "reach", "hand": "right", "xyz": [1.30, -0.45, 1.15], "rpy": [1.5708, 1.5708, 0], "duration": 1.0},)" +
+                               carry + R"(
+      {"do": "walk_to", "xy": [-0.55, 0.0], "yaw": 3.14159},
+      {"do": "look_at", "xyz": [-1.30, 0.0, 0.92]},
+      {"do": "reach", "hand": "right", "xyz": [-1.26, 0.0, 1.10], "rpy": [1.5708, 1.5708, 3.14159], "duration": 1.5},
+      {"do": "reach", "hand": "right", "xyz": [-1.26, 0.0, 1.01], "rpy": [1.5708, 1.5708, 3.14159], "duration": 1.0},)" +
+                               release + R"(
+      {"do": "squeeze", "hand": "right", "trigger": 0.0, "duration": 1.2},
+      {"do": "rest", "hand": "right"},
+      {"do": "wait", "duration": 1.0}]})";
+    auto op = embody::ParseScript(script, name + ".json", s->sim_model().world().X_WB_start);
+    EXPECT_TRUE(op.ok()) << op.error().message;
+    session::ScriptCommander commander(*op->op);
+    session::Run(*s, commander, recorder->get());
+    EXPECT_TRUE((*recorder)->Finish(s->world().time()).ok());
+    auto reopened = record::OpenStore(db);
+    EXPECT_TRUE(reopened.ok());
+    auto events = (*reopened)->Events(1);
+    int detached = 0;
+    for (const record::EventRecord& e : *events) detached += e.kind == "detached";
+    EXPECT_GE(detached, 1) << name << ": the hand never left the arm's reach";
+    auto skills = learn::Learn(**reopened, {}, OptionsFor(*s));
+    EXPECT_TRUE(skills.ok()) << skills.error().message;
+    return skills->report;
+  };
+  const std::string out_of_reach = R"(
+      {"do": "reach", "hand": "right", "xyz": [1.30, -0.45, 2.30], "rpy": [1.5708, 1.5708, 0], "duration": 1.0},
+      {"do": "wait", "duration": 0.5},
+      {"do": "reach", "hand": "right", "xyz": [1.30, -0.45, 1.15], "rpy": [1.5708, 1.5708, 0], "duration": 1.0},
+      {"do": "wait", "duration": 0.5},)";
+  const learn::LearnReport kept = record("detached_on_the_way", out_of_reach, "");
+  EXPECT_EQ(kept.pick_and_places, 1);
+  EXPECT_EQ(kept.accepted, 1);
+  const std::string up = R"(
+      {"do": "reach", "hand": "right", "xyz": [-2.2, 0.0, 1.02], "rpy": [1.5708, 1.5708, 3.14159], "duration": 1.0},)";
+  const learn::LearnReport left = record("released_detached", "", up);
+  EXPECT_EQ(left.accepted, 0);
+  EXPECT_EQ(left.rejected.count("released detached"), 1u) << [&] { std::string w; for (const auto& [k, n] : left.rejected) w += k + " "; return w; }();
+}
+
 // The checker says what the simulation says: the robot driven (by ticks) to a pose touches the
 // furniture in MuJoCo exactly when the checker says it would.
 // Episodes know their world. A cup episode recorded in a copy of the rearranged kitchen, learned
@@ -473,6 +532,34 @@ TEST_F(ActTest, ASkillFromTheCounterCarriesFromALowTableToAHigherIsland) {
   ASSERT_TRUE(low.ok());
   EXPECT_FALSE(low->objects[0].success);
   EXPECT_EQ(low->objects[0].stage + "/" + low->objects[0].reason, "deliver/no_base_pose");
+}
+
+// Grasps and places the demonstrations made with the torso at its bottom, at an island 0.22 m higher than
+// the table the cup comes from: out of reach at that torso height from every base pose, the
+// robot raises its torso (ExecutorOptions::torso_raises) and puts the cup down; not allowed to,
+// it finds no base pose.
+TEST_F(ActTest, ATorsoTooLowForAHighPlaceRisesToIt) {
+  ASSERT_TRUE(skills_);
+  auto world = LowTableHighIsland(*dir_ / "kitchen_16_torso");
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  learn::SkillModel low = *skills_;
+  for (learn::ObjectSkill& s : low.objects) {
+    for (learn::PlaceCandidate& p : s.places) p.torso -= 0.10;
+  }
+  TrialSpec spec;
+  spec.seed = 3;
+  spec.options.objects = {"cup"};
+  spec.options.torso_raises = 0;
+  auto stuck = RunTrial(base->shared_robot(), base->mapping().profile(), *world, low, spec);
+  ASSERT_TRUE(stuck.ok()) << stuck.error().message;
+  ASSERT_EQ(stuck->objects.size(), 1u);
+  EXPECT_EQ(stuck->objects[0].stage + "/" + stuck->objects[0].reason, "deliver/no_base_pose");
+  spec.options.torso_raises = 2;
+  auto risen = RunTrial(base->shared_robot(), base->mapping().profile(), *world, low, spec);
+  ASSERT_TRUE(risen.ok());
+  EXPECT_TRUE(risen->objects[0].success) << risen->objects[0].stage << "/" << risen->objects[0].reason;
 }
 
 // The evaluation across worlds: per world its own demonstrations, skills and the three
