@@ -38,13 +38,10 @@ int BenchRecord(const BenchArgs& args, const fs::path&) {
   std::vector<record::Frame> frames;
   std::vector<std::vector<record::EventRecord>> events;
   session::ScriptCommander commander(*script->op);
-  session::Command command;
-  while (!commander.done()) {
-    commander.Next(**session, command);
-    session::RunTick(**session, command);
-    frames.push_back(session::FrameOf(**session, command.input));
-    events.push_back(session::EventsOf(**session));
-  }
+  session::Run(**session, commander, nullptr, [&](const session::Session& s, const session::Command& command) {
+    frames.push_back(session::FrameOf(s, command.input));
+    events.push_back(session::EventsOf(s));
+  });
   const fs::path dir = fs::temp_directory_path() / ("deimos_bench_record_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path file = dir / "episodes.db";

@@ -81,7 +81,7 @@ int BenchSim(const BenchArgs& args, const fs::path& shared) {
         return 1;
       }
       session::ScriptCommander commander(*script->op);
-      session::Run(**session, commander, nullptr, [&](const session::Session& s) {
+      session::Run(**session, commander, nullptr, [&](const session::Session& s, const session::Command&) {
         world_us.push_back(s.last_world_seconds() * 1e6);
         total_us.push_back((s.last_world_seconds() + s.last_mapping_seconds()) * 1e6);
         events += static_cast<int>(s.world().events().size());

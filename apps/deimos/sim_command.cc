@@ -128,7 +128,7 @@ int Run(const SimArgs& args) {
     }
   };
   session::ScriptCommander commander(*op);
-  session::Run(s, commander, recorder.get(), [&](const session::Session& done) {
+  session::Run(s, commander, recorder.get(), [&](const session::Session& done, const session::Command&) {
     tick_ms.push_back((done.last_mapping_seconds() + done.last_world_seconds()) * 1e3);
     if (args.realtime) {
       next_tick += std::chrono::duration_cast<std::chrono::steady_clock::duration>(tick_period);

@@ -39,11 +39,8 @@ Result<Trial> RunTrial(std::shared_ptr<const model::RobotModel> robot, const emb
   }
   RunTask(s, **executor, recorder.get(), spec.max_seconds);
   // Then 1 s more, the robot still: what stays where it is was put down.
-  session::Command hold;
-  hold.source = session::Command::Source::kRobot;
-  hold.X_WB = s.world().X_WB();
-  hold.q.assign(s.world().robot_q().begin(), s.world().robot_q().end());
-  for (int i = 0; i < static_cast<int>(std::ceil(s.rate())); ++i) session::RunTick(s, hold, recorder.get());
+  session::HoldCommander hold(static_cast<int>(std::ceil(s.rate())));
+  session::Run(s, hold, recorder.get());
 
   Trial t;
   t.seed = spec.seed;

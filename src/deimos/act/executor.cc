@@ -319,18 +319,7 @@ void Executor::Next(const session::Session& session, session::Command& command) 
 }
 
 int RunTask(session::Session& session, Executor& executor, record::Recorder* recorder, double max_seconds) {
-  session::Command command;
-  std::vector<std::string> notes;
-  int ticks = 0;
-  const int max_ticks = static_cast<int>(max_seconds * session.rate());
-  while (!executor.done() && ticks < max_ticks) {
-    executor.Next(session, command);
-    notes.clear();
-    executor.TakeNotes(notes);
-    session::RunTick(session, command, recorder, notes);
-    ++ticks;
-  }
-  return ticks;
+  return session::Run(session, executor, recorder, {}, static_cast<int>(max_seconds * session.rate()));
 }
 
 }  // namespace deimos::act

@@ -128,12 +128,8 @@ class Demonstrator {
 
   // Runs the queued activities; true when the arm was attached at the end.
   bool Play() {
-    Command c;
-    c.source = Command::Source::kOperator;
-    while (!op_.done()) {
-      c.input = op_.Next();
-      RunTick(s_, c, recorder_);
-    }
+    ScriptCommander commander(op_);
+    Run(s_, commander, recorder_);
     return arm_ < 0 || s_.body().arms[arm_].attached;
   }
   bool BaseBumps() {
@@ -432,6 +428,88 @@ class Demonstrator {
   std::vector<std::uint8_t> base_links_;  // per robot link: the base or fixed to it
 };
 
+// How the person takes an object of `shape` at X_WO, standing with their eyes at `eyes` and
+// using `hand` (a hand of three fingers or more when `hand_grip`, else a gripper).
+struct Grasp {
+  Eigen::Matrix3d R_down = Eigen::Matrix3d::Identity();  // the hand's turn at the grasp
+  Eigen::Vector3d p_grasp = Eigen::Vector3d::Zero();     // where the hand goes (world)
+  Eigen::Vector3d away = Eigen::Vector3d::UnitZ();       // the pre-grasp's direction from it
+  double pre = 0;                                        // and distance
+  bool hand_grip = false;
+};
+
+Grasp GraspOf(const Shape& shape, const RigidTransform& X_WO, const Eigen::Vector3d& eyes, int hand, bool hand_grip,
+              const PersonModel& pm, SplitMix64& rng) {
+  Grasp g;
+  // The grasp: the near rim of an open object, the middle of a flat one, the top of others;
+  // the hand pointing down, turned a little, the fingers across a flat object's long side.
+  Eigen::Vector3d towards = X_WO.translation() - eyes;
+  towards.z() = 0;
+  towards.normalize();
+  double grip_yaw = std::atan2(towards.y(), towards.x()) + rng.Uniform(-pm.grip_yaw, pm.grip_yaw);
+  Eigen::Vector3d p_grasp = X_WO.translation();
+  if (shape.hollow) {
+    const double rim = 0.5 * std::min(shape.hi.x() - shape.lo.x(), shape.hi.y() - shape.lo.y()) - 0.004;
+    grip_yaw = std::atan2(towards.y(), towards.x());  // the fingers across the rim
+    p_grasp += -rim * towards + Eigen::Vector3d(0, 0, shape.hi.z() - 0.015);
+  } else if (shape.flat) {
+    const double along = YawOf(X_WO) + shape.long_axis;
+    // Fingers close along the hand's x: across the long side, the turn nearest the person's.
+    double across = along + M_PI / 2;
+    const double facing = std::atan2(towards.y(), towards.x());
+    across = facing + std::remainder(across - facing, M_PI);
+    grip_yaw = across;
+    p_grasp.z() += shape.hi.z() + 0.004;
+  } else {
+    p_grasp.z() += shape.hi.z() - 0.02;
+  }
+  Eigen::Matrix3d R_down = RotationFromRpy(M_PI / 2, M_PI / 2, grip_yaw);
+  const double tilt = rng.Uniform(-pm.approach_tilt, pm.approach_tilt), tilt_dir = rng.Uniform(-M_PI, M_PI);
+  const double pre = rng.Uniform(pm.pregrasp_min, pm.pregrasp_max);
+  Eigen::Vector3d away(std::sin(tilt) * std::cos(tilt_dir), std::sin(tilt) * std::sin(tilt_dir), std::cos(tilt));
+  g.hand_grip = hand_grip;
+  if (hand_grip) {
+    // A hand (three fingers or more; TIAGo's Hey5 has five) is used as a person uses their
+    // own, whose frame the controller's is: x along the fingers, the palm's normal +y for
+    // the right hand and -y for the left, the thumb up.
+    const double palm = hand == 1 ? 1.0 : -1.0;
+    const double facing = std::atan2(towards.y(), towards.x()) + rng.Uniform(-pm.grip_yaw, pm.grip_yaw);
+    const Eigen::Matrix3d Rz = Eigen::AngleAxisd(facing, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const double base_z = X_WO.translation().z() + shape.lo.z(), top_z = X_WO.translation().z() + shape.hi.z();
+    if (shape.flat) {
+      // Flat (a spoon): the palm down on its middle, the fingers across it.
+      R_down = Eigen::AngleAxisd(grip_yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+               RotationFromRpy(-palm * M_PI / 2, 0, 0);
+      p_grasp = X_WO.translation();
+      p_grasp.z() = top_z + 0.002;
+      away = Eigen::Vector3d::UnitZ();
+    } else if (shape.hollow && shape.radius() > pm.hand_wrap_max_radius) {
+      // Too wide to hold round (a bowl): the palm down on the near rim, the fingers over it
+      // and into the bowl, hooking its wall.
+      R_down = Rz * RotationFromRpy(-palm * M_PI / 2, 0, 0);
+      const double wall = shape.radius() - 0.004;
+      p_grasp = X_WO.translation() - wall * (Rz * Eigen::Vector3d::UnitX());
+      p_grasp.z() = top_z - 0.002;
+      away = Eigen::Vector3d::UnitZ();
+    } else {
+      // The palm against its side, the fingers round it, the hand level, pointing away
+      // from the person and high enough for the little finger to clear the counter.
+      R_down = Rz;
+      const double r = 0.5 * std::min(shape.hi.x() - shape.lo.x(), shape.hi.y() - shape.lo.y());
+      // The object's middle over the palm, 4.5 cm short of the fingers' base (the hand's
+      // frame), its side 5 mm into the palm: the fingers close round its far side.
+      p_grasp = X_WO.translation() - Rz * Eigen::Vector3d(-0.045, palm * (r - 0.005), 0);
+      p_grasp.z() = std::min(base_z + pm.hand_wrap_height, top_z - 0.01);
+      away = (Rz * Eigen::Vector3d(0, -palm, 0) + Eigen::Vector3d(0, 0, 0.3)).normalized();
+    }
+  }
+  g.R_down = R_down;
+  g.p_grasp = p_grasp;
+  g.away = away;
+  g.pre = pre;
+  return g;
+}
+
 }  // namespace
 
 Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::RobotModel> robot,
@@ -485,69 +563,11 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       d.Stand(task.from, rng.Uniform(pm.eyes_to_edge_min, pm.eyes_to_edge_max),
               p_FO.y() + side * rng.Uniform(pm.lateral_min, pm.lateral_max), X_WO.translation());
       d.Look(X_WO.translation());
-      // The grasp: the near rim of an open object, the middle of a flat one, the top of others;
-      // the hand pointing down, turned a little, the fingers across a flat object's long side.
-      const Eigen::Vector3d eyes = d.eyes_W();
-      Eigen::Vector3d towards = X_WO.translation() - eyes;
-      towards.z() = 0;
-      towards.normalize();
-      double grip_yaw = std::atan2(towards.y(), towards.x()) + rng.Uniform(-pm.grip_yaw, pm.grip_yaw);
-      Eigen::Vector3d p_grasp = X_WO.translation();
-      if (shape.hollow) {
-        const double rim = 0.5 * std::min(shape.hi.x() - shape.lo.x(), shape.hi.y() - shape.lo.y()) - 0.004;
-        grip_yaw = std::atan2(towards.y(), towards.x());  // the fingers across the rim
-        p_grasp += -rim * towards + Eigen::Vector3d(0, 0, shape.hi.z() - 0.015);
-      } else if (shape.flat) {
-        const double along = YawOf(X_WO) + shape.long_axis;
-        // Fingers close along the hand's x: across the long side, the turn nearest the person's.
-        double across = along + M_PI / 2;
-        const double facing = std::atan2(towards.y(), towards.x());
-        across = facing + std::remainder(across - facing, M_PI);
-        grip_yaw = across;
-        p_grasp.z() += shape.hi.z() + 0.004;
-      } else {
-        p_grasp.z() += shape.hi.z() - 0.02;
-      }
-      Eigen::Matrix3d R_down = RotationFromRpy(M_PI / 2, M_PI / 2, grip_yaw);
-      const double tilt = rng.Uniform(-pm.approach_tilt, pm.approach_tilt), tilt_dir = rng.Uniform(-M_PI, M_PI);
-      const double pre = rng.Uniform(pm.pregrasp_min, pm.pregrasp_max);
-      Eigen::Vector3d away(std::sin(tilt) * std::cos(tilt_dir), std::sin(tilt) * std::sin(tilt_dir), std::cos(tilt));
       const bool hand_grip = d.arm() >= 0 && s.sim_model().num_fingers(d.arm()) >= 3;
-      if (hand_grip) {
-        // A hand (three fingers or more; TIAGo's Hey5 has five) is used as a person uses their
-        // own, whose frame the controller's is: x along the fingers, the palm's normal +y for
-        // the right hand and -y for the left, the thumb up.
-        const double palm = hand == 1 ? 1.0 : -1.0;
-        const double facing = std::atan2(towards.y(), towards.x()) + rng.Uniform(-pm.grip_yaw, pm.grip_yaw);
-        const Eigen::Matrix3d Rz = Eigen::AngleAxisd(facing, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-        const double base_z = X_WO.translation().z() + shape.lo.z(), top_z = X_WO.translation().z() + shape.hi.z();
-        if (shape.flat) {
-          // Flat (a spoon): the palm down on its middle, the fingers across it.
-          R_down = Eigen::AngleAxisd(grip_yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-                   RotationFromRpy(-palm * M_PI / 2, 0, 0);
-          p_grasp = X_WO.translation();
-          p_grasp.z() = top_z + 0.002;
-          away = Eigen::Vector3d::UnitZ();
-        } else if (shape.hollow && shape.radius() > pm.hand_wrap_max_radius) {
-          // Too wide to hold round (a bowl): the palm down on the near rim, the fingers over it
-          // and into the bowl, hooking its wall.
-          R_down = Rz * RotationFromRpy(-palm * M_PI / 2, 0, 0);
-          const double wall = shape.radius() - 0.004;
-          p_grasp = X_WO.translation() - wall * (Rz * Eigen::Vector3d::UnitX());
-          p_grasp.z() = top_z - 0.002;
-          away = Eigen::Vector3d::UnitZ();
-        } else {
-          // The palm against its side, the fingers round it, the hand level, pointing away
-          // from the person and high enough for the little finger to clear the counter.
-          R_down = Rz;
-          const double r = 0.5 * std::min(shape.hi.x() - shape.lo.x(), shape.hi.y() - shape.lo.y());
-          // The object's middle over the palm, 4.5 cm short of the fingers' base (the hand's
-          // frame), its side 5 mm into the palm: the fingers close round its far side.
-          p_grasp = X_WO.translation() - Rz * Eigen::Vector3d(-0.045, palm * (r - 0.005), 0);
-          p_grasp.z() = std::min(base_z + pm.hand_wrap_height, top_z - 0.01);
-          away = (Rz * Eigen::Vector3d(0, -palm, 0) + Eigen::Vector3d(0, 0, 0.3)).normalized();
-        }
-      }
+      const Grasp grasp = GraspOf(shape, X_WO, d.eyes_W(), hand, hand_grip, pm, rng);
+      const Eigen::Matrix3d R_down = grasp.R_down;
+      const Eigen::Vector3d p_grasp = grasp.p_grasp, away = grasp.away;
+      const double pre = grasp.pre;
       RigidTransform X_grasp = RigidTransform::Identity();
       X_grasp.linear() = R_down;
       X_grasp.translation() = p_grasp;

@@ -34,14 +34,25 @@ void RunTick(Session& session, const Command& command, record::Recorder* recorde
   recorder->Add(FrameOf(session, command.source == Command::Source::kOperator ? command.input : kNobody), std::move(events));
 }
 
-int Run(Session& session, Commander& commander, record::Recorder* recorder, const std::function<void(const Session&)>& after) {
+void HoldCommander::Next(const Session& session, Command& command) {
+  command.source = Command::Source::kRobot;
+  command.X_WB = session.world().X_WB();
+  const auto q = session.world().robot_q();
+  command.q.assign(q.begin(), q.end());
+  --left_;
+}
+
+int Run(Session& session, Commander& commander, record::Recorder* recorder, const AfterTick& after, int max_ticks) {
   Command command;
+  std::vector<std::string> notes;
   int ticks = 0;
-  while (!commander.done()) {
+  while (!commander.done() && (max_ticks < 0 || ticks < max_ticks)) {
     commander.Next(session, command);
-    RunTick(session, command, recorder);
+    notes.clear();
+    commander.TakeNotes(notes);
+    RunTick(session, command, recorder, notes);
     ++ticks;
-    if (after) after(session);
+    if (after) after(session, command);
   }
   return ticks;
 }

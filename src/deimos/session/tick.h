@@ -66,10 +66,27 @@ class ScriptCommander final : public Commander {
 void RunTick(Session& session, const Command& command, record::Recorder* recorder = nullptr,
              std::span<const std::string> notes = {});
 
-/// Ticks `session` until `commander` is done (no wall clock: as fast as the machine goes),
-/// recording into `recorder` when given; `after(session)` runs after every tick. Returns the
-/// number of ticks run.
-int Run(Session& session, Commander& commander, record::Recorder* recorder = nullptr,
-        const std::function<void(const Session&)>& after = {});
+/// A Commander that holds the robot still where it stands for `ticks` ticks (the world goes on:
+/// what was put down settles), commanded by the robot itself, so that they are recorded.
+class HoldCommander final : public Commander {
+ public:
+  explicit HoldCommander(int ticks) : left_(ticks) {}
+  void Next(const Session& session, Command& command) override;
+  bool done() const override { return left_ <= 0; }
+
+ private:
+  int left_;
+};
+
+/// What runs after every tick of Run: the session and what was commanded in it.
+using AfterTick = std::function<void(const Session&, const Command&)>;
+
+/// Ticks `session` until `commander` is done or `max_ticks` (< 0: no limit) have run (no wall
+/// clock: as fast as the machine goes), recording into `recorder` when given with the notes the
+/// commander takes (Commander::TakeNotes) as the tick's annotations; `after` runs after every
+/// tick. The one loop of `deimos sim`, `act`, `demos generate`, `eval` and the benches. Returns
+/// the number of ticks run.
+int Run(Session& session, Commander& commander, record::Recorder* recorder = nullptr, const AfterTick& after = {},
+        int max_ticks = -1);
 
 }  // namespace deimos::session

@@ -170,7 +170,7 @@ TEST(ProtocolTest, WhatTheServerWritesFollowsTheSchema) {
   std::vector<std::string> errors;
   session::TaskProgress attempt;  // the operator's attempt at the breakfast, in every other state
   attempt.Start(*session);
-  session::Run(*session, commander, nullptr, [&](const session::Session& s) {
+  session::Run(*session, commander, nullptr, [&](const session::Session& s, const session::Command&) {
     attempt.Update(s);
     StateJson(s, static_cast<std::uint64_t>(s.ticks()), 7, true, state, states % 2 ? 3 : 0, states % 2 ? "recording" : "ready",
               states % 2 ? &attempt : nullptr);

@@ -38,7 +38,7 @@ inline void RecordScript(Session& session, const std::string& script, record::Re
                               session.sim_model().world().X_WB_start);
   ASSERT_TRUE(s.ok()) << s.error().message;
   ScriptCommander commander(*s->op);
-  Run(session, commander, &recorder, [&](const Session& done) {
+  Run(session, commander, &recorder, [&](const Session& done, const Command&) {
     if (each) each(EventsOf(done));
   });
 }
