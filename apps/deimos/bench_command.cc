@@ -54,6 +54,9 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--targets", args->targets, "ik: random targets per chain (default 10000)");
   cmd->add_option("--seconds", args->seconds, "ik: length of the 90 Hz stream test, s (default 60); serve: length of the run (default 20); rooms: of each step (default 10); record: (default 5)");
   cmd->add_option("--rooms", args->rooms, "rooms: the most rooms to try (default 10)")->check(CLI::Range(1, 64));
+  cmd->add_option("--kitchens", args->kitchens, "act: generated kitchens in the table across worlds (default 20; 0: no such table)")
+      ->check(CLI::Range(0, 1000));
+  cmd->add_option("--seed-base", args->seed_base, "act: the generated kitchens' seeds start after this (default 9000)");
   cmd->add_option("--db", args->db, "record: the PostgreSQL database to measure (default: a cluster started by scripts/postgres)");
   cmd->add_option("--chain", args->only, "ik: only these chains (repeatable)");
   cmd->add_option("--trace", args->trace, "ik: write every stream frame to this CSV file (chain, solver, frame, "

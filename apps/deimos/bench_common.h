@@ -24,6 +24,8 @@ struct BenchArgs {
   std::filesystem::path trace;       ///< ik: write every stream frame here (CSV)
   std::string db;                    ///< record: a PostgreSQL URL (default: scripts/postgres's "bench" cluster)
   int rooms = 0;                     ///< rooms: the most rooms to try (0: 10)
+  int kitchens = -1;                 ///< act: generated kitchens of the table across worlds (-1: 20; 0: none)
+  std::uint64_t seed_base = 9000;    ///< act: the generated kitchens' seeds are seed_base + 1 ...
 };
 
 using BenchClock = std::chrono::steady_clock;

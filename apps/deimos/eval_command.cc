@@ -15,10 +15,10 @@
 #include <unistd.h>
 
 #include "deimos/act/world_evaluation.h"
-#include "deimos/kinematics/forward_kinematics.h"
 #include "deimos/record/store.h"
 #include "deimos/session/demonstrations.h"
 #include "bench_common.h"
+#include "eval_report.h"
 #include "learn_common.h"
 
 namespace deimos::app {
@@ -204,32 +204,21 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
                    const std::vector<Result1>& results) {
   std::ofstream out(path);
   if (!out) return Error{ErrorCode::kIo, "cannot write " + path};
-  out << "<!doctype html><html><head><meta charset=utf-8><title>deimos eval</title><style>"
-         "body{font:14px system-ui,sans-serif;margin:24px;color:#222}table{border-collapse:collapse}"
-         "td,th{padding:4px 10px;border-bottom:1px solid #ddd;text-align:left}.bar{position:relative;width:260px;height:14px;"
-         "background:#eee}.bar i{position:absolute;top:0;bottom:0;background:#4a8}.bar b{position:absolute;top:-2px;bottom:-2px;"
-         "border-left:2px solid #222;border-right:2px solid #222}small{color:#666}</style></head><body>"
-         "<h1>The robot alone: breakfast task</h1><p><small>Per object: at rest on the target surface, upright (tilt &lt; 20&deg;),"
+  out << ReportHead("deimos eval")
+      << "<h1>The robot alone: breakfast task</h1><p><small>Per object: at rest on the target surface, upright (tilt &lt; 20&deg;),"
          " within 5 cm of its place, released, grippers &ge; 0.1 m away. Bars: success rate; brackets: 95 % Wilson interval."
          "</small></p><table><tr><th>condition</th><th>per object</th><th></th><th>full runs</th><th></th>"
          "<th>base candidates (median, p90)</th><th>failures</th></tr>";
-  auto bar = [&](const Json& x) {
-    char b[256];
-    std::snprintf(b, sizeof b, "<div class=bar><i style='width:%.1f%%'></i><b style='left:%.1f%%;width:%.1f%%'></b></div>",
-                  100 * x["rate"].get<double>(), 100 * x["wilson95"][0].get<double>(),
-                  100 * (x["wilson95"][1].get<double>() - x["wilson95"][0].get<double>()));
-    return std::string(b);
-  };
   for (const Json& j : summaries) {
     char line[512];
     std::snprintf(line, sizeof line, "<tr><td>%s<br><small>%s</small></td><td>%.1f %% <small>(%d/%d)</small></td><td>",
                   j["condition"].get<std::string>().c_str(), j["note"].get<std::string>().c_str(),
                   100 * j["per_object"]["rate"].get<double>(), j["per_object"]["success"].get<int>(),
                   j["per_object"]["trials"].get<int>());
-    out << line << bar(j["per_object"]);
+    out << line << RateBar(j["per_object"]);
     std::snprintf(line, sizeof line, "</td><td>%.1f %% <small>(%d/%d)</small></td><td>", 100 * j["full_runs"]["rate"].get<double>(),
                   j["full_runs"]["success"].get<int>(), j["full_runs"]["trials"].get<int>());
-    out << line << bar(j["full_runs"]);
+    out << line << RateBar(j["full_runs"]);
     std::snprintf(line, sizeof line, "</td><td>fetch %.0f, %.0f; deliver %.0f, %.0f</td><td>",
                   j["base_candidates_fetch"]["median"].get<double>(), j["base_candidates_fetch"]["p90"].get<double>(),
                   j["base_candidates_deliver"]["median"].get<double>(), j["base_candidates_deliver"]["p90"].get<double>());
@@ -245,59 +234,27 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
     if (std::find(worlds.begin(), worlds.end(), c.world) == worlds.end()) worlds.push_back(c.world);
   }
   for (const Loaded* w : worlds) {
-    const model::RobotModel& f = *w->world.furniture;
-    kinematics::KinematicsData fk(f);
-    kinematics::ForwardKinematics(f, fk, f.ZeroConfiguration());
-    const double scale = 90, x0 = -2.6, y0 = -1.6, width = 5.2, height = 4.4;
-    auto X = [&](double x) { return (x - x0) * scale; };
-    auto Y = [&](double y) { return (y0 + height - y) * scale; };
-    out << "<h2>" << w->world.name << "</h2><p><small>grey: furniture; blue: where the people stood; green/red: where the "
-           "robot stood / was rejected; black: where the objects ended; gold: their places</small></p>"
-        << "<svg width=" << width * scale << " height=" << height * scale << " style='background:#fafafa'>";
-    for (int l = 0; l < f.num_links(); ++l) {
-      for (const model::Collision& c : f.link(l).collisions) {
-        if (c.geometry.type != model::GeometryType::kBox) continue;
-        const RigidTransform X_WG = fk.X_WL(l) * c.X_LG;
-        const Eigen::Vector3d h = 0.5 * c.geometry.box_size;
-        if ((X_WG.translation().z() + h.z()) < 0.05 || h.x() > 3.5 || h.y() > 3.5) continue;
-        out << "<polygon fill='#ccc' stroke='#999' points='";
-        for (auto [sx, sy] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
-          const Eigen::Vector3d p = X_WG * Eigen::Vector3d(sx * h.x(), sy * h.y(), 0);
-          out << X(p.x()) << "," << Y(p.y()) << " ";
-        }
-        out << "'/>";
-      }
-    }
+    TopView v;
+    v.world = &w->world;
     const sim::Task& task = *w->world.task;
-    for (const sim::Placement& p : task.places) {
-      const Eigen::Vector3d t = task.X_WO(p).translation();
-      out << "<circle cx=" << X(t.x()) << " cy=" << Y(t.y()) << " r=9 fill='none' stroke='#c90' stroke-width='2' />";
-    }
     for (size_t ci = 0; ci < conditions.size(); ++ci) {
       if (conditions[ci].world != w || conditions[ci].skills.empty()) continue;
       for (const learn::ObjectSkill& s : conditions[ci].skills.front().objects) {
         const int i = w->world.FindObject(s.object);
         if (i < 0) continue;
         const RigidTransform E = learn::EdgeFrame(task.from, w->world.objects[i].X_WO_spawn.translation());
-        for (const learn::GraspCandidate& g : s.grasps) {
-          const Eigen::Vector3d p = E * Eigen::Vector3d(g.base[0], g.base[1], 0);
-          out << "<circle cx=" << X(p.x()) << " cy=" << Y(p.y()) << " r=4 fill='#37c' opacity='0.5' />";
-        }
+        for (const learn::GraspCandidate& g : s.grasps) v.people.push_back((E * Eigen::Vector3d(g.base[0], g.base[1], 0)).head<2>());
       }
       break;
     }
-    int drawn = 0;
     for (const Result1& r : results) {
-      if (conditions[r.condition].world != w || drawn > 4000) continue;
-      for (const act::TriedPose& t : r.trial.tried) {
-        out << "<circle cx=" << X(t.x) << " cy=" << Y(t.y) << " r=2 fill='" << (t.accepted ? "#2a2" : "#d33") << "' opacity='0.4' />";
-        ++drawn;
-      }
-      for (const ObjectOutcome& o : r.trial.objects) {
-        out << "<circle cx=" << X(o.end.x()) << " cy=" << Y(o.end.y()) << " r=1.5 fill='#000' />";
-      }
+      if (conditions[r.condition].world != w || v.tried.size() > act::ConditionResult::kMaxTried) continue;
+      v.tried.insert(v.tried.end(), r.trial.tried.begin(), r.trial.tried.end());
+      for (const ObjectOutcome& o : r.trial.objects) v.ends.push_back(o.end);
     }
-    out << "</svg>";
+    out << "<h2>" << w->world.name << "</h2><p><small>grey: furniture; blue: where the people stood; green/red: where the "
+           "robot stood / was rejected; black: where the objects ended; gold: their places</small></p>"
+        << TopViewSvg(v);
   }
   out << "</body></html>\n";
   if (!out.flush()) return Error{ErrorCode::kIo, "cannot write " + path};
@@ -312,7 +269,7 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
     w.kitchens = a.kitchens;
     if (a.conditions_given) w.conditions = a.conditions;
     w.runs = a.runs, w.seeds = a.seeds, w.jobs = a.jobs, w.per_object = a.per_object, w.seed_base = a.seed_base;
-    w.work = a.work, w.json = a.json, w.no_sleep = a.no_sleep;
+    w.work = a.work, w.json = a.json, w.no_sleep = a.no_sleep, w.report = a.report;
     return RunEvalWorlds(w);
   }
   auto base = LoadAll(a.model);
@@ -483,7 +440,7 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
 }  // namespace
 
 // The published figures of the same idea, beside ours (docs/benchmarks.md).
-int BenchAct(const BenchArgs& args, const fs::path&) {
+int BenchAct(const BenchArgs& args, const fs::path& shared) {
   EvalArgs a;
   a.runs = args.repeat > 0 ? args.repeat : 50;
   a.seeds = 3;
@@ -554,7 +511,7 @@ int BenchAct(const BenchArgs& args, const fs::path&) {
   }
   std::printf("policy learners on mobile kitchen pick-and-place (published): MimicGen 77 %% from 1,000 generated demos, "
               "RoboCasa 22-64 %% from 50-300\n");
-  return 0;
+  return BenchActWorlds(args, shared);
 }
 
 void AddEvalCommand(CLI::App& app) {

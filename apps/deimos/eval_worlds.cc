@@ -7,7 +7,9 @@
 #include <map>
 
 #include "deimos/act/world_evaluation.h"
+#include "bench_common.h"
 #include "deimos/session/session.h"
+#include "eval_report.h"
 #include "learn_common.h"
 
 namespace deimos::app {
@@ -66,7 +68,7 @@ void PrintRow(const Json& j, const std::string& demos) {
 
 }  // namespace
 
-int RunEvalWorlds(const WorldsEvalArgs& a) {
+int RunEvalWorlds(const WorldsEvalArgs& a, std::vector<Json>* rows) {
   auto fail = [](const std::string& m) {
     std::cerr << "deimos eval: " << m << "\n";
     return 1;
@@ -109,21 +111,20 @@ int RunEvalWorlds(const WorldsEvalArgs& a) {
     for (const auto& [why, n] : d.left_out) s += ", " + std::to_string(n) + " " + why;
     return s;
   };
-  if (!a.json) {
+  const bool text = !a.json && !a.quiet;
+  if (text) {
     std::printf("%-24s %-10s %-23s  %-23s  %-11s  %s\n", "world", "condition", "per object [95 % CI]", "complete runs", "base cand.",
                 "scripted person");
   }
+  std::vector<Json> world_rows, pooled_rows;
   std::map<std::string, std::vector<const act::ConditionResult*>> kitchens, all;
   for (const act::ConditionResult& r : eval->results) {
-    const Json j = ResultJson(r, "world");
-    if (a.json) {
-      Json line = j;
-      const act::DemoResult& d = *demos[r.world];
-      line["demos"] = {{"pick_and_places", d.episodes}, {"placed", d.placed}, {"learned", d.learned}, {"left_out", d.left_out}};
-      std::cout << line.dump() << "\n";
-    } else {
-      PrintRow(j, demo_text(r.world));
-    }
+    Json line = ResultJson(r, "world");
+    const act::DemoResult& d = *demos[r.world];
+    line["demos"] = {{"pick_and_places", d.episodes}, {"placed", d.placed}, {"learned", d.learned}, {"left_out", d.left_out}};
+    if (a.json) std::cout << line.dump() << "\n";
+    if (text) PrintRow(line, demo_text(r.world));
+    world_rows.push_back(line);
     all[r.condition].push_back(&r);
     const bool generated = std::any_of(worlds.begin() + first_kitchen, worlds.end(), [&](const act::EvalWorld& w) { return w.name == r.world; });
     if (generated) kitchens[r.condition].push_back(&r);
@@ -139,15 +140,91 @@ int RunEvalWorlds(const WorldsEvalArgs& a) {
         if (!worst || r->successes * worst->objects < worst->successes * r->objects) worst = r;
       }
       if (worst) j["lowest"] = {{"world", worst->world}, {"per_object", RateJson(worst->successes, worst->objects)}};
-      if (a.json) {
-        std::cout << j.dump() << "\n";
-        continue;
-      }
+      j["generated"] = group == &kitchens;
+      pooled_rows.push_back(j);
+      if (a.json) std::cout << j.dump() << "\n";
+      if (!text) continue;
       PrintRow(j, worst ? "lowest " + worst->world + " " + RateText(j["lowest"]["per_object"]) : "");
       for (const auto& [why, n] : j["failures"].items()) std::printf("%37s failed %-38s %d\n", "", why.c_str(), n.get<int>());
     }
   }
-  if (!a.json) std::printf("%zu worlds, %d runs x %d seeds per condition, %.1f min\n", worlds.size(), a.runs, a.seeds, minutes);
+  if (text) std::printf("%zu worlds, %d runs x %d seeds per condition, %.1f min\n", worlds.size(), a.runs, a.seeds, minutes);
+  if (!a.report.empty()) {
+    Status written = WriteWorldsReport(a.report, worlds, *eval, world_rows, pooled_rows);
+    if (!written.ok()) return fail(written.error().message);
+    std::fprintf(stderr, "  report: %s\n", a.report.c_str());
+  }
+  if (rows) {
+    rows->insert(rows->end(), world_rows.begin(), world_rows.end());
+    rows->insert(rows->end(), pooled_rows.begin(), pooled_rows.end());
+  }
+  return 0;
+}
+
+// Across worlds (docs/benchmarks.md, "The robot alone in any kitchen"): the project's kitchen, the
+// IAI kitchen (when the shared data is there) and generated kitchens, 10 runs of 1 seed per world
+// and condition, a row per world beside the published figure of the lab's own kitchen.
+int BenchActWorlds(const BenchArgs& args, const fs::path& shared) {
+  const int kitchens = args.kitchens < 0 ? 20 : args.kitchens;
+  if (kitchens == 0) return 0;
+  WorldsEvalArgs w;
+  const fs::path iai = shared / "worlds";
+  if (!shared.empty() && fs::exists(iai / "iai_kitchen")) {
+    w.worlds.push_back(DataDir() / "worlds/iai_kitchen/iai_kitchen.json");
+    w.model.package_path.push_back(iai);
+  }
+  w.kitchens = kitchens;
+  w.seed_base = args.seed_base;
+  w.runs = 10;
+  w.seeds = 1;
+  w.quiet = true;
+  w.work = (fs::temp_directory_path() / "deimos-bench-act-worlds").string();
+  std::vector<Json> rows;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (const int rc = RunEvalWorlds(w, &rows); rc != 0) return rc;
+  const double minutes = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / 60;
+  const std::string published = "89-92 % (the lab's own kitchen only)";
+  // world -> condition -> its row
+  std::vector<std::string> order;
+  std::map<std::string, std::map<std::string, const Json*>> by_world;
+  for (const Json& j : rows) {
+    const std::string world = j["world"].get<std::string>();
+    if (!by_world.count(world)) order.push_back(world);
+    by_world[world][j["condition"].get<std::string>()] = &j;
+  }
+  auto cell = [](const Json* j) {
+    if (!j) return std::string("-");
+    char b[64];
+    std::snprintf(b, sizeof b, "%.1f %% [%.1f, %.1f]", 100 * (*j)["per_object"]["rate"].get<double>(),
+                  100 * (*j)["per_object"]["wilson95"][0].get<double>(), 100 * (*j)["per_object"]["wilson95"][1].get<double>());
+    return std::string(b);
+  };
+  if (!args.json) {
+    std::printf("\nacross worlds: per object, 10 runs x 1 seed per world and condition (kitchens of seeds %llu-%llu), %.1f min\n",
+                static_cast<unsigned long long>(w.seed_base + 1), static_cast<unsigned long long>(w.seed_base + kitchens), minutes);
+    std::printf("%-26s %-24s %-24s %-24s %-12s %s\n", "world", "embodied", "transfer", "heuristic", "person", "published");
+  }
+  for (const std::string& world : order) {
+    auto& c = by_world[world];
+    const Json* any = c.begin()->second;
+    std::string person = "-";
+    if (any->contains("demos")) {
+      person = std::to_string((*any)["demos"]["placed"].get<int>()) + "/" + std::to_string((*any)["demos"]["pick_and_places"].get<int>());
+    }
+    if (args.json) {
+      Json line{{"type", "compare_world"}, {"world", world}, {"published", published}, {"pooled", (*any)["type"] == "pooled"}};
+      for (const auto& [name, j] : c) line[name] = (*j)["per_object"];
+      if (any->contains("demos")) line["demos"] = (*any)["demos"];
+      std::cout << line.dump() << "\n";
+      continue;
+    }
+    std::printf("%-26s %-24s %-24s %-24s %-12s %s\n", world.c_str(), cell(c["embodied"]).c_str(), cell(c["transfer"]).c_str(),
+                cell(c["heuristic"]).c_str(), person.c_str(), published.c_str());
+  }
+  if (!args.json) {
+    std::printf("goals: embodied >= 95 %% per object in every named world and pooled (no kitchen below 85 %%), transfer >= 90 %%; "
+                "layout changes take published policies from 90 %% to near 0 (LIBERO)\n");
+  }
   return 0;
 }
 

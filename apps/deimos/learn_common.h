@@ -63,9 +63,17 @@ struct WorldsEvalArgs {
   int runs = 10, seeds = 1, jobs = 0, per_object = 10;
   std::uint64_t seed_base = 0;
   std::string work;
+  std::string report;  ///< an HTML report: a row per world and condition, a top view per world
   bool json = false, no_sleep = false;
+  bool quiet = false;  ///< print nothing on stdout (a bench prints its own table from `rows`)
 };
-int RunEvalWorlds(const WorldsEvalArgs& args);
+/// Runs it and prints it (or its JSON lines); `rows`, if given, gets every per world and pooled
+/// line's JSON as --json prints them.
+int RunEvalWorlds(const WorldsEvalArgs& args, std::vector<Json>* rows = nullptr);
+struct BenchArgs;
+/// `deimos bench act`'s table across worlds: a row per world and the pools, beside the published
+/// figure of the lab's own kitchen (the IAI kitchen from `shared` when it is there).
+int BenchActWorlds(const BenchArgs& args, const std::filesystem::path& shared);
 
 void AddLearnCommands(CLI::App& app);
 void AddEvalCommand(CLI::App& app);

@@ -197,6 +197,10 @@ Result<WorldEvaluation> EvaluateWorlds(std::shared_ptr<const model::RobotModel> 
       if (!o.success) ++r.failures[o.stage + "/" + o.reason];
       r.fetch_candidates.push_back(o.fetch_candidates);
       r.deliver_candidates.push_back(o.deliver_candidates);
+      r.ends.push_back(o.end);
+    }
+    for (const TriedPose& p : t.tried) {
+      if (r.tried.size() < ConditionResult::kMaxTried) r.tried.push_back(p);
     }
   }
   return out;

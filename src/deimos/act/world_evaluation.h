@@ -71,6 +71,10 @@ struct ConditionResult {
   std::map<std::string, int> failures;                    ///< "stage/reason" -> count
   std::vector<int> fetch_candidates, deliver_candidates;  ///< per object trial
   double sim_seconds = 0, wall_seconds = 0;               ///< summed over trials
+  /// For a report's top view: the base poses tried (at most kMaxTried) and where the objects ended.
+  std::vector<TriedPose> tried;
+  std::vector<Eigen::Vector3d> ends;
+  static constexpr size_t kMaxTried = 4000;
 };
 
 /// The scripted person in one world: its pick-and-places, how many it put on the target, and
