@@ -25,7 +25,9 @@
 #include "deimos/common/testing_alloc.h"
 #include "deimos/session/tick.h"
 #include "deimos/session/recording.h"
+#include "deimos/record/pick_and_place.h"
 #include "deimos/record/recorder.h"
+#include "deimos/record/store.h"
 
 namespace deimos::session {
 namespace {
@@ -789,6 +791,54 @@ TEST(DemonstrationsTest, TheScriptedPersonWalksRoundWhatStandsInTheWay) {
     EXPECT_FALSE(e.placed) << e.object << ": walking through the table";
     EXPECT_EQ(e.walks_round, 0);
   }
+}
+
+// In the generated kitchen of seed 5001 the target is a shelf at 0.95 m whose places are 0.23 m
+// deep: a short person's robot (its torso follows their eyes) cannot reach them from where its
+// base has room, and the gripper detaches. Still detached after their steps closer, the person
+// rises on tiptoe and waits for the robot's torso: it goes 7 cm higher than on their heels
+// (tiptoe = 0). (Whether that lets more of them put the bowl down attached is not shown: 2 of
+// these 4 episodes let go detached either way.)
+TEST(DemonstrationsTest, AShortPersonRisesOnTiptoeToAHighShelf) {
+  const fs::path dir = deimos::testing::TempDir("tiptoe");
+  sim::KitchenOptions ko;
+  ko.seed = 5001;
+  auto k = sim::GenerateKitchen(ko);
+  ASSERT_TRUE(k.ok()) << k.error().message;
+  ASSERT_TRUE(sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen").ok());
+  Diagnostics d;
+  auto world = LoadWorld(dir / k->world_file, {}, d);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  ASSERT_NEAR(world->task->to.X_WF.translation().z(), 0.95, 0.01);
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  const int torso = base->mapping().profile().torso_dof;
+  ASSERT_GE(torso, 0);
+  // The highest the torso went in any episode of the store.
+  auto highest = [&](const std::string& db) {
+    auto store = record::OpenStore(db);
+    EXPECT_TRUE(store.ok());
+    auto episodes = (*store)->List();
+    EXPECT_TRUE(episodes.ok());
+    double top = -1;
+    for (const record::EpisodeInfo& e : *episodes) {
+      auto frames = (*store)->Frames(e.id);
+      EXPECT_TRUE(frames.ok());
+      for (const record::Frame& f : *frames) top = std::max(top, f.q[torso]);
+    }
+    return top;
+  };
+  DemoOptions o;
+  o.per_object = 4;
+  o.objects = {"bowl"};
+  o.person.height_min = o.person.height_max = 1.58;
+  auto up = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, (dir / "tiptoe.db").string(), o);
+  ASSERT_TRUE(up.ok()) << up.error().message;
+  o.person.tiptoe = 0;
+  auto flat = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, (dir / "heels.db").string(), o);
+  ASSERT_TRUE(flat.ok()) << flat.error().message;
+  const double with = highest((dir / "tiptoe.db").string()), without = highest((dir / "heels.db").string());
+  EXPECT_GT(with, without + 0.06) << "on tiptoe " << with << " m, on heels " << without << " m";
 }
 
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
