@@ -88,21 +88,17 @@ void Executor::Impl::FetchBase() {
     const RigidTransform X_WC = X_WO_ * g.X_OC;
     const RigidTransform X_WC_pre = Pregrasp(X_WC, X_WO_, g);
     const RigidTransform X_WC_lift = Lifted(X_WC, g.lift);
-    // Out of reach at the travel height, the torso higher (RaisedTorso): Approach waits for it.
-    std::vector<double> q_at = q;
-    double torso_here = torso_dof >= 0 ? q[torso_dof] : 0;
-    if (why.empty()) {
-      const bool reached = RaisedTorso(torso_here, [&](double torso) {
-        q_at = q;
-        if (torso_dof >= 0) q_at[torso_dof] = torso;
-        return Ik(a, X_WB, q_at, X_WC_pre, cp) && Ik(a, X_WB, WithArm(q_at, a, cp), X_WC, cg) &&
-               Ik(a, X_WB, WithArm(q_at, a, cg), X_WC_lift, cl);
-      });
-      if (!reached) why = "arm pose unreachable";
+    // (The torso is not raised here as it is for a place out of reach: a fetch torso raised
+    // above the source's height comes down at a lower target by more than the travel posture
+    // holds the object above it, and the object goes into the target's edge, in the IAI
+    // kitchen with the project kitchen's skills in 2 of 4 runs looked at.)
+    if (why.empty() && !(Ik(a, X_WB, q, X_WC_pre, cp) && Ik(a, X_WB, WithArm(q, a, cp), X_WC, cg) &&
+                         Ik(a, X_WB, WithArm(q, a, cg), X_WC_lift, cl))) {
+      why = "arm pose unreachable";
     }
     if (why.empty()) {
       const std::vector<int> ignore{object};
-      const sim::Collision cc = checker->Check(X_WB, WithArm(q_at, a, cg), {}, ignore, 0.0);
+      const sim::Collision cc = checker->Check(X_WB, WithArm(q, a, cg), {}, ignore, 0.0);
       if (cc.colliding) why = "at the grasp " + Describe(session->sim_model(), cc);
     }
     Result<BasePlan> path = InvalidInput("");
@@ -118,7 +114,6 @@ void Executor::Impl::FetchBase() {
       Emit({0, run().object, "fetch", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
       continue;
     }
-    if (torso_dof >= 0) fetch_torso = travel_q[torso_dof] = torso_here;
     Emit({0, run().object, "fetch", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
     arm = a;
     grasp = &g;
@@ -133,7 +128,8 @@ void Executor::Impl::FetchBase() {
 
 // Whether `reach` holds at the torso height `torso` or, failing that, at one of
 // `opt.torso_raises` heights evenly up to the torso's upper limit (the robot is free to rise
-// where the people of the demonstrations stood lower); `torso` becomes the one that held.
+// where the people of the demonstrations stood lower); `torso` becomes the one that held. For
+// places (DeliverBase) only.
 bool Executor::Impl::RaisedTorso(double& torso, const std::function<bool(double)>& reach) const {
   if (reach(torso)) return true;
   if (torso_dof < 0) return false;
