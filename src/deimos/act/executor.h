@@ -46,6 +46,11 @@ struct ExecutorOptions {
   double carry_clearance = 0.06;
   double settle = 0.4;           ///< s the gripper holds still after closing or opening
   double base_margin = 0.01;     ///< m of clearance the robot keeps from furniture at a base pose and driving
+  /// A candidate where the robot's body (its base, torso, head, shoulders) would stand in the
+  /// furniture, a table's leg or top, a plinth, is moved to the nearest poses where it stands
+  /// free, one mostly back from the edge and one along it either way (each a candidate tried),
+  /// in steps of `clear_step` m, at most `clear_max` m (0: never; it is rejected).
+  double clear_step = 0.03, clear_max = 0.24;
   /// Where an arm that does nothing touches something beside the work area in the travel
   /// posture, it is folded in over the base: the tool this far in front of its shoulder and
   /// below it (m; the first pair the arm reaches, short of the footprint's front).
@@ -66,7 +71,7 @@ struct ActEvent {
   std::string object;  ///< "" for the task
   std::string stage;   ///< "fetch", "deliver", "task"
   std::string what;
-  std::string reason;  ///< for failures and rejections
+  std::string reason;  ///< for failures and rejections; for a base_pose moved clear of furniture, by how much and of what
   int tried = 0;       ///< base candidates tried so far in this stage
   double x = 0, y = 0, yaw = 0;  ///< base_pose / base_rejected: the candidate (world)
   std::string ToJson() const;

@@ -61,26 +61,80 @@ std::vector<RigidTransform> Executor::Impl::Candidates(const RigidTransform& X_W
   return out;
 }
 
+std::vector<std::pair<RigidTransform, std::string>> Executor::Impl::Cleared(const RigidTransform& X_WF,
+                                                                           const RigidTransform& X_WB,
+                                                                           std::span<const double> q) {
+  const sim::Collision col = checker->CheckLinks(X_WB, q, body_links, opt.base_margin);
+  if (!col.colliding) return {{X_WB, ""}};
+  if (!(opt.clear_step > 0) || !(opt.clear_max > 0)) return {};
+  if (clear_steps.empty()) {
+    // Back from the edge (-x) or along it, not into it: a base under a table's top reaches out of
+    // its leg backwards or sideways. Nearest first, backwards first among equals.
+    const int n = static_cast<int>(opt.clear_max / opt.clear_step + 1e-9);
+    for (int i = 0; i <= n; ++i) {
+      for (int j = -n; j <= n; ++j) {
+        const Eigen::Vector2d d(-i * opt.clear_step, j * opt.clear_step);
+        if ((i || j) && d.norm() <= opt.clear_max + 1e-9) clear_steps.push_back(d);
+      }
+    }
+    std::stable_sort(clear_steps.begin(), clear_steps.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return a.norm() < b.norm() - 1e-9 || (std::abs(a.norm() - b.norm()) <= 1e-9 && a.x() < b.x());
+    });
+  }
+  // The nearest free pose mostly backwards, mostly to the left and mostly to the right: the arm
+  // may not reach from the nearest.
+  const std::string what = Describe(session->sim_model(), col);
+  std::vector<std::pair<RigidTransform, std::string>> out;
+  bool found[3] = {false, false, false};
+  for (const Eigen::Vector2d& d : clear_steps) {
+    const int sector = std::abs(d.y()) <= -d.x() ? 0 : d.y() > 0 ? 1 : 2;
+    if (found[sector]) continue;
+    RigidTransform X = X_WB;
+    X.translation() += X_WF.linear() * Eigen::Vector3d(d.x(), d.y(), 0);
+    if (checker->CheckLinks(X, q, body_links, opt.base_margin).colliding) continue;
+    found[sector] = true;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "moved %.2f m back, %.2f m along, clear of ", -d.x(), d.y());
+    out.push_back({X, buf + what});
+    if (out.size() == 3) break;
+  }
+  return out;
+}
+
+bool Executor::Impl::Clear(const RigidTransform& X_WF, const RigidTransform& X_WB, std::span<const double> q,
+                           const std::string& stage_name, int limit, int& tried, int& counted,
+                           const std::function<bool(const RigidTransform&, const std::string&)>& take) {
+  const std::vector<std::pair<RigidTransform, std::string>> free = Cleared(X_WF, X_WB, q);
+  if (free.empty()) {
+    ++tried;
+    ++counted;
+    Emit({0, run().object, stage_name, "base_rejected", Describe(session->sim_model(), checker->CheckLinks(X_WB, q, body_links, opt.base_margin)),
+          tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
+    return false;
+  }
+  for (const auto& [X, moved] : free) {
+    if (tried >= limit) break;
+    if (take(X, moved)) return true;
+  }
+  return false;
+}
+
 void Executor::Impl::FetchBase() {
   checker->Update(state());
   const RigidTransform X_WO_ = GraspFrame();
   rest_height = state().ObjectPose(object).translation().z() - task->from.X_WF.translation().z();
   std::vector<learn::Planar> known;
   for (const learn::GraspCandidate& g : skill->grasps) known.push_back(g.base);
-  const std::vector<RigidTransform> cands =
-      Candidates(learn::EdgeFrame(task->from, X_WO_.translation()), skill->grasp_base, known);
+  const RigidTransform X_WF = learn::EdgeFrame(task->from, X_WO_.translation());
+  const std::vector<RigidTransform> cands = Candidates(X_WF, skill->grasp_base, known);
   int tried = 0;
-  for (size_t c = 0; c < cands.size(); ++c) {
+  // One candidate (moved clear of the furniture: `moved`) with the grasp g; true when it was taken.
+  auto take = [&](RigidTransform X_WB, const learn::GraspCandidate& g, const std::string& moved) {
     ++tried;
     ++run().fetch_candidates;
-    RigidTransform X_WB = cands[c];
-    X_WB.translation().z() = cur.X_WB.translation().z();
-    // The grasp to reach: the candidate's own (skill order), or the most typical one.
-    const learn::GraspCandidate& g =
-        (opt.base_poses == BasePoses::kSkills && c < skill->grasps.size()) ? *NthTypical(c) : *NthTypical(0);
     std::string why;
-    const int a = ArmIndex(g.arm, X_WB, X_WO_);
     std::vector<double> q = travel_q;
+    const int a = ArmIndex(g.arm, X_WB, X_WO_);
     sim::Collision col = checker->Check(X_WB, q, {}, {}, opt.base_margin);
     const bool tucked = TuckIdle(a, X_WB, q, col, {});
     if (col.colliding) why = Describe(session->sim_model(), col);
@@ -101,6 +155,20 @@ void Executor::Impl::FetchBase() {
       const sim::Collision cc = checker->Check(X_WB, WithArm(q, a, cg), {}, ignore, 0.0);
       if (cc.colliding) why = "at the grasp " + Describe(session->sim_model(), cc);
     }
+    if (why.empty()) {
+      // The approach from the pre-grasp and the lift, as Approach and Close will take them (a
+      // base backed out of the furniture reaches the grasp, but the arm can flip on the way).
+      Obstacles touch;  // as Approach checks it
+      touch.margin = 0.0;
+      touch.ignore = {object};
+      std::vector<Waypoint> line;
+      std::string not_along;
+      if (!Line(a, X_WB, WithArm(q, a, cp), X_WC, touch, line, not_along)) {
+        why = "approach: " + not_along;
+      } else if (std::vector<Waypoint> up; !LiftLine(a, X_WB, line.back().q, g, up, not_along)) {
+        why = "lift: " + not_along;
+      }
+    }
     Result<BasePlan> path = InvalidInput("");
     if (why.empty()) {
       Obstacles o;
@@ -112,16 +180,27 @@ void Executor::Impl::FetchBase() {
     const double yaw = YawOf(X_WB);
     if (!why.empty()) {
       Emit({0, run().object, "fetch", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
-      continue;
+      return false;
     }
-    Emit({0, run().object, "fetch", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
+    Emit({0, run().object, "fetch", "base_pose", moved, tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
     arm = a;
     grasp = &g;
     std::vector<Waypoint> drive;
     for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], tucked ? q : travel_q});
     Move(drive);
     stage = Stage::kApproach;
-    return;
+    return true;
+  };
+  for (size_t c = 0; c < cands.size() && tried < static_cast<int>(cands.size()); ++c) {
+    RigidTransform X_WB = cands[c];
+    X_WB.translation().z() = cur.X_WB.translation().z();
+    // The grasp to reach: the candidate's own (skill order), or the most typical one.
+    const learn::GraspCandidate& g =
+        (opt.base_poses == BasePoses::kSkills && c < skill->grasps.size()) ? *NthTypical(c) : *NthTypical(0);
+    if (Clear(X_WF, X_WB, travel_q, "fetch", static_cast<int>(cands.size()), tried, run().fetch_candidates,
+              [&](const RigidTransform& X, const std::string& moved) { return take(X, g, moved); })) {
+      return;
+    }
   }
   Fail("fetch", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
 }
@@ -191,11 +270,9 @@ void Executor::Impl::DeliverBase() {
   const std::vector<RigidTransform> cands = Candidates(X_WE, skill->place_base, known);
   const sim::HeldObject held = Held();
   int tried = 0;
-  for (const RigidTransform& cand : cands) {
+  auto take = [&](const RigidTransform& X_WB, const std::string& moved) {
     ++tried;
     ++run().deliver_candidates;
-    RigidTransform X_WB = cand;
-    X_WB.translation().z() = cur.X_WB.translation().z();
     std::string why;
     std::vector<double> q = cur.q;
     sim::Collision col = checker->Check(X_WB, q, held, {}, opt.base_margin);
@@ -229,15 +306,20 @@ void Executor::Impl::DeliverBase() {
     if (!why.empty()) {
       Emit({0, run().object, "deliver", "base_rejected", why, tried, X_WB.translation().x(), X_WB.translation().y(),
             YawOf(X_WB)});
-      continue;
+      return false;
     }
     deliver_torso = torso_here;
-    Emit({0, run().object, "deliver", "base_pose", "", tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
+    Emit({0, run().object, "deliver", "base_pose", moved, tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
     std::vector<Waypoint> drive;
     for (size_t i = 1; i < path->path.size(); ++i) drive.push_back({path->path[i], tucked ? q : cur.q});
     Move(drive);
     stage = Stage::kDescend;
-    return;
+    return true;
+  };
+  for (size_t c = 0; c < cands.size() && tried < static_cast<int>(cands.size()); ++c) {
+    RigidTransform X_WB = cands[c];
+    X_WB.translation().z() = cur.X_WB.translation().z();
+    if (Clear(X_WE, X_WB, cur.q, "deliver", static_cast<int>(cands.size()), tried, run().deliver_candidates, take)) return;
   }
   Fail("deliver", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
 }

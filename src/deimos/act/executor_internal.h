@@ -112,6 +112,21 @@ struct Executor::Impl {
   // samples; or, heuristically, poses facing the frame's edge, clear of it.
   std::vector<RigidTransform> Candidates(const RigidTransform& X_WF, const learn::PlanarGaussian& fit,
                                          std::vector<learn::Planar> known);
+  // Candidate X_WB as it is when the robot's body (body_links, with q) is clear of the
+  // furniture there; else moved in frame X_WF's plane (back from its edge, along it either way)
+  // to the nearest pose within opt.clear_max where it is, at most one per direction, each with
+  // how far and from what it was moved. Empty when there is none.
+  std::vector<std::pair<RigidTransform, std::string>> Cleared(const RigidTransform& X_WF, const RigidTransform& X_WB,
+                                                              std::span<const double> q);
+  // `take` tried on each of Cleared(X_WF, X_WB, q) until one is taken (true) or `tried` reaches
+  // `limit`; none: a rejection of `stage_name` counted in `tried` and `counted`.
+  bool Clear(const RigidTransform& X_WF, const RigidTransform& X_WB, std::span<const double> q,
+             const std::string& stage_name, int limit, int& tried, int& counted,
+             const std::function<bool(const RigidTransform&, const std::string&)>& take);
+  // Per robot link, 1 for what stays where it is when an arm folds: the base, the torso, the
+  // head, each arm's first link (a shoulder turns in place); 0 for the rest of the arms.
+  std::vector<std::uint8_t> body_links;
+  std::vector<Eigen::Vector2d> clear_steps;  // Cleared's displacements (X_WF's x, y), nearest first
 
   // --- stages -----------------------------------------------------------------------------------
 
@@ -133,6 +148,11 @@ struct Executor::Impl {
   void Approach();
 
   void Close();
+  // The lift after a grasp by arm `a` at (X_WB, q): up as far as the demonstrations lifted (g)
+  // or higher, over a target higher than the source; the first 3 cm unchecked (the fingers
+  // start on the surface).
+  bool LiftLine(int a, const RigidTransform& X_WB, const std::vector<double>& q, const learn::GraspCandidate& g,
+                std::vector<Waypoint>& line, std::string& why);
 
   sim::HeldObject Held() const;
 

@@ -77,6 +77,24 @@ void Executor::Impl::Approach() {
   stage = Stage::kClose;
 }
 
+bool Executor::Impl::LiftLine(int a, const RigidTransform& X_WB, const std::vector<double>& q, const learn::GraspCandidate& g,
+                              std::vector<Waypoint>& line, std::string& why) {
+  Obstacles o;
+  o.margin = 0.0;
+  o.ignore = {object};
+  kinematics::ForwardKinematics(*robot, *fk, q, X_WB);
+  const RigidTransform X_WC = fk->X_WL(chain(a).tip_link()) * profile->arms[a].X_TC;
+  // As high as the demonstrations lifted it, and higher where the target surface is: carried
+  // at the source's height, the object (and the hand) would drive into a higher target's edge.
+  const double rise = task->to.X_WF.translation().z() - task->from.X_WF.translation().z() + opt.carry_clearance;
+  for (double lift : {std::max(g.lift, rise), g.lift}) {
+    line.clear();
+    if (Line(a, X_WB, q, Lifted(X_WC, lift), o, line, why, 0.03)) return true;
+    if (lift == g.lift) break;
+  }
+  return false;
+}
+
 void Executor::Impl::Close() {
   if (state().held_object(gripper()) != object) {
     Fail("fetch", "grasp_missed", "the gripper closed without holding the " + run().object);
@@ -85,20 +103,7 @@ void Executor::Impl::Close() {
   Emit({0, run().object, "fetch", "grasped", ""});
   std::vector<Waypoint> line;
   std::string why;
-  Obstacles o;
-  o.margin = 0.0;
-  o.ignore = {object};
-  const RigidTransform X_WC = ToolNow(arm);
-  // As high as the demonstrations lifted it, and higher where the target surface is: carried
-  // at the source's height, the object (and the hand) would drive into a higher target's edge.
-  const double rise = task->to.X_WF.translation().z() - task->from.X_WF.translation().z() + opt.carry_clearance;
-  bool lifted = false;
-  for (double lift : {std::max(grasp->lift, rise), grasp->lift}) {
-    line.clear();
-    lifted = Line(arm, cur.X_WB, cur.q, Lifted(X_WC, lift), o, line, why, 0.03);
-    if (lifted || lift == grasp->lift) break;
-  }
-  if (!lifted) {
+  if (!LiftLine(arm, cur.X_WB, cur.q, *grasp, line, why)) {
     Fail("fetch", "arm_unreachable", "lift: " + why);
     return;
   }

@@ -108,14 +108,7 @@ class Demonstrator {
       if (profile.arms[a].hand == hand) arm_ = static_cast<int>(a);
     }
     X_SW_ = session.mapping().options().X_WS.inverse();
-    // The base and what is fixed to it: links whose chain to the root has no moving joint.
-    const model::RobotModel& robot = session.mapping().robot();
-    base_links_.assign(robot.num_links(), 0);
-    for (int l0 = 0; l0 < robot.num_links(); ++l0) {
-      int l = l0;
-      while (l > 0 && robot.joint(robot.link(l).parent_joint).type == model::JointType::kFixed) l = robot.link(l).parent_link;
-      base_links_[l0] = l <= 0;
-    }
+    base_links_ = sim::CollisionChecker::BaseLinks(session.mapping().robot());
     // The body as the person stands at the start (before the first tick it is the URDF's zero
     // posture, the PR2's arms straight out).
     op_.Wait(1.0 / session.rate());

@@ -57,6 +57,9 @@ class CollisionChecker {
   /// object is not checked): whether the base alone would touch something, say.
   Collision CheckLinks(const RigidTransform& X_WB, std::span<const double> q, std::span<const std::uint8_t> links,
                        double margin = 0.0);
+  /// The mask for CheckLinks of `robot`'s base and what is fixed to it: 1 for a link whose chain
+  /// to the root has no moving joint.
+  static std::vector<std::uint8_t> BaseLinks(const model::RobotModel& robot);
   /// Number of Check() calls so far.
   long checks() const { return checks_; }
 

@@ -439,24 +439,14 @@ TEST_F(ActTest, TheHeuristicBaselineStandsFacingTheEdge) {
 
 // The island walled in: the robot fetches the cup, then says it found no base pose to deliver
 // it from (after a bounded number of tries), instead of searching forever.
-TEST_F(ActTest, ABlockedIslandGivesNoBasePoseFound) {
-  ASSERT_TRUE(skills_);
+// The project's kitchen with `links` (URDF links and their joints to "room") added, written under `dir`.
+Result<sim::WorldModel> KitchenWith(const std::string& links, const fs::path& dir) {
   const fs::path src = deimos::testing::SourceDir() / "worlds/kitchen";
   std::ifstream in(src / "kitchen.urdf");
   std::stringstream urdf;
   urdf << in.rdbuf();
   std::string text = urdf.str();
-  // A wall 1.2 m high all round the island, 0.1 m out from it.
-  const std::string wall = R"(<link name="barrier">
-    <collision><origin xyz="-0.92 0 0.6"/><geometry><box size="0.05 2.0 1.2"/></geometry></collision>
-    <collision><origin xyz="-2.08 0 0.6"/><geometry><box size="0.05 2.0 1.2"/></geometry></collision>
-    <collision><origin xyz="-1.5 0.93 0.6"/><geometry><box size="1.2 0.05 1.2"/></geometry></collision>
-    <collision><origin xyz="-1.5 -0.93 0.6"/><geometry><box size="1.2 0.05 1.2"/></geometry></collision>
-  </link>
-  <joint name="barrier_joint" type="fixed"><parent link="room"/><child link="barrier"/></joint>
-</robot>)";
-  text.replace(text.rfind("</robot>"), 8, wall);
-  const fs::path dir = *dir_ / "blocked";
+  text.replace(text.rfind("</robot>"), 8, links + "\n</robot>");
   fs::create_directories(dir);
   std::ofstream(dir / "kitchen.urdf") << text;
   std::ifstream wj(src / "kitchen.json");
@@ -465,7 +455,20 @@ TEST_F(ActTest, ABlockedIslandGivesNoBasePoseFound) {
   const std::string objects = std::regex_replace(world_text.str(), std::regex("\"objects/"), "\"" + (src / "objects").string() + "/");
   std::ofstream(dir / "kitchen.json") << objects;
   Diagnostics d;
-  auto world = session::LoadWorld(dir / "kitchen.json", {}, d);
+  return session::LoadWorld(dir / "kitchen.json", {}, d);
+}
+
+TEST_F(ActTest, ABlockedIslandGivesNoBasePoseFound) {
+  ASSERT_TRUE(skills_);
+  // A wall 1.2 m high all round the island, 0.1 m out from it.
+  auto world = KitchenWith(R"(<link name="barrier">
+    <collision><origin xyz="-0.92 0 0.6"/><geometry><box size="0.05 2.0 1.2"/></geometry></collision>
+    <collision><origin xyz="-2.08 0 0.6"/><geometry><box size="0.05 2.0 1.2"/></geometry></collision>
+    <collision><origin xyz="-1.5 0.93 0.6"/><geometry><box size="1.2 0.05 1.2"/></geometry></collision>
+    <collision><origin xyz="-1.5 -0.93 0.6"/><geometry><box size="1.2 0.05 1.2"/></geometry></collision>
+  </link>
+  <joint name="barrier_joint" type="fixed"><parent link="room"/><child link="barrier"/></joint>)",
+                           *dir_ / "blocked");
   ASSERT_TRUE(world.ok()) << world.error().message;
   const CupRun r = RunCup(*skills_, &*world);
   ASSERT_EQ(r.runs.size(), 1u);
@@ -473,6 +476,62 @@ TEST_F(ActTest, ABlockedIslandGivesNoBasePoseFound) {
   EXPECT_EQ(r.runs[0].failure_stage, "deliver");
   EXPECT_EQ(r.runs[0].failure, "no_base_pose");
   EXPECT_EQ(r.runs[0].deliver_candidates, ExecutorOptions{}.max_base_candidates);
+}
+
+// Where the skill's base pose for the cup puts the base into a table's leg (a post 6 cm square
+// set into the base's right side there, the side of the arm that takes the cup), the robot
+// stands the nearest pose clear of it, along the counter, and still takes the cup at its first
+// candidate; not allowed to move (clear_max 0), that candidate is turned away for the post.
+TEST_F(ActTest, ABaseInATableLegStepsClearOfIt) {
+  ASSERT_TRUE(skills_);
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  TrialSpec spec;
+  spec.seed = 3;
+  spec.options.objects = {"cup"};
+  auto free = RunTrial(base->shared_robot(), base->mapping().profile(), base->sim_model().world(), *skills_, spec);
+  ASSERT_TRUE(free.ok()) << free.error().message;
+  const ActEvent* first = nullptr;
+  for (const ActEvent& e : free->events) {
+    if (!first && e.stage == "fetch" && e.what == "base_pose") first = &e;
+  }
+  ASSERT_TRUE(first);
+  ASSERT_EQ(first->tried, 1) << "the skill's first candidate is not free in the kitchen as it is";
+  // The post's centre 0.10 m behind the base's centre and 0.31 m to its right: inside its
+  // footprint (0.67 m square) by 5 cm, 0.70 m high.
+  const RigidTransform X_WB = YawFrame(Eigen::Vector3d(first->x, first->y, 0), first->yaw);
+  const Eigen::Vector3d p = X_WB * Eigen::Vector3d(-0.10, -0.31, 0.35);
+  char post[512];
+  std::snprintf(post, sizeof post, R"(<link name="leg"><collision><origin xyz="%.4f %.4f %.4f" rpy="0 0 %.4f"/>
+    <geometry><box size="0.06 0.06 0.70"/></geometry></collision></link>
+  <joint name="leg_joint" type="fixed"><parent link="room"/><child link="leg"/></joint>)",
+                p.x(), p.y(), p.z(), first->yaw);
+  auto world = KitchenWith(post, *dir_ / "leg");
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto moved = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills_, spec);
+  ASSERT_TRUE(moved.ok()) << moved.error().message;
+  ASSERT_EQ(moved->objects.size(), 1u);
+  EXPECT_TRUE(moved->objects[0].success) << moved->objects[0].stage << "/" << moved->objects[0].reason;
+  std::string turned;
+  for (const ActEvent& e : moved->events) {
+    if (e.what == "base_rejected") turned += e.reason + "; ";
+  }
+  EXPECT_EQ(moved->objects[0].fetch_candidates, 1) << turned;
+  std::string detail;
+  for (const ActEvent& e : moved->events) {
+    if (detail.empty() && e.stage == "fetch" && e.what == "base_pose") detail = e.reason;
+  }
+  EXPECT_NE(detail.find("moved"), std::string::npos) << detail;
+  EXPECT_NE(detail.find("leg"), std::string::npos) << detail;
+  spec.options.clear_max = 0;
+  auto stuck = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills_, spec);
+  ASSERT_TRUE(stuck.ok());
+  std::string rejected;
+  for (const ActEvent& e : stuck->events) {
+    if (rejected.empty() && e.stage == "fetch" && e.what == "base_rejected") rejected = e.reason;
+  }
+  EXPECT_NE(rejected.find("leg"), std::string::npos) << "the first candidate: " << rejected;
+  EXPECT_GT(stuck->objects[0].fetch_candidates, 1);
 }
 
 TEST(EvaluationTest, WilsonIntervals) {
