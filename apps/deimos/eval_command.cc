@@ -1,22 +1,16 @@
 // deimos eval: the robot alone, many trials per condition on the same seeds, success rates with
 // 95 % Wilson intervals, failures by stage and reason, base candidates, planning time.
+#include <unistd.h>
+
 #include <algorithm>
-#include <atomic>
-#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <map>
-#include <mutex>
+#include <optional>
 #include <thread>
 
-#include <chrono>
-#include <optional>
-#include <unistd.h>
-
+#include "deimos/act/condition_evaluation.h"
 #include "deimos/act/world_evaluation.h"
-#include "deimos/record/store.h"
-#include "deimos/session/demonstrations.h"
 #include "bench_common.h"
 #include "eval_report.h"
 #include "learn_common.h"
@@ -43,72 +37,6 @@ struct EvalArgs {
   bool conditions_given = false;
 };
 
-struct Condition {
-  std::string name, note;
-  const Loaded* world = nullptr;
-  std::vector<learn::SkillModel> skills;  // per seed
-  act::BasePoses base_poses = act::BasePoses::kSkills;
-};
-
-struct Result1 {
-  int condition = 0, seed = 0;
-  act::Trial trial;
-  std::string error;
-};
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  const double f = pos - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-
-// Runs every (condition, seed, run) on `jobs` threads; the same trial seeds for every condition.
-std::vector<Result1> RunAll(const std::vector<Condition>& conditions, const std::vector<int>& which, const EvalArgs& a,
-                            int runs, const std::string& label) {
-  struct Item {
-    int condition, seed, run;
-  };
-  std::vector<Item> items;
-  for (int c : which)
-    for (int s = 0; s < a.seeds; ++s)
-      for (int r = 0; r < runs; ++r) items.push_back({c, s, r});
-  std::vector<Result1> results(items.size());
-  std::atomic<size_t> next{0}, done{0};
-  std::mutex print;
-  const int jobs = a.jobs > 0 ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
-  auto worker = [&] {
-    for (size_t i; (i = next++) < items.size();) {
-      const Item& it = items[i];
-      const Condition& c = conditions[it.condition];
-      act::TrialSpec spec;
-      spec.seed = (a.seed_base + it.seed + 1) * 100000 + it.run;
-      spec.options.base_poses = c.base_poses;
-      spec.sleep = !a.no_sleep;
-      auto t = act::RunTrial(c.world->robot, c.world->profile, c.world->world, c.skills[it.seed], spec);
-      results[i].condition = it.condition;
-      results[i].seed = it.seed;
-      if (t.ok()) {
-        results[i].trial = std::move(t).value();
-      } else {
-        results[i].error = t.error().message;
-      }
-      const size_t n = ++done;
-      std::lock_guard<std::mutex> lock(print);
-      const int width = 40, filled = static_cast<int>(width * n / items.size());
-      std::fprintf(stderr, "\r  %-22s [%s%s] %zu/%zu", label.c_str(), std::string(filled, '#').c_str(),
-                   std::string(width - filled, '.').c_str(), n, items.size());
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
-  for (std::thread& t : threads) t.join();
-  std::fprintf(stderr, "\n");
-  return results;
-}
-
 }  // namespace
 
 Json RateJson(int success, int trials) {
@@ -118,64 +46,31 @@ Json RateJson(int success, int trials) {
 
 namespace {
 
-Json Summary(const Condition& c, const std::vector<Result1>& results, int index, double wall, int jobs) {
-  std::map<std::string, std::pair<int, int>> per_object;  // object -> (successes, trials)
-  std::map<std::string, int> failures;                    // "stage/reason" -> count
-  std::vector<double> fetch, deliver, ik, plan, sim_s, wall_s;
-  int full = 0, trials = 0, errors = 0, collisions = 0;
-  double sim_total = 0, wall_total = 0;
-  for (const Result1& r : results) {
-    if (r.condition != index) continue;
-    if (!r.error.empty()) {
-      ++errors;
-      continue;
-    }
-    ++trials;
-    full += r.trial.full;
-    collisions += r.trial.collisions;
-    sim_total += r.trial.sim_seconds;
-    wall_total += r.trial.wall_seconds;
-    for (const ObjectOutcome& o : r.trial.objects) {
-      auto& po = per_object[o.object];
-      po.first += o.success;
-      ++po.second;
-      if (!o.success) ++failures[o.stage + "/" + o.reason];
-      fetch.push_back(o.fetch_candidates);
-      if (o.deliver_candidates > 0) deliver.push_back(o.deliver_candidates);
-      ik.push_back(o.ik_calls);
-      for (double p : o.plan_seconds) plan.push_back(p);
-      sim_s.push_back(o.sim_seconds);
-      wall_s.push_back(o.wall_seconds);
-    }
-  }
-  int ok = 0, n = 0;
+// A condition's summary as --json prints it (docs/benchmarks.md).
+Json SummaryJson(const act::ConditionSummary& c, int jobs) {
   Json objects = Json::object();
-  for (const auto& [name, po] : per_object) {
-    ok += po.first;
-    n += po.second;
-    objects[name] = RateJson(po.first, po.second);
-  }
+  for (const auto& [name, po] : c.per_object) objects[name] = RateJson(po.first, po.second);
   Json fail = Json::object();
-  for (const auto& [k, v] : failures) fail[k] = v;
+  for (const auto& [k, v] : c.failures) fail[k] = v;
   return {{"type", "condition"},
-          {"condition", c.name},
+          {"condition", c.condition},
           {"note", c.note},
-          {"trials", trials},
-          {"errors", errors},
-          {"per_object", RateJson(ok, n)},
-          {"full_runs", RateJson(full, trials)},
+          {"trials", c.trials},
+          {"errors", c.errors},
+          {"per_object", RateJson(c.successes, c.objects)},
+          {"full_runs", RateJson(c.full, c.trials)},
           {"objects", objects},
           {"failures", fail},
-          {"base_candidates_fetch", {{"median", Quantile(fetch, 0.5)}, {"p90", Quantile(fetch, 0.9)}}},
-          {"base_candidates_deliver", {{"median", Quantile(deliver, 0.5)}, {"p90", Quantile(deliver, 0.9)}}},
-          {"ik_calls_per_object", {{"median", Quantile(ik, 0.5)}, {"p90", Quantile(ik, 0.9)}}},
-          {"planning_ms", {{"p50", 1000 * Quantile(plan, 0.5)}, {"p99", 1000 * Quantile(plan, 0.99)}, {"queries", plan.size()}}},
-          {"sim_seconds_per_object", Quantile(sim_s, 0.5)},
-          {"wall_seconds_per_object", Quantile(wall_s, 0.5)},
-          {"real_time_factor", wall_total > 0 ? sim_total / wall_total : 0},
-          {"trials_per_minute", wall > 0 ? 60.0 * trials / wall : 0},
+          {"base_candidates_fetch", {{"median", c.fetch_median}, {"p90", c.fetch_p90}}},
+          {"base_candidates_deliver", {{"median", c.deliver_median}, {"p90", c.deliver_p90}}},
+          {"ik_calls_per_object", {{"median", c.ik_median}, {"p90", c.ik_p90}}},
+          {"planning_ms", {{"p50", 1000 * c.plan_p50}, {"p99", 1000 * c.plan_p99}, {"queries", c.plan_queries}}},
+          {"sim_seconds_per_object", c.sim_per_object},
+          {"wall_seconds_per_object", c.wall_per_object},
+          {"real_time_factor", c.real_time_factor},
+          {"trials_per_minute", c.wall > 0 ? 60.0 * c.trials / c.wall : 0},
           {"jobs", jobs},
-          {"collisions", collisions}};
+          {"collisions", c.collisions}};
 }
 
 void PrintSummary(const Json& j) {
@@ -200,8 +95,8 @@ void PrintSummary(const Json& j) {
 // A page a person would rather look at than read: success per condition with its interval,
 // failures by reason, and a top view of the kitchen (where the people stood, where the robot
 // tried to stand, where the objects ended).
-Status WriteReport(const std::string& path, const std::vector<Condition>& conditions, const std::vector<Json>& summaries,
-                   const std::vector<Result1>& results) {
+Status WriteReport(const std::string& path, const std::vector<act::TrialCondition>& conditions, const std::vector<Json>& summaries,
+                   const std::vector<act::ConditionTrial>& results) {
   std::ofstream out(path);
   if (!out) return Error{ErrorCode::kIo, "cannot write " + path};
   out << ReportHead("deimos eval")
@@ -229,30 +124,30 @@ Status WriteReport(const std::string& path, const std::vector<Condition>& condit
   out << "</table>";
   // Top view, one per world: furniture boxes, people (the skill's base poses at the default
   // spawn), the robot's tries, the objects' ends.
-  std::vector<const Loaded*> worlds;
-  for (const Condition& c : conditions) {
+  std::vector<const sim::WorldModel*> worlds;
+  for (const act::TrialCondition& c : conditions) {
     if (std::find(worlds.begin(), worlds.end(), c.world) == worlds.end()) worlds.push_back(c.world);
   }
-  for (const Loaded* w : worlds) {
+  for (const sim::WorldModel* w : worlds) {
     TopView v;
-    v.world = &w->world;
-    const sim::Task& task = *w->world.task;
+    v.world = w;
+    const sim::Task& task = *w->task;
     for (size_t ci = 0; ci < conditions.size(); ++ci) {
       if (conditions[ci].world != w || conditions[ci].skills.empty()) continue;
       for (const learn::ObjectSkill& s : conditions[ci].skills.front().objects) {
-        const int i = w->world.FindObject(s.object);
+        const int i = w->FindObject(s.object);
         if (i < 0) continue;
-        const RigidTransform E = learn::EdgeFrame(task.from, w->world.objects[i].X_WO_spawn.translation());
+        const RigidTransform E = learn::EdgeFrame(task.from, w->objects[i].X_WO_spawn.translation());
         for (const learn::GraspCandidate& g : s.grasps) v.people.push_back((E * Eigen::Vector3d(g.base[0], g.base[1], 0)).head<2>());
       }
       break;
     }
-    for (const Result1& r : results) {
+    for (const act::ConditionTrial& r : results) {
       if (conditions[r.condition].world != w || v.tried.size() > act::ConditionResult::kMaxTried) continue;
       v.tried.insert(v.tried.end(), r.trial.tried.begin(), r.trial.tried.end());
       for (const ObjectOutcome& o : r.trial.objects) v.ends.push_back(o.end);
     }
-    out << "<h2>" << w->world.name << "</h2><p><small>grey: furniture; blue: where the people stood; green/red: where the "
+    out << "<h2>" << w->name << "</h2><p><small>grey: furniture; blue: where the people stood; green/red: where the "
            "robot stood / was rejected; black: where the objects ended; gold: their places</small></p>"
         << TopViewSvg(v);
   }
@@ -272,14 +167,15 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
     w.work = a.work, w.json = a.json, w.no_sleep = a.no_sleep, w.report = a.report;
     return RunEvalWorlds(w);
   }
-  auto base = LoadAll(a.model);
-  if (!base.ok()) {
-    std::cerr << "deimos eval: " << base.error().message << "\n";
+  auto fail = [](const std::string& m) {
+    std::cerr << "deimos eval: " << m << "\n";
     return 1;
-  }
-  const std::vector<std::string> wanted = SplitList(a.conditions);
-  auto wants = [&](const std::string& c) { return std::find(wanted.begin(), wanted.end(), c) != wanted.end(); };
-  for (const std::string& c : wanted) {
+  };
+  auto base = LoadAll(a.model);
+  if (!base.ok()) return fail(base.error().message);
+  act::WorldConditionsSpec spec;
+  spec.conditions = SplitList(a.conditions);
+  for (const std::string& c : spec.conditions) {
     if (c != "embodied" && c != "hands-only" && c != "heuristic" && c != "efficiency" && c != "rearranged") {
       std::cerr << "deimos eval: --conditions: unknown condition '" << c
                 << "' (embodied, hands-only, heuristic, efficiency, rearranged)\n";
@@ -287,138 +183,35 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
     }
   }
   std::optional<Loaded> rearranged;
-  if (wants("rearranged")) {
+  if (std::find(spec.conditions.begin(), spec.conditions.end(), "rearranged") != spec.conditions.end()) {
     ModelArgs m = a.model;
     m.world = a.rearranged.empty() ? DataDir() / "worlds/kitchen/kitchen_rearranged.json" : a.rearranged;
     auto r = LoadAll(m);
-    if (!r.ok()) {
-      std::cerr << "deimos eval: " << r.error().message << "\n";
-      return 1;
-    }
+    if (!r.ok()) return fail(r.error().message);
     rearranged = std::move(r).value();
+    spec.rearranged = &rearranged->world;
   }
-  const fs::path work = a.work.empty() ? fs::temp_directory_path() / ("deimos-eval-" + std::to_string(getpid())) : fs::path(a.work);
-  fs::create_directories(work);
-  // Demonstration sets: per seed, embodied and (for hands-only) free hands.
-  auto demos = [&](int s, bool hands) -> Result<std::string> {
-    const fs::path db = work / ((hands ? "hands_" : "embodied_") + std::to_string(a.seed_base + s + 1) + ".db");
-    if (fs::exists(db)) return db.string();
-    session::DemoOptions o;
-    o.per_object = a.per_object;
-    o.seed = a.seed_base + s + 1;
-    o.hands_only = hands;
-    std::fprintf(stderr, "  demonstrations %s, seed %llu\n", hands ? "hands-only" : "embodied",
-                 static_cast<unsigned long long>(o.seed));
-    return act::RecordDemoSet(base->robot, base->profile, base->world, db, o);
+  spec.work = a.work.empty() ? fs::temp_directory_path() / ("deimos-eval-" + std::to_string(getpid())) : fs::path(a.work);
+  spec.per_object = a.per_object;
+  spec.sweep_runs = a.sweep_runs;
+  spec.feet_offsets.clear();
+  for (const std::string& f : SplitList(a.feet_offsets)) spec.feet_offsets.push_back(std::stod(f));
+  spec.trials.runs = a.runs, spec.trials.seeds = a.seeds, spec.trials.seed_base = a.seed_base, spec.trials.jobs = a.jobs;
+  spec.trials.sleep = !a.no_sleep;
+  spec.trials.progress = [](const std::string& label, int n, int total) {
+    const int width = 40, filled = static_cast<int>(width * static_cast<long>(n) / total);
+    std::fprintf(stderr, "\r  %-22s [%s%s] %d/%d%s", label.c_str(), std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), n, total, n == total ? "\n" : "");
   };
-  auto learn_from = [&](const std::string& db, bool hands, double feet, int per_object) -> Result<learn::SkillModel> {
-    auto store = record::OpenStore(db);
-    if (!store.ok()) return store.error();
-    learn::LearnOptions o = LearnOptionsFor(*base);
-    o.hands_only = hands;
-    o.hands.feet_offset = feet;
-    o.per_object = per_object;
-    return learn::Learn(**store, {}, o);
-  };
-  std::vector<Condition> conditions;
-  auto add = [&](Condition c) {
-    conditions.push_back(std::move(c));
-    return static_cast<int>(conditions.size()) - 1;
-  };
-  auto fail = [](const Error& e) {
-    std::cerr << "deimos eval: " << e.message << "\n";
-    return 1;
-  };
-  std::vector<learn::SkillModel> embodied;
-  for (int s = 0; s < a.seeds; ++s) {
-    auto db = demos(s, false);
-    if (!db.ok()) return fail(db.error());
-    auto sk = learn_from(*db, false, 0, a.per_object);
-    if (!sk.ok()) return fail(sk.error());
-    embodied.push_back(*sk);
-  }
-  std::vector<int> main_conditions;
-  if (wants("embodied")) {
-    main_conditions.push_back(add({"embodied", std::to_string(a.per_object) + " episodes per object", &*base, embodied}));
-  }
-  if (wants("heuristic")) {
-    main_conditions.push_back(add({"heuristic", "no episodes for base poses: facing the edge, just clear of it (grasps from the embodied skills)",
-                                   &*base, embodied, act::BasePoses::kHeuristic}));
-  }
-  if (wants("efficiency")) {
-    for (int k : {1, 3, 5}) {
-      std::vector<learn::SkillModel> few;
-      for (int s = 0; s < a.seeds; ++s) {
-        auto db = demos(s, false);
-        if (!db.ok()) return fail(db.error());
-        auto sk = learn_from(*db, false, 0, k);
-        if (!sk.ok()) return fail(sk.error());
-        few.push_back(*sk);
-      }
-      main_conditions.push_back(add({"embodied-" + std::to_string(k), std::to_string(k) + " episodes per object", &*base, few}));
-    }
-  }
-  if (wants("rearranged")) {
-    main_conditions.push_back(add({"rearranged", "skills from the original kitchen, run in " + rearranged->world_path.filename().string(),
-                                   &*rearranged, embodied}));
-  }
-  if (wants("hands-only")) {
-    // Sweep the feet offset on a few runs of the first seed, then the best on every run.
-    std::vector<int> sweep;
-    std::vector<double> offsets;
-    for (const std::string& f : SplitList(a.feet_offsets)) offsets.push_back(std::stod(f));
-    std::vector<std::vector<learn::SkillModel>> per_offset;
-    for (double f : offsets) {
-      std::vector<learn::SkillModel> hs;
-      for (int s = 0; s < a.seeds; ++s) {
-        auto db = demos(s, true);
-        if (!db.ok()) return fail(db.error());
-        auto sk = learn_from(*db, true, f, a.per_object);
-        if (!sk.ok()) return fail(sk.error());
-        hs.push_back(*sk);
-      }
-      per_offset.push_back(hs);
-      char name[64];
-      std::snprintf(name, sizeof name, "hands-only sweep %.2f m", f);
-      sweep.push_back(add({name, "feet offset sweep", &*base, hs}));
-    }
-    EvalArgs one = a;
-    one.seeds = 1;
-    const auto swept = RunAll(conditions, sweep, one, a.sweep_runs, "feet-offset sweep");
-    int best = 0;
-    double best_rate = -1;
-    for (size_t i = 0; i < sweep.size(); ++i) {
-      const Json j = Summary(conditions[sweep[i]], swept, sweep[i], 0, 1);
-      if (a.json) {  // one JSON object per line, like the conditions
-        std::cout << Json{{"type", "sweep"}, {"condition", "hands-only"}, {"feet_offset", offsets[i]},
-                          {"runs", a.sweep_runs}, {"per_object", j["per_object"]}}.dump()
-                  << "\n";
-      } else {
-        std::printf("%-26s per object %.1f %% (%d runs of seed 1)\n", conditions[sweep[i]].name.c_str(),
-                    100 * j["per_object"]["rate"].get<double>(), a.sweep_runs);
-      }
-      if (j["per_object"]["rate"].get<double>() > best_rate) {
-        best_rate = j["per_object"]["rate"].get<double>();
-        best = static_cast<int>(i);
-      }
-    }
-    char note[96];
-    std::snprintf(note, sizeof note, "free hands, feet %.2f m behind the eyes (best of the sweep)", offsets[best]);
-    main_conditions.push_back(add({"hands-only", note, &*base, per_offset[best]}));
-  }
+  const int jobs = a.jobs > 0 ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
   std::vector<Json> summaries;
-  std::vector<Result1> all;
-  for (int c : main_conditions) {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto results = RunAll(conditions, {c}, a, a.runs, conditions[c].name);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const int jobs = a.jobs > 0 ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
-    Json j = Summary(conditions[c], results, c, wall, jobs);
+  spec.done = [&](const act::ConditionSummary& c, const std::vector<act::ConditionTrial>& trials) {
+    Json j = SummaryJson(c, jobs);
     if (a.json) {
       std::cout << j.dump() << "\n";
-      for (const Result1& r : results) {
+      for (const act::ConditionTrial& r : trials) {
         Json t = r.error.empty() ? TrialJson(r.trial) : Json{{"type", "trial"}, {"error", r.error}};
-        t["condition"] = conditions[c].name;
+        t["condition"] = c.condition;
         std::cout << t.dump() << "\n";
       }
     } else {
@@ -427,11 +220,25 @@ int RunEval(const EvalArgs& a, std::vector<Json>* out = nullptr) {
     std::fflush(stdout);
     if (out) out->push_back(j);
     summaries.push_back(j);
-    all.insert(all.end(), results.begin(), results.end());
-  }
+  };
+  spec.swept = [&](const std::vector<act::SweepPoint>& sweep) {
+    for (const act::SweepPoint& p : sweep) {
+      const Json j = SummaryJson(p.summary, jobs);
+      if (a.json) {  // one JSON object per line, like the conditions
+        std::cout << Json{{"type", "sweep"}, {"condition", "hands-only"}, {"feet_offset", p.feet_offset},
+                          {"runs", a.sweep_runs}, {"per_object", j["per_object"]}}.dump()
+                  << "\n";
+      } else {
+        std::printf("%-26s per object %.1f %% (%d runs of seed 1)\n", p.summary.condition.c_str(),
+                    100 * j["per_object"]["rate"].get<double>(), a.sweep_runs);
+      }
+    }
+  };
+  auto eval = act::EvaluateConditions(base->robot, base->profile, base->world, spec);
+  if (!eval.ok()) return fail(eval.error().message);
   if (!a.report.empty()) {
-    Status written = WriteReport(a.report, conditions, summaries, all);
-    if (!written.ok()) return fail(written.error());
+    Status written = WriteReport(a.report, eval->conditions, summaries, eval->trials);
+    if (!written.ok()) return fail(written.error().message);
     std::fprintf(stderr, "  report: %s\n", a.report.c_str());
   }
   return 0;

@@ -5,6 +5,7 @@
 #include <mutex>
 #include <thread>
 
+#include "deimos/act/condition_evaluation.h"
 #include "deimos/record/store.h"
 
 namespace deimos::act {
@@ -53,18 +54,6 @@ double Median(std::vector<int> v) {
 
 namespace {
 
-// Runs `count` jobs on `threads` threads; job(i) for every i, each exactly once.
-void Parallel(int count, int threads, const std::function<void(int)>& job) {
-  std::atomic<int> next{0};
-  std::vector<std::thread> pool;
-  for (int t = 0; t < std::max(1, std::min(threads, count)); ++t) {
-    pool.emplace_back([&] {
-      for (int i; (i = next++) < count;) job(i);
-    });
-  }
-  for (std::thread& t : pool) t.join();
-}
-
 // One world's demonstration set of seed `seed`: recorded once into the world's own folder (its
 // name and content hash: a world edited since gets a new set), then reused.
 Result<std::string> DemoSet(const std::shared_ptr<const model::RobotModel>& robot, const embody::RobotProfile& profile,
@@ -110,7 +99,7 @@ Result<WorldEvaluation> EvaluateWorlds(std::shared_ptr<const model::RobotModel> 
   std::vector<std::string> errors(skills.size());
   std::atomic<int> made{0};
   std::mutex progress;
-  Parallel(static_cast<int>(skills.size()), threads, [&](int i) {
+  ParallelFor(static_cast<int>(skills.size()), threads, [&](int i) {
     const EvalWorld& w = worlds[i / spec.seeds];
     const std::uint64_t seed = spec.seed_base + i % spec.seeds + 1;
     auto db = DemoSet(robot, profile, w, seed, spec);
@@ -155,7 +144,7 @@ Result<WorldEvaluation> EvaluateWorlds(std::shared_ptr<const model::RobotModel> 
   }
   std::vector<Result<Trial>> trials(items.size(), InvalidInput("not run"));
   std::atomic<int> done{0};
-  Parallel(static_cast<int>(items.size()), threads, [&](int i) {
+  ParallelFor(static_cast<int>(items.size()), threads, [&](int i) {
     const Item& it = items[i];
     const std::string& condition = spec.conditions[it.condition];
     TrialSpec t;

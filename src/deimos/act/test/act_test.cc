@@ -1,6 +1,6 @@
-// The robot alone: learning gives the candidates a recorded episode implies, the planners'
-// collision check agrees with the simulation, one seeded cup run succeeds within every joint
-// and velocity limit and replays identically, a blocked island gives "no base pose found".
+// The robot alone: learning gives the candidates a recorded episode implies, one seeded cup run
+// succeeds within every joint and velocity limit and replays identically, a blocked island
+// gives "no base pose found", a base in a table's leg steps clear of it, the torso rises.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,9 +10,7 @@
 #include <sstream>
 
 #include "deimos/act/evaluation.h"
-#include "deimos/act/planning.h"
-#include "deimos/act/world_evaluation.h"
-#include "deimos/sim/kitchen_generator.h"
+#include "deimos/act/test/worlds.h"
 #include "deimos/common/testing.h"
 #include "deimos/learn/learner.h"
 #include "deimos/session/demonstrations.h"
@@ -23,10 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using session::testing::KitchenSession;
-
-RigidTransform Base(double x, double y, double yaw) {
-  return MakeTransformRpy(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(0, 0, yaw));
-}
+using testing::LowTableHighIsland;
 
 learn::LearnOptions OptionsFor(const session::Session& s) {
   learn::LearnOptions o;
@@ -207,8 +202,6 @@ TEST_F(ActTest, ADetachOnTheWayIsKeptAReleaseDetachedIsLeftOut) {
   EXPECT_EQ(left.rejected.count("released detached"), 1u) << [&] { std::string w; for (const auto& [k, n] : left.rejected) w += k + " "; return w; }();
 }
 
-// The checker says what the simulation says: the robot driven (by ticks) to a pose touches the
-// furniture in MuJoCo exactly when the checker says it would.
 // Episodes know their world. A cup episode recorded in a copy of the rearranged kitchen, learned
 // with the project's kitchen as the given world: judged in the world it was recorded in (its
 // world file, its island turned 90 degrees), not rejected as placed elsewhere; left out or judged
@@ -269,73 +262,6 @@ TEST(LearnWorldsTest, AnEpisodeIsJudgedInTheWorldItWasRecordedIn) {
   ASSERT_EQ(changed->report.episodes_left_out.size(), 1u);
   EXPECT_NE(changed->report.episodes_left_out.begin()->first.find("kitchen_rearranged.json has changed since"), std::string::npos)
       << changed->report.episodes_left_out.begin()->first;
-}
-
-TEST(CollisionCheckerTest, AgreesWithTheSimulation) {
-  auto s = KitchenSession();
-  ASSERT_TRUE(s);
-  sim::CollisionChecker checker(s->shared_sim_model());
-  std::vector<double> q = s->mapping().MakeState().last().q;
-  struct Case {
-    double x, y;
-    bool collides;
-  };
-  // Facing +x; the base is 0.67 m square. The drawer handle sticks out of the sink counter to
-  // x = 1.15; the island's edge is at x = -1.02.
-  const Case cases[] = {{0.30, 0.0, false}, {0.86, -0.05, true}, {-0.30, 0.0, false}, {-0.75, 0.0, true}};
-  for (const Case& c : cases) {
-    s->Reset();
-    for (int i = 1; i <= 120; ++i) s->Drive(Base(0.4 + (c.x - 0.4) * i / 120.0, c.y * i / 120.0, 0), q);
-    for (int i = 0; i < 5; ++i) s->Drive(Base(c.x, c.y, 0), q);
-    std::vector<sim::RobotContact> contacts;
-    s->world().RobotFurnitureContacts(contacts);
-    checker.Update(s->world());
-    const sim::Collision col = checker.Check(Base(c.x, c.y, 0), q);
-    EXPECT_EQ(col.colliding, c.collides) << c.x << ": " << Describe(s->sim_model(), col);
-    EXPECT_EQ(!contacts.empty(), col.colliding) << c.x << ": the simulation has " << contacts.size() << " contacts";
-  }
-  EXPECT_GT(checker.checks(), 0);
-}
-
-TEST(PlanningTest, BaseAndArmPlansAreCollisionFreeAndRepeatable) {
-  auto s = KitchenSession();
-  ASSERT_TRUE(s);
-  sim::CollisionChecker checker(s->shared_sim_model());
-  checker.Update(s->world());
-  std::vector<double> q = s->mapping().MakeState().last().q;
-  // Around the island: from in front of the sink counter to behind the island.
-  Obstacles o;
-  auto plan = PlanBase(checker, Base(0.3, 0, 0), Base(-2.6, 0.0, M_PI), q, o);
-  ASSERT_TRUE(plan.ok()) << plan.error().message;
-  for (size_t i = 0; i + 1 < plan->path.size(); ++i) {
-    for (int k = 0; k <= 50; ++k) {
-      const double t = k / 50.0;
-      RigidTransform X = plan->path[i];
-      X.translation() = (1 - t) * plan->path[i].translation() + t * plan->path[i + 1].translation();
-      // (headings change along segments too; the planner checks them, this checks positions)
-      X.linear() = (t < 0.5 ? plan->path[i] : plan->path[i + 1]).linear();
-      EXPECT_FALSE(checker.Check(X, q, {}, {}, 0.0).colliding) << "segment " << i << " at " << t;
-    }
-  }
-  // Into a wall: an error, not a hang.
-  auto wall = PlanBase(checker, Base(0.3, 0, 0), Base(4.0, 0, 0), q, o);
-  EXPECT_FALSE(wall.ok()) << Describe(s->sim_model(), checker.Check(Base(4.0, 0, 0), q));
-  // An arm: from the rest posture to a configuration with the gripper over the counter.
-  const kinematics::KinematicChain& chain = s->mapping().chain(0);
-  std::vector<double> goal(chain.num_dofs());
-  chain.FromModel(q, goal);
-  goal[0] -= 0.8;
-  goal[1] -= 0.4;
-  ArmPlanOptions ao;
-  ao.time_budget = 1e9;  // iterations, not the clock, end the search
-  ao.seed = 7;
-  auto a1 = PlanArm(checker, chain, Base(0.45, -0.3, 0), q, goal, o, ao);
-  auto a2 = PlanArm(checker, chain, Base(0.45, -0.3, 0), q, goal, o, ao);
-  ASSERT_TRUE(a1.ok()) << a1.error().message;
-  ASSERT_TRUE(a2.ok());
-  ASSERT_EQ(a1->path.size(), a2->path.size());
-  for (size_t i = 0; i < a1->path.size(); ++i) EXPECT_EQ(a1->path[i], a2->path[i]);
-  EXPECT_EQ(a1->path.back(), goal);
 }
 
 // The limits and identity of one seeded cup run, ticked here to see every tick.
@@ -437,8 +363,6 @@ TEST_F(ActTest, TheHeuristicBaselineStandsFacingTheEdge) {
   EXPECT_LE(r.worst_velocity, 1e-6) << r.worst_dof;
 }
 
-// The island walled in: the robot fetches the cup, then says it found no base pose to deliver
-// it from (after a bounded number of tries), instead of searching forever.
 // The project's kitchen with `links` (URDF links and their joints to "room") added, written under `dir`.
 Result<sim::WorldModel> KitchenWith(const std::string& links, const fs::path& dir) {
   const fs::path src = deimos::testing::SourceDir() / "worlds/kitchen";
@@ -458,6 +382,8 @@ Result<sim::WorldModel> KitchenWith(const std::string& links, const fs::path& di
   return session::LoadWorld(dir / "kitchen.json", {}, d);
 }
 
+// The island walled in: the robot fetches the cup, then says it found no base pose to deliver
+// it from (after a bounded number of tries), instead of searching forever.
 TEST_F(ActTest, ABlockedIslandGivesNoBasePoseFound) {
   ASSERT_TRUE(skills_);
   // A wall 1.2 m high all round the island, 0.1 m out from it.
@@ -534,32 +460,6 @@ TEST_F(ActTest, ABaseInATableLegStepsClearOfIt) {
   EXPECT_GT(stuck->objects[0].fetch_candidates, 1);
 }
 
-TEST(EvaluationTest, WilsonIntervals) {
-  auto [lo, hi] = Wilson(45, 50);
-  EXPECT_NEAR(lo, 0.7864, 1e-3);
-  EXPECT_NEAR(hi, 0.9565, 1e-3);
-  auto [lo0, hi0] = Wilson(0, 10);
-  EXPECT_EQ(lo0, 0.0);
-  EXPECT_NEAR(hi0, 0.2775, 1e-3);
-}
-
-}  // namespace
-}  // namespace deimos::act
-
-namespace deimos::act {
-namespace {
-
-// A generated kitchen whose source is a table (0.72 m) and whose target an island (0.94 m),
-// 0.22 m higher: the kitchen of seed 16.
-Result<sim::WorldModel> LowTableHighIsland(const fs::path& dir) {
-  sim::KitchenOptions o;
-  o.seed = 16;
-  auto k = sim::GenerateKitchen(o);
-  if (!k.ok()) return k.error();
-  if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
-  Diagnostics d;
-  return session::LoadWorld(dir / k->world_file, {}, d);
-}
 
 // A skill learned at the project's counter (0.90 m to 0.92 m) carries the cup from a table at
 // 0.72 m to an island at 0.94 m: the travel posture clears the higher surface, the torso follows
@@ -619,48 +519,6 @@ TEST_F(ActTest, ATorsoTooLowForAHighPlaceRisesToIt) {
   auto risen = RunTrial(base->shared_robot(), base->mapping().profile(), *world, low, spec);
   ASSERT_TRUE(risen.ok());
   EXPECT_TRUE(risen->objects[0].success) << risen->objects[0].stage << "/" << risen->objects[0].reason;
-}
-
-// The evaluation across worlds: per world its own demonstrations, skills and the three
-// conditions (transfer left out in the first world, its source), the scripted person's
-// figures; the same results on one thread and on two.
-TEST(WorldEvaluationTest, EveryWorldAndConditionOnceTheSameOnOneOrTwoThreads) {
-  const fs::path dir = deimos::testing::TempDir("world_eval");
-  auto base = KitchenSession();
-  ASSERT_TRUE(base);
-  auto kitchen = LowTableHighIsland(dir / "kitchen_16");
-  ASSERT_TRUE(kitchen.ok()) << kitchen.error().message;
-  const std::vector<EvalWorld> worlds{{"deimos_kitchen", base->sim_model().world()}, {"kitchen_16", *kitchen}};
-  WorldEvalSpec spec;
-  spec.runs = 1;
-  spec.per_object = 1;
-  spec.work = dir / "work";
-  spec.jobs = 1;
-  auto one = EvaluateWorlds(base->shared_robot(), base->mapping().profile(), worlds, spec);
-  ASSERT_TRUE(one.ok()) << one.error().message;
-  spec.jobs = 2;
-  auto two = EvaluateWorlds(base->shared_robot(), base->mapping().profile(), worlds, spec);
-  ASSERT_TRUE(two.ok()) << two.error().message;
-  std::vector<std::string> rows;
-  for (const ConditionResult& r : one->results) rows.push_back(r.world + " " + r.condition);
-  EXPECT_EQ(rows, (std::vector<std::string>{"deimos_kitchen embodied", "deimos_kitchen heuristic", "kitchen_16 embodied",
-                                            "kitchen_16 transfer", "kitchen_16 heuristic"}));
-  ASSERT_EQ(two->results.size(), one->results.size());
-  for (size_t i = 0; i < one->results.size(); ++i) {
-    EXPECT_EQ(one->results[i].runs, 1);
-    EXPECT_EQ(one->results[i].objects, 3);
-    EXPECT_EQ(one->results[i].successes, two->results[i].successes) << rows[i];
-    EXPECT_EQ(one->results[i].failures, two->results[i].failures) << rows[i];
-  }
-  ASSERT_EQ(one->demos.size(), 2u);
-  for (const DemoResult& d : one->demos) {
-    EXPECT_EQ(d.episodes, 3) << d.world << ": one pick-and-place of each object";
-    EXPECT_GE(d.placed, d.learned);
-  }
-  spec.conditions = {"embodied", "rearranged"};
-  auto bad = EvaluateWorlds(base->shared_robot(), base->mapping().profile(), worlds, spec);
-  ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.error().message.find("'rearranged' is not a condition across worlds"), std::string::npos);
 }
 
 }  // namespace
