@@ -40,6 +40,9 @@ struct ExecutorOptions {
   /// A place out of reach at the target's torso height is tried with the torso raised, in this
   /// many steps up to its upper limit (0: never).
   int torso_raises = 2;
+  /// The same for a grasp out of reach at the source's torso height (0: never). The torso comes
+  /// down again at the target with the object first lifted by as much (Descend).
+  int fetch_torso_raises = 2;
   double retreat = 0.10;         ///< m up after letting go
   /// m the carried object's bottom clears a target surface higher than the source by (it is
   /// lifted that much higher than the demonstrations lifted it, where the arm reaches).

@@ -142,17 +142,26 @@ void Executor::Impl::FetchBase() {
     const RigidTransform X_WC = X_WO_ * g.X_OC;
     const RigidTransform X_WC_pre = Pregrasp(X_WC, X_WO_, g);
     const RigidTransform X_WC_lift = Lifted(X_WC, g.lift);
-    // (The torso is not raised here as it is for a place out of reach: a fetch torso raised
-    // above the source's height comes down at a lower target by more than the travel posture
-    // holds the object above it, and the object goes into the target's edge, in the IAI
-    // kitchen with the project kitchen's skills in 2 of 4 runs looked at.)
-    if (why.empty() && !(Ik(a, X_WB, q, X_WC_pre, cp) && Ik(a, X_WB, WithArm(q, a, cp), X_WC, cg) &&
-                         Ik(a, X_WB, WithArm(q, a, cg), X_WC_lift, cl))) {
-      why = "arm pose unreachable";
+    // Out of reach at the travel height, the torso higher (a source at the top of what the
+    // people reached: they stood on tiptoe): Approach waits for it, Descend comes down from it.
+    std::vector<double> q_at = q;
+    double torso_here = torso_dof >= 0 ? q[torso_dof] : 0;
+    if (why.empty()) {
+      const bool reached = RaisedTorso(opt.fetch_torso_raises, torso_here, [&](double torso) {
+        q_at = q;
+        if (torso_dof >= 0) q_at[torso_dof] = torso;
+        return Ik(a, X_WB, q_at, X_WC_pre, cp) && Ik(a, X_WB, WithArm(q_at, a, cp), X_WC, cg) &&
+               Ik(a, X_WB, WithArm(q_at, a, cg), X_WC_lift, cl);
+      });
+      if (!reached) why = "arm pose unreachable";
+    }
+    if (why.empty() && q_at != q) {
+      const sim::Collision risen = checker->Check(X_WB, q_at, {}, {}, opt.base_margin);
+      if (risen.colliding) why = "the torso raised: " + Describe(session->sim_model(), risen);
     }
     if (why.empty()) {
       const std::vector<int> ignore{object};
-      const sim::Collision cc = checker->Check(X_WB, WithArm(q, a, cg), {}, ignore, 0.0);
+      const sim::Collision cc = checker->Check(X_WB, WithArm(q_at, a, cg), {}, ignore, 0.0);
       if (cc.colliding) why = "at the grasp " + Describe(session->sim_model(), cc);
     }
     if (why.empty()) {
@@ -163,7 +172,7 @@ void Executor::Impl::FetchBase() {
       touch.ignore = {object};
       std::vector<Waypoint> line;
       std::string not_along;
-      if (!Line(a, X_WB, WithArm(q, a, cp), X_WC, touch, line, not_along)) {
+      if (!Line(a, X_WB, WithArm(q_at, a, cp), X_WC, touch, line, not_along)) {
         why = "approach: " + not_along;
       } else if (std::vector<Waypoint> up; !LiftLine(a, X_WB, line.back().q, g, up, not_along)) {
         why = "lift: " + not_along;
@@ -183,6 +192,7 @@ void Executor::Impl::FetchBase() {
       return false;
     }
     Emit({0, run().object, "fetch", "base_pose", moved, tried, X_WB.translation().x(), X_WB.translation().y(), yaw});
+    if (torso_dof >= 0) travel_q[torso_dof] = torso_here;  // this object's; StartObject sets the next one's
     arm = a;
     grasp = &g;
     std::vector<Waypoint> drive;
@@ -205,18 +215,17 @@ void Executor::Impl::FetchBase() {
   Fail("fetch", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
 }
 
-// Whether `reach` holds at the torso height `torso` or, failing that, at one of
-// `opt.torso_raises` heights evenly up to the torso's upper limit (the robot is free to rise
-// where the people of the demonstrations stood lower); `torso` becomes the one that held. For
-// places (DeliverBase) only.
-bool Executor::Impl::RaisedTorso(double& torso, const std::function<bool(double)>& reach) const {
+// Whether `reach` holds at the torso height `torso` or, failing that, at one of `raises`
+// heights evenly up to the torso's upper limit (the robot is free to rise where the people of
+// the demonstrations stood lower); `torso` becomes the one that held.
+bool Executor::Impl::RaisedTorso(int raises, double& torso, const std::function<bool(double)>& reach) const {
   if (reach(torso)) return true;
   if (torso_dof < 0) return false;
   const model::Dof& d = robot->dofs()[torso_dof];
   if (!d.bounded || d.upper <= torso + 1e-3) return false;
   const double from = torso;
-  for (int k = 1; k <= opt.torso_raises; ++k) {
-    torso = from + (d.upper - from) * k / opt.torso_raises;
+  for (int k = 1; k <= raises; ++k) {
+    torso = from + (d.upper - from) * k / raises;
     if (reach(torso)) return true;
   }
   torso = from;
@@ -287,7 +296,7 @@ void Executor::Impl::DeliverBase() {
       // what the people could reach standing where this base stands): the robot is free to
       // rise, Descend takes it there.
       const RigidTransform X_WC = PlaceTool(p, turn);
-      const bool reached = RaisedTorso(torso_here, [&](double torso) {
+      const bool reached = RaisedTorso(opt.torso_raises, torso_here, [&](double torso) {
         std::vector<double> q_at = q;
         if (torso_dof >= 0) q_at[torso_dof] = torso;
         return Ik(arm, X_WB, q_at, Lifted(X_WC, opt.place_above), cp) && Ik(arm, X_WB, WithArm(q_at, arm, cp), X_WC, cl);

@@ -102,6 +102,7 @@ struct Executor::Impl {
   void Wait(double seconds);
   double torso_now = 0, torso_speed = 0.1;
   double fetch_torso = 0, deliver_torso = 0;  // the torso's targets at the source and at the target (StageTorsos)
+  bool lifted_for_torso = false;  // Descend lifted the tool for a torso coming down (this object)
   void SetGripper(double closure);
 
   bool PlanArmTo(int a, const std::vector<double>& goal_chain, const Obstacles& obstacles, std::string& why);
@@ -138,7 +139,7 @@ struct Executor::Impl {
 
   // The n-th most typical grasp of the skill (its base nearest the fit's mean).
   const learn::GraspCandidate* NthTypical(size_t n);
-  bool RaisedTorso(double& torso, const std::function<bool(double)>& reach) const;
+  bool RaisedTorso(int raises, double& torso, const std::function<bool(double)>& reach) const;
 
   // The arm a candidate uses: the skill's; for heuristic poses, the arm on the object's side.
   int ArmIndex(const std::string& name, const RigidTransform& X_WB, const RigidTransform& X_WO) const;

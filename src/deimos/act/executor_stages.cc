@@ -24,6 +24,7 @@ void Executor::Impl::StartObject() {
   }
   object = order[k];
   if (torso_dof >= 0) travel_q[torso_dof] = fetch_torso;  // reached during the drive, awaited before the approach
+  lifted_for_torso = false;
   const std::string& name = world->objects[object].name;
   skill = skills.Find(name);
   place = task->PlaceOf(name);
@@ -148,17 +149,35 @@ void Executor::Impl::Descend() {
     Fail("deliver", "dropped", "the " + run().object + " fell while carrying");
     return;
   }
-  if (torso_dof >= 0 && std::abs(torso_now - deliver_torso) > 1e-9) {
-    travel_q[torso_dof] = deliver_torso;
-    AwaitTorso();  // the place was checked at the target's torso height
-    return;
-  }
   checker->Update(state());
   // The tool now turns with the base: recompute from the new base (no further turn).
   const Eigen::Vector3d p = PlaceTarget();
   const RigidTransform X_WC = PlaceTool(p, 0.0);
   std::vector<double> cp;
   std::string why;
+  if (torso_dof >= 0 && std::abs(torso_now - deliver_torso) > 1e-9) {
+    if (deliver_torso < torso_now && !lifted_for_torso) {
+      // Coming down (from a torso raised at the source, or a source higher than the target):
+      // the tool first over the pre-place by as much as the torso lowers it, so that the held
+      // object comes down onto the pre-place, not into the target's edge. Where that is out of
+      // reach, the torso comes down as the arm is.
+      lifted_for_torso = true;
+      std::vector<double> low = cur.q;
+      low[torso_dof] = deliver_torso;
+      kinematics::ForwardKinematics(*robot, *fk, low, cur.X_WB);
+      const double z_low = (fk->X_WL(chain(arm).tip_link()) * profile->arms[arm].X_TC).translation().z();
+      const double drop = ToolNow(arm).translation().z() - z_low;
+      Obstacles o;
+      o.held = Held();
+      o.margin = 0.01;
+      std::vector<double> cu;
+      if (drop > 0 && Ik(arm, cur.X_WB, cur.q, Lifted(X_WC, opt.place_above + drop), cu) && PlanArmTo(arm, cu, o, why)) return;
+      why.clear();
+    }
+    travel_q[torso_dof] = deliver_torso;
+    AwaitTorso();  // the place was checked at the target's torso height
+    return;
+  }
   if (!Ik(arm, cur.X_WB, cur.q, Lifted(X_WC, opt.place_above), cp)) {
     Fail("deliver", "arm_unreachable", "the pre-place is out of reach");
     return;

@@ -521,5 +521,34 @@ TEST_F(ActTest, ATorsoTooLowForAHighPlaceRisesToIt) {
   EXPECT_TRUE(risen->objects[0].success) << risen->objects[0].stage << "/" << risen->objects[0].reason;
 }
 
+// Grasps the demonstrations made with the torso 0.10 m lower than they did: the cup out of
+// reach at that torso height from every base pose, the robot raises its torso to take it
+// (ExecutorOptions::fetch_torso_raises) and puts it on the island, touching nothing; not
+// allowed to rise, it finds no base pose. (Whether the cup, lifted first by as much as the
+// torso comes down at the island, would have gone into its edge otherwise is not shown here:
+// the island is not low enough for that.)
+TEST_F(ActTest, AGraspOutOfReachAtTheTorsosHeightRaisesItAndComesDownClear) {
+  ASSERT_TRUE(skills_);
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  learn::SkillModel low = *skills_;
+  for (learn::ObjectSkill& s : low.objects) {
+    for (learn::GraspCandidate& g : s.grasps) g.torso -= 0.10;
+  }
+  TrialSpec spec;
+  spec.seed = 3;
+  spec.options.objects = {"cup"};
+  spec.options.fetch_torso_raises = 0;
+  auto stuck = RunTrial(base->shared_robot(), base->mapping().profile(), base->sim_model().world(), low, spec);
+  ASSERT_TRUE(stuck.ok()) << stuck.error().message;
+  ASSERT_EQ(stuck->objects.size(), 1u);
+  EXPECT_EQ(stuck->objects[0].stage + "/" + stuck->objects[0].reason, "fetch/no_base_pose");
+  spec.options.fetch_torso_raises = 2;
+  auto risen = RunTrial(base->shared_robot(), base->mapping().profile(), base->sim_model().world(), low, spec);
+  ASSERT_TRUE(risen.ok());
+  EXPECT_TRUE(risen->objects[0].success) << risen->objects[0].stage << "/" << risen->objects[0].reason;
+  EXPECT_EQ(risen->collisions, 0);
+}
+
 }  // namespace
 }  // namespace deimos::act
