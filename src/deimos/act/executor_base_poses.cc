@@ -303,6 +303,14 @@ void Executor::Impl::DeliverBase() {
       });
       if (!reached) why = "arm pose unreachable";
     }
+    if (why.empty() && torso_dof >= 0 && std::abs(torso_here - q[torso_dof]) > 1e-9) {
+      // The robot as it will stand there once the torso is at the target's height (the idle arm
+      // lowered with it onto a high counter).
+      std::vector<double> q_at = q;
+      q_at[torso_dof] = torso_here;
+      const sim::Collision there = checker->Check(X_WB, q_at, held, {}, opt.base_margin);
+      if (there.colliding) why = "at the target's torso height " + Describe(session->sim_model(), there);
+    }
     Result<BasePlan> path = InvalidInput("");
     if (why.empty()) {
       Obstacles o;
