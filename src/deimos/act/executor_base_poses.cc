@@ -63,9 +63,10 @@ std::vector<RigidTransform> Executor::Impl::Candidates(const RigidTransform& X_W
 
 std::vector<std::pair<RigidTransform, std::string>> Executor::Impl::Cleared(const RigidTransform& X_WF,
                                                                            const RigidTransform& X_WB,
-                                                                           std::span<const double> q) {
+                                                                           std::span<const double> q, std::string& blocked) {
   const sim::Collision col = checker->CheckLinks(X_WB, q, body_links, opt.base_margin);
   if (!col.colliding) return {{X_WB, ""}};
+  blocked = Describe(session->sim_model(), col);
   if (!(opt.clear_step > 0) || !(opt.clear_max > 0)) return {};
   if (clear_steps.empty()) {
     // Back from the edge (-x) or along it, not into it: a base under a table's top reaches out of
@@ -83,7 +84,6 @@ std::vector<std::pair<RigidTransform, std::string>> Executor::Impl::Cleared(cons
   }
   // The nearest free pose mostly backwards, mostly to the left and mostly to the right: the arm
   // may not reach from the nearest.
-  const std::string what = Describe(session->sim_model(), col);
   std::vector<std::pair<RigidTransform, std::string>> out;
   bool found[3] = {false, false, false};
   for (const Eigen::Vector2d& d : clear_steps) {
@@ -95,7 +95,7 @@ std::vector<std::pair<RigidTransform, std::string>> Executor::Impl::Cleared(cons
     found[sector] = true;
     char buf[64];
     std::snprintf(buf, sizeof buf, "moved %.2f m back, %.2f m along, clear of ", -d.x(), d.y());
-    out.push_back({X, buf + what});
+    out.push_back({X, buf + blocked});
     if (out.size() == 3) break;
   }
   return out;
@@ -104,12 +104,13 @@ std::vector<std::pair<RigidTransform, std::string>> Executor::Impl::Cleared(cons
 bool Executor::Impl::Clear(const RigidTransform& X_WF, const RigidTransform& X_WB, std::span<const double> q,
                            const std::string& stage_name, int limit, int& tried, int& counted,
                            const std::function<bool(const RigidTransform&, const std::string&)>& take) {
-  const std::vector<std::pair<RigidTransform, std::string>> free = Cleared(X_WF, X_WB, q);
+  std::string blocked;
+  const std::vector<std::pair<RigidTransform, std::string>> free = Cleared(X_WF, X_WB, q, blocked);
   if (free.empty()) {
     ++tried;
     ++counted;
-    Emit({0, run().object, stage_name, "base_rejected", Describe(session->sim_model(), checker->CheckLinks(X_WB, q, body_links, opt.base_margin)),
-          tried, X_WB.translation().x(), X_WB.translation().y(), YawOf(X_WB)});
+    Emit({0, run().object, stage_name, "base_rejected", blocked, tried, X_WB.translation().x(), X_WB.translation().y(),
+          YawOf(X_WB)});
     return false;
   }
   for (const auto& [X, moved] : free) {

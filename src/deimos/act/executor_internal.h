@@ -116,9 +116,9 @@ struct Executor::Impl {
   // Candidate X_WB as it is when the robot's body (body_links, with q) is clear of the
   // furniture there; else moved in frame X_WF's plane (back from its edge, along it either way)
   // to the nearest pose within opt.clear_max where it is, at most one per direction, each with
-  // how far and from what it was moved. Empty when there is none.
+  // how far and from what it was moved (`blocked`: what the body touched). Empty when there is none.
   std::vector<std::pair<RigidTransform, std::string>> Cleared(const RigidTransform& X_WF, const RigidTransform& X_WB,
-                                                              std::span<const double> q);
+                                                              std::span<const double> q, std::string& blocked);
   // `take` tried on each of Cleared(X_WF, X_WB, q) until one is taken (true) or `tried` reaches
   // `limit`; none: a rejection of `stage_name` counted in `tried` and `counted`.
   bool Clear(const RigidTransform& X_WF, const RigidTransform& X_WB, std::span<const double> q,
