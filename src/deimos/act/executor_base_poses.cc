@@ -121,6 +121,13 @@ bool Executor::Impl::Clear(const RigidTransform& X_WF, const RigidTransform& X_W
 }
 
 void Executor::Impl::FetchBase() {
+  // A torso that rises for a higher source rises before the drive, as for the first object
+  // (the base's path is checked with the robot as it stands: a torso still at a lower target's
+  // height holds the idle arm into a high shelf's edge); one that comes down does so on the way.
+  if (torso_dof >= 0 && travel_q[torso_dof] > torso_now + 1e-9) {
+    AwaitTorso();
+    return;
+  }
   checker->Update(state());
   const RigidTransform X_WO_ = GraspFrame();
   rest_height = state().ObjectPose(object).translation().z() - task->from.X_WF.translation().z();

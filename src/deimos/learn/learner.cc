@@ -113,14 +113,16 @@ std::optional<std::string> Rejected(const record::PickAndPlace& p, const std::ve
   // while detached), and the grasp and the release, which the skill learns from, were made on
   // the person's hand. Detached at the release, the person let go of an object where the robot
   // was not.
-  bool dropped = false, detached = false;
+  bool dropped = false, detached = false, diverged = false;
   for (const record::EventRecord& ev : events) {
     if ((ev.kind == "detached" || ev.kind == "reattached") && ev.subject == p.gripper && ev.t <= p.release) {
       detached = ev.kind == "detached";
     }
     if (ev.t < p.grasp || ev.t > end + 1.0) continue;
     if ((ev.kind == "dropped" || ev.kind == "fell_to_floor") && ev.subject == p.object) dropped = true;
+    diverged |= ev.kind == "physics_recovered";
   }
+  if (diverged) return "physics diverged";
   if (p.release < 0 || p.set_down < 0) return "never placed";
   if (dropped) return "dropped";
   if (detached && !options.hands_only) return "released detached";

@@ -258,6 +258,15 @@ class Demonstrator {
     }
     return attached;
   }
+  // A small move of the hand, watching the object (lining it up, lowering it): no steps; one
+  // that detaches the gripper is taken back. True when it held.
+  bool Adjust(const RigidTransform& X_from, const RigidTransform& X_to, double seconds) {
+    op_.Reach(hand_, X_SW_ * X_to, seconds);
+    if (Play()) return true;
+    op_.Reach(hand_, X_SW_ * X_from, seconds);
+    Play();
+    return false;
+  }
   // Squeezes (or lets go of) the trigger, then waits as a person watching the gripper does:
   // until its fingers have got where the trigger sends them, at their URDF speed (the PR2's
   // take 1.1 s from open to closed), and a moment more.
@@ -611,7 +620,31 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       X_above.translation().z() += 0.08;
       d.Look(X_WT.translation());
       d.Reach(X_above, 1.2);
+      // Inside the robot, the object lined up over its place as the person sees it in the
+      // gripper (it may have slid or turned in the fingers since the grasp).
+      for (int i = 0; i < 2 && !options.hands_only && d.arm() >= 0 && s.world().held_object(d.arm()) == obj; ++i) {
+        Eigen::Vector3d off = X_WT.translation() - s.world().ObjectPose(obj).translation();
+        off.z() = 0;
+        if (off.norm() <= pm.line_up) break;
+        RigidTransform X_over = X_above;
+        X_over.translation() += off;
+        if (!d.Adjust(X_above, X_over, 0.5)) break;
+        X_above = X_over;
+        X_put.translation() += off;
+      }
       d.Reach(X_put, 0.9);
+      // Inside the robot, lowered until it sits (a cup let go above the counter can hang on the opening fingers).
+      const double rest_z = task.to.X_WF.translation().z() + (X_WO.translation().z() - task.from.X_WF.translation().z());
+      for (double lowered = 0; !options.hands_only && d.arm() >= 0 && s.world().held_object(d.arm()) == obj;) {
+        const double gap = s.world().ObjectPose(obj).translation().z() - rest_z;
+        const double by = std::min(gap - 0.5 * pm.set_down_gap, pm.set_down_max - lowered);
+        if (gap <= pm.set_down_gap || by < 0.001) break;
+        RigidTransform X_lower = X_put;
+        X_lower.translation().z() -= by;
+        if (!d.Adjust(X_put, X_lower, 0.4)) break;
+        X_put = X_lower;
+        lowered += by;
+      }
       d.Squeeze(0.0);
       RigidTransform X_up = X_put;
       // Away as it came: up from a rim or a flat object, sideways off a hand's side grasp.

@@ -60,6 +60,13 @@ struct PersonModel {
   /// After the lift, inside the robot, the object is carried at most this far in front of the
   /// body (m; the hand's height kept), as a person carries a bowl across a kitchen.
   double carry_in = 0.40;
+  /// Putting down, the person watches the object: still more than `set_down_gap` above where
+  /// it stands on the target (it slipped in the hand, the hand stopped short), they lower it by
+  /// the difference, up to `set_down_max` in all, before letting go.
+  double set_down_gap = 0.004, set_down_max = 0.03;
+  /// Over the target, an object more than `line_up` (m, horizontally) from its place is moved
+  /// over it before it is lowered.
+  double line_up = 0.01;
   bool walk_round = true;  ///< false: straight, through what is in the way (the person before issue 30)
 };
 

@@ -222,6 +222,10 @@ std::string Session::Describe(const sim::Event& e) const {
     case sim::EventType::kGraspEnd: line += "  " + sim_->gripper(e.gripper).name + " gripper, " + surface(); break;
     case sim::EventType::kDropped: line += "  " + object(e.object) + ", fell " + Fixed(e.value, 2) + " m"; break;
     case sim::EventType::kFellToFloor: line += "  " + object(e.object); break;
+    case sim::EventType::kPhysicsRecovered:
+      line += "  the step was undone and the objects stopped";
+      if (e.object >= 0) line += " (" + object(e.object) + " at " + Fixed(e.value, 1) + " m/s before)";
+      break;
   }
   return line;
 }
@@ -253,6 +257,7 @@ std::string Session::ToJson(const sim::Event& e) const {
   if (e.gripper >= 0) j["gripper"] = sim_->gripper(e.gripper).name;
   if (e.type == sim::EventType::kCollisionBegin || e.type == sim::EventType::kCollisionEnd) j["depth"] = e.value;
   if (e.type == sim::EventType::kDropped) j["fall"] = e.value;
+  if (e.type == sim::EventType::kPhysicsRecovered) j["speed"] = e.value;
   if (e.type == sim::EventType::kGraspBegin && e.object >= 0 && world_->held_object(e.gripper) == e.object) {
     // How it is held: the object in the palm link's frame, and the palm link (for learning grasps).
     const RigidTransform X = world_->HeldPose(e.gripper);

@@ -86,6 +86,7 @@ std::string_view ToString(EventType type) {
     case EventType::kGraspEnd: return "grasp_end";
     case EventType::kDropped: return "dropped";
     case EventType::kFellToFloor: return "fell_to_floor";
+    case EventType::kPhysicsRecovered: return "physics_recovered";
   }
   return "unknown";
 }
@@ -603,6 +604,50 @@ void WorldState::Release(int g) {
   h.closure_from = h.closure_to = Closure(g, q_to_);
 }
 
+void WorldState::CapSpeeds() {
+  const double cap = model_->options_.max_object_speed;
+  if (!(cap > 0)) return;
+  for (int o = 0; o < model_->num_objects(); ++o) {
+    // The speed of its centre of mass (as ObjectSpeed), from the free joint's velocity: linear at
+    // the body's origin in the world frame, angular in the body's frame. Both scaled alike.
+    mjtNum* v = data_->qvel + model_->object_dof_[o];
+    const int b = model_->object_body_[o];
+    mjtNum w[3], r[3], wxr[3], c[3];
+    mju_rotVecMat(w, v + 3, data_->xmat + 9 * b);
+    mju_sub3(r, data_->xipos + 3 * b, data_->xpos + 3 * b);
+    mju_cross(wxr, w, r);
+    mju_add3(c, v, wxr);
+    const double speed = mju_norm3(c);
+    if (speed > cap) mju_scl(v, v, cap / speed, 6);
+  }
+}
+
+void WorldState::RecoverStep(double time_before, double s) {
+  // mj_step found a bad position, velocity or acceleration and reset the data to the model's
+  // start (its clock too: that is how it shows here, whatever its warning counters say): the
+  // world as it was before this step, every object at rest, the clock on.
+  if (data_->time > time_before + 0.5 * m_->opt.timestep) return;
+  int fastest = -1;
+  double top = 0;
+  for (int o = 0; o < model_->num_objects(); ++o) {
+    const double speed = mju_norm3(good_qvel_.data() + model_->object_dof_[o]);
+    if (speed > top) top = speed, fastest = o;
+  }
+  std::copy(good_qpos_.begin(), good_qpos_.end(), data_->qpos);
+  std::copy(good_qvel_.begin(), good_qvel_.end(), data_->qvel);
+  for (int o = 0; o < model_->num_objects(); ++o) mju_zero(data_->qvel + model_->object_dof_[o], 6);
+  for (int b = 1; b < m_->nbody; ++b) {
+    if (model_->body_part_[b] == b) mju_zero(data_->qvel + m_->body_dofadr[b], m_->body_dofnum[b]);
+  }
+  data_->time = time_before + m_->opt.timestep;
+  ApplyRobot(s);
+  mj_forward(m_, data_);
+  Event e{EventType::kPhysicsRecovered, data_->time};
+  e.object = fastest;
+  e.value = top;
+  events_.push_back(e);
+}
+
 int WorldState::holder(int i) const {
   for (size_t g = 0; g < held_.size(); ++g) {
     if (held_[g].object == i) return static_cast<int>(g);
@@ -651,7 +696,12 @@ void WorldState::Step(double seconds) {
         PullFurniture(dt);
       }
     }
+    const double time_before = data_->time;
+    good_qpos_.assign(data_->qpos, data_->qpos + m_->nq);
+    good_qvel_.assign(data_->qvel, data_->qvel + m_->nv);
     mj_step(m_, data_);
+    RecoverStep(time_before, s);
+    CapSpeeds();
     if (robot) {
       DetectGrasps(s);
       if (i + 1 < steps) PartContacts(part_contacts_);  // (the last step's are the tick's own)
@@ -949,8 +999,8 @@ WorldState::Grip WorldState::GripOf(int g) const {
 std::vector<std::string> WorldState::Warnings() const {
   static const char* const kWhat[] = {"(near) singular inertia", "too many contacts (MjcfOptions::max_contacts)",
                                       "too many constraints (MjcfOptions::max_constraints)", "too many visual geoms",
-                                      "bad number in qpos", "bad number in qvel", "bad number in qacc (the simulation "
-                                      "was reset by MuJoCo)", "bad number in ctrl"};
+                                      "bad number in qpos", "bad number in qvel", "bad number in qacc (the step was "
+                                      "undone: physics_recovered)", "bad number in ctrl"};
   std::vector<std::string> out;
   for (int w = 0; w < mjNWARNING && w < 8; ++w) {
     if (data_->warning[w].number <= 0) continue;

@@ -72,6 +72,12 @@ struct SimOptions {
   /// any tick. False: every tick is stepped.
   bool sleep = true;
   double sleep_margin = 0.05;
+  /// The robot is kinematic: it does not yield, and an object caught between it and the
+  /// furniture is pushed out at whatever speed the solver finds (and the solver can diverge), as
+  /// PhysX's maxDepenetrationVelocity exists to stop. The speed of a free object's centre of
+  /// mass is capped at about this after each physics step (m/s, within 1-2 %; its spin scaled
+  /// alike; an object falling from a 1 m counter lands at 4.4 m/s). 0: no cap.
+  double max_object_speed = 6.0;
 };
 
 /// What changed during a Step(), in a stable order.
@@ -84,6 +90,10 @@ enum class EventType {
   kGraspEnd,        ///< the gripper opened and let it go (or a furniture link slipped out)
   kDropped,         ///< a released object fell more than SimOptions::drop_height before landing
   kFellToFloor,     ///< an object reached the floor
+  /// The physics diverged in a step (MuJoCo's bad acceleration, which would reset the whole
+  /// world to its start): the step was undone, the objects stopped where they were, time goes on.
+  /// `object`: the fastest object before it, if any.
+  kPhysicsRecovered,
 };
 std::string_view ToString(EventType type);
 
@@ -313,6 +323,11 @@ class WorldState {
   };
   std::vector<Box> movers_, resting_;  // scratch of NothingCanHappen
   double warning_time_[8] = {-1, -1, -1, -1, -1, -1, -1, -1};  // first time of each MuJoCo warning kind
+  std::vector<double> good_qpos_, good_qvel_;  // before the physics step under way (RecoverStep)
+  // After each physics step: speeds capped (SimOptions::max_object_speed); a step MuJoCo reset
+  // undone (kPhysicsRecovered).
+  void CapSpeeds();
+  void RecoverStep(double time_before, double s);
 };
 
 }  // namespace deimos::sim

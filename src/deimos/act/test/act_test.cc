@@ -21,6 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using session::testing::KitchenSession;
+using testing::HighShelfLowTableTwoCups;
 using testing::LowTableHighIsland;
 
 learn::LearnOptions OptionsFor(const session::Session& s) {
@@ -548,6 +549,36 @@ TEST_F(ActTest, AGraspOutOfReachAtTheTorsosHeightRaisesItAndComesDownClear) {
   ASSERT_TRUE(risen.ok());
   EXPECT_TRUE(risen->objects[0].success) << risen->objects[0].stage << "/" << risen->objects[0].reason;
   EXPECT_EQ(risen->collisions, 0);
+}
+
+// A source higher than the target (a shelf at 0.99 m, a table at 0.76 m), two cups: once the
+// first is on the table, the torso is at the table's height, and it must rise to the shelf's for
+// the second. It rises before the drive, as for the first object: the base's path is checked
+// with the robot as it stands, and a torso still low holds the idle arm at the shelf's edge (at
+// 6b62cb2, which raised it during the drive, the second object's candidates were turned away
+// with "the base's goal collides: l_upper_arm_link touches shelf0": 21 candidates here).
+TEST_F(ActTest, ATorsoThatMustRiseForTheNextObjectRisesBeforeTheDrive) {
+  ASSERT_TRUE(skills_);
+  auto world = HighShelfLowTableTwoCups(*dir_ / "kitchen_12019");
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  ASSERT_GT(world->task->from.X_WF.translation().z() - world->task->to.X_WF.translation().z(), 0.2);
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  learn::SkillModel two = *skills_;
+  ASSERT_TRUE(two.Find("cup"));
+  learn::ObjectSkill second = *two.Find("cup");
+  second.object = "cup2";
+  two.objects.push_back(second);
+  TrialSpec spec;
+  spec.seed = 3;
+  spec.options.objects = {"cup", "cup2"};
+  auto t = RunTrial(base->shared_robot(), base->mapping().profile(), *world, two, spec);
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  ASSERT_EQ(t->objects.size(), 2u);
+  for (const ObjectOutcome& o : t->objects) {
+    EXPECT_TRUE(o.success) << o.object << ": " << o.stage << "/" << o.reason;
+    EXPECT_LE(o.fetch_candidates, 3) << o.object;
+  }
 }
 
 }  // namespace

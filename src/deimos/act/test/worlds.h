@@ -20,4 +20,32 @@ inline Result<sim::WorldModel> LowTableHighIsland(const std::filesystem::path& d
   return session::LoadWorld(dir / k->world_file, {}, d);
 }
 
+// A generated kitchen whose source is a shelf at 0.99 m and whose target a table at 0.76 m:
+// the kitchen of seed 12019, written into `dir`, its spoon replaced by a second cup ("cup2",
+// upright at the spoon's place) for skills that know only the cup.
+inline Result<sim::WorldModel> HighShelfLowTableTwoCups(const std::filesystem::path& dir) {
+  sim::KitchenOptions o;
+  o.seed = 12019;
+  auto k = sim::GenerateKitchen(o);
+  if (!k.ok()) return k.error();
+  if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
+  Diagnostics d;
+  auto w = session::LoadWorld(dir / k->world_file, {}, d);
+  if (!w.ok()) return w.error();
+  const int cup = w->FindObject("cup"), spoon = w->FindObject("spoon");
+  if (cup < 0 || spoon < 0 || !w->task) return InvalidInput("kitchen 12019 has no cup, spoon or task");
+  RigidTransform X_WO = w->objects[cup].X_WO_spawn;
+  X_WO.translation() = w->objects[spoon].X_WO_spawn.translation();
+  w->objects[spoon] = w->objects[cup];
+  w->objects[spoon].name = "cup2";
+  w->objects[spoon].X_WO_spawn = X_WO;
+  for (sim::Placement& p : w->task->places) {
+    if (p.object != "spoon") continue;
+    p.object = "cup2";
+    p.upright = true;
+    p.X_FO.linear().setIdentity();
+  }
+  return w;
+}
+
 }  // namespace deimos::act::testing

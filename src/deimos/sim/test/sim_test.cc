@@ -900,3 +900,69 @@ TEST(KitchenGeneratorTest, DrawersAndDoorsStayShutFor60Seconds) {
 
 }  // namespace
 }  // namespace deimos::sim
+
+namespace deimos::sim {
+namespace {
+
+// The kinematic robot does not yield: an arm jumping onto a cup on the island and up again (as a
+// reattached arm does) squeezes it out at whatever speed the solver finds. The speed is capped
+// (SimOptions::max_object_speed; here 1 m/s, which the squeeze exceeds uncapped).
+TEST(RobotSimulationTest, AnObjectSqueezedByTheRobotIsNotShotAway) {
+  WorldModel w = Kitchen();
+  w.objects.resize(1);  // the cup, on the island in front of the robot
+  w.objects[0].X_WO_spawn = MakeTransformRpy(Eigen::Vector3d(-1.45, 0.19, 0.92), Eigen::Vector3d::Zero());
+  auto robot = ProjectPr2();
+  double top[2] = {0, 0};
+  for (int capped = 0; capped < 2; ++capped) {
+    SimOptions options;
+    options.max_object_speed = capped ? 1.0 : 0.0;
+    auto model = SimModel::Create(w, robot, {}, options);
+    ASSERT_TRUE(model.ok()) << model.error().message;
+    WorldState sim(*model);
+    std::vector<double> q = robot->ZeroConfiguration();  // arms straight forward
+    const std::optional<int> torso = robot->FindDof("torso_lift_joint");
+    ASSERT_TRUE(torso);
+    q[*torso] = 0.31;
+    const RigidTransform X_WB = MakeTransformRpy(Eigen::Vector3d(-0.55, 0, 0), Eigen::Vector3d(0, 0, M_PI));
+    sim.PlaceRobot(X_WB, q);
+    for (int k = 0; k < 180; ++k) {
+      q[*torso] = k % 2 ? 0.31 : 0.05;
+      sim.SetRobotTarget(X_WB, q);
+      sim.Step(1.0 / 90);
+      top[capped] = std::max(top[capped], sim.ObjectSpeed(0));
+    }
+  }
+  EXPECT_GT(top[0], 2.0) << "uncapped, the squeeze shoots the cup away";
+  EXPECT_LE(top[1], 1.02) << "capped (within what the step's end moves the centre of mass by)";
+}
+
+// A physics step that diverges (here: physics steps of 0.2 s, the base jumping 0.6 m in each,
+// the objects' speed not capped; capped at 6 m/s the same does not diverge) is one MuJoCo resets
+// the whole world to its start in, clock and all. It is undone instead, reported, and the clock
+// goes on: a recording never jumps back in time.
+TEST(RobotSimulationTest, AStepThatDivergesIsUndoneAndTheClockGoesOn) {
+  SimOptions options;
+  options.mjcf.timestep = 0.2;
+  options.max_object_speed = 0;
+  auto robot = ProjectPr2();
+  auto model = SimModel::Create(Kitchen(), robot, {}, options);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  WorldState sim(*model);
+  const std::vector<double> q = robot->ZeroConfiguration();
+  int recovered = 0;
+  double t = sim.time();
+  for (int k = 0; k < 50; ++k) {
+    sim.SetRobotTarget(MakeTransformRpy(Eigen::Vector3d(0.3 + 0.6 * (k % 2), 0, 0), Eigen::Vector3d::Zero()), q);
+    sim.Step(0.2);
+    EXPECT_NEAR(sim.time() - t, 0.2, 1e-9) << "step " << k;
+    t = sim.time();
+    for (const Event& e : sim.events()) recovered += e.type == EventType::kPhysicsRecovered;
+  }
+  ASSERT_GE(recovered, 1) << "the set-up no longer diverges: this test shows nothing until it does again";
+  const std::vector<std::string> warnings = sim.Warnings();
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_NE(warnings[0].find("physics_recovered"), std::string::npos) << warnings[0];
+}
+
+}  // namespace
+}  // namespace deimos::sim
