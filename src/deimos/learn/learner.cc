@@ -120,7 +120,7 @@ std::optional<std::string> Rejected(const record::PickAndPlace& p, const std::ve
     }
     if (ev.t < p.grasp || ev.t > end + 1.0) continue;
     if ((ev.kind == "dropped" || ev.kind == "fell_to_floor") && ev.subject == p.object) dropped = true;
-    diverged |= ev.kind == "physics_recovered";
+    diverged |= ev.kind == "physics_recovered" && ev.subject == p.object;  // (the fastest object: the one it was about)
   }
   if (diverged) return "physics diverged";
   if (p.release < 0 || p.set_down < 0) return "never placed";

@@ -622,11 +622,26 @@ void WorldState::CapSpeeds() {
   }
 }
 
+void WorldState::KeepGoodState() {
+  good_qpos_.assign(data_->qpos, data_->qpos + m_->nq);
+  good_qvel_.assign(data_->qvel, data_->qvel + m_->nv);
+}
+
 void WorldState::RecoverStep(double time_before, double s) {
-  // mj_step found a bad position, velocity or acceleration and reset the data to the model's
-  // start (its clock too: that is how it shows here, whatever its warning counters say): the
-  // world as it was before this step, every object at rest, the clock on.
-  if (data_->time > time_before + 0.5 * m_->opt.timestep) return;
+  // mj_step checks the state at its start and, finding a bad position, velocity or acceleration,
+  // resets the data to the model's start (its clock too: that is how it shows here). A step can
+  // also leave bad numbers that only the next one would find. Either way: the world as it was
+  // after the last good step, every object at rest, the clock on.
+  auto bad = [](const mjtNum* x, int n) {
+    for (int i = 0; i < n; ++i) {
+      if (!std::isfinite(x[i]) || std::abs(x[i]) > 1e9) return true;
+    }
+    return false;
+  };
+  if (data_->time > time_before + 0.5 * m_->opt.timestep && !bad(data_->qpos, m_->nq) && !bad(data_->qvel, m_->nv)) {
+    KeepGoodState();
+    return;
+  }
   int fastest = -1;
   double top = 0;
   for (int o = 0; o < model_->num_objects(); ++o) {
@@ -697,11 +712,10 @@ void WorldState::Step(double seconds) {
       }
     }
     const double time_before = data_->time;
-    good_qpos_.assign(data_->qpos, data_->qpos + m_->nq);
-    good_qvel_.assign(data_->qvel, data_->qvel + m_->nv);
+    if (i == 0) KeepGoodState();  // what the tick starts from (moved while asleep, placed, reset)
     mj_step(m_, data_);
-    RecoverStep(time_before, s);
     CapSpeeds();
+    RecoverStep(time_before, s);
     if (robot) {
       DetectGrasps(s);
       if (i + 1 < steps) PartContacts(part_contacts_);  // (the last step's are the tick's own)
