@@ -124,10 +124,7 @@ void Executor::Impl::FetchBase() {
   // A torso that rises for a higher source rises before the drive, as for the first object
   // (the base's path is checked with the robot as it stands: a torso still at a lower target's
   // height holds the idle arm into a high shelf's edge); one that comes down does so on the way.
-  if (torso_dof >= 0 && travel_q[torso_dof] > torso_now + 1e-9) {
-    AwaitTorso();
-    return;
-  }
+  if (RiseFirst(fetch_torso)) return;
   checker->Update(state());
   const RigidTransform X_WO_ = GraspFrame();
   rest_height = state().ObjectPose(object).translation().z() - task->from.X_WF.translation().z();
@@ -223,6 +220,14 @@ void Executor::Impl::FetchBase() {
   Fail("fetch", "no_base_pose", "no base pose found (" + std::to_string(tried) + " candidates tried)");
 }
 
+// A torso below `torso`: there now (the travel height), before anything else; true when it rose.
+bool Executor::Impl::RiseFirst(double torso) {
+  if (torso_dof < 0 || torso <= torso_now + 1e-9) return false;
+  travel_q[torso_dof] = torso;
+  AwaitTorso();
+  return true;
+}
+
 // Whether `reach` holds at the torso height `torso` or, failing that, at one of `raises`
 // heights evenly up to the torso's upper limit (the robot is free to rise where the people of
 // the demonstrations stood lower); `torso` becomes the one that held.
@@ -269,11 +274,7 @@ void Executor::Impl::DeliverBase() {
   // A torso that rises for a higher target rises before the drive (the object goes up, away
   // from the source), so that the robot arrives as it was checked; one that comes down does so
   // at the target (Descend), where the object is above the surface.
-  if (torso_dof >= 0 && deliver_torso > torso_now + 1e-9) {
-    travel_q[torso_dof] = deliver_torso;
-    AwaitTorso();
-    return;
-  }
+  if (RiseFirst(deliver_torso)) return;
   checker->Update(state());
   const Eigen::Vector3d p = PlaceTarget();
   const RigidTransform X_WE = learn::EdgeFrame(task->to, p);

@@ -99,6 +99,7 @@ struct Executor::Impl {
   void AdvanceTorso(Waypoint& w);
   // Waits until the torso is at its travel height.
   void AwaitTorso();
+  bool RiseFirst(double torso);
   void Wait(double seconds);
   double torso_now = 0, torso_speed = 0.1;
   double fetch_torso = 0, deliver_torso = 0;  // the torso's targets at the source and at the target (StageTorsos)

@@ -258,6 +258,35 @@ class Demonstrator {
     }
     return attached;
   }
+  // Brings object `obj` (held) over its place at p_W (world) by X_above and down to X_put, as a
+  // person watching it does inside the robot: lined up over its place (it may have slid or turned
+  // in the fingers since the grasp), then lowered until it sits at the height rest_z (a cup let
+  // go above the counter can hang on the opening fingers). X_put: where the hand ends.
+  void PutDown(int obj, const Eigen::Vector3d& p_W, double rest_z, RigidTransform X_above, RigidTransform& X_put) {
+    Reach(X_above, 1.2);
+    auto holding = [&] { return !hands_only_ && arm_ >= 0 && s_.world().held_object(arm_) == obj; };
+    for (int i = 0; i < 2 && holding(); ++i) {
+      Eigen::Vector3d off = p_W - s_.world().ObjectPose(obj).translation();
+      off.z() = 0;
+      if (off.norm() <= model_.line_up) break;
+      RigidTransform X_over = X_above;
+      X_over.translation() += off;
+      if (!Adjust(X_above, X_over, 0.5)) break;
+      X_above = X_over;
+      X_put.translation() += off;
+    }
+    Reach(X_put, 0.9);
+    for (double lowered = 0; holding();) {
+      const double gap = s_.world().ObjectPose(obj).translation().z() - rest_z;
+      const double by = std::min(gap - 0.5 * model_.set_down_gap, model_.set_down_max - lowered);
+      if (gap <= model_.set_down_gap || by < 0.001) break;
+      RigidTransform X_lower = X_put;
+      X_lower.translation().z() -= by;
+      if (!Adjust(X_put, X_lower, 0.4)) break;
+      X_put = X_lower;
+      lowered += by;
+    }
+  }
   // A small move of the hand, watching the object (lining it up, lowering it): no steps; one
   // that detaches the gripper is taken back. True when it held.
   bool Adjust(const RigidTransform& X_from, const RigidTransform& X_to, double seconds) {
@@ -610,41 +639,18 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       const double turn = YawOf(task.to.X_WF) - YawOf(task.from.X_WF);
       const Eigen::Matrix3d Rz = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       const Eigen::Vector3d offset = Rz * (p_grasp - X_WO.translation());
+      // Where it stands on the target (its height above the source, above the target) and the hand
+      // 1 cm over where it would hold it there.
+      const double rest_z = task.to.X_WF.translation().z() + (X_WO.translation().z() - task.from.X_WF.translation().z());
       Eigen::Vector3d p_put = X_WT.translation() + offset;
-      p_put.z() = task.to.X_WF.translation().z() + (X_WO.translation().z() - task.from.X_WF.translation().z()) +
-                  (p_grasp.z() - X_WO.translation().z()) + 0.01;
+      p_put.z() = rest_z + (p_grasp.z() - X_WO.translation().z()) + 0.01;
       RigidTransform X_put = RigidTransform::Identity();
       X_put.linear() = Rz * R_down;
       X_put.translation() = p_put;
       RigidTransform X_above = X_put;
       X_above.translation().z() += 0.08;
       d.Look(X_WT.translation());
-      d.Reach(X_above, 1.2);
-      // Inside the robot, the object lined up over its place as the person sees it in the
-      // gripper (it may have slid or turned in the fingers since the grasp).
-      for (int i = 0; i < 2 && !options.hands_only && d.arm() >= 0 && s.world().held_object(d.arm()) == obj; ++i) {
-        Eigen::Vector3d off = X_WT.translation() - s.world().ObjectPose(obj).translation();
-        off.z() = 0;
-        if (off.norm() <= pm.line_up) break;
-        RigidTransform X_over = X_above;
-        X_over.translation() += off;
-        if (!d.Adjust(X_above, X_over, 0.5)) break;
-        X_above = X_over;
-        X_put.translation() += off;
-      }
-      d.Reach(X_put, 0.9);
-      // Inside the robot, lowered until it sits (a cup let go above the counter can hang on the opening fingers).
-      const double rest_z = task.to.X_WF.translation().z() + (X_WO.translation().z() - task.from.X_WF.translation().z());
-      for (double lowered = 0; !options.hands_only && d.arm() >= 0 && s.world().held_object(d.arm()) == obj;) {
-        const double gap = s.world().ObjectPose(obj).translation().z() - rest_z;
-        const double by = std::min(gap - 0.5 * pm.set_down_gap, pm.set_down_max - lowered);
-        if (gap <= pm.set_down_gap || by < 0.001) break;
-        RigidTransform X_lower = X_put;
-        X_lower.translation().z() -= by;
-        if (!d.Adjust(X_put, X_lower, 0.4)) break;
-        X_put = X_lower;
-        lowered += by;
-      }
+      d.PutDown(obj, X_WT.translation(), rest_z, X_above, X_put);
       d.Squeeze(0.0);
       RigidTransform X_up = X_put;
       // Away as it came: up from a rim or a flat object, sideways off a hand's side grasp.

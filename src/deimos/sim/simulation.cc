@@ -622,6 +622,15 @@ void WorldState::CapSpeeds() {
   }
 }
 
+void WorldState::StopBodies(bool held_too) {
+  for (int o = 0; o < model_->num_objects(); ++o) {
+    if (held_too || holder(o) < 0) mju_zero(data_->qvel + model_->object_dof_[o], 6);
+  }
+  for (int b = 1; b < m_->nbody; ++b) {
+    if (model_->body_part_[b] == b) mju_zero(data_->qvel + m_->body_dofadr[b], m_->body_dofnum[b]);
+  }
+}
+
 void WorldState::KeepGoodState() {
   good_qpos_.assign(data_->qpos, data_->qpos + m_->nq);
   good_qvel_.assign(data_->qvel, data_->qvel + m_->nv);
@@ -650,10 +659,7 @@ void WorldState::RecoverStep(double time_before, double s) {
   }
   std::copy(good_qpos_.begin(), good_qpos_.end(), data_->qpos);
   std::copy(good_qvel_.begin(), good_qvel_.end(), data_->qvel);
-  for (int o = 0; o < model_->num_objects(); ++o) mju_zero(data_->qvel + model_->object_dof_[o], 6);
-  for (int b = 1; b < m_->nbody; ++b) {
-    if (model_->body_part_[b] == b) mju_zero(data_->qvel + m_->body_dofadr[b], m_->body_dofnum[b]);
-  }
+  StopBodies(true);
   data_->time = time_before + m_->opt.timestep;
   ApplyRobot(s);
   mj_forward(m_, data_);
@@ -687,12 +693,7 @@ void WorldState::Step(double seconds) {
   if (asleep) {
     slept_steps_ += steps;
     for (int i = 0; i < steps; ++i) data_->time += dt;  // as mj_step adds it
-    for (int o = 0; o < model_->num_objects(); ++o) {  // bodies asleep do not creep
-      if (holder(o) < 0) mju_zero(data_->qvel + model_->object_dof_[o], 6);
-    }
-    for (int b = 1; b < m_->nbody; ++b) {
-      if (model_->body_part_[b] == b) mju_zero(data_->qvel + m_->body_dofadr[b], m_->body_dofnum[b]);
-    }
+    StopBodies(false);  // bodies asleep do not creep
     // What the robot holds is where its palm is now, at the tick's mean velocity.
     PlaceHeld(seconds);
   }

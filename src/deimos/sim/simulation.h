@@ -324,11 +324,12 @@ class WorldState {
   std::vector<Box> movers_, resting_;  // scratch of NothingCanHappen
   double warning_time_[8] = {-1, -1, -1, -1, -1, -1, -1, -1};  // first time of each MuJoCo warning kind
   std::vector<double> good_qpos_, good_qvel_;  // after the last good physics step (RecoverStep)
-  // After each physics step: speeds capped (SimOptions::max_object_speed); a step MuJoCo reset
+  // After each physics step: speeds capped (SimOptions::max_object_speed); a step that diverged
   // undone (kPhysicsRecovered).
   void CapSpeeds();
   void RecoverStep(double time_before, double s);
   void KeepGoodState();
+  void StopBodies(bool held_too);  // objects (not held, unless held_too) and moving parts at rest
 };
 
 }  // namespace deimos::sim

@@ -8,11 +8,10 @@
 
 namespace deimos::act::testing {
 
-// A generated kitchen whose source is a table (0.72 m) and whose target an island (0.94 m),
-// 0.22 m higher: the kitchen of seed 16, written into `dir`.
-inline Result<sim::WorldModel> LowTableHighIsland(const std::filesystem::path& dir) {
+// The generated kitchen of `seed`, written into `dir` and loaded.
+inline Result<sim::WorldModel> GeneratedKitchen(std::uint64_t seed, const std::filesystem::path& dir) {
   sim::KitchenOptions o;
-  o.seed = 16;
+  o.seed = seed;
   auto k = sim::GenerateKitchen(o);
   if (!k.ok()) return k.error();
   if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
@@ -20,17 +19,15 @@ inline Result<sim::WorldModel> LowTableHighIsland(const std::filesystem::path& d
   return session::LoadWorld(dir / k->world_file, {}, d);
 }
 
+// A generated kitchen whose source is a table (0.72 m) and whose target an island (0.94 m),
+// 0.22 m higher: the kitchen of seed 16, written into `dir`.
+inline Result<sim::WorldModel> LowTableHighIsland(const std::filesystem::path& dir) { return GeneratedKitchen(16, dir); }
+
 // A generated kitchen whose source is a shelf at 0.99 m and whose target a table at 0.76 m:
 // the kitchen of seed 12019, written into `dir`, its spoon replaced by a second cup ("cup2",
 // upright at the spoon's place) for skills that know only the cup.
 inline Result<sim::WorldModel> HighShelfLowTableTwoCups(const std::filesystem::path& dir) {
-  sim::KitchenOptions o;
-  o.seed = 12019;
-  auto k = sim::GenerateKitchen(o);
-  if (!k.ok()) return k.error();
-  if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
-  Diagnostics d;
-  auto w = session::LoadWorld(dir / k->world_file, {}, d);
+  auto w = GeneratedKitchen(12019, dir);
   if (!w.ok()) return w.error();
   const int cup = w->FindObject("cup"), spoon = w->FindObject("spoon");
   if (cup < 0 || spoon < 0 || !w->task) return InvalidInput("kitchen 12019 has no cup, spoon or task");

@@ -898,12 +898,6 @@ TEST(KitchenGeneratorTest, DrawersAndDoorsStayShutFor60Seconds) {
   EXPECT_GT(joints, 5);
 }
 
-}  // namespace
-}  // namespace deimos::sim
-
-namespace deimos::sim {
-namespace {
-
 // The kinematic robot does not yield: an arm jumping onto a cup on the island and up again (as a
 // reattached arm does) squeezes it out at whatever speed the solver finds. The speed is capped
 // (SimOptions::max_object_speed; here 1 m/s, which the squeeze exceeds uncapped).
