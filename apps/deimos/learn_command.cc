@@ -113,17 +113,22 @@ int RunDemos(const DemosArgs& a) {
     std::cerr << "deimos demos generate: " << demos.error().message << "\n";
     return 1;
   }
-  int placed = 0, corrections = 0, round = 0;
+  int placed = 0, corrections = 0, round = 0, detached = 0, short_of = 0;
   for (const session::DemoEpisode& e : *demos) {
     placed += e.placed;
     corrections += e.corrections;
     round += e.walks_round > 0;
-    std::printf("episode %lld  %-6s  height %.2f m  %-5s hand  %d corrections  %s%s\n", static_cast<long long>(e.id),
+    detached += e.released_detached;
+    short_of += e.drawn_back > 0;
+    char drawn[64] = "";
+    if (e.drawn_back > 0) std::snprintf(drawn, sizeof drawn, "  (%.2f m short: drawn back)", e.drawn_back);
+    std::printf("episode %lld  %-6s  height %.2f m  %-5s hand  %d corrections  %s%s%s%s\n", static_cast<long long>(e.id),
                 e.object.c_str(), e.height, e.hand.c_str(), e.corrections, e.placed ? "placed" : "NOT placed",
-                e.walks_round > 0 ? "  (walked round)" : "");
+                e.released_detached ? "  (let go detached)" : "", drawn, e.walks_round > 0 ? "  (walked round)" : "");
   }
-  std::printf("%zu episodes into %s: %d placed on the target surface, %d corrections, %d walked round something%s\n",
-              demos->size(), a.db.c_str(), placed, corrections, round,
+  std::printf("%zu episodes into %s: %d placed on the target surface, %d corrections, %d walked round something, "
+              "%d let go detached, %d put down short of the place%s\n",
+              demos->size(), a.db.c_str(), placed, corrections, round, detached, short_of,
               a.hands_only ? " (hands only: the person ignores the robot)" : "");
   return 0;
 }

@@ -239,22 +239,7 @@ Result<std::unique_ptr<Executor>> Executor::Create(const session::Session& sessi
     impl->solvers.push_back(std::move(*solver));
   }
   impl->checker = std::make_unique<sim::CollisionChecker>(session.shared_sim_model());
-  for (int l0 = 0; l0 < impl->robot->num_links(); ++l0) {
-    // The first moving joint above the link: the body's when it is no arm's or an arm's first.
-    int l = l0;
-    while (l > 0 && impl->robot->joint(impl->robot->link(l).parent_joint).type == model::JointType::kFixed) {
-      l = impl->robot->link(l).parent_link;
-    }
-    const int j = l > 0 ? impl->robot->link(l).parent_joint : -1;
-    bool body = true;
-    for (size_t a = 0; a < impl->profile->arms.size() && j >= 0; ++a) {
-      const std::span<const int> js = impl->chain(static_cast<int>(a)).model_joints();
-      const auto first = std::find_if(js.begin(), js.end(),
-                                      [&](int m) { return impl->robot->joint(m).type != model::JointType::kFixed; });
-      if (std::find(js.begin(), js.end(), j) != js.end() && (first == js.end() || *first != j)) body = false;
-    }
-    impl->body_links.push_back(body);
-  }
+  impl->body_links = session.mapping().BodyLinks();
   // Travel posture: the mapping's rest posture, grippers open, the torso at the stage height
   // (StageTorsos) of the higher surface, where TravelPosture holds the arms above it: at the
   // other stage the torso is lower by at most the surfaces' difference, the arms above the other.

@@ -119,7 +119,12 @@ Result<WorldEvaluation> EvaluateWorlds(std::shared_ptr<const model::RobotModel> 
     d.world = worlds[w].name;
     for (int s = 0; s < spec.seeds; ++s) {
       const learn::LearnReport& r = skills[w * spec.seeds + s].report;
-      d.episodes += r.pick_and_places;
+      // An episode in which the person grasped nothing (a knock sent the object off) is one of
+      // its pick-and-places too, not placed.
+      const auto nothing = r.episodes_left_out.find(learn::kNothingGrasped);
+      const int empty = nothing == r.episodes_left_out.end() ? 0 : nothing->second;
+      if (empty > 0) d.left_out[learn::kNothingGrasped] += empty;
+      d.episodes += r.pick_and_places + empty;
       d.learned += r.accepted;
       d.placed += r.accepted;
       for (const auto& [why, n] : r.rejected) {

@@ -182,6 +182,33 @@ Result<std::shared_ptr<const BodyMapping>> BodyMapping::Create(std::shared_ptr<c
   return std::shared_ptr<const BodyMapping>(std::move(m));
 }
 
+std::vector<std::uint8_t> BodyMapping::BodyLinks() const {
+  const model::RobotModel& robot = *robot_;
+  // The joints that move an arm's links against the body: every moving joint of a chain but
+  // its first.
+  std::vector<std::uint8_t> arm_joint(robot.num_joints(), 0);
+  for (const auto& chain : chains_) {
+    bool first = true;
+    for (int m : chain->model_joints()) {
+      if (robot.joint(m).type == model::JointType::kFixed) continue;
+      if (!first) arm_joint[m] = 1;
+      first = false;
+    }
+  }
+  // A link is the body's when no such joint lies between it and the root (a gripper's finger
+  // is below its arm's wrist: it is the arm's).
+  std::vector<std::uint8_t> out(robot.num_links(), 1);
+  for (int l0 = 0; l0 < robot.num_links(); ++l0) {
+    for (int l = l0; l > 0; l = robot.link(l).parent_link) {
+      if (arm_joint[robot.link(l).parent_joint]) {
+        out[l0] = 0;
+        break;
+      }
+    }
+  }
+  return out;
+}
+
 MappingState BodyMapping::MakeState() const {
   MappingState s;
   s.X_WS_ = options_.X_WS;

@@ -8,6 +8,7 @@
 /// controller's grip, B the robot's base (root link), T an arm's tip, C its tool centre.
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
@@ -209,6 +210,9 @@ class BodyMapping {
   /// the head stays there (BaseMode::kFollowHeadset): the base's x, y = head - R(yaw) * this.
   const Eigen::Vector2d& head_axis_B() const { return pan_axis_B_; }
   const kinematics::KinematicChain& chain(int arm) const { return *chains_[arm]; }
+  /// Per robot link: 1 for the robot's body, what no arm moves but by its first joint (the
+  /// base, the torso, the head, the shoulders), whose place follows the base and the torso.
+  std::vector<std::uint8_t> BodyLinks() const;
 
   /// A fresh state: the robot at its rest posture, base at options.X_WS.
   MappingState MakeState() const;

@@ -270,7 +270,9 @@ Result<SkillModel> Learn(record::EpisodeStore& store, const Selection& selection
       continue;
     }
     const EpisodeView view(e, *frames, options, world, fk);
-    for (const record::PickAndPlace& p : record::FindPickAndPlaces(e, *events, *frames)) {
+    const std::vector<record::PickAndPlace> found = record::FindPickAndPlaces(e, *events, *frames);
+    if (found.empty()) ++report.episodes_left_out[kNothingGrasped];
+    for (const record::PickAndPlace& p : found) {
       ++report.pick_and_places;
       int arm = -1;
       for (size_t a = 0; a < kin.arms.size(); ++a) {

@@ -78,9 +78,13 @@ struct LearnReport {
   std::map<std::string, int> rejected;  ///< reason → count ("dropped", "detached", "not placed", ...)
   /// Where the episodes were judged: world name → episodes (LearnOptions::other_worlds).
   std::map<std::string, int> worlds;
-  /// Whole episodes left out, by reason ("recorded in iai_kitchen, whose file has changed since").
+  /// Whole episodes left out, by reason ("recorded in iai_kitchen, whose file has changed since",
+  /// kNothingGrasped).
   std::map<std::string, int> episodes_left_out;
 };
+
+/// The reason of LearnReport::episodes_left_out for an episode in which nothing was grasped.
+inline constexpr const char* kNothingGrasped = "nothing grasped (no pick-and-place)";
 
 struct SkillModel {
   std::string robot;           ///< the robot it was learned for

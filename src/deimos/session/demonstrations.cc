@@ -108,7 +108,7 @@ class Demonstrator {
       if (profile.arms[a].hand == hand) arm_ = static_cast<int>(a);
     }
     X_SW_ = session.mapping().options().X_WS.inverse();
-    base_links_ = sim::CollisionChecker::BaseLinks(session.mapping().robot());
+    body_links_ = session.mapping().BodyLinks();
     // The body as the person stands at the start (before the first tick it is the URDF's zero
     // posture, the PR2's arms straight out).
     op_.Wait(1.0 / session.rate());
@@ -116,6 +116,10 @@ class Demonstrator {
   }
 
   int arm() const { return arm_; }
+  bool attached() const { return arm_ < 0 || s_.body().arms[arm_].attached; }
+  double drawn_back() const { return drawn_back_; }
+  // What the hand holds reaches `hang` (m) below it.
+  void Carry(double hang) { hang_ = hang; }
   int corrections() const { return corrections_; }
   int walks_round() const { return walks_round_; }
 
@@ -129,7 +133,7 @@ class Demonstrator {
     std::vector<sim::RobotContact> contacts;
     s_.world().RobotFurnitureContacts(contacts);
     for (const sim::RobotContact& c : contacts) {
-      if (c.robot_link >= 0 && c.robot_link < static_cast<int>(base_links_.size()) && base_links_[c.robot_link]) return true;
+      if (c.robot_link >= 0 && c.robot_link < static_cast<int>(body_links_.size()) && body_links_[c.robot_link]) return true;
     }
     return false;
   }
@@ -142,6 +146,7 @@ class Demonstrator {
   // (the turn would swing the robot's base into what it stands beside).
   void Stand(const sim::Surface& surface, double back, double along, const Eigen::Vector3d& work) {
     surface_ = &surface;
+    square_ = false;
     work_ = work;
     along_ = along;
     if (hands_only_) {
@@ -167,8 +172,15 @@ class Demonstrator {
     // Coming in, the hands that hold nothing are held up over the surface's height (a short
     // person's hands at rest are below a high counter, and the robot's arms would go into it).
     const double top = surface.X_WF.translation().z() + model_.hands_over;
+    // The hand that carries something holds it as high over the surface (its foot, `hang_`
+    // below the hand): a bowl carried from a table to a higher counter would hit its edge.
     for (int h = 0; h < 2; ++h) {
-      if (h != hand_ || arm_ < 0 || s_.world().held_object(arm_) < 0) op_.HoldUp(h, model_.hands_in, top, 0.5);
+      const bool carrying = h == hand_ && arm_ >= 0 && s_.world().held_object(arm_) >= 0;
+      if (!carrying) {
+        op_.HoldUp(h, model_.hands_in, top, 0.5);
+      } else if (!hands_only_) {
+        op_.HoldUp(h, model_.carry_in, top + hang_, 0.5);
+      }
     }
     while (back_ > back + 1e-9) {
       // A person sees the counter come near and does not walk the robot into it: the step
@@ -195,10 +207,10 @@ class Demonstrator {
       }
     }
   }
-  // A step towards the surface (`by` < 0) or away from it.
-  void Step(double by) {
+  // A step towards the surface (`by` < 0) or away from it; false when there was no room for it.
+  bool Step(double by) {
     if (by < 0 && !BaseFreeAt(back_ + by)) {  // no room closer: the arm will have to do
-      if (!BaseFreeAt(back_ + 0.5 * by)) return;
+      if (!BaseFreeAt(back_ + 0.5 * by)) return false;
       by *= 0.5;
     }
     back_ += by;
@@ -211,8 +223,10 @@ class Demonstrator {
       Go();
       Play();
     }
+    return true;
   }
   double yaw_W() const {
+    if (square_) return YawOf(surface_->X_WF);
     const Eigen::Vector2d to = work_.head<2>() - eyes_W().head<2>();
     return to.norm() > 0.05 ? std::atan2(to.y(), to.x()) : YawOf(surface_->X_WF);
   }
@@ -238,7 +252,8 @@ class Demonstrator {
     double gap = arm_ >= 0 ? s_.body().arms[arm_].position_error : 0;
     double step = -model_.step_closer;
     for (int i = 0; i < model_.max_retries && !hands_only_ && !attached; ++i) {
-      Step(step);
+      // No room closer: stepping back would not bring the gripper nearer a hand that is too far.
+      if (!Step(step)) break;
       op_.Reach(hand_, X_SW_ * X_WC, 0.6);
       op_.Wait(0.2);
       attached = Play();
@@ -256,16 +271,41 @@ class Demonstrator {
       op_.Wait(0.2);
       attached = Play();
     }
+    if (!attached && !hands_only_ && !square_ && model_.square_up) attached = SquareUp(X_WC);
     return attached;
+  }
+  // Still detached with no room closer: a person turned to what they work on (the robot's base
+  // turned with them, its front corner at the edge) turns square to the surface, comes in as
+  // far as the base lets them and reaches again. They stay square until they walk on.
+  bool SquareUp(const RigidTransform& X_WC) {
+    square_ = true;
+    if (!BaseFreeAt(back_)) {
+      square_ = false;
+      return false;
+    }
+    ++corrections_;
+    const double nearest = BackWithFrontShort(0.0);
+    while (back_ - model_.step_closer >= nearest && BaseFreeAt(back_ - model_.step_closer)) back_ -= model_.step_closer;
+    Go();
+    op_.Wait(0.3);
+    Play();
+    if (BaseBumps()) {
+      back_ += model_.bump_back;
+      Go();
+      Play();
+    }
+    op_.Reach(hand_, X_SW_ * X_WC, 0.6);
+    op_.Wait(0.2);
+    return Play();
   }
   // Brings object `obj` (held) over its place at p_W (world) by X_above and down to X_put, as a
   // person watching it does inside the robot: lined up over its place (it may have slid or turned
   // in the fingers since the grasp), then lowered until it sits at the height rest_z (a cup let
   // go above the counter can hang on the opening fingers). X_put: where the hand ends.
   void PutDown(int obj, const Eigen::Vector3d& p_W, double rest_z, RigidTransform X_above, RigidTransform& X_put) {
-    Reach(X_above, 1.2);
     auto holding = [&] { return !hands_only_ && arm_ >= 0 && s_.world().held_object(arm_) == obj; };
-    for (int i = 0; i < 2 && holding(); ++i) {
+    const bool short_of = !Reach(X_above, 1.2) && holding() && DrawBack(X_above, X_put);
+    for (int i = 0; i < 2 && holding() && !short_of; ++i) {
       Eigen::Vector3d off = p_W - s_.world().ObjectPose(obj).translation();
       off.z() = 0;
       if (off.norm() <= model_.line_up) break;
@@ -275,7 +315,7 @@ class Demonstrator {
       X_above = X_over;
       X_put.translation() += off;
     }
-    Reach(X_put, 0.9);
+    if (!Reach(X_put, 0.9) && holding()) DrawBack(X_put, X_above);
     for (double lowered = 0; holding();) {
       const double gap = s_.world().ObjectPose(obj).translation().z() - rest_z;
       const double by = std::min(gap - 0.5 * model_.set_down_gap, model_.set_down_max - lowered);
@@ -286,6 +326,63 @@ class Demonstrator {
       X_put = X_lower;
       lowered += by;
     }
+  }
+  // Still detached where the hand is to go (X_at: out of the arm's reach from anywhere the
+  // robot could stand), the person draws the hand back towards the body until the gripper is on
+  // it again, and goes on from there: the object is put down nearer than its place, but where
+  // the robot holds it. X_also moves with it. True when the gripper came back.
+  bool DrawBack(RigidTransform& X_at, RigidTransform& X_also) {
+    if (hands_only_ || arm_ < 0 || !(model_.draw_back > 0) || !surface_) return false;
+    Eigen::Vector3d towards = eyes_W() - X_at.translation();
+    towards.z() = 0;
+    if (towards.norm() < 1e-6) return false;
+    towards.normalize();
+    // Not so far that the object would come back over the edge: its middle stays
+    // `draw_back_inside` in from it.
+    double most = model_.draw_back_max;
+    const int held = s_.world().held_object(arm_);
+    const Eigen::Matrix3d R_FW = surface_->X_WF.linear().transpose();
+    const double out = -(R_FW * towards).x();  // how much of each metre drawn back is towards the edge
+    if (held >= 0 && out > 1e-6) {
+      const double in = (surface_->X_WF.inverse() * s_.world().ObjectPose(held).translation()).x();
+      most = std::min(most, (in - model_.draw_back_inside) / out);
+    }
+    ++corrections_;
+    for (double by = model_.draw_back; by <= most + 1e-9; by += model_.draw_back) {
+      RigidTransform X = X_at;
+      X.translation() += by * towards;
+      op_.Reach(hand_, X_SW_ * X, 0.4);
+      if (Play()) {
+        X_at = X;
+        X_also.translation() += by * towards;
+        drawn_back_ += by;
+        return true;
+      }
+    }
+    op_.Reach(hand_, X_SW_ * X_at, 0.6);
+    Play();
+    return false;
+  }
+  // After letting go, the hand away from X_put to X_away as it came (up from a rim), then back
+  // towards the body at that height before it comes down to rest: straight down to rest from
+  // over the object, the gripper would pass through what it just put down. Inside the robot,
+  // where X_away is beyond the arm's reach, the hand goes only as far as the gripper follows it
+  // (a gripper left behind comes back onto the hand through the object, and knocks it off).
+  void Leave(const RigidTransform& X_put, const RigidTransform& X_away) {
+    if (hands_only_ || arm_ < 0) {
+      Reach(X_away, 0.7);
+      return;
+    }
+    RigidTransform X_back = X_away;
+    if (!Adjust(X_put, X_away, 0.7)) {
+      X_back.translation() = 0.5 * (X_put.translation() + X_away.translation());
+      if (!Adjust(X_put, X_back, 0.4)) X_back = X_put;
+    }
+    Eigen::Vector3d towards = eyes_W() - X_back.translation();
+    towards.z() = 0;
+    if (towards.norm() > 1e-6) X_back.translation() += model_.leave_back * towards.normalized();
+    op_.Reach(hand_, X_SW_ * X_back, 0.6);
+    Play();
   }
   // A small move of the hand, watching the object (lining it up, lowering it): no steps; one
   // that detaches the gripper is taken back. True when it held.
@@ -393,13 +490,15 @@ class Demonstrator {
     back_ = keep;
     return free;
   }
-  // Whether the robot's base would stand `back` behind the edge touching nothing (its arms
-  // find their way again from there).
+  // Whether the robot's body (its base, torso, head and shoulders: a torso over the base's
+  // front stops it under a table's top) would stand `back` behind the edge touching nothing
+  // but what it holds (its arms find their way again from there).
   bool BaseFreeAt(double back) {
     const double keep = back_;
     back_ = back;
     checker_.Update(s_.world());
-    const bool free = !checker_.CheckLinks(BaseThere(), s_.body().q, base_links_).colliding;
+    const int held = arm_ >= 0 ? s_.world().held_object(arm_) : -1;
+    const bool free = !checker_.CheckLinks(BaseThere(), s_.body().q, body_links_, 0.0, {&held, held >= 0 ? 1u : 0u}).colliding;
     back_ = keep;
     return free;
   }
@@ -452,11 +551,11 @@ class Demonstrator {
   RigidTransform X_SW_ = RigidTransform::Identity();
   const sim::Surface* surface_ = nullptr;
   Eigen::Vector3d work_ = Eigen::Vector3d::Zero();
-  double back_ = 0.25, along_ = 0;
-  bool on_toes_ = false;
+  double back_ = 0.25, along_ = 0, hang_ = 0, drawn_back_ = 0;
+  bool on_toes_ = false, square_ = false;
   int corrections_ = 0, walks_round_ = 0;
   sim::CollisionChecker checker_;
-  std::vector<std::uint8_t> base_links_;  // per robot link: the base or fixed to it
+  std::vector<std::uint8_t> body_links_;  // per robot link: the body (BodyMapping::BodyLinks)
 };
 
 // How the person takes an object of `shape` at X_WO, standing with their eyes at `eyes` and
@@ -630,6 +729,7 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       RigidTransform X_lift = X_grasp;
       X_lift.translation().z() += lift;
       d.Reach(X_lift, 0.9);
+      d.Carry(p_grasp.z() - (X_WO.translation().z() + shape.lo.z()));
       d.DrawIn(pm.carry_in);
       // Carry to the target surface and put it at its place, held as it was grasped.
       const RigidTransform X_WT = task.X_WO(place);
@@ -651,11 +751,13 @@ Result<std::vector<DemoEpisode>> GenerateDemos(std::shared_ptr<const model::Robo
       X_above.translation().z() += 0.08;
       d.Look(X_WT.translation());
       d.PutDown(obj, X_WT.translation(), rest_z, X_above, X_put);
+      ep.released_detached = !options.hands_only && d.arm() >= 0 && s.world().held_object(d.arm()) == obj && !d.attached();
+      ep.drawn_back = d.drawn_back();
       d.Squeeze(0.0);
       RigidTransform X_up = X_put;
       // Away as it came: up from a rim or a flat object, sideways off a hand's side grasp.
       X_up.translation() += 0.12 * (hand_grip ? Eigen::Vector3d(Rz * away) : Eigen::Vector3d::UnitZ());
-      d.Reach(X_up, 0.7);
+      d.Leave(X_put, X_up);
       d.Rest();
       ep.corrections += d.corrections();
       ep.walks_round = d.walks_round();

@@ -49,6 +49,20 @@ struct PersonModel {
   /// a short person putting a bowl on a high shelf. 0: never.
   double tiptoe = 0.07;
   double torso_wait = 8.0;  ///< s at most that the person on tiptoe waits for the robot's torso to rise
+  /// Still detached, a person who stands turned to the object (the robot's base turned with
+  /// them, its front corner at the edge) turns square to the surface, comes in as far as the
+  /// base lets them and reaches again.
+  bool square_up = true;
+  /// Still detached over the target (beyond the arm's reach from anywhere the robot can stand),
+  /// the person draws the hand back towards the body `draw_back` at a time, up to
+  /// `draw_back_max`, until the gripper is on it again, and puts the object down there (nearer
+  /// than its place) rather than letting go of it where the robot's gripper is not. 0: never.
+  /// Never so far that the object's middle would come nearer the surface's edge than
+  /// `draw_back_inside` (m): drawn back over the edge, it would be let go over the floor.
+  double draw_back = 0.03, draw_back_max = 0.30, draw_back_inside = 0.08;
+  /// Let go, the hand goes away as it came (up from a rim; inside the robot only as far as the
+  /// gripper follows it), then `leave_back` (m) back towards the body before it comes to rest.
+  double leave_back = 0.15;
   /// A grasp that closes on nothing is tried again this many times, where the object is then
   /// (the first time 1 cm lower).
   int grasp_retries = 2;
@@ -89,6 +103,11 @@ struct DemoEpisode {
   int corrections = 0;  ///< steps back or closer, and retries
   int walks_round = 0;  ///< walks that went round something in the way (PersonModel::walk_round)
   bool placed = false;  ///< the object came to rest on the target surface
+  /// The gripper was detached from the hand when the person let go (the robot could not have
+  /// put it there), and how far short of its place the person put the object instead, having
+  /// drawn the hand back until the gripper was on it again (PersonModel::draw_back; m, 0: not).
+  bool released_detached = false;
+  double drawn_back = 0;
 };
 
 /// Records `options.per_object` episodes per object into the store at `where` (SQLite file or

@@ -118,7 +118,8 @@ Collision CollisionChecker::Check(const RigidTransform& X_WB, std::span<const do
 }
 
 Collision CollisionChecker::CheckLinks(const RigidTransform& X_WB, std::span<const double> q,
-                                       std::span<const std::uint8_t> links, double margin) {
+                                       std::span<const std::uint8_t> links, double margin,
+                                       std::span<const int> ignore) {
   ++checks_;
   const mjModel* m = model_->model_;
   kinematics::ForwardKinematics(*model_->robot(), *fk_, q, X_WB);
@@ -128,7 +129,7 @@ Collision CollisionChecker::CheckLinks(const RigidTransform& X_WB, std::span<con
     if (link < 0 || link >= static_cast<int>(links.size()) || !links[link]) continue;
     Place(g, fk_->X_WL(link) * geom_local_[g]);
     GeomBox(m, data_, g, lo, hi, margin);
-    Collision c = Against(g, lo, hi, model_->geom_robot_link_[g], {}, {}, margin);
+    Collision c = Against(g, lo, hi, model_->geom_robot_link_[g], {}, ignore, margin);
     if (c.colliding) return c;
   }
   return {};

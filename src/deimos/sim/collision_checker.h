@@ -54,9 +54,10 @@ class CollisionChecker {
   Collision Check(const RigidTransform& X_WB, std::span<const double> q, const HeldObject& held = {},
                   std::span<const int> ignore = {}, double margin = 0.0);
   /// The same for only the robot's links with `links[link]` != 0 (robot link index; the held
-  /// object is not checked): whether the base alone would touch something, say.
+  /// object is not checked): whether the base alone would touch something, say. Objects in
+  /// `ignore` (the one a gripper holds: it goes with the robot) are not obstacles.
   Collision CheckLinks(const RigidTransform& X_WB, std::span<const double> q, std::span<const std::uint8_t> links,
-                       double margin = 0.0);
+                       double margin = 0.0, std::span<const int> ignore = {});
   /// The mask for CheckLinks of `robot`'s base and what is fixed to it: 1 for a link whose chain
   /// to the root has no moving joint.
   static std::vector<std::uint8_t> BaseLinks(const model::RobotModel& robot);

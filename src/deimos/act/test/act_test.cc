@@ -36,6 +36,25 @@ learn::LearnOptions OptionsFor(const session::Session& s) {
   return o;
 }
 
+// Records the person of `script` (a JSON script, docs/cli.md) in the project's kitchen into the
+// store `db` as one episode and learns from it.
+Result<learn::SkillModel> LearnFromScript(const std::string& db, const std::string& script, const std::string& name) {
+  auto s = KitchenSession();
+  if (!s) return InvalidInput("no kitchen session");
+  auto store = record::OpenStore(db);
+  if (!store.ok()) return store.error();
+  auto recorder = record::Recorder::Start(std::move(store).value(), session::EpisodeInfoOf(*s, "breakfast", "test"));
+  if (!recorder.ok()) return recorder.error();
+  auto op = embody::ParseScript(script, name + ".json", s->sim_model().world().X_WB_start);
+  if (!op.ok()) return op.error();
+  session::ScriptCommander commander(*op->op);
+  session::Run(*s, commander, recorder->get());
+  if (Status f = (*recorder)->Finish(s->world().time()); !f.ok()) return f.error();
+  auto reopened = record::OpenStore(db);
+  if (!reopened.ok()) return reopened.error();
+  return learn::Learn(**reopened, {}, OptionsFor(*s));
+}
+
 // The cup episode of worlds/kitchen/scripts/cup_to_island.json, recorded once for the suite.
 class ActTest : public ::testing::Test {
  protected:
@@ -112,13 +131,6 @@ TEST_F(ActTest, BadSkillFilesAreNamedErrors) {
 
 // A dropped object is told apart and left out, with its reason counted.
 TEST_F(ActTest, LeavesOutADroppedPickAndPlace) {
-  auto s = KitchenSession();
-  ASSERT_TRUE(s);
-  const std::string db = (*dir_ / "dropped.db").string();
-  auto store = record::OpenStore(db);
-  ASSERT_TRUE(store.ok());
-  auto recorder = record::Recorder::Start(std::move(store).value(), session::EpisodeInfoOf(*s, "breakfast", "test"));
-  ASSERT_TRUE(recorder.ok());
   const std::string script = R"({"name": "drop", "person": {"height": 1.75, "seed": 1}, "steps": [
     {"do": "walk_to", "xy": [0.70, -0.45], "yaw": 0},
     {"do": "reach", "hand": "right", "xyz": [1.358, -0.45, 1.10], "rpy": [1.5708, 1.5708, 0], "duration": 1.5},
@@ -128,14 +140,7 @@ TEST_F(ActTest, LeavesOutADroppedPickAndPlace) {
     {"do": "walk_to", "xy": [0.0, -0.45], "yaw": 3.14159},
     {"do": "squeeze", "hand": "right", "trigger": 0.0, "duration": 0.4},
     {"do": "wait", "duration": 1.5}]})";
-  auto op = embody::ParseScript(script, "drop.json", s->sim_model().world().X_WB_start);
-  ASSERT_TRUE(op.ok()) << op.error().message;
-  session::ScriptCommander commander(*op->op);
-  session::Run(*s, commander, recorder->get());
-  ASSERT_TRUE((*recorder)->Finish(s->world().time()).ok());
-  auto reopened = record::OpenStore(db);
-  ASSERT_TRUE(reopened.ok());
-  auto skills = learn::Learn(**reopened, {}, OptionsFor(*s));
+  auto skills = LearnFromScript((*dir_ / "dropped.db").string(), script, "drop");
   ASSERT_TRUE(skills.ok()) << skills.error().message;
   EXPECT_EQ(skills->report.accepted, 0);
   int left_out = 0;
@@ -201,6 +206,22 @@ TEST_F(ActTest, ADetachOnTheWayIsKeptAReleaseDetachedIsLeftOut) {
   const learn::LearnReport left = record("released_detached", "", up);
   EXPECT_EQ(left.accepted, 0);
   EXPECT_EQ(left.rejected.count("released detached"), 1u) << [&] { std::string w; for (const auto& [k, n] : left.rejected) w += k + " "; return w; }();
+}
+
+// An episode in which nothing was grasped (the person walked up to the island and reached, and
+// the hand closed on air) is no pick-and-place, and the report says so: it is left out whole as
+// "nothing grasped", so that a world's count of the scripted person's pick-and-places includes it.
+TEST_F(ActTest, AnEpisodeInWhichNothingWasGraspedIsCountedAsLeftOut) {
+  const std::string script = R"({"name": "air", "person": {"height": 1.75, "seed": 1}, "steps": [
+      {"do": "walk_to", "xy": [0.70, -0.45], "yaw": 0},
+      {"do": "reach", "hand": "right", "xyz": [1.10, -0.10, 1.20], "rpy": [1.5708, 1.5708, 0], "duration": 1.0},
+      {"do": "squeeze", "hand": "right", "trigger": 1.0, "duration": 1.2},
+      {"do": "wait", "duration": 1.0}]})";
+  auto skills = LearnFromScript((*dir_ / "nothing.db").string(), script, "air");
+  ASSERT_TRUE(skills.ok()) << skills.error().message;
+  EXPECT_EQ(skills->report.episodes, 1);
+  EXPECT_EQ(skills->report.pick_and_places, 0);
+  EXPECT_EQ(skills->report.episodes_left_out, (std::map<std::string, int>{{learn::kNothingGrasped, 1}}));
 }
 
 // Episodes know their world. A cup episode recorded in a copy of the rearranged kitchen, learned

@@ -2,22 +2,11 @@
 // What the act tests share: a generated kitchen with a low source and a higher target.
 #include <filesystem>
 
-#include "deimos/common/testing.h"
-#include "deimos/session/session.h"
-#include "deimos/sim/kitchen_generator.h"
+#include "deimos/session/test/kitchen.h"
 
 namespace deimos::act::testing {
 
-// The generated kitchen of `seed`, written into `dir` and loaded.
-inline Result<sim::WorldModel> GeneratedKitchen(std::uint64_t seed, const std::filesystem::path& dir) {
-  sim::KitchenOptions o;
-  o.seed = seed;
-  auto k = sim::GenerateKitchen(o);
-  if (!k.ok()) return k.error();
-  if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
-  Diagnostics d;
-  return session::LoadWorld(dir / k->world_file, {}, d);
-}
+using session::testing::GeneratedKitchen;
 
 // A generated kitchen whose source is a table (0.72 m) and whose target an island (0.94 m),
 // 0.22 m higher: the kitchen of seed 16, written into `dir`.

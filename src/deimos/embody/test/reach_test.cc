@@ -401,5 +401,36 @@ TEST(FixedBaseTest, WalkingMovesThePersonNotTheRobot) {
   EXPECT_LT(frames.back().arms[0].position_error, 0.05);
 }
 
+
+// The robot's body, for the checks of where its base may stand (the scripted person, the
+// executor), is what no arm's joint but the first moves: the base, the torso, the head, the
+// shoulders. A gripper's fingers hang below the wrist and are the arm's, not the body's (they
+// were, when only the first moving joint above a link was looked at: a finger's own joint is in
+// no arm's chain, and a gripper over a counter held the base away from it).
+TEST(BodyLinksTest, TheBodyIsWhatNoArmMovesAndTheFingersAreTheArms) {
+  struct Expect {
+    const char* link;
+    bool body;
+  };
+  const std::vector<std::vector<Expect>> expected = {
+      {{"base_link", true}, {"torso_lift_link", true}, {"head_tilt_link", true}, {"r_shoulder_pan_link", true},
+       {"l_shoulder_pan_link", true}, {"r_upper_arm_link", false}, {"l_forearm_link", false},
+       {"r_gripper_palm_link", false}, {"r_gripper_l_finger_link", false}, {"l_gripper_r_finger_tip_link", false}},
+      {{"base_link", true}, {"torso_lift_link", true}, {"head_2_link", true}, {"arm_right_1_link", true},
+       {"arm_left_2_link", false}, {"hand_right_palm_link", false}, {"hand_right_index_flex_3_link", false},
+       {"hand_left_thumb_flex_2_link", false}}};
+  for (size_t b = 0; b < expected.size(); ++b) {
+    auto m = Mapping(kBodies[b]);
+    ASSERT_TRUE(m);
+    const std::vector<std::uint8_t> body = m->BodyLinks();
+    ASSERT_EQ(static_cast<int>(body.size()), m->robot().num_links());
+    for (const Expect& e : expected[b]) {
+      const auto l = m->robot().FindLink(e.link);
+      ASSERT_TRUE(l) << kBodies[b].name << ": " << e.link;
+      EXPECT_EQ(body[*l] != 0, e.body) << kBodies[b].name << ": " << e.link;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace deimos::embody

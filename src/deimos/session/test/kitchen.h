@@ -3,6 +3,7 @@
 // scripted kitchen episode recorded from it.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -15,11 +16,23 @@
 #include "deimos/session/recording.h"
 #include "deimos/session/session.h"
 #include "deimos/session/tick.h"
+#include "deimos/sim/kitchen_generator.h"
 
 namespace deimos::session::testing {
 
 /// The project's PR2, its profile and the project's kitchen (fails the test if they do not load,
 /// or load with any warning: the project's own models must be clean).
+// The generated kitchen of `seed`, written into `dir` and loaded.
+inline Result<sim::WorldModel> GeneratedKitchen(std::uint64_t seed, const std::filesystem::path& dir) {
+  sim::KitchenOptions o;
+  o.seed = seed;
+  auto k = sim::GenerateKitchen(o);
+  if (!k.ok()) return k.error();
+  if (Status s = sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen"); !s.ok()) return s.error();
+  Diagnostics d;
+  return LoadWorld(dir / k->world_file, {}, d);
+}
+
 inline std::unique_ptr<Session> KitchenSession() {
   Diagnostics d;
   const std::filesystem::path src = deimos::testing::SourceDir();

@@ -37,6 +37,7 @@ using sim::EventType;
 namespace fs = std::filesystem;
 
 using testing::KitchenSession;
+using testing::GeneratedKitchen;
 
 // One episode, with what the tests look at recorded every tick.
 struct Episode {
@@ -765,13 +766,7 @@ TEST(CatalogTest, TheLobbyOffersAGeneratedKitchenWithItsCard) {
 // off the table on the way in, and none is placed.
 TEST(DemonstrationsTest, TheScriptedPersonWalksRoundWhatStandsInTheWay) {
   const fs::path dir = deimos::testing::TempDir("walk_round");
-  sim::KitchenOptions ko;
-  ko.seed = 1020;
-  auto k = sim::GenerateKitchen(ko);
-  ASSERT_TRUE(k.ok()) << k.error().message;
-  ASSERT_TRUE(sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen").ok());
-  Diagnostics d;
-  auto world = LoadWorld(dir / k->world_file, {}, d);
+  auto world = GeneratedKitchen(1020, dir);
   ASSERT_TRUE(world.ok()) << world.error().message;
   auto base = KitchenSession();
   ASSERT_TRUE(base);
@@ -801,13 +796,7 @@ TEST(DemonstrationsTest, TheScriptedPersonWalksRoundWhatStandsInTheWay) {
 // these 4 episodes let go detached either way.)
 TEST(DemonstrationsTest, AShortPersonRisesOnTiptoeToAHighShelf) {
   const fs::path dir = deimos::testing::TempDir("tiptoe");
-  sim::KitchenOptions ko;
-  ko.seed = 5001;
-  auto k = sim::GenerateKitchen(ko);
-  ASSERT_TRUE(k.ok()) << k.error().message;
-  ASSERT_TRUE(sim::WriteKitchen(*k, dir, deimos::testing::SourceDir() / "worlds/kitchen").ok());
-  Diagnostics d;
-  auto world = LoadWorld(dir / k->world_file, {}, d);
+  auto world = GeneratedKitchen(5001, dir);
   ASSERT_TRUE(world.ok()) << world.error().message;
   ASSERT_NEAR(world->task->to.X_WF.translation().z(), 0.95, 0.01);
   auto base = KitchenSession();
@@ -839,6 +828,43 @@ TEST(DemonstrationsTest, AShortPersonRisesOnTiptoeToAHighShelf) {
   ASSERT_TRUE(flat.ok()) << flat.error().message;
   const double with = highest((dir / "tiptoe.db").string()), without = highest((dir / "heels.db").string());
   EXPECT_GT(with, without + 0.06) << "on tiptoe " << with << " m, on heels " << without << " m";
+}
+
+// The same shelf: out of the arm's reach even on tiptoe, a person inside the robot does not let go
+// of the bowl where the robot's gripper is not (it would hang detached in the air, and the
+// recording would hold a release the robot never made): they turn square to the shelf and come
+// in, and still short, draw the hand back until the gripper is on it again and put the bowl
+// down there, nearer the edge. Without those two the same people let go detached.
+TEST(DemonstrationsTest, APersonWhoseRobotCannotReachThePlaceDrawsBackInsteadOfLettingGoDetached) {
+  const fs::path dir = deimos::testing::TempDir("draw_back");
+  auto world = GeneratedKitchen(5001, dir);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  DemoOptions o;
+  o.per_object = 4;
+  o.objects = {"bowl"};
+  o.person.height_min = o.person.height_max = 1.58;
+  auto drawn = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, (dir / "drawn.db").string(), o);
+  ASSERT_TRUE(drawn.ok()) << drawn.error().message;
+  int short_of = 0;
+  for (const DemoEpisode& e : *drawn) {
+    EXPECT_FALSE(e.released_detached) << "episode " << e.id;
+    EXPECT_TRUE(e.placed) << "episode " << e.id;
+    EXPECT_LE(e.drawn_back, o.person.draw_back_max + 1e-9);
+    short_of += e.drawn_back > 0;
+  }
+  EXPECT_GE(short_of, 1) << "the place is out of reach: some bowl goes down short of it";
+  o.person.draw_back = 0;
+  o.person.square_up = false;
+  auto let_go = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, (dir / "let_go.db").string(), o);
+  ASSERT_TRUE(let_go.ok()) << let_go.error().message;
+  int detached = 0;
+  for (const DemoEpisode& e : *let_go) {
+    detached += e.released_detached;
+    EXPECT_EQ(e.drawn_back, 0.0);
+  }
+  EXPECT_GE(detached, 1) << "without drawing back, a person lets go detached";
 }
 
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
