@@ -207,10 +207,10 @@ class Demonstrator {
       }
     }
   }
-  // A step towards the surface (`by` < 0) or away from it; false when there was no room for it.
-  bool Step(double by) {
+  // A step towards the surface (`by` < 0) or away from it.
+  void Step(double by) {
     if (by < 0 && !BaseFreeAt(back_ + by)) {  // no room closer: the arm will have to do
-      if (!BaseFreeAt(back_ + 0.5 * by)) return false;
+      if (!BaseFreeAt(back_ + 0.5 * by)) return;
       by *= 0.5;
     }
     back_ += by;
@@ -223,7 +223,6 @@ class Demonstrator {
       Go();
       Play();
     }
-    return true;
   }
   double yaw_W() const {
     if (square_) return YawOf(surface_->X_WF);
@@ -252,8 +251,7 @@ class Demonstrator {
     double gap = arm_ >= 0 ? s_.body().arms[arm_].position_error : 0;
     double step = -model_.step_closer;
     for (int i = 0; i < model_.max_retries && !hands_only_ && !attached; ++i) {
-      // No room closer: stepping back would not bring the gripper nearer a hand that is too far.
-      if (!Step(step)) break;
+      Step(step);
       op_.Reach(hand_, X_SW_ * X_WC, 0.6);
       op_.Wait(0.2);
       attached = Play();
