@@ -232,6 +232,12 @@ class Demonstrator {
   Eigen::Vector3d eyes_W() const {
     return (surface_->X_WF * Eigen::Vector3d(-back_, along_, 0));
   }
+  // The horizontal unit direction from p_W (world) to the person's eyes; zero right under them.
+  Eigen::Vector3d TowardsBody(const Eigen::Vector3d& p_W) const {
+    Eigen::Vector3d d = eyes_W() - p_W;
+    d.z() = 0;
+    return d.norm() < 1e-6 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(d.normalized());
+  }
 
   // Reaches the hand to X_WC (world) in `seconds`; inside the robot, steps closer and tries
   // again while the gripper stays detached.
@@ -331,10 +337,8 @@ class Demonstrator {
   // the robot holds it. X_also moves with it. True when the gripper came back.
   bool DrawBack(RigidTransform& X_at, RigidTransform& X_also) {
     if (hands_only_ || arm_ < 0 || !(model_.draw_back > 0) || !surface_) return false;
-    Eigen::Vector3d towards = eyes_W() - X_at.translation();
-    towards.z() = 0;
-    if (towards.norm() < 1e-6) return false;
-    towards.normalize();
+    const Eigen::Vector3d towards = TowardsBody(X_at.translation());
+    if (towards.isZero()) return false;
     // Not so far that the object would come back over the edge: its middle stays
     // `draw_back_inside` in from it.
     double most = model_.draw_back_max;
@@ -376,9 +380,7 @@ class Demonstrator {
       X_back.translation() = 0.5 * (X_put.translation() + X_away.translation());
       if (!Adjust(X_put, X_back, 0.4)) X_back = X_put;
     }
-    Eigen::Vector3d towards = eyes_W() - X_back.translation();
-    towards.z() = 0;
-    if (towards.norm() > 1e-6) X_back.translation() += model_.leave_back * towards.normalized();
+    X_back.translation() += model_.leave_back * TowardsBody(X_back.translation());
     op_.Reach(hand_, X_SW_ * X_back, 0.6);
     Play();
   }

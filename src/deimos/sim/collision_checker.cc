@@ -135,14 +135,4 @@ Collision CollisionChecker::CheckLinks(const RigidTransform& X_WB, std::span<con
   return {};
 }
 
-std::vector<std::uint8_t> CollisionChecker::BaseLinks(const model::RobotModel& robot) {
-  std::vector<std::uint8_t> out(robot.num_links(), 0);
-  for (int l0 = 0; l0 < robot.num_links(); ++l0) {
-    int l = l0;
-    while (l > 0 && robot.joint(robot.link(l).parent_joint).type == model::JointType::kFixed) l = robot.link(l).parent_link;
-    out[l0] = l <= 0;
-  }
-  return out;
-}
-
 }  // namespace deimos::sim

@@ -58,9 +58,6 @@ class CollisionChecker {
   /// `ignore` (the one a gripper holds: it goes with the robot) are not obstacles.
   Collision CheckLinks(const RigidTransform& X_WB, std::span<const double> q, std::span<const std::uint8_t> links,
                        double margin = 0.0, std::span<const int> ignore = {});
-  /// The mask for CheckLinks of `robot`'s base and what is fixed to it: 1 for a link whose chain
-  /// to the root has no moving joint.
-  static std::vector<std::uint8_t> BaseLinks(const model::RobotModel& robot);
   /// Number of Check() calls so far.
   long checks() const { return checks_; }
 

@@ -401,7 +401,6 @@ TEST(FixedBaseTest, WalkingMovesThePersonNotTheRobot) {
   EXPECT_LT(frames.back().arms[0].position_error, 0.05);
 }
 
-
 // The robot's body, for the checks of where its base may stand (the scripted person, the
 // executor), is what no arm's joint but the first moves: the base, the torso, the head, the
 // shoulders. A gripper's fingers hang below the wrist and are the arm's, not the body's (they

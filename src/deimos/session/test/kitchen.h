@@ -20,8 +20,6 @@
 
 namespace deimos::session::testing {
 
-/// The project's PR2, its profile and the project's kitchen (fails the test if they do not load,
-/// or load with any warning: the project's own models must be clean).
 // The generated kitchen of `seed`, written into `dir` and loaded.
 inline Result<sim::WorldModel> GeneratedKitchen(std::uint64_t seed, const std::filesystem::path& dir) {
   sim::KitchenOptions o;
@@ -33,6 +31,8 @@ inline Result<sim::WorldModel> GeneratedKitchen(std::uint64_t seed, const std::f
   return LoadWorld(dir / k->world_file, {}, d);
 }
 
+/// The project's PR2, its profile and the project's kitchen (fails the test if they do not load,
+/// or load with any warning: the project's own models must be clean).
 inline std::unique_ptr<Session> KitchenSession() {
   Diagnostics d;
   const std::filesystem::path src = deimos::testing::SourceDir();
