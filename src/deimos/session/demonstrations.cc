@@ -156,13 +156,19 @@ class Demonstrator {
       Play();
       return;
     }
-    // Where a stool or a bin stands in the spot, beside it: the nearest place along the edge
-    // with room for the robot.
-    for (double shift = model_.sidestep; std::abs(shift) <= model_.sidestep_max + 1e-9 && !RoomAt(back);
-         shift = shift > 0 ? -shift : -shift + model_.sidestep) {
-      along_ = along + shift;
+    // Where a stool, a bin or a wall stands in the spot, beside it: the nearest place along the
+    // edge with room for the whole robot as it is (its walk there can be planned), else the
+    // nearest with room for its body (the arms find their way: carrying a cup near a wall, they
+    // touch something everywhere).
+    for (const bool whole : {true, false}) {
+      along_ = along;
+      for (double shift = model_.sidestep; std::abs(shift) <= model_.sidestep_max + 1e-9 && !RoomAt(back, whole);
+           shift = shift > 0 ? -shift : -shift + model_.sidestep) {
+        along_ = along + shift;
+      }
+      if (RoomAt(back, whole)) break;
     }
-    if (!RoomAt(back)) along_ = along;
+    if (!RoomAt(back, false)) along_ = along;
     // From half a metre further back, or less where the room has no more (a wall behind), but
     // not so near that the robot's base would stand in the furniture.
     const double clear = BackWithFrontShort(model_.walk_clearance + 0.02);
@@ -308,8 +314,20 @@ class Demonstrator {
   // go above the counter can hang on the opening fingers). X_put: where the hand ends.
   void PutDown(int obj, const Eigen::Vector3d& p_W, double rest_z, RigidTransform X_above, RigidTransform& X_put) {
     auto holding = [&] { return !hands_only_ && arm_ >= 0 && s_.world().held_object(arm_) == obj; };
-    const bool short_of = !Reach(X_above, 1.2) && holding() && DrawBack(X_above, X_put);
-    for (int i = 0; i < 2 && holding() && !short_of; ++i) {
+    // Detached over the place, the person lowers the object to it all the same and sees whether
+    // the gripper comes back onto the hand there (a short person's robot reaches further out
+    // lower down, under a high shelf); only where it does not do they draw back.
+    bool down = false, short_of = false;
+    if (!Reach(X_above, 1.2) && holding()) {
+      op_.Reach(hand_, X_SW_ * X_put, 0.6);
+      down = Play();
+      if (!down) {
+        op_.Reach(hand_, X_SW_ * X_above, 0.6);
+        Play();
+        short_of = DrawBack(X_above, X_put);
+      }
+    }
+    for (int i = 0; i < 2 && holding() && !short_of && !down; ++i) {
       Eigen::Vector3d off = p_W - s_.world().ObjectPose(obj).translation();
       off.z() = 0;
       if (off.norm() <= model_.line_up) break;
@@ -319,7 +337,7 @@ class Demonstrator {
       X_above = X_over;
       X_put.translation() += off;
     }
-    if (!Reach(X_put, 0.9) && holding()) DrawBack(X_put, X_above);
+    if (!down && !Reach(X_put, 0.9) && holding()) DrawBack(X_put, X_above);
     for (double lowered = 0; holding();) {
       const double gap = s_.world().ObjectPose(obj).translation().z() - rest_z;
       const double by = std::min(gap - 0.5 * model_.set_down_gap, model_.set_down_max - lowered);
@@ -502,9 +520,13 @@ class Demonstrator {
     back_ = keep;
     return free;
   }
-  // Whether the robot's base, come in to `back` at along_ (or to `room_gap` short of the edge,
-  // clear of a drawer's handle, where its front would be further in), touches nothing.
-  bool RoomAt(double back) { return FreeAt(std::max(back, BackWithFrontShort(model_.room_gap)), 0.0); }
+  // Whether the whole robot as it is (`whole`) or its body (BaseFreeAt), come in to `back` at
+  // along_ (or to `room_gap` short of the edge, clear of a drawer's handle, where its front
+  // would be further in), touches nothing.
+  bool RoomAt(double back, bool whole) {
+    const double at = std::max(back, BackWithFrontShort(model_.room_gap));
+    return whole ? FreeAt(at, 0.0) : BaseFreeAt(at);
+  }
   // Walks to where Go() sends the person, round the furniture in the way: a person inside the
   // robot sees the table between them and where they go, and walks round it. When the straight
   // walk would take the robot's base (the arms as they are, with what the hand holds) through

@@ -867,6 +867,32 @@ TEST(DemonstrationsTest, APersonWhoseRobotCannotReachThePlaceDrawsBackInsteadOfL
   EXPECT_GE(detached, 1) << "without drawing back, a person lets go detached";
 }
 
+// In kitchen 14009 the cup goes near the end of a counter, 0.3 m from the room's wall. A person
+// with the cup in the left hand stands with the robot's base towards the wall. Carrying the cup,
+// the robot's arms touch something at every spot along the edge, so the person steps along to
+// the nearest spot where the robot's body has room; the arms do not count, because the person
+// moves them. When only spots with room for the whole robot counted, none was found. The person
+// then stood with the robot in the wall and let the cup go detached.
+TEST(DemonstrationsTest, APersonPuttingSomethingDownNearAWallStandsWhereTheRobotsBodyHasRoom) {
+  const fs::path dir = deimos::testing::TempDir("corner");
+  auto world = GeneratedKitchen(14009, dir);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  DemoOptions o;
+  o.per_object = 3;
+  o.objects = {"cup"};
+  o.person.right_handed = 0;
+  o.person.height_min = o.person.height_max = 1.75;
+  auto demos = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, (dir / "corner.db").string(), o);
+  ASSERT_TRUE(demos.ok()) << demos.error().message;
+  for (const DemoEpisode& e : *demos) {
+    EXPECT_EQ(e.hand, "left");
+    EXPECT_FALSE(e.released_detached) << "episode " << e.id;
+    EXPECT_TRUE(e.placed) << "episode " << e.id;
+  }
+}
+
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
 // its meshes. A cup dropped over the kitchen island lands on it, and the PR2 driven into the
 // island collides with it.
