@@ -47,6 +47,10 @@ struct ExecutorOptions {
   /// m the carried object's bottom clears a target surface higher than the source by (it is
   /// lifted that much higher than the demonstrations lifted it, where the arm reaches).
   double carry_clearance = 0.06;
+  /// Lifted less than that (the higher lift blocked under a shelf's board above the source), the
+  /// object is raised to it before the drive to the target, drawn towards the base first where
+  /// it must come out from under something (Executor's RaiseCarried).
+  bool raise_carried = true;
   double settle = 0.4;           ///< s the gripper holds still after closing or opening
   double base_margin = 0.01;     ///< m of clearance the robot keeps from furniture at a base pose and driving
   /// A candidate where the robot's body (its base, torso, head, shoulders) would stand in the

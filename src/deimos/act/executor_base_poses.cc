@@ -276,6 +276,10 @@ void Executor::Impl::DeliverBase() {
   // at the target (Descend), where the object is above the surface.
   if (RiseFirst(deliver_torso)) return;
   checker->Update(state());
+  if (!raised_carried && opt.raise_carried) {
+    raised_carried = true;
+    if (RaiseCarried()) return;
+  }
   const Eigen::Vector3d p = PlaceTarget();
   const RigidTransform X_WE = learn::EdgeFrame(task->to, p);
   std::vector<learn::Planar> known;

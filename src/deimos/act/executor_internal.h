@@ -104,6 +104,8 @@ struct Executor::Impl {
   double torso_now = 0, torso_speed = 0.1;
   double fetch_torso = 0, deliver_torso = 0;  // the torso's targets at the source and at the target (StageTorsos)
   bool lifted_for_torso = false;  // Descend lifted the tool for a torso coming down (this object)
+  bool raised_carried = false;    // RaiseCarried was tried (this object)
+  bool RaiseCarried();
   void SetGripper(double closure);
 
   bool PlanArmTo(int a, const std::vector<double>& goal_chain, const Obstacles& obstacles, std::string& why);

@@ -25,6 +25,7 @@ void Executor::Impl::StartObject() {
   object = order[k];
   if (torso_dof >= 0) travel_q[torso_dof] = fetch_torso;  // reached during the drive, awaited before the approach
   lifted_for_torso = false;
+  raised_carried = false;
   const std::string& name = world->objects[object].name;
   skill = skills.Find(name);
   place = task->PlaceOf(name);
@@ -92,6 +93,39 @@ bool Executor::Impl::LiftLine(int a, const RigidTransform& X_WB, const std::vect
     line.clear();
     if (Line(a, X_WB, q, Lifted(X_WC, lift), o, line, why, 0.03)) return true;
     if (lift == g.lift) break;
+  }
+  return false;
+}
+
+// Before the drive to a target higher than the object was lifted (LiftLine's higher lift blocked
+// under a shelf's board above the source), the object raised to `carry_clearance` over the
+// target's height: carried lower, it would be in the target's edge at every base pose there
+// (kitchen_15003: a cup from a 0.75 m shelf to a 0.97 m counter). Drawn towards the base first,
+// as far as it takes to come out from under what is above it. True when the arm moves.
+bool Executor::Impl::RaiseCarried() {
+  const double foot = state().ObjectPose(object).translation().z() - rest_height;
+  const double need = task->to.X_WF.translation().z() + opt.carry_clearance - foot;
+  if (need < 0.005) return false;
+  Obstacles o;
+  o.held = Held();
+  o.margin = 0.0;
+  const RigidTransform X_WC = ToolNow(arm);
+  Eigen::Vector3d in = cur.X_WB.translation() - X_WC.translation();
+  in.z() = 0;
+  if (in.norm() < 1e-6) return false;
+  in.normalize();
+  for (const double back : {0.0, 0.1, 0.2, 0.3}) {
+    std::vector<Waypoint> line, up;
+    std::string why;
+    RigidTransform X_in = X_WC;
+    X_in.translation() += back * in;
+    if (back > 0 && !Line(arm, cur.X_WB, cur.q, X_in, o, line, why)) continue;
+    const std::vector<double>& q_in = line.empty() ? cur.q : line.back().q;
+    if (!Line(arm, cur.X_WB, q_in, Lifted(X_in, need), o, up, why)) continue;
+    line.insert(line.end(), up.begin(), up.end());
+    Emit({0, run().object, "deliver", "raised", "the " + run().object + " raised " + std::to_string(need).substr(0, 4) + " m over the target's height"});
+    Move(line);
+    return true;
   }
   return false;
 }

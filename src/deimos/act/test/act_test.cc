@@ -22,6 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using session::testing::KitchenSession;
 using testing::HighShelfLowTableTwoCups;
+using testing::LowShelfHighCounter;
 using testing::LowTableHighIsland;
 
 learn::LearnOptions OptionsFor(const session::Session& s) {
@@ -513,6 +514,51 @@ TEST_F(ActTest, ASkillFromTheCounterCarriesFromALowTableToAHigherIsland) {
   ASSERT_TRUE(low.ok());
   EXPECT_FALSE(low->objects[0].success);
   EXPECT_EQ(low->objects[0].stage + "/" + low->objects[0].reason, "deliver/no_base_pose");
+}
+
+// Kitchen 15003: the cup comes from a shelf at 0.75 m and goes to a counter at 0.97 m. With the
+// skill learned there, the higher lift is blocked by the shelf's board above, so the cup is lifted
+// only as high as the people lifted it. Before the drive the robot draws it out from under the
+// board and raises it over the counter's height. Carried lower, the cup is in the counter's edge
+// at every base pose there.
+TEST_F(ActTest, AnObjectLiftedLowUnderAShelfIsRaisedOverAHigherTargetBeforeTheDrive) {
+  auto world = LowShelfHighCounter(*dir_ / "kitchen_15003");
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  const std::string db = (*dir_ / "shelf.db").string();
+  session::DemoOptions demos;
+  demos.objects = {"cup"};
+  demos.per_object = 4;
+  demos.seed = 15001;
+  auto made = session::GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, db, demos);
+  ASSERT_TRUE(made.ok()) << made.error().message;
+  auto store = record::OpenStore(db);
+  ASSERT_TRUE(store.ok());
+  learn::LearnOptions lo = OptionsFor(*base);
+  lo.task = *world->task;
+  lo.X_WS = world->X_WB_start;
+  lo.world_name = world->name;
+  lo.world_hash = world->content_hash;
+  auto skills = learn::Learn(**store, {}, lo);
+  ASSERT_TRUE(skills.ok()) << skills.error().message;
+  int raised = 0, low_failed = 0;
+  for (std::uint64_t run = 0; run < 4; ++run) {
+    TrialSpec spec;
+    spec.seed = 1500100000 + run;
+    spec.options.objects = {"cup"};
+    auto t = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    ASSERT_EQ(t->objects.size(), 1u);
+    EXPECT_TRUE(t->objects[0].success) << "run " << run << ": " << t->objects[0].stage << "/" << t->objects[0].reason;
+    for (const auto& e : t->events) raised += e.what == "raised";
+    spec.options.raise_carried = false;
+    auto low = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);
+    ASSERT_TRUE(low.ok()) << low.error().message;
+    low_failed += low->objects[0].stage + "/" + low->objects[0].reason == "deliver/no_base_pose";
+  }
+  EXPECT_GE(raised, 1);
+  EXPECT_GE(low_failed, 1) << "carried as lifted, the cup is in the counter at every base pose";
 }
 
 // Grasps and places the demonstrations made with the torso at its bottom, at an island 0.22 m higher than

@@ -12,6 +12,10 @@ using session::testing::GeneratedKitchen;
 // 0.22 m higher: the kitchen of seed 16, written into `dir`.
 inline Result<sim::WorldModel> LowTableHighIsland(const std::filesystem::path& dir) { return GeneratedKitchen(16, dir); }
 
+// A generated kitchen whose source is a shelf at 0.75 m (its board above the cup) and whose
+// target a counter at 0.97 m: the kitchen of seed 15003, written into `dir`.
+inline Result<sim::WorldModel> LowShelfHighCounter(const std::filesystem::path& dir) { return GeneratedKitchen(15003, dir); }
+
 // A generated kitchen whose source is a shelf at 0.99 m and whose target a table at 0.76 m:
 // the kitchen of seed 12019, written into `dir`, its spoon replaced by a second cup ("cup2",
 // upright at the spoon's place) for skills that know only the cup.
