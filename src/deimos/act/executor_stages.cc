@@ -2,6 +2,7 @@
 // open, retreat, and the plan that runs them in turn.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "deimos/act/executor_internal.h"
 #include "deimos/learn/learner.h"
@@ -123,7 +124,9 @@ bool Executor::Impl::RaiseCarried() {
     const std::vector<double>& q_in = line.empty() ? cur.q : line.back().q;
     if (!Line(arm, cur.X_WB, q_in, Lifted(X_in, need), o, up, why)) continue;
     line.insert(line.end(), up.begin(), up.end());
-    Emit({0, run().object, "deliver", "raised", "the " + run().object + " raised " + std::to_string(need).substr(0, 4) + " m over the target's height"});
+    char buf[48];
+    std::snprintf(buf, sizeof buf, " raised %.2f m over the target's height", need);
+    Emit({0, run().object, "deliver", "raised", "the " + run().object + buf});
     Move(line);
     return true;
   }

@@ -160,15 +160,15 @@ class Demonstrator {
     // edge with room for the whole robot as it is (its walk there can be planned), else the
     // nearest with room for its body (the arms find their way: carrying a cup near a wall, they
     // touch something everywhere).
-    for (const bool whole : {true, false}) {
-      along_ = along;
-      for (double shift = model_.sidestep; std::abs(shift) <= model_.sidestep_max + 1e-9 && !RoomAt(back, whole);
+    auto nearest_room = [&](bool whole) {
+      for (double shift = 0; std::abs(shift) <= model_.sidestep_max + 1e-9;
            shift = shift > 0 ? -shift : -shift + model_.sidestep) {
         along_ = along + shift;
+        if (RoomAt(back, whole)) return true;
       }
-      if (RoomAt(back, whole)) break;
-    }
-    if (!RoomAt(back, false)) along_ = along;
+      return false;
+    };
+    if (!nearest_room(true) && !nearest_room(false)) along_ = along;
     // From half a metre further back, or less where the room has no more (a wall behind), but
     // not so near that the robot's base would stand in the furniture.
     const double clear = BackWithFrontShort(model_.walk_clearance + 0.02);
@@ -319,13 +319,8 @@ class Demonstrator {
     // lower down, under a high shelf); only where it does not do they draw back.
     bool down = false, short_of = false;
     if (!Reach(X_above, 1.2) && holding()) {
-      op_.Reach(hand_, X_SW_ * X_put, 0.6);
-      down = Play();
-      if (!down) {
-        op_.Reach(hand_, X_SW_ * X_above, 0.6);
-        Play();
-        short_of = DrawBack(X_above, X_put);
-      }
+      down = Adjust(X_above, X_put, 0.6);
+      if (!down) short_of = DrawBack(X_above, X_put);
     }
     for (int i = 0; i < 2 && holding() && !short_of && !down; ++i) {
       Eigen::Vector3d off = p_W - s_.world().ObjectPose(obj).translation();
