@@ -180,11 +180,15 @@ Result<std::string> GenerateMjcf(const WorldModel& world, const MjcfOptions& opt
   Writer w;
   w.read_mesh = options.read_mesh;
   std::ostringstream& o = w.out;
+  const int objects = static_cast<int>(world.objects.size());
+  const int furniture_joints = world.furniture ? world.furniture->num_dofs() : 0;
+  const int max_contacts = options.max_contacts > 0 ? options.max_contacts : 60 + 30 * objects;
+  const int max_constraints = options.max_constraints > 0 ? options.max_constraints : 250 + 100 * objects + 2 * furniture_joints;
   o << "<mujoco model=\"" << Escape(world.name) << "\">\n"
     << "  <compiler angle=\"radian\" autolimits=\"true\" boundmass=\"" << kMinMass << "\" boundinertia=\"" << kMinInertia
     << "\"/>\n"
     << "  <option timestep=\"" << Num(options.timestep) << "\" gravity=\"0 0 -9.81\" cone=\"elliptic\" impratio=\"10\"/>\n"
-    << "  <size nconmax=\"" << options.max_contacts << "\" njmax=\"" << options.max_constraints << "\"/>\n"
+    << "  <size nconmax=\"" << max_contacts << "\" njmax=\"" << max_constraints << "\"/>\n"
     << "  <default>\n"
     // Collision classes, one bit each: static furniture (1), robot (2), objects (4), moving
     // furniture parts (8). Objects touch everything; the robot touches all but itself; moving

@@ -15,8 +15,14 @@ namespace deimos::sim {
 
 struct MjcfOptions {
   double timestep = 1.0 / 720;  ///< s: 8 physics steps per 90 Hz tick
-  int max_contacts = 400;       ///< MuJoCo's nconmax (more are dropped, and counted as a warning)
-  int max_constraints = 2000;   ///< MuJoCo's njmax
+  /// MuJoCo's nconmax (more are dropped, and counted as a warning); 0: sized from the world,
+  /// 60 + 30 per object (a kitchen with three objects used at most 28).
+  int max_contacts = 0;
+  /// MuJoCo's njmax (more are dropped, and counted as a warning); 0: sized from the world,
+  /// 250 + 100 per object + 2 per furniture joint (a kitchen with three objects used at most 116).
+  /// MuJoCo 2.2 keeps njmax x njmax matrices in every mjData, made and zeroed for each session
+  /// and each collision checker: the 2000 this was cost the IAI kitchen's trials a fifth of their time.
+  int max_constraints = 0;
   /// Reads the vertices of a collision mesh that MuJoCo 2.2 cannot read itself (anything but
   /// STL and OBJ: Collada .dae, ...), in the file's frame. Given, such a mesh goes into the model
   /// as its vertices (MuJoCo collides their convex hull, as it does for the files it reads);

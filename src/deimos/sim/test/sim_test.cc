@@ -176,6 +176,33 @@ TEST(SimulationTest, MujocoWarningsAreReportedNotPrinted) {
   EXPECT_TRUE(s.Warnings().empty());
 }
 
+// MuJoCo's contact and constraint buffers are sized from the world (3 objects, the kitchen's
+// furniture joints) unless the options give them; the kitchen's objects come to rest within them.
+TEST(SimulationTest, ContactAndConstraintBuffersAreSizedFromTheWorld) {
+  const WorldModel w = Kitchen();
+  auto mjcf = GenerateMjcf(w);
+  ASSERT_TRUE(mjcf.ok());
+  const int njmax = 250 + 100 * 3 + 2 * w.furniture->num_dofs();
+  EXPECT_NE(mjcf->find("<size nconmax=\"150\" njmax=\"" + std::to_string(njmax) + "\"/>"), std::string::npos);
+  WorldModel more = w;
+  more.objects.push_back(more.objects[0]);
+  more.objects.back().name = "cup2";
+  auto bigger = GenerateMjcf(more);
+  ASSERT_TRUE(bigger.ok());
+  EXPECT_NE(bigger->find("<size nconmax=\"180\" njmax=\"" + std::to_string(njmax + 100) + "\"/>"), std::string::npos);
+  MjcfOptions given;
+  given.max_contacts = 7;
+  given.max_constraints = 9;
+  auto set = GenerateMjcf(w, given);
+  ASSERT_TRUE(set.ok());
+  EXPECT_NE(set->find("<size nconmax=\"7\" njmax=\"9\"/>"), std::string::npos);
+  auto model = SimModel::Create(w);
+  ASSERT_TRUE(model.ok());
+  WorldState s(*model);
+  s.Step(2.0);
+  EXPECT_TRUE(s.Warnings().empty()) << s.Warnings()[0];
+}
+
 TEST(SimulationTest, MjcfKeepsJointsLimitsAndNames) {
   auto mjcf = GenerateMjcf(Kitchen());  // what SimModel::mjcf() holds
   ASSERT_TRUE(mjcf.ok());
@@ -938,6 +965,10 @@ TEST(RobotSimulationTest, AStepThatDivergesIsUndoneAndTheClockGoesOn) {
   SimOptions options;
   options.mjcf.timestep = 0.2;
   options.max_object_speed = 0;
+  // The world blowing up makes more contacts and constraints than the defaults hold: not this
+  // test's point (the sizes it had before they were sized from the world).
+  options.mjcf.max_contacts = 400;
+  options.mjcf.max_constraints = 2000;
   auto robot = ProjectPr2();
   auto model = SimModel::Create(Kitchen(), robot, {}, options);
   ASSERT_TRUE(model.ok()) << model.error().message;
