@@ -62,6 +62,10 @@ struct ExecutorOptions {
   /// posture, it is folded in over the base: the tool this far in front of its shoulder and
   /// below it (m; the first pair the arm reaches, short of the footprint's front).
   std::vector<double> tuck_ahead{0.25, 0.20, 0.30}, tuck_below{0.30, 0.25, 0.35, 0.20};
+  /// Where the folded arm still touches the target's furniture at a delivery candidate, the base
+  /// steps straight back from the edge (`clear_step` at a time, at most `clear_max`) to where it
+  /// does not, instead of the candidate being rejected.
+  bool back_idle = true;
   BaseLimits base;
   BasePlanOptions base_plan;
   ArmPlanOptions arm_plan;

@@ -292,13 +292,16 @@ void Executor::Impl::DeliverBase() {
   const std::vector<RigidTransform> cands = Candidates(X_WE, skill->place_base, known);
   const sim::HeldObject held = Held();
   int tried = 0;
-  auto take = [&](const RigidTransform& X_WB, const std::string& moved) {
+  auto take = [&](RigidTransform X_WB, std::string moved) {
     ++tried;
     ++run().deliver_candidates;
     std::string why;
     std::vector<double> q = cur.q;
     sim::Collision col = checker->Check(X_WB, q, held, {}, opt.base_margin);
     const bool tucked = TuckIdle(arm, X_WB, q, col, held);
+    // The arm that does nothing, folded, still into the target's front (a base standing as close
+    // as the people's did, the fold in front of it): the base steps back until it clears.
+    if (opt.back_idle) BackIdle(arm, X_WE, X_WB, q, col, held, moved);
     if (col.colliding) why = Describe(session->sim_model(), col);
     const double turn = std::remainder(YawOf(X_WB) - YawOf(cur.X_WB), 2 * M_PI);
     std::vector<double> cp, cl;

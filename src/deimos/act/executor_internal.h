@@ -196,6 +196,12 @@ struct Executor::Impl {
   // When `col` (the robot at X_WB with q) is an arm other than `a` touching something, that arm
   // (and any other idle one) folded instead: q changed and `col` checked again. True when q changed.
   bool TuckIdle(int a, const RigidTransform& X_WB, std::vector<double>& q, sim::Collision& col, const sim::HeldObject& held);
+  // When `col` (the robot at X_WB with q, after TuckIdle) is still an arm other than `a`
+  // touching something, the base moved straight back from frame X_WF's edge, `clear_step` at a
+  // time up to `clear_max`, to the nearest pose where the robot is clear: X_WB, `col` and `moved`
+  // changed. True when it was moved.
+  bool BackIdle(int a, const RigidTransform& X_WF, RigidTransform& X_WB, std::span<const double> q, sim::Collision& col,
+                const sim::HeldObject& held, std::string& moved);
   // Arm `a`'s chain configuration in the model configuration q (into `goal`), and whether the
   // current command already has it there (within 1e-6).
   bool ArmThere(int a, std::span<const double> q, std::vector<double>& goal) const;

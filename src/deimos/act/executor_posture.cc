@@ -164,6 +164,27 @@ bool Executor::Impl::TuckIdle(int a, const RigidTransform& X_WB, std::vector<dou
   return true;
 }
 
+bool Executor::Impl::BackIdle(int a, const RigidTransform& X_WF, RigidTransform& X_WB, std::span<const double> q,
+                              sim::Collision& col, const sim::HeldObject& held, std::string& moved) {
+  if (!col.colliding || col.robot_link < 0 || !(opt.clear_step > 0)) return false;
+  const int idle = ArmOfLink(col.robot_link);
+  if (idle < 0 || idle == a) return false;
+  const Eigen::Vector3d back = -X_WF.linear().col(0);
+  for (double d = opt.clear_step; d <= opt.clear_max + 1e-9; d += opt.clear_step) {
+    RigidTransform X = X_WB;
+    X.translation() += d * back;
+    const sim::Collision c = checker->Check(X, q, held, {}, opt.base_margin);
+    if (c.colliding) continue;
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "moved %.2f m back, clear of ", d);
+    moved += (moved.empty() ? "" : "; then ") + std::string(buf) + Describe(session->sim_model(), col);
+    X_WB = X;
+    col = c;
+    return true;
+  }
+  return false;
+}
+
 bool Executor::Impl::IdleArmsTo(int a, const std::vector<double>& q, const sim::HeldObject& held, std::string& why) {
   for (size_t b = 0; b < profile->arms.size(); ++b) {
     std::vector<double> goal;

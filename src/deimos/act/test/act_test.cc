@@ -56,6 +56,26 @@ Result<learn::SkillModel> LearnFromScript(const std::string& db, const std::stri
   return learn::Learn(**reopened, {}, OptionsFor(*s));
 }
 
+// `per_object` episodes of the scripted person with `object` in `world` (demonstration seed
+// `seed`) recorded into `db`, and the skills learned from them there.
+Result<learn::SkillModel> LearnInWorld(const session::Session& base, const sim::WorldModel& world, const std::string& db,
+                                       const std::string& object, int per_object, std::uint64_t seed) {
+  session::DemoOptions demos;
+  demos.objects = {object};
+  demos.per_object = per_object;
+  demos.seed = seed;
+  auto made = session::GenerateDemos(base.shared_robot(), base.mapping().profile(), world, db, demos);
+  if (!made.ok()) return made.error();
+  auto store = record::OpenStore(db);
+  if (!store.ok()) return store.error();
+  learn::LearnOptions lo = OptionsFor(base);
+  lo.task = *world.task;
+  lo.X_WS = world.X_WB_start;
+  lo.world_name = world.name;
+  lo.world_hash = world.content_hash;
+  return learn::Learn(**store, {}, lo);
+}
+
 // The cup episode of worlds/kitchen/scripts/cup_to_island.json, recorded once for the suite.
 class ActTest : public ::testing::Test {
  protected:
@@ -526,21 +546,7 @@ TEST_F(ActTest, AnObjectLiftedLowUnderAShelfIsRaisedOverAHigherTargetBeforeTheDr
   ASSERT_TRUE(world.ok()) << world.error().message;
   auto base = KitchenSession();
   ASSERT_TRUE(base);
-  const std::string db = (*dir_ / "shelf.db").string();
-  session::DemoOptions demos;
-  demos.objects = {"cup"};
-  demos.per_object = 4;
-  demos.seed = 15001;
-  auto made = session::GenerateDemos(base->shared_robot(), base->mapping().profile(), *world, db, demos);
-  ASSERT_TRUE(made.ok()) << made.error().message;
-  auto store = record::OpenStore(db);
-  ASSERT_TRUE(store.ok());
-  learn::LearnOptions lo = OptionsFor(*base);
-  lo.task = *world->task;
-  lo.X_WS = world->X_WB_start;
-  lo.world_name = world->name;
-  lo.world_hash = world->content_hash;
-  auto skills = learn::Learn(**store, {}, lo);
+  auto skills = LearnInWorld(*base, *world, (*dir_ / "shelf.db").string(), "cup", 4, 15001);
   ASSERT_TRUE(skills.ok()) << skills.error().message;
   int raised = 0, low_failed = 0;
   for (std::uint64_t run = 0; run < 4; ++run) {
@@ -559,6 +565,43 @@ TEST_F(ActTest, AnObjectLiftedLowUnderAShelfIsRaisedOverAHigherTargetBeforeTheDr
   }
   EXPECT_GE(raised, 1);
   EXPECT_GE(low_failed, 1) << "carried as lifted, the cup is in the counter at every base pose";
+}
+
+// The IAI kitchen: the people stood as close to the island as the robot's base allows to put the
+// bowl down near its end. There the arm that carries nothing, folded in front of the base, is in
+// the island's front at every candidate of the skill; the robot steps back until it clears
+// (ExecutorOptions::back_idle) and takes the first. Without the step it tries one candidate after
+// another until one is moved back for its base.
+TEST_F(ActTest, AnIdleArmInTheTargetsFrontHasTheBaseStepBackInsteadOfAnotherCandidate) {
+  Diagnostics d;
+  auto world = session::LoadWorld(deimos::testing::SourceDir() / "worlds/iai_kitchen/iai_kitchen.json",
+                              {deimos::testing::SharedDir() / "worlds"}, d);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  auto skills = LearnInWorld(*base, *world, (*dir_ / "iai_bowl.db").string(), "bowl", 10, 16001);
+  ASSERT_TRUE(skills.ok()) << skills.error().message;
+  int stepped = 0, first = 0, without = 0;
+  for (std::uint64_t run = 1; run <= 2; ++run) {
+    TrialSpec spec;
+    spec.seed = 1600100000 + run;
+    spec.options.objects = {"bowl"};
+    auto t = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    ASSERT_EQ(t->objects.size(), 1u);
+    EXPECT_TRUE(t->objects[0].success) << "run " << run << ": " << t->objects[0].stage << "/" << t->objects[0].reason;
+    first += t->objects[0].deliver_candidates == 1;
+    for (const auto& e : t->events) {
+      stepped += e.stage == "deliver" && e.what == "base_pose" && e.reason.find("m back, clear of l_") != std::string::npos;
+    }
+    spec.options.back_idle = false;
+    auto no_step = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);
+    ASSERT_TRUE(no_step.ok()) << no_step.error().message;
+    without += no_step->objects[0].deliver_candidates;
+  }
+  EXPECT_EQ(first, 2) << "the first candidate taken in both runs";
+  EXPECT_GE(stepped, 1) << "the base stepped back for the left arm";
+  EXPECT_GT(without, 2 * 3) << "without the step, more than 3 candidates per run";
 }
 
 // Grasps and places the demonstrations made with the torso at its bottom, at an island 0.22 m higher than
