@@ -66,6 +66,10 @@ struct ExecutorOptions {
   /// steps straight back from the edge (`clear_step` at a time, at most `clear_max`) to where it
   /// does not, instead of the candidate being rejected.
   bool back_idle = true;
+  /// After a delivery, the base also backs out (as for the travel posture, at most 0.6 m) until
+  /// the arms folded would be clear where it stands, so that the next fetch can fold the arm it
+  /// does not use before its drive.
+  bool back_out_folded = true;
   BaseLimits base;
   BasePlanOptions base_plan;
   ArmPlanOptions arm_plan;

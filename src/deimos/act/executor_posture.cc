@@ -36,6 +36,19 @@ void Executor::Impl::ToTravel() {
     for (const kinematics::ChainDof& dof : chain(static_cast<int>(a)).dofs()) arms_at_travel[dof.model_dof] = travel_q[dof.model_dof];
   }
   BackOut(&arms_at_travel, 0.005, ignore, 0.6, true);
+  // And where an arm folded (TuckIdle: what the next fetch may need of the arm it does not use)
+  // would touch it: the fold is planned where the base stands, before the drive (the IAI
+  // kitchen's island, where the delivery stood close to its front).
+  if (opt.back_out_folded) {
+    std::vector<double> folded = arms_at_travel;
+    bool any = false;
+    for (size_t a = 0; a < tuck_q.size(); ++a) {
+      if (tuck_q[a].empty()) continue;
+      folded = WithArm(folded, static_cast<int>(a), tuck_q[a]);
+      any = true;
+    }
+    if (any) BackOut(&folded, 0.005, ignore, 0.6, true);
+  }
   for (size_t a = 0; a < profile->arms.size(); ++a) {
     std::vector<double> goal;
     if (ArmThere(static_cast<int>(a), travel_q, goal)) continue;

@@ -56,12 +56,19 @@ Result<learn::SkillModel> LearnFromScript(const std::string& db, const std::stri
   return learn::Learn(**reopened, {}, OptionsFor(*s));
 }
 
-// `per_object` episodes of the scripted person with `object` in `world` (demonstration seed
-// `seed`) recorded into `db`, and the skills learned from them there.
+// The IAI kitchen's world file of the project's, its URDF from ../shared.
+Result<sim::WorldModel> IaiKitchen() {
+  Diagnostics d;
+  return session::LoadWorld(deimos::testing::SourceDir() / "worlds/iai_kitchen/iai_kitchen.json",
+                            {deimos::testing::SharedDir() / "worlds"}, d);
+}
+
+// `per_object` episodes of the scripted person with each of `objects` in `world` (demonstration
+// seed `seed`) recorded into `db`, and the skills learned from them there.
 Result<learn::SkillModel> LearnInWorld(const session::Session& base, const sim::WorldModel& world, const std::string& db,
-                                       const std::string& object, int per_object, std::uint64_t seed) {
+                                       const std::vector<std::string>& objects, int per_object, std::uint64_t seed) {
   session::DemoOptions demos;
-  demos.objects = {object};
+  demos.objects = objects;
   demos.per_object = per_object;
   demos.seed = seed;
   auto made = session::GenerateDemos(base.shared_robot(), base.mapping().profile(), world, db, demos);
@@ -546,7 +553,7 @@ TEST_F(ActTest, AnObjectLiftedLowUnderAShelfIsRaisedOverAHigherTargetBeforeTheDr
   ASSERT_TRUE(world.ok()) << world.error().message;
   auto base = KitchenSession();
   ASSERT_TRUE(base);
-  auto skills = LearnInWorld(*base, *world, (*dir_ / "shelf.db").string(), "cup", 4, 15001);
+  auto skills = LearnInWorld(*base, *world, (*dir_ / "shelf.db").string(), {"cup"}, 4, 15001);
   ASSERT_TRUE(skills.ok()) << skills.error().message;
   int raised = 0, low_failed = 0;
   for (std::uint64_t run = 0; run < 4; ++run) {
@@ -573,13 +580,11 @@ TEST_F(ActTest, AnObjectLiftedLowUnderAShelfIsRaisedOverAHigherTargetBeforeTheDr
 // (ExecutorOptions::back_idle) and takes the first. Without the step it tries one candidate after
 // another until one is moved back for its base.
 TEST_F(ActTest, AnIdleArmInTheTargetsFrontHasTheBaseStepBackInsteadOfAnotherCandidate) {
-  Diagnostics d;
-  auto world = session::LoadWorld(deimos::testing::SourceDir() / "worlds/iai_kitchen/iai_kitchen.json",
-                              {deimos::testing::SharedDir() / "worlds"}, d);
+  auto world = IaiKitchen();
   ASSERT_TRUE(world.ok()) << world.error().message;
   auto base = KitchenSession();
   ASSERT_TRUE(base);
-  auto skills = LearnInWorld(*base, *world, (*dir_ / "iai_bowl.db").string(), "bowl", 10, 16001);
+  auto skills = LearnInWorld(*base, *world, (*dir_ / "iai_bowl.db").string(), {"bowl"}, 10, 16001);
   ASSERT_TRUE(skills.ok()) << skills.error().message;
   int stepped = 0, first = 0, without = 0;
   for (std::uint64_t run = 1; run <= 2; ++run) {
@@ -602,6 +607,44 @@ TEST_F(ActTest, AnIdleArmInTheTargetsFrontHasTheBaseStepBackInsteadOfAnotherCand
   EXPECT_EQ(first, 2) << "the first candidate taken in both runs";
   EXPECT_GE(stepped, 1) << "the base stepped back for the left arm";
   EXPECT_GT(without, 2 * 3) << "without the step, more than 3 candidates per run";
+}
+
+// The IAI kitchen again: the cup put down close to the island's front, the spoon's fetch at the
+// sink area needs the arm it does not use folded (beside the counter stands the oven's cabinet),
+// and the fold is planned where the base stands, before the drive. After the delivery the base
+// backs out until the fold would be clear there too (ExecutorOptions::back_out_folded); without
+// that, the fold touches the island and candidate after candidate is turned away ("cannot fold").
+TEST_F(ActTest, AfterADeliveryTheBaseBacksOutUntilTheNextFetchCanFoldItsIdleArm) {
+  auto world = IaiKitchen();
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  // The evaluation's demonstration set of seed 1501 (deimos eval --seed-base 1500), its trials 1 and 3.
+  auto skills = LearnInWorld(*base, *world, (*dir_ / "iai_1501.db").string(), {}, 10, 1501);
+  ASSERT_TRUE(skills.ok()) << skills.error().message;
+  auto spoon = [](const Trial& t) {
+    for (const ObjectOutcome& o : t.objects) {
+      if (o.object == "spoon") return o;
+    }
+    return ObjectOutcome{};
+  };
+  int with = 0, without = 0, cannot_fold = 0;
+  for (std::uint64_t run : {1, 3}) {
+    TrialSpec spec;
+    spec.seed = 150100000 + run;
+    auto t = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    EXPECT_TRUE(spoon(*t).success) << "run " << run << ": " << spoon(*t).stage << "/" << spoon(*t).reason;
+    with += spoon(*t).fetch_candidates;
+    spec.options.back_out_folded = false;
+    auto stays = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);
+    ASSERT_TRUE(stays.ok()) << stays.error().message;
+    without += spoon(*stays).fetch_candidates;
+    for (const auto& e : stays->events) cannot_fold += e.what == "base_rejected" && e.reason.find("cannot fold") != std::string::npos;
+  }
+  EXPECT_LE(with, 2 * 3) << "at most 3 fetch candidates per run for the spoon";
+  EXPECT_GT(without, with);
+  EXPECT_GE(cannot_fold, 1);
 }
 
 // Grasps and places the demonstrations made with the torso at its bottom, at an island 0.22 m higher than
