@@ -317,6 +317,7 @@ WorldState::WorldState(std::shared_ptr<const SimModel> model) : model_(std::move
   events_.reserve(64);
   movers_.reserve(m_->ngeom);
   resting_.reserve(m_->ngeom);
+  tick_qvel_.assign(m_->nv, 0);
   if (const model::RobotModel* robot = model_->robot()) {
     fk_ = std::make_unique<kinematics::KinematicsData>(*robot);
     q_from_ = q_to_ = q_step_ = robot->ZeroConfiguration();
@@ -335,6 +336,7 @@ void WorldState::Reset() {
   std::fill(released_height_.begin(), released_height_.end(), kNaN);
   std::fill(on_floor_.begin(), on_floor_.end(), false);
   pulled_ = false;
+  tick_seconds_ = 0;
   std::fill(std::begin(warning_time_), std::end(warning_time_), -1.0);
   contacts_.clear();
   part_contacts_.clear();
@@ -690,6 +692,8 @@ void WorldState::Step(double seconds) {
   const bool robot = model_->robot() != nullptr;
   steps_ += steps;
   const bool asleep = robot && model_->options_.sleep && NothingCanHappen();
+  std::copy(data_->qvel, data_->qvel + m_->nv, tick_qvel_.begin());  // this tick's start, for the next one's
+  tick_seconds_ = seconds;
   if (asleep) {
     slept_steps_ += steps;
     for (int i = 0; i < steps; ++i) data_->time += dt;  // as mj_step adds it
@@ -748,14 +752,21 @@ bool WorldState::NothingCanHappen() {
     if (h.furniture_link >= 0 || h.release) return false;
   }
   // Everything that moves by physics is at rest: the objects nobody holds and the furniture's
-  // moving parts (an object at the top of a bounce is still accelerating).
-  constexpr double kSpeed = 5e-4, kTurn = 5e-3, kAcceleration = 0.05;  // m/s, rad/s, m/s^2 or rad/s^2
+  // moving parts. Along a slide, also not accelerating at the last physics step (an object at
+  // the top of a bounce is still falling). About an axis, not accelerating on the tick's
+  // average: a light object resting in contact (a spoon: 40 g, 9e-5 kg m^2) has the solver's
+  // angular accelerations of up to 0.5 rad/s^2 at every step while it turns less than 2e-3
+  // rad/s, and taking those for motion kept the physics awake for a third of a trial.
+  constexpr double kSpeed = 5e-4, kTurn = 5e-3;        // m/s, rad/s
+  constexpr double kAcceleration = 0.05, kTurnAcceleration = 0.5;  // m/s^2, rad/s^2 (10 cm from the axis: 0.05 m/s^2)
   auto resting = [&](int dof, int n, bool first_turns) {
     for (int k = 0; k < n; ++k) {
+      const int d = dof + k;
       const bool turn = n == 6 ? k >= 3 : first_turns;
-      if (std::abs(data_->qvel[dof + k]) > (turn ? kTurn : kSpeed) || std::abs(data_->qacc[dof + k]) > kAcceleration) {
-        return false;
-      }
+      if (std::abs(data_->qvel[d]) > (turn ? kTurn : kSpeed)) return false;
+      // (After a Reset there is no last tick: the last step's acceleration, a body left in the air falling.)
+      const double a = turn && tick_seconds_ > 0 ? (data_->qvel[d] - tick_qvel_[d]) / tick_seconds_ : data_->qacc[d];
+      if (std::abs(a) > (turn ? kTurnAcceleration : kAcceleration)) return false;
     }
     return true;
   };
@@ -770,7 +781,12 @@ bool WorldState::NothingCanHappen() {
   }
   // The robot and what it holds, swept from where the last tick left them (the state is
   // forward'ed) to this tick's target, must stay clear of every body at rest by the margin, and
-  // what it holds clear of the furniture too.
+  // what it holds clear of the furniture too. A robot link that does not move in this tick
+  // cannot start anything with a body at rest, however close (the base standing at a drawer
+  // front while the arm works above: in the IAI kitchen, another fifth of a trial awake). Where
+  // the bounding boxes come that close, MuJoCo's own narrow phase decides, with the margin grown
+  // by how far any point of the mover went in this tick (a box turned 45 degrees, as an arm's
+  // links are, fills half of its bounding box).
   auto held = [&](int g) {
     const int o = model_->body_object_[m_->geom_bodyid[g]];
     return o >= 0 && holder(o) >= 0;
@@ -779,6 +795,8 @@ bool WorldState::NothingCanHappen() {
     Box& box = to.emplace_back();
     box.geom = g;
     GeomBox(m_, data_, g, box.lo, box.hi);
+    box.p = Eigen::Map<const Eigen::Vector3d>(data_->geom_xpos + 3 * g);
+    box.R = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(data_->geom_xmat + 9 * g);
   };
   movers_.clear();
   resting_.clear();
@@ -801,14 +819,26 @@ bool WorldState::NothingCanHappen() {
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(model_->options_.sleep_margin);
   auto overlap = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& klo,
                     const Eigen::Vector3d& khi) { return (lo.array() <= khi.array()).all() && (hi.array() >= klo.array()).all(); };
+  mjContact* buffer = reinterpret_cast<mjContact*>(narrow_.data());
+  auto within = [&](int g1, int g2, double distance) {  // MuJoCo finds a contact closer than that
+    if (m_->geom_type[g1] > m_->geom_type[g2]) std::swap(g1, g2);
+    mjfCollision collide = mjCOLLISIONFUNC[m_->geom_type[g1]][m_->geom_type[g2]];
+    return !collide || collide(m_, data_, buffer, g1, g2, distance) > 0;
+  };
   for (const Box& mover : movers_) {
     const int g = mover.geom;
     Eigen::Vector3d lo, hi;
     GeomBox(m_, data_, g, lo, hi);
+    const bool still = model_->geom_robot_link_[g] >= 0 && lo == mover.lo && hi == mover.hi;
+    const Eigen::Map<const Eigen::Vector3d> p(data_->geom_xpos + 3 * g);
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(data_->geom_xmat + 9 * g);
+    const double swept = (p - mover.p).norm() + Eigen::AngleAxisd(mover.R.transpose() * R).angle() * m_->geom_rbound[g];
+    const double reach = model_->options_.sleep_margin + swept;
     lo = lo.cwiseMin(mover.lo) - margin;
     hi = hi.cwiseMax(mover.hi) + margin;
     for (const Box& r : resting_) {
-      if (overlap(lo, hi, r.lo, r.hi) && CanCollide(m_, g, r.geom)) return false;
+      if (still) break;
+      if (overlap(lo, hi, r.lo, r.hi) && CanCollide(m_, g, r.geom) && within(g, r.geom, reach)) return false;
     }
     if (model_->geom_robot_link_[g] >= 0) continue;  // the robot against the furniture: no physics (StaticContacts)
     for (const SimModel::StaticGeom& sg : model_->static_geoms_) {
@@ -818,7 +848,7 @@ bool WorldState::NothingCanHappen() {
         const Eigen::Vector3d n = R.col(2), c = (lo + hi) / 2, e = (hi - lo) / 2;
         const Eigen::Map<const Eigen::Vector3d> p(data_->geom_xpos + 3 * sg.geom);
         if (n.dot(c - p) - n.cwiseAbs().dot(e) <= 0) return false;
-      } else if (overlap(lo, hi, sg.lo, sg.hi)) {
+      } else if (overlap(lo, hi, sg.lo, sg.hi) && within(g, sg.geom, reach)) {
         return false;
       }
     }

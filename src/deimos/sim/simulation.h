@@ -320,8 +320,12 @@ class WorldState {
   struct Box {
     int geom;
     Eigen::Vector3d lo, hi;
+    Eigen::Vector3d p;  // the geom's pose (a mover's at the last tick's end)
+    Eigen::Matrix3d R;
   };
   std::vector<Box> movers_, resting_;  // scratch of NothingCanHappen
+  std::vector<double> tick_qvel_;  // the velocities at the last Step's start (NothingCanHappen)
+  double tick_seconds_ = 0;        // its length; 0 after a Reset
   double warning_time_[8] = {-1, -1, -1, -1, -1, -1, -1, -1};  // first time of each MuJoCo warning kind
   std::vector<double> good_qpos_, good_qvel_;  // after the last good physics step (RecoverStep)
   // After each physics step: speeds capped (SimOptions::max_object_speed); a step that diverged

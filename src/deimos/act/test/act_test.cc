@@ -635,6 +635,11 @@ TEST_F(ActTest, AfterADeliveryTheBaseBacksOutUntilTheNextFetchCanFoldItsIdleArm)
     auto t = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);
     ASSERT_TRUE(t.ok()) << t.error().message;
     EXPECT_TRUE(spoon(*t).success) << "run " << run << ": " << spoon(*t).stage << "/" << spoon(*t).reason;
+    // And most of its ticks sleep (sim::SimOptions::sleep): 80 and 82 % of them. It was 61 and
+    // 65 % while the spoon resting beside the sink kept the physics awake with the solver's
+    // angular accelerations, the base standing at a drawer handle while an arm worked did, and
+    // bounding boxes within 5 cm counted as near.
+    EXPECT_GT(t->slept, 0.7) << "run " << run;
     with += spoon(*t).fetch_candidates;
     spec.options.back_out_folded = false;
     auto stays = RunTrial(base->shared_robot(), base->mapping().profile(), *world, *skills, spec);

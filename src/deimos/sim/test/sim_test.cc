@@ -752,6 +752,63 @@ TEST(RobotSimulationTest, ARobotComingCloseWakesWhatRestsAndPushesItAsAwake) {
   EXPECT_LT((end[0] - end[1]).norm(), 0.01) << end[0].transpose() << " asleep, " << end[1].transpose() << " awake";
 }
 
+// A robot link that stays where it is cannot start anything with a body at rest, however close:
+// the base standing 1 cm from the drawer's handle sleeps while the head turns. Driving on into
+// the handle wakes the drawer, as in ARobotComingCloseWakesWhatRestsAndPushesItAsAwake.
+TEST(RobotSimulationTest, ALinkStandingStillBesideABodyAtRestSleeps) {
+  WorldModel w = Kitchen();
+  w.objects.clear();
+  auto robot = ProjectPr2();
+  auto sim = MakeWorld(w, robot);
+  ASSERT_TRUE(sim);
+  std::vector<double> q = Tucked(*robot);
+  const int pan = *robot->FindDof("head_pan_joint");
+  // The handle's front is at x 1.15 (its bar 0.64-0.66 m high, on the drawer's centre line y
+  // -0.05); the base's box (0.668 m square, 0.656 m high) ends 1.1 cm before it.
+  const double x = 1.15 - 0.668242216 / 2 - 0.011;
+  sim->PlaceRobot(Base(x, -0.05, 0), q);
+  for (int i = 0; i < 45; ++i) {
+    sim->SetRobotTarget(Base(x, -0.05, 0), q);
+    sim->Step(1.0 / 45);
+  }
+  const long before = sim->slept_steps(), all = sim->steps();
+  for (int i = 0; i < 90; ++i) {
+    q[pan] = 0.5 * std::sin(i / 15.0);
+    sim->SetRobotTarget(Base(x, -0.05, 0), q);
+    sim->Step(1.0 / 45);
+  }
+  EXPECT_GT(static_cast<double>(sim->slept_steps() - before) / static_cast<double>(sim->steps() - all), 0.9);
+}
+
+// Bounding boxes within the margin are not yet near: MuJoCo's narrow phase decides. The cup on
+// the floor off the base's front corner, its bounding box 3.5 cm from the base's in x and in y
+// but the cup itself 6.8 cm from the corner, sleeps while the base shuffles sideways (1 mm a
+// tick, away and back); 2 cm from the corner it wakes.
+TEST(RobotSimulationTest, ABodyNearOnlyByItsBoundingBoxSleeps) {
+  auto robot = ProjectPr2();
+  const std::vector<double> q = Tucked(*robot);
+  const double corner = 0.668242216 / 2;  // the base's box, from its centre
+  auto asleep_with_the_cup_at = [&](double d) {  // the cup's centre (d, d) from the base's front left corner
+    WorldModel w = Kitchen();
+    w.objects.resize(1);
+    w.objects[0].X_WO_spawn = MakeTransformRpy(Eigen::Vector3d(0.4 + corner + d, corner + d, 0), Eigen::Vector3d::Zero());
+    auto sim = MakeWorld(w, robot);
+    EXPECT_TRUE(sim);
+    if (!sim) return -1.0;
+    sim->PlaceRobot(Base(0.4, 0, 0), q);
+    for (int i = 0; i < 45; ++i) sim->Step(1.0 / 45);  // the cup settles
+    const long slept = sim->slept_steps(), all = sim->steps();
+    for (int i = 0; i < 80; ++i) {
+      const int k = i % 20;
+      sim->SetRobotTarget(Base(0.4, -0.001 * (k < 10 ? k : 20 - k), 0), q);
+      sim->Step(1.0 / 45);
+    }
+    return static_cast<double>(sim->slept_steps() - slept) / static_cast<double>(sim->steps() - all);
+  };
+  EXPECT_GT(asleep_with_the_cup_at(0.044 + 0.035), 0.9);  // the cup's radius 4.4 cm
+  EXPECT_EQ(asleep_with_the_cup_at(0.045), 1.0 / 80) << "1.8 cm: awake but in the first tick (the base still where it is)";
+}
+
 TEST(GripperSpecTest, AGripperNeedsTwoFingers) {
   const GraspWorld g = MakeGraspWorld();
   auto bad = SimModel::Create(g.world, g.robot, {{"mast", {g.lift}, {0.0}, {1.0}}});
