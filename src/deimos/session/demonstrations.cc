@@ -137,6 +137,29 @@ class Demonstrator {
     }
     return false;
   }
+  // Where the body bumps only into something beside it (a stool by the shelf, not the surface
+  // it works on) with a link off to one side (a shoulder): which way along the surface's edge
+  // (+1 or -1, its y) is away from it; 0 otherwise.
+  int AwayFromBesideBump() const {
+    if (!surface_) return 0;
+    std::vector<sim::RobotContact> contacts;
+    s_.world().RobotFurnitureContacts(contacts);
+    const sim::WorldModel& w = s_.sim_model().world();
+    const RigidTransform X_BW = s_.world().X_WB().inverse();
+    double side = 0;
+    for (const sim::RobotContact& c : contacts) {
+      if (c.robot_link < 0 || c.robot_link >= static_cast<int>(body_links_.size()) || !body_links_[c.robot_link]) continue;
+      if (c.furniture_link < 0 || w.furniture->link(c.furniture_link).name == surface_->link) return 0;
+      const double y = (X_BW * s_.world().RobotLinkPose(c.robot_link).translation()).y();
+      if (std::abs(y) < 0.1 || (side != 0 && (y > 0) != (side > 0))) return 0;  // in the middle, or on both sides
+      side = y;
+    }
+    if (side == 0) return 0;
+    // The robot's left in the surface's frame.
+    const Eigen::Vector3d left_F = surface_->X_WF.linear().transpose() * s_.world().X_WB().linear().col(1);
+    if (std::abs(left_F.y()) < 0.5) return 0;
+    return (side > 0) == (left_F.y() > 0) ? -1 : 1;
+  }
 
   // Walks so that the eyes stand `back` behind the edge of `surface` at `along` (surface y),
   // facing into it. Inside the robot the person comes in the last half metre in small steps
@@ -250,9 +273,17 @@ class Demonstrator {
   bool Reach(const RigidTransform& X_WC, double seconds) {
     op_.Reach(hand_, X_SW_ * X_WC, seconds);
     bool attached = Play();
-    // Turning to the object swings the robot's body too: bumped, the person backs off.
+    // Turning to the object swings the robot's body too: bumped, the person backs off. Bumped
+    // beside (a shoulder against the stool by the shelf), they step along the edge away from it
+    // instead: backing off leaves the stool where it was and the object out of reach.
     for (int i = 0; i < 3 && !hands_only_ && BaseBumps(); ++i) {
-      back_ += model_.bump_back;
+      const int away = model_.step_away_beside ? AwayFromBesideBump() : 0;
+      const double along = along_;
+      along_ += away * model_.sidestep;
+      if (away == 0 || !BaseFreeAt(back_)) {
+        along_ = along;
+        back_ += model_.bump_back;
+      }
       ++corrections_;
       Go();
       op_.Reach(hand_, X_SW_ * X_WC, 0.5);

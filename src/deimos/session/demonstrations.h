@@ -42,6 +42,10 @@ struct PersonModel {
   double hands_over = 0.08, hands_in = 0.20;
   double step_back = 0.05;      ///< steps coming in to a surface inside the robot
   double bump_back = 0.08;      ///< back off this far when the robot's base bumps into furniture
+  /// Bumped while reaching only by something beside the body (a shoulder against the stool by
+  /// the shelf, not the surface itself), the person steps `sidestep` along the edge away from
+  /// it instead of backing off, where the base has room there.
+  bool step_away_beside = true;
   double step_closer = 0.06;    ///< when the gripper detaches
   int max_retries = 4;          ///< corrections per reach
   /// Still detached after those, the person rises on tiptoe (m their eyes go up; the robot's

@@ -893,6 +893,33 @@ TEST(DemonstrationsTest, APersonPuttingSomethingDownNearAWallStandsWhereTheRobot
   }
 }
 
+// In kitchen 19002 the objects start on a shelf (0.48 m deep, 0.83 m high) with a stool beside
+// it, and the bowl lies up to 0.3 m deep in it. Turned to the bowl, the robot's left shoulder
+// touches the stool. A person who backed off at every such bump ended 0.37 m further from the
+// shelf, out of reach, and gave up with nothing grasped (3 of these 10 episodes). Stepping along
+// the edge away from the stool, every bowl is placed.
+TEST(DemonstrationsTest, APersonWhoseShoulderTouchesAStoolBesideTheShelfStepsAwayFromIt) {
+  const fs::path dir = deimos::testing::TempDir("stool");
+  auto world = GeneratedKitchen(19002, dir);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  auto base = KitchenSession();
+  ASSERT_TRUE(base);
+  DemoOptions o;
+  o.per_object = 10;
+  o.seed = 19001;
+  o.objects = {"bowl"};
+  int placed[2] = {0, 0};
+  for (int away = 0; away < 2; ++away) {
+    o.person.step_away_beside = away == 1;
+    auto demos = GenerateDemos(base->shared_robot(), base->mapping().profile(), *world,
+                               (dir / ("stool" + std::to_string(away) + ".db")).string(), o);
+    ASSERT_TRUE(demos.ok()) << demos.error().message;
+    for (const DemoEpisode& e : *demos) placed[away] += e.placed;
+  }
+  EXPECT_EQ(placed[1], 10);
+  EXPECT_LE(placed[0], 8) << "backing off from the shelf at every bump";
+}
+
 // The IAI kitchen (../shared/worlds) has visuals only: its collision geometry is derived from
 // its meshes. A cup dropped over the kitchen island lands on it, and the PR2 driven into the
 // island collides with it.
