@@ -132,11 +132,9 @@ class Demonstrator {
   bool BaseBumps() {
     std::vector<sim::RobotContact> contacts;
     s_.world().RobotFurnitureContacts(contacts);
-    for (const sim::RobotContact& c : contacts) {
-      if (c.robot_link >= 0 && c.robot_link < static_cast<int>(body_links_.size()) && body_links_[c.robot_link]) return true;
-    }
-    return false;
+    return std::any_of(contacts.begin(), contacts.end(), [&](const sim::RobotContact& c) { return BodyLink(c.robot_link); });
   }
+  bool BodyLink(int l) const { return l >= 0 && l < static_cast<int>(body_links_.size()) && body_links_[l]; }
   // Where the body bumps only into something beside it (a stool by the shelf, not the surface
   // it works on) with a link off to one side (a shoulder): which way along the surface's edge
   // (+1 or -1, its y) is away from it; 0 otherwise.
@@ -148,7 +146,7 @@ class Demonstrator {
     const RigidTransform X_BW = s_.world().X_WB().inverse();
     double side = 0;
     for (const sim::RobotContact& c : contacts) {
-      if (c.robot_link < 0 || c.robot_link >= static_cast<int>(body_links_.size()) || !body_links_[c.robot_link]) continue;
+      if (!BodyLink(c.robot_link)) continue;
       if (c.furniture_link < 0 || w.furniture->link(c.furniture_link).name == surface_->link) return 0;
       const double y = (X_BW * s_.world().RobotLinkPose(c.robot_link).translation()).y();
       if (std::abs(y) < 0.1 || (side != 0 && (y > 0) != (side > 0))) return 0;  // in the middle, or on both sides

@@ -12,6 +12,7 @@ namespace deimos::sim {
 namespace {
 
 using internal::GeomBox;
+using internal::NarrowPhase;
 
 bool Overlap(const Eigen::Vector3d& lo1, const Eigen::Vector3d& hi1, const Eigen::Vector3d& lo2,
              const Eigen::Vector3d& hi2) {
@@ -79,14 +80,10 @@ Collision CollisionChecker::Against(int g, const Eigen::Vector3d& lo, const Eige
     if (o.object >= 0 && (o.object == held.object || std::find(ignore.begin(), ignore.end(), o.object) != ignore.end())) {
       continue;
     }
-    int g1 = g, g2 = o.geom;
-    if (m->geom_type[g1] > m->geom_type[g2]) std::swap(g1, g2);
-    mjfCollision collide = mjCOLLISIONFUNC[m->geom_type[g1]][m->geom_type[g2]];
-    if (!collide) continue;
-    const int n = collide(m, data_, buffer, g1, g2, margin);
-    double depth = -INFINITY;
-    for (int k = 0; k < n; ++k) depth = std::max(depth, -buffer[k].dist);
-    if (n > 0 && depth > -margin) return {true, robot_link, o.furniture_link, o.object, depth};
+    double depth;
+    if (NarrowPhase(m, data_, g, o.geom, margin, buffer, depth) > 0 && depth > -margin) {
+      return {true, robot_link, o.furniture_link, o.object, depth};
+    }
   }
   return {};
 }

@@ -1,12 +1,15 @@
 #pragma once
 /// @file
 /// Internal to sim (MuJoCo's headers stay inside the module): a world-aligned box around a
-/// MuJoCo geom as placed in an mjData, shared by the simulation and the collision checker.
+/// MuJoCo geom as placed in an mjData, and MuJoCo's narrow phase for a pair of geoms, shared by
+/// the simulation and the collision checker.
 
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace deimos::sim::internal {
 
@@ -31,6 +34,19 @@ inline void GeomBox(const mjModel* m, const mjData* d, int g, Eigen::Vector3d& l
   }
   lo = p - half - Eigen::Vector3d::Constant(margin);
   hi = p + half + Eigen::Vector3d::Constant(margin);
+}
+
+/// MuJoCo's own narrow phase for geoms g1 and g2 as placed in `d`: the contacts closer than
+/// `margin` into `buffer` (room for mjMAXCONPAIR), their deepest penetration in `depth`
+/// (-INFINITY with none). -1 where MuJoCo has no function for the pair's types.
+inline int NarrowPhase(const mjModel* m, mjData* d, int g1, int g2, double margin, mjContact* buffer, double& depth) {
+  if (m->geom_type[g1] > m->geom_type[g2]) std::swap(g1, g2);
+  depth = -INFINITY;
+  mjfCollision collide = mjCOLLISIONFUNC[m->geom_type[g1]][m->geom_type[g2]];
+  if (!collide) return -1;
+  const int n = collide(m, d, buffer, g1, g2, margin);
+  for (int k = 0; k < n; ++k) depth = std::max(depth, -buffer[k].dist);
+  return n;
 }
 
 }  // namespace deimos::sim::internal

@@ -261,6 +261,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const WorldModel& world
 namespace {
 
 using internal::GeomBox;
+using internal::NarrowPhase;
 
 bool CanCollide(const mjModel* m, int g1, int g2) {
   return (m->geom_contype[g1] & m->geom_conaffinity[g2]) || (m->geom_contype[g2] & m->geom_conaffinity[g1]);
@@ -820,10 +821,9 @@ bool WorldState::NothingCanHappen() {
   auto overlap = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& klo,
                     const Eigen::Vector3d& khi) { return (lo.array() <= khi.array()).all() && (hi.array() >= klo.array()).all(); };
   mjContact* buffer = reinterpret_cast<mjContact*>(narrow_.data());
-  auto within = [&](int g1, int g2, double distance) {  // MuJoCo finds a contact closer than that
-    if (m_->geom_type[g1] > m_->geom_type[g2]) std::swap(g1, g2);
-    mjfCollision collide = mjCOLLISIONFUNC[m_->geom_type[g1]][m_->geom_type[g2]];
-    return !collide || collide(m_, data_, buffer, g1, g2, distance) > 0;
+  auto within = [&](int g1, int g2, double distance) {  // a contact closer than that (or no function to tell)
+    double depth;
+    return NarrowPhase(m_, data_, g1, g2, distance, buffer, depth) != 0;
   };
   for (const Box& mover : movers_) {
     const int g = mover.geom;
@@ -836,9 +836,10 @@ bool WorldState::NothingCanHappen() {
     const double reach = model_->options_.sleep_margin + swept;
     lo = lo.cwiseMin(mover.lo) - margin;
     hi = hi.cwiseMax(mover.hi) + margin;
-    for (const Box& r : resting_) {
-      if (still) break;
-      if (overlap(lo, hi, r.lo, r.hi) && CanCollide(m_, g, r.geom) && within(g, r.geom, reach)) return false;
+    if (!still) {
+      for (const Box& r : resting_) {
+        if (overlap(lo, hi, r.lo, r.hi) && CanCollide(m_, g, r.geom) && within(g, r.geom, reach)) return false;
+      }
     }
     if (model_->geom_robot_link_[g] >= 0) continue;  // the robot against the furniture: no physics (StaticContacts)
     for (const SimModel::StaticGeom& sg : model_->static_geoms_) {
@@ -1010,14 +1011,8 @@ void WorldState::StaticContacts() {
     for (const SimModel::StaticGeom& sg : model_->static_geoms_) {
       if ((lo.array() > sg.hi.array()).any() || (hi.array() < sg.lo.array()).any()) continue;
       if (!CanCollide(m_, rg, sg.geom)) continue;
-      int g1 = rg, g2 = sg.geom;
-      if (m_->geom_type[g1] > m_->geom_type[g2]) std::swap(g1, g2);
-      mjfCollision collide = mjCOLLISIONFUNC[m_->geom_type[g1]][m_->geom_type[g2]];
-      if (!collide) continue;
-      const int n = collide(m_, data_, buffer, g1, g2, 0.0);
-      double depth = -INFINITY;
-      for (int k = 0; k < n; ++k) depth = std::max(depth, -buffer[k].dist);
-      if (n > 0 && depth > 0) AddContact(contacts_, robot_link, model_->body_furniture_link_[m_->geom_bodyid[sg.geom]], depth);
+      double depth;
+      if (NarrowPhase(m_, data_, rg, sg.geom, 0.0, buffer, depth) > 0 && depth > 0) AddContact(contacts_, robot_link, model_->body_furniture_link_[m_->geom_bodyid[sg.geom]], depth);
     }
   }
 }
